@@ -1,0 +1,1 @@
+//! funnel-core: the modelling core of funnelgen (bring-up).
