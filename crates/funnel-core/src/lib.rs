@@ -1,1 +1,12 @@
-//! funnel-core: the modelling core of funnelgen (bring-up).
+//! # funnel-core
+//!
+//! The modelling core of funnelgen: sparse polynomials with named variables, Taylor models,
+//! dynamics expressions, systems and their error dynamics, admissible regions, funnel
+//! generators, and simulation. It contains no solver; `funnel-sos` builds on it.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod polynomial;
+
+pub use error::{CoreError, Result};
+pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
