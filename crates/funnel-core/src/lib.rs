@@ -6,7 +6,9 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod interval;
 pub mod polynomial;
 
 pub use error::{CoreError, Result};
+pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
