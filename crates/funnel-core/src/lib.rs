@@ -6,9 +6,13 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod generator;
 pub mod interval;
 pub mod polynomial;
+pub mod region;
 
 pub use error::{CoreError, Result};
+pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, SystemRef};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
+pub use region::{Region, RegionBound, TimePolynomial};

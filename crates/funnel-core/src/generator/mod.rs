@@ -1,0 +1,478 @@
+//! Funnel generators: the certified `(V̂, β, K̂, R^s)` of DESIGN §3.2 and their file format (§4.2).
+//!
+//! For every reference `r(·) = (x_r(·), u_r(·))` that stays in the admissible region `R^s(t)`,
+//! the set
+//!
+//! ```text
+//! F(t) = { x : V̂(t, e(x, x_r(t)), x_r(t)) ≤ β }
+//! ```
+//!
+//! is a funnel for the closed loop `u = K̂(t, e, x_r, u_r)`: a real state inside it stays inside.
+//! [`FunnelGenerator`] is the plain data (what the JSON file holds); [`FunnelEvaluator`] is its
+//! compiled form for closed-form, allocation-free evaluation of `V̂` and `K̂` at run time.
+
+use crate::error::{CoreError, Result};
+use crate::interval::Interval;
+use crate::polynomial::{CompiledPolynomial, Polynomial};
+use crate::region::Region;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// The format tag of generator files this version reads and writes.
+pub const GENERATOR_FORMAT: &str = "funnelgen.generator/1";
+
+/// The name of the time variable in `V̂` and `K̂`.
+pub const TIME_VAR: &str = "t";
+
+/// Largest number of variables of `V̂`/`K̂` the allocation-free evaluator supports.
+pub const MAX_EVAL_VARS: usize = 64;
+
+/// The system a generator was computed for: its name and its spec (TOML text), so that a
+/// generator file is self-contained.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SystemRef {
+    /// The system's name (`pendulum`, `bicycle`, …).
+    pub name: String,
+    /// The system's spec as TOML text.
+    pub spec: String,
+}
+
+/// The result of the Monte Carlo check of DESIGN §3.4.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MonteCarloResult {
+    /// Number of simulated closed-loop runs.
+    pub trials: u64,
+    /// Runs whose state left the funnel `V̂ ≤ β`.
+    pub funnel_escapes: u64,
+    /// Runs whose error left the tracking box `E`.
+    pub tracking_escapes: u64,
+    /// Seed of the random references, disturbances and initial errors.
+    pub seed: u64,
+    /// Largest `V̂/β` seen over all runs and times.
+    pub max_level: f64,
+}
+
+/// How a generator was certified: the SOS solves and the independent simulation check.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Certificate {
+    /// Solver used for the SOS programs (`clarabel 0.11`).
+    pub solver: String,
+    /// Solver status of every SDP of the final certificate.
+    pub statuses: Vec<String>,
+    /// `γ` of the final main condition `dV̂/dt ≤ γ` on the level set (negative: certified).
+    pub gamma: Option<f64>,
+    /// True only if the certificate check of DESIGN §3.4 passed on every SOS constraint.
+    pub sos_check_passed: bool,
+    /// Margin `λ_min(Q) − N·max|residual|` of every SOS constraint, in order.
+    pub sos_margins: Vec<f64>,
+    /// The Monte Carlo check, once `funnel verify` has run.
+    pub monte_carlo: Option<MonteCarloResult>,
+}
+
+impl Certificate {
+    /// A generator is certified when its SOS check passed, `γ < 0`, every margin is positive,
+    /// and (if it ran) the simulation check saw no escape.
+    pub fn is_certified(&self) -> bool {
+        self.sos_check_passed
+            && self.gamma.is_some_and(|g| g < 0.0)
+            && !self.sos_margins.is_empty()
+            && self.sos_margins.iter().all(|m| *m > 0.0)
+            && self
+                .monte_carlo
+                .as_ref()
+                .is_none_or(|mc| mc.funnel_escapes == 0 && mc.tracking_escapes == 0)
+    }
+}
+
+/// A funnel generator as stored in a `funnelgen.generator/1` file (DESIGN §4.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FunnelGenerator {
+    /// Always [`GENERATOR_FORMAT`].
+    pub format: String,
+    /// A name for the generator (`pendulum-theta0.5`).
+    pub name: String,
+    /// The system it was computed for.
+    pub system: SystemRef,
+    /// The error map: `"difference"` or `"planar_vehicle"`.
+    pub error: String,
+    /// True system state variables.
+    pub state_vars: Vec<String>,
+    /// True system input variables.
+    pub input_vars: Vec<String>,
+    /// Reference state variables `x_r`.
+    pub ref_state_vars: Vec<String>,
+    /// Reference input variables `u_r`.
+    pub ref_input_vars: Vec<String>,
+    /// Error variables `e`.
+    pub error_vars: Vec<String>,
+    /// Disturbance variables `d`.
+    #[serde(default)]
+    pub disturbance_vars: Vec<String>,
+    /// True if `V̂` and `K̂` depend on time (finite horizon).
+    pub time_varying: bool,
+    /// The horizon `T` in seconds, or `None` for a time-invariant generator.
+    pub horizon: Option<f64>,
+    /// `V̂(t, e, x_r)`.
+    #[serde(rename = "V")]
+    pub v: Polynomial,
+    /// The level `β` of the funnel `V̂ ≤ β`.
+    pub beta: f64,
+    /// `K̂(t, e, x_r, u_r)`: one polynomial per input, giving the total input.
+    #[serde(rename = "K")]
+    pub k: Vec<Polynomial>,
+    /// The admissible region `R^s(t)` over `ref_state_vars` then `ref_input_vars`.
+    pub region: Region,
+    /// Input limits `U`, one interval per input.
+    pub input_bounds: Vec<Interval>,
+    /// Disturbance bounds `D`, one interval per disturbance.
+    pub disturbance_bounds: Vec<Interval>,
+    /// Tracking requirement `E`, one interval (or none) per error variable.
+    pub tracking_bounds: Vec<Option<Interval>>,
+    /// How it was certified.
+    #[serde(default)]
+    pub certificate: Certificate,
+}
+
+impl FunnelGenerator {
+    /// Reads a generator from JSON, checking the format version and consistency.
+    pub fn from_json(text: &str) -> Result<Self> {
+        // Check the format tag first so that a file of another version gets that message,
+        // not a complaint about some field it happens to lack.
+        let raw: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
+        match raw.get("format").and_then(|f| f.as_str()) {
+            Some(GENERATOR_FORMAT) => {}
+            Some(other) => {
+                return Err(CoreError::Generator(format!(
+                    "file has format `{other}`, this version reads `{GENERATOR_FORMAT}`"
+                )))
+            }
+            None => {
+                return Err(CoreError::Generator(format!(
+                    "no `format` field; expected `{GENERATOR_FORMAT}`"
+                )))
+            }
+        }
+        let g: FunnelGenerator =
+            serde_json::from_value(raw).map_err(|e| CoreError::Generator(e.to_string()))?;
+        g.validate()?;
+        Ok(g)
+    }
+
+    /// Writes the generator as pretty-printed JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("generator serialises")
+    }
+
+    /// Reads a generator file.
+    pub fn load(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| CoreError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_json(&text).map_err(|e| match e {
+            CoreError::Generator(m) => CoreError::Generator(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// Writes a generator file.
+    pub fn save(&self, path: &std::path::Path) -> Result<()> {
+        std::fs::write(path, self.to_json()).map_err(|e| CoreError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The variables of `V̂`, in evaluation order: `t`, errors, reference states.
+    pub fn v_vars(&self) -> Vec<String> {
+        std::iter::once(TIME_VAR.to_string())
+            .chain(self.error_vars.iter().cloned())
+            .chain(self.ref_state_vars.iter().cloned())
+            .collect()
+    }
+
+    /// The variables of `K̂`, in evaluation order: `t`, errors, reference states and inputs.
+    pub fn k_vars(&self) -> Vec<String> {
+        let mut v = self.v_vars();
+        v.extend(self.ref_input_vars.iter().cloned());
+        v
+    }
+
+    /// Checks internal consistency: format, dimensions, variables of `V̂`/`K̂`, `β`, region
+    /// variables and horizon, bounds.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(CoreError::Generator(m));
+        if self.format != GENERATOR_FORMAT {
+            return bad(format!("format `{}` is not `{GENERATOR_FORMAT}`", self.format));
+        }
+        if self.error != "difference" && self.error != "planar_vehicle" {
+            return bad(format!(
+                "unknown error map `{}`; expected `difference` or `planar_vehicle`",
+                self.error
+            ));
+        }
+        if !(self.beta.is_finite() && self.beta > 0.0) {
+            return bad(format!("beta must be a positive number, got {}", self.beta));
+        }
+        if self.k.len() != self.input_vars.len() {
+            return bad(format!(
+                "K has {} polynomials for {} inputs {:?}",
+                self.k.len(),
+                self.input_vars.len(),
+                self.input_vars
+            ));
+        }
+        if self.input_bounds.len() != self.input_vars.len() {
+            return bad(format!("{} input bounds for {} inputs", self.input_bounds.len(), self.input_vars.len()));
+        }
+        if self.disturbance_bounds.len() != self.disturbance_vars.len() {
+            return bad(format!(
+                "{} disturbance bounds for {} disturbances",
+                self.disturbance_bounds.len(),
+                self.disturbance_vars.len()
+            ));
+        }
+        if self.tracking_bounds.len() != self.error_vars.len() {
+            return bad(format!(
+                "{} tracking bounds for {} error variables",
+                self.tracking_bounds.len(),
+                self.error_vars.len()
+            ));
+        }
+        if self.time_varying != self.horizon.is_some() {
+            return bad("time_varying must be true exactly when a horizon is given".into());
+        }
+        if self.region.horizon() != self.horizon {
+            return bad(format!(
+                "region horizon {:?} differs from generator horizon {:?}",
+                self.region.horizon(),
+                self.horizon
+            ));
+        }
+        let region_vars: Vec<&str> = self.region.names().collect();
+        let ref_vars: Vec<&str> =
+            self.ref_state_vars.iter().chain(&self.ref_input_vars).map(String::as_str).collect();
+        if region_vars != ref_vars {
+            return bad(format!("region variables {region_vars:?} differ from reference variables {ref_vars:?}"));
+        }
+        let v_vars = self.v_vars();
+        if let Some(x) = self.v.used_vars().into_iter().find(|x| !v_vars.iter().any(|v| v == x)) {
+            return bad(format!("V depends on `{x}`, which is not t, an error or a reference state"));
+        }
+        let k_vars = self.k_vars();
+        for (i, k) in self.k.iter().enumerate() {
+            if let Some(x) = k.used_vars().into_iter().find(|x| !k_vars.iter().any(|v| v == x)) {
+                return bad(format!(
+                    "K for input `{}` depends on `{x}`, which is not t, an error or a reference variable",
+                    self.input_vars[i]
+                ));
+            }
+        }
+        if !self.time_varying && (self.v.depends_on(TIME_VAR) || self.k.iter().any(|k| k.depends_on(TIME_VAR))) {
+            return bad("a time-invariant generator's V or K depends on t".into());
+        }
+        if k_vars.len() > MAX_EVAL_VARS {
+            return bad(format!("K has {} variables; at most {MAX_EVAL_VARS} are supported", k_vars.len()));
+        }
+        Ok(())
+    }
+
+    /// Compiles `V̂` and `K̂` for fast evaluation.
+    pub fn evaluator(&self) -> Result<FunnelEvaluator> {
+        self.validate()?;
+        FunnelEvaluator::new(self)
+    }
+}
+
+/// An ellipsoid `{ y : (y − c)ᵀ Σ⁻¹ (y − c) ≤ 1 }` with centre `c` and shape matrix `Σ ≻ 0`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ellipsoid {
+    /// The centre `c`.
+    pub center: DVector<f64>,
+    /// The shape matrix `Σ` (its eigenvalues are the squared semi-axes).
+    pub shape: DMatrix<f64>,
+}
+
+impl Ellipsoid {
+    /// The semi-axis lengths, `√eig(Σ)`, in ascending order.
+    pub fn semi_axes(&self) -> Vec<f64> {
+        let mut ev: Vec<f64> =
+            self.shape.clone().symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
+        ev.sort_by(f64::total_cmp);
+        ev
+    }
+
+    /// True if `y` lies in the ellipsoid.
+    pub fn contains(&self, y: &[f64]) -> bool {
+        let d = DVector::from_column_slice(y) - &self.center;
+        match self.shape.clone().cholesky() {
+            Some(ch) => d.dot(&ch.solve(&d)) <= 1.0,
+            None => false,
+        }
+    }
+}
+
+/// The compiled generator: `V̂`, `K̂` and the quadratic-in-`e` structure of `V̂` for projections.
+///
+/// Points are passed as separate slices `t`, `e`, `x_r`, `u_r` in the generator's variable
+/// orders; evaluation copies them into a fixed-size stack buffer, so it never allocates.
+#[derive(Clone, Debug)]
+pub struct FunnelEvaluator {
+    v: CompiledPolynomial,
+    k: Vec<CompiledPolynomial>,
+    beta: f64,
+    n_e: usize,
+    n_xr: usize,
+    n_ur: usize,
+    /// `V̂ = Σ_m m(e)·c_m(t, x_r)` split by monomials `m` of degree ≤ 2 in `e`, when `V̂` is at
+    /// most quadratic in `e`; `None` otherwise.
+    quadratic: Option<Vec<(Vec<u32>, CompiledPolynomial)>>,
+}
+
+impl FunnelEvaluator {
+    fn new(g: &FunnelGenerator) -> Result<Self> {
+        let v_vars = g.v_vars();
+        let k_vars = g.k_vars();
+        let v = CompiledPolynomial::new(&g.v, &v_vars)?;
+        let k = g.k.iter().map(|p| CompiledPolynomial::new(p, &k_vars)).collect::<Result<_>>()?;
+        let quadratic = if g.v.degree_in_set(&g.error_vars.iter().map(String::as_str).collect::<Vec<_>>()) <= 2 {
+            let parts = g.v.coefficients_in(&g.error_vars);
+            Some(
+                parts
+                    .into_iter()
+                    .map(|(m, c)| Ok((m, CompiledPolynomial::new(&c, &v_vars)?)))
+                    .collect::<Result<_>>()?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            v,
+            k,
+            beta: g.beta,
+            n_e: g.error_vars.len(),
+            n_xr: g.ref_state_vars.len(),
+            n_ur: g.ref_input_vars.len(),
+            quadratic,
+        })
+    }
+
+    /// The level `β`.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+
+    /// Number of inputs.
+    pub fn num_inputs(&self) -> usize {
+        self.k.len()
+    }
+
+    fn pack(&self, t: f64, e: &[f64], xr: &[f64], ur: &[f64], buf: &mut [f64; MAX_EVAL_VARS]) -> Result<usize> {
+        if e.len() != self.n_e || xr.len() != self.n_xr || ur.len() > self.n_ur {
+            return Err(CoreError::Generator(format!(
+                "point has {} errors, {} reference states, {} reference inputs; the generator has {}, {}, {}",
+                e.len(),
+                xr.len(),
+                ur.len(),
+                self.n_e,
+                self.n_xr,
+                self.n_ur
+            )));
+        }
+        buf[0] = t;
+        let mut n = 1;
+        for &x in e.iter().chain(xr).chain(ur) {
+            buf[n] = x;
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// `V̂(t, e, x_r)`.
+    pub fn value(&self, t: f64, e: &[f64], xr: &[f64]) -> Result<f64> {
+        let mut buf = [0.0; MAX_EVAL_VARS];
+        let n = self.pack(t, e, xr, &[], &mut buf)?;
+        Ok(self.v.eval(&buf[..n]))
+    }
+
+    /// True if the error `e` lies in the funnel at `(t, x_r)`: `V̂(t, e, x_r) ≤ β`.
+    pub fn contains_error(&self, t: f64, e: &[f64], xr: &[f64]) -> Result<bool> {
+        Ok(self.value(t, e, xr)? <= self.beta)
+    }
+
+    /// `u = K̂(t, e, x_r, u_r)` written into `u` (one entry per input).
+    pub fn feedback(&self, t: f64, e: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]) -> Result<()> {
+        if ur.len() != self.n_ur || u.len() != self.k.len() {
+            return Err(CoreError::Generator(format!(
+                "feedback needs {} reference inputs and room for {} inputs, got {} and {}",
+                self.n_ur,
+                self.k.len(),
+                ur.len(),
+                u.len()
+            )));
+        }
+        let mut buf = [0.0; MAX_EVAL_VARS];
+        let n = self.pack(t, e, xr, ur, &mut buf)?;
+        for (ui, k) in u.iter_mut().zip(&self.k) {
+            *ui = k.eval(&buf[..n]);
+        }
+        Ok(())
+    }
+
+    /// The funnel's cross-section `{e : V̂(t, e, x_r) ≤ β}` projected onto the error
+    /// coordinates `coords` (indices into the error variables), as an outer ellipsoid.
+    ///
+    /// For `V̂ = eᵀPe + bᵀe + c` (quadratic in `e` at fixed `t, x_r`) with `P ≻ 0` the
+    /// cross-section is the ellipsoid centred at `e₀ = −½P⁻¹b` with shape `Σ = ρP⁻¹`,
+    /// `ρ = β − c + ¼bᵀP⁻¹b`; its projection onto coordinates `I` is exactly the ellipsoid with
+    /// centre `e₀[I]` and shape `Σ[I, I]`. Fails if `V̂` is not quadratic in `e`, `P` is not
+    /// positive definite, or the cross-section is empty (`ρ ≤ 0`).
+    pub fn project(&self, t: f64, xr: &[f64], coords: &[usize]) -> Result<Ellipsoid> {
+        let parts = self.quadratic.as_ref().ok_or_else(|| {
+            CoreError::Generator("V is not quadratic in the errors; no exact ellipse projection".into())
+        })?;
+        if let Some(&i) = coords.iter().find(|&&i| i >= self.n_e) {
+            return Err(CoreError::Generator(format!("coordinate {i} is not an error index (< {})", self.n_e)));
+        }
+        let mut buf = [0.0; MAX_EVAL_VARS];
+        let zeros = [0.0; MAX_EVAL_VARS];
+        let n = self.pack(t, &zeros[..self.n_e], xr, &[], &mut buf)?;
+        let ne = self.n_e;
+        let mut p = DMatrix::<f64>::zeros(ne, ne);
+        let mut b = DVector::<f64>::zeros(ne);
+        let mut c = 0.0;
+        for (m, coef) in parts {
+            let val = coef.eval(&buf[..n]);
+            let nz: Vec<usize> = (0..ne).filter(|&i| m[i] > 0).collect();
+            match (nz.as_slice(), m.iter().sum::<u32>()) {
+                ([], _) => c += val,
+                ([i], 1) => b[*i] += val,
+                ([i], 2) => p[(*i, *i)] += val,
+                ([i, j], 2) => {
+                    p[(*i, *j)] += 0.5 * val;
+                    p[(*j, *i)] += 0.5 * val;
+                }
+                _ => unreachable!("degree ≤ 2 in e by construction"),
+            }
+        }
+        let ch = p.clone().cholesky().ok_or_else(|| {
+            CoreError::Generator(format!("V's quadratic part is not positive definite at t = {t}, x_r = {xr:?}"))
+        })?;
+        let pinv = ch.inverse();
+        let pinv_b = &pinv * &b;
+        let e0 = -0.5 * &pinv_b;
+        let rho = self.beta - c + 0.25 * b.dot(&pinv_b);
+        if rho <= 0.0 {
+            return Err(CoreError::Generator(format!("the funnel is empty at t = {t}, x_r = {xr:?}")));
+        }
+        let k = coords.len();
+        let center = DVector::from_iterator(k, coords.iter().map(|&i| e0[i]));
+        let shape = DMatrix::from_fn(k, k, |a, bb| rho * pinv[(coords[a], coords[bb])]);
+        Ok(Ellipsoid { center, shape })
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,137 @@
+use super::*;
+use crate::interval::NamedBox;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A pendulum-shaped generator with a V̂ that depends on the reference (an off-centre ellipse
+/// that moves with θ_r), to exercise every path of the evaluator.
+pub(crate) fn sample_generator() -> FunnelGenerator {
+    let et = Polynomial::var("e_theta");
+    let eo = Polynomial::var("e_omega");
+    let th = Polynomial::var("theta_r");
+    let v = &(&(&(30.0 * &et.pow(2)) + &(&(8.0 * &et) * &eo)) + &(12.0 * &eo.pow(2)))
+        + &(&(0.5 * &th) * &et)
+        + 0.05;
+    let k = &(&Polynomial::var("u_r") - &(3.0 * &et)) - &(&(2.0 * &eo) + &(&(0.1 * &th) * &et));
+    let region = Region::constant(
+        &NamedBox::new()
+            .with("theta_r", -0.5, 0.5)
+            .unwrap()
+            .with("omega_r", -1.0, 1.0)
+            .unwrap()
+            .with("u_r", -0.7, 0.7)
+            .unwrap(),
+    );
+    FunnelGenerator {
+        format: GENERATOR_FORMAT.into(),
+        name: "test".into(),
+        system: SystemRef { name: "pendulum".into(), spec: String::new() },
+        error: "difference".into(),
+        state_vars: vec!["theta".into(), "omega".into()],
+        input_vars: vec!["u".into()],
+        ref_state_vars: vec!["theta_r".into(), "omega_r".into()],
+        ref_input_vars: vec!["u_r".into()],
+        error_vars: vec!["e_theta".into(), "e_omega".into()],
+        disturbance_vars: vec![],
+        time_varying: false,
+        horizon: None,
+        v,
+        beta: 1.0,
+        k: vec![k],
+        region,
+        input_bounds: vec![Interval::new(-1.15, 1.15)],
+        disturbance_bounds: vec![],
+        tracking_bounds: vec![Some(Interval::new(-0.2, 0.2)), Some(Interval::new(-0.2, 0.2))],
+        certificate: Certificate::default(),
+    }
+}
+
+#[test]
+fn json_round_trip_and_format_check() {
+    let g = sample_generator();
+    let s = g.to_json();
+    let back = FunnelGenerator::from_json(&s).unwrap();
+    assert_eq!(back, g);
+    let other = s.replace(GENERATOR_FORMAT, "funnelgen.generator/9");
+    let e = FunnelGenerator::from_json(&other).unwrap_err().to_string();
+    assert!(e.contains("funnelgen.generator/9"), "{e}");
+    assert!(FunnelGenerator::from_json("{").unwrap_err().to_string().contains("JSON"));
+}
+
+#[test]
+fn inconsistent_generators_are_rejected_naming_the_problem() {
+    let mut g = sample_generator();
+    g.k.push(Polynomial::zero());
+    assert!(g.validate().unwrap_err().to_string().contains("2 polynomials for 1 inputs"));
+    let mut g = sample_generator();
+    g.v = &g.v + &Polynomial::var("theta");
+    assert!(g.validate().unwrap_err().to_string().contains("`theta`"));
+    let mut g = sample_generator();
+    g.beta = f64::NAN;
+    assert!(g.validate().unwrap_err().to_string().contains("beta"));
+    let mut g = sample_generator();
+    g.v = &g.v * &Polynomial::var("t");
+    assert!(g.validate().unwrap_err().to_string().contains("depends on t"));
+}
+
+#[test]
+fn evaluator_matches_the_polynomials() {
+    let g = sample_generator();
+    let ev = g.evaluator().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..100 {
+        let e = [rng.gen_range(-0.3..0.3), rng.gen_range(-0.3..0.3)];
+        let xr = [rng.gen_range(-0.5..0.5), rng.gen_range(-1.0..1.0)];
+        let ur = [rng.gen_range(-0.7..0.7)];
+        let named = [("e_theta", e[0]), ("e_omega", e[1]), ("theta_r", xr[0]), ("omega_r", xr[1]), ("u_r", ur[0])];
+        let v = g.v.eval_named(&named).unwrap();
+        assert!((ev.value(0.0, &e, &xr).unwrap() - v).abs() < 1e-12);
+        assert_eq!(ev.contains_error(0.0, &e, &xr).unwrap(), v <= 1.0);
+        let mut u = [0.0];
+        ev.feedback(0.0, &e, &xr, &ur, &mut u).unwrap();
+        assert!((u[0] - g.k[0].eval_named(&named).unwrap()).abs() < 1e-12);
+    }
+    assert!(ev.value(0.0, &[0.0], &[0.0, 0.0]).is_err(), "wrong dimension is an error, not a panic");
+}
+
+/// Point on the boundary `V̂ = β` along direction `w` from the centre, by bisection.
+fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], c: &[f64; 2], w: &[f64; 2]) -> [f64; 2] {
+    let (mut lo, mut hi) = (0.0, 10.0);
+    for _ in 0..80 {
+        let m = 0.5 * (lo + hi);
+        let e = [c[0] + m * w[0], c[1] + m * w[1]];
+        if ev.value(0.0, &e, xr).unwrap() <= ev.beta() {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    [c[0] + lo * w[0], c[1] + lo * w[1]]
+}
+
+#[test]
+fn projection_is_the_exact_outer_ellipse() {
+    let g = sample_generator();
+    let ev = g.evaluator().unwrap();
+    let xr = [0.4, 0.3];
+    // Full 2-D cross-section: the projected ellipse must coincide with the level set.
+    let ell = ev.project(0.0, &xr, &[0, 1]).unwrap();
+    let c = [ell.center[0], ell.center[1]];
+    assert!(ev.value(0.0, &c, &xr).unwrap() < 1.0, "centre is inside");
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut max_e0: f64 = f64::NEG_INFINITY;
+    for _ in 0..4000 {
+        let a: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let p = boundary_point(&ev, &xr, &c, &[a.cos(), a.sin()]);
+        // Boundary of V̂ ≤ β is the boundary of the ellipse: (p−c)ᵀΣ⁻¹(p−c) = 1.
+        let d = DVector::from_column_slice(&p) - &ell.center;
+        let q = d.dot(&(ell.shape.clone().try_inverse().unwrap() * &d));
+        assert!((q - 1.0).abs() < 1e-9, "q = {q}");
+        max_e0 = max_e0.max(p[0]);
+    }
+    // 1-D projection onto e_theta: the interval c ± √Σ₀₀ is the extent of the level set.
+    let proj = ev.project(0.0, &xr, &[0]).unwrap();
+    let hi = proj.center[0] + proj.shape[(0, 0)].sqrt();
+    assert!(max_e0 <= hi + 1e-9 && max_e0 > hi - 1e-4, "sampled max {max_e0} vs exact {hi}");
+    assert!(ev.project(0.0, &xr, &[2]).is_err());
+}
