@@ -165,3 +165,28 @@ fn queries_and_display() {
     assert!(p.with_vars(&["x"]).is_err());
     assert_eq!(p.with_vars(&["y", "x", "t"]).unwrap(), p);
 }
+
+#[test]
+fn compiled_dense_blocks_match_direct_evaluation_for_every_degree() {
+    // Dense polynomials take the graded-block path; degrees 0 and 1 are its edge cases.
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    for deg in 0..=5u32 {
+        let vars: Vec<String> = VARS.iter().map(|s| s.to_string()).collect();
+        let mut terms = Vec::new();
+        for a in 0..=deg {
+            for b in 0..=(deg - a) {
+                for c in 0..=(deg - a - b) {
+                    terms.push((vec![a, b, c], rng.gen_range(-1.0..1.0)));
+                }
+            }
+        }
+        let p = Polynomial::from_terms(vars, terms).unwrap();
+        let c = CompiledPolynomial::new(&p, &["y", "x", "z"]).unwrap();
+        for _ in 0..20 {
+            let x = random_point(&mut rng);
+            let direct = at(&p, &x);
+            let got = c.eval(&[x[1], x[0], x[2]]);
+            assert!((got - direct).abs() < 1e-12 * (1.0 + direct.abs()), "degree {deg}: {got} vs {direct}");
+        }
+    }
+}
