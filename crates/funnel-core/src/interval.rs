@@ -106,9 +106,7 @@ impl Interval {
         }
         let a = self.lo.powi(n as i32);
         let b = self.hi.powi(n as i32);
-        let r = if n % 2 == 1 {
-            Interval { lo: a, hi: b }
-        } else if self.lo >= 0.0 {
+        let r = if n % 2 == 1 || self.lo >= 0.0 {
             Interval { lo: a, hi: b }
         } else if self.hi <= 0.0 {
             Interval { lo: b, hi: a }

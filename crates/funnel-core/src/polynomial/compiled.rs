@@ -41,19 +41,27 @@ enum Op {
 ///   all monomials come from one multiply each in straight vectorisable loops, and `p(x)` is a
 ///   dot product with the coefficient vector. The table lives in a per-thread scratch buffer
 ///   that is allocated once.
-/// * **Sparse Horner** otherwise: the polynomial is rewritten as a nested Horner scheme in the variables, in the order given
-/// at compilation: `p = (…(q_{k_1} x^{k_1-k_2} + q_{k_2}) x^{k_2-k_3} + …) x^{k_m}` with each
-/// `q_k` free of `x` and compiled the same way in the remaining variables. Evaluation runs the
-/// resulting straight-line program on a fixed-size stack: no heap allocation, roughly one
-/// multiply and one add per term.
+/// * **Sparse Horner** otherwise: the polynomial is rewritten as a nested Horner scheme in
+///   the variables, in the order given at compilation:
+///   `p = (…(q_{k_1} x^{k_1-k_2} + q_{k_2}) x^{k_2-k_3} + …) x^{k_m}` with each `q_k` free of
+///   `x` and compiled the same way in the remaining variables. Evaluation runs the resulting
+///   straight-line program on a fixed-size stack: no heap allocation, roughly one multiply and
+///   one add per term.
 #[derive(Clone, Debug)]
 pub struct CompiledPolynomial {
     vars: Vec<String>,
-    dense: Option<DenseBlocks>,
-    ops: Vec<Op>,
-    /// Fallback when the Horner stack would be too deep (more than `STACK − 1` variables):
-    /// `(coefficient, [(var, power)])` per term.
-    terms: Option<Vec<(f64, Vec<(u32, i32)>)>>,
+    scheme: Scheme,
+}
+
+/// A term as `(coefficient, [(variable, power)])`.
+type FlatTerm = (f64, Vec<(u32, i32)>);
+
+#[derive(Clone, Debug)]
+enum Scheme {
+    Dense(DenseBlocks),
+    Horner(Vec<Op>),
+    /// Fallback when the Horner stack would be too deep (more than `STACK − 1` variables).
+    Terms(Vec<FlatTerm>),
 }
 
 impl CompiledPolynomial {
@@ -77,16 +85,16 @@ impl CompiledPolynomial {
                     (*c, f)
                 })
                 .collect();
-            return Ok(Self { vars, dense: None, ops: Vec::new(), terms: Some(flat) });
+            return Ok(Self { vars, scheme: Scheme::Terms(flat) });
         }
         if let Some(dense) = DenseBlocks::new(&terms, vars.len()) {
-            return Ok(Self { vars, dense: Some(dense), ops: Vec::new(), terms: None });
+            return Ok(Self { vars, scheme: Scheme::Dense(dense) });
         }
         let mut ops = Vec::new();
         if !terms.is_empty() {
             horner(&terms, 0, vars.len(), &mut ops);
         }
-        Ok(Self { vars, dense: None, ops, terms: None })
+        Ok(Self { vars, scheme: Scheme::Horner(ops) })
     }
 
     /// Compiles over the polynomial's own variable order.
@@ -124,22 +132,25 @@ impl CompiledPolynomial {
     #[inline]
     pub fn eval(&self, x: &[f64]) -> f64 {
         assert!(x.len() >= self.vars.len(), "evaluation point too short for {:?}", self.vars);
-        if let Some(d) = &self.dense {
-            return SCRATCH.with(|s| match s.try_borrow_mut() {
-                Ok(mut buf) => d.eval(x, &mut buf),
-                // Re-entrant use on this thread (not done by this crate): use a fresh table.
-                Err(_) => d.eval(x, &mut Vec::new()),
-            });
-        }
-        if let Some(terms) = &self.terms {
-            return terms
-                .iter()
-                .map(|(c, f)| c * f.iter().map(|&(i, k)| x[i as usize].powi(k)).product::<f64>())
-                .sum();
-        }
+        let ops = match &self.scheme {
+            Scheme::Dense(d) => {
+                return SCRATCH.with(|s| match s.try_borrow_mut() {
+                    Ok(mut buf) => d.eval(x, &mut buf),
+                    // Re-entrant use on this thread (not done by this crate): a fresh table.
+                    Err(_) => d.eval(x, &mut Vec::new()),
+                })
+            }
+            Scheme::Terms(terms) => {
+                return terms
+                    .iter()
+                    .map(|(c, f)| c * f.iter().map(|&(i, k)| x[i as usize].powi(k)).product::<f64>())
+                    .sum()
+            }
+            Scheme::Horner(ops) => ops,
+        };
         let mut stack = [0.0f64; STACK];
         let mut sp = 0usize; // number of live entries
-        for op in &self.ops {
+        for op in ops {
             match *op {
                 Op::Push(c) => {
                     stack[sp] = c;
