@@ -8,6 +8,7 @@
 pub mod error;
 pub mod generator;
 pub mod interval;
+pub mod lqr;
 pub mod polynomial;
 pub mod region;
 
