@@ -1,0 +1,199 @@
+//! Scenes (DESIGN §4.3): where a plan must stay, what it must avoid, where it starts and ends.
+//!
+//! ```json
+//! {"workspace": [-5, -8, 5, 8],
+//!  "obstacles": [{"box": [-1, -1, 1, 1]},
+//!                {"polygon": [[2, 0], [3, 0], [2.5, 1]]},
+//!                {"disc": {"center": [0, 4], "radius": 0.5}, "time_window": [1.0, 3.0]}],
+//!  "start": [0, -6, 0, 1],
+//!  "goal": {"box": [-0.5, 5.5, 0.5, 6.5]}}
+//! ```
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A scene that failed validation, with what is wrong.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("invalid scene: {0}")]
+pub struct SceneError(pub String);
+
+/// A planar convex shape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// Axis-aligned box `[xmin, ymin, xmax, ymax]`.
+    Box([f64; 4]),
+    /// Convex polygon, vertices counter-clockwise.
+    Polygon(Vec<[f64; 2]>),
+    /// Disc.
+    Disc {
+        /// Centre.
+        center: [f64; 2],
+        /// Radius (positive).
+        radius: f64,
+    },
+}
+
+impl Shape {
+    fn validate(&self, what: &str) -> Result<(), SceneError> {
+        let bad = |m: String| Err(SceneError(format!("{what}: {m}")));
+        match self {
+            Shape::Box(b) => {
+                if b.iter().any(|x| !x.is_finite()) {
+                    return bad(format!("box {b:?} has a non-finite coordinate"));
+                }
+                if b[0] >= b[2] || b[1] >= b[3] {
+                    return bad(format!("box {b:?} is empty (need xmin < xmax and ymin < ymax)"));
+                }
+            }
+            Shape::Polygon(v) => {
+                if v.len() < 3 {
+                    return bad(format!("polygon has {} vertices; at least 3 are needed", v.len()));
+                }
+                if v.iter().flatten().any(|x| !x.is_finite()) {
+                    return bad("polygon has a non-finite coordinate".into());
+                }
+                // Convex and counter-clockwise: every turn is to the left.
+                let n = v.len();
+                for i in 0..n {
+                    let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
+                    let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+                    if cross <= 0.0 {
+                        return bad(format!(
+                            "polygon is not convex and counter-clockwise at vertex {} {:?}",
+                            (i + 1) % n,
+                            b
+                        ));
+                    }
+                }
+            }
+            Shape::Disc { center, radius } => {
+                if center.iter().any(|x| !x.is_finite()) || !radius.is_finite() || *radius <= 0.0 {
+                    return bad(format!("disc at {center:?} with radius {radius} is not valid"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// True if the point lies in the (closed) shape.
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        match self {
+            Shape::Box(b) => b[0] <= p[0] && p[0] <= b[2] && b[1] <= p[1] && p[1] <= b[3],
+            Shape::Polygon(v) => (0..v.len()).all(|i| {
+                let (a, b) = (v[i], v[(i + 1) % v.len()]);
+                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
+            }),
+            Shape::Disc { center, radius } => {
+                (p[0] - center[0]).powi(2) + (p[1] - center[1]).powi(2) <= radius * radius
+            }
+        }
+    }
+}
+
+/// An obstacle: a shape, present always or only during a time window.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Obstacle {
+    /// The obstacle's shape.
+    #[serde(flatten)]
+    pub shape: Shape,
+    /// `[t_start, t_end]` when the obstacle is present; always present if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_window: Option<[f64; 2]>,
+}
+
+impl Obstacle {
+    /// True if the obstacle is present at time `t`.
+    pub fn active_at(&self, t: f64) -> bool {
+        self.time_window.is_none_or(|w| w[0] <= t && t <= w[1])
+    }
+}
+
+/// A planning scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Workspace bounds `[xmin, ymin, xmax, ymax]`.
+    pub workspace: [f64; 4],
+    /// Obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+    /// Start state (in the system's state order).
+    pub start: Vec<f64>,
+    /// Goal region for the position.
+    pub goal: Shape,
+}
+
+impl Scene {
+    /// Reads and validates a scene from JSON.
+    pub fn from_json(text: &str) -> Result<Self, SceneError> {
+        let s: Scene = serde_json::from_str(text).map_err(|e| SceneError(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every shape, the start (finite, inside the workspace, not in a permanent
+    /// obstacle) and that the goal lies in the workspace.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        Shape::Box(self.workspace).validate("workspace")?;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.shape.validate(&format!("obstacle {i}"))?;
+            if let Some(w) = o.time_window {
+                if !(w[0].is_finite() && w[1].is_finite() && w[0] <= w[1]) {
+                    return Err(SceneError(format!("obstacle {i}: time window {w:?} is not valid")));
+                }
+            }
+        }
+        self.goal.validate("goal")?;
+        if self.start.len() < 2 || self.start.iter().any(|x| !x.is_finite()) {
+            return Err(SceneError(format!("start {:?} needs at least a finite position", self.start)));
+        }
+        let p = [self.start[0], self.start[1]];
+        if !Shape::Box(self.workspace).contains(p) {
+            return Err(SceneError(format!("start position {p:?} is outside the workspace")));
+        }
+        if let Some(i) = self.obstacles.iter().position(|o| o.active_at(0.0) && o.shape.contains(p)) {
+            return Err(SceneError(format!("start position {p:?} is inside obstacle {i}")));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SCENE: &str = r#"{"workspace": [-5, -8, 5, 8],
+        "obstacles": [{"box": [-1, -1, 1, 1]},
+                      {"polygon": [[2, 0], [3, 0], [2.5, 1]]},
+                      {"disc": {"center": [0, 4], "radius": 0.5}, "time_window": [1.0, 3.0]}],
+        "start": [0, -6, 0, 1],
+        "goal": {"box": [-0.5, 5.5, 0.5, 6.5]}}"#;
+
+    #[test]
+    fn scene_round_trips_and_answers_queries() {
+        let s = Scene::from_json(SCENE).unwrap();
+        assert_eq!(s.obstacles.len(), 3);
+        assert!(s.obstacles[1].shape.contains([2.5, 0.5]));
+        assert!(!s.obstacles[1].shape.contains([2.1, 0.9]));
+        assert!(!s.obstacles[2].active_at(0.5) && s.obstacles[2].active_at(2.0));
+        let back = Scene::from_json(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn bad_scenes_name_the_problem() {
+        let cases = [
+            (SCENE.replace("[0, -6, 0, 1]", "[0, 0, 0, 1]"), "inside obstacle 0"),
+            (SCENE.replace("[0, -6, 0, 1]", "[9, 0, 0, 1]"), "outside the workspace"),
+            (SCENE.replace("[-1, -1, 1, 1]", "[1, -1, -1, 1]"), "obstacle 0"),
+            (SCENE.replace("[[2, 0], [3, 0], [2.5, 1]]", "[[2, 0], [2.5, 1], [3, 0]]"), "convex"),
+            (SCENE.replace("\"radius\": 0.5", "\"radius\": -1"), "obstacle 2"),
+            (SCENE.replace("\"start\"", "\"begin\""), "unknown field"),
+        ];
+        for (text, why) in cases {
+            let e = Scene::from_json(&text).unwrap_err().to_string();
+            assert!(e.contains(why), "{why}: {e}");
+        }
+    }
+}
