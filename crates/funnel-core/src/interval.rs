@@ -121,6 +121,49 @@ impl Interval {
     }
 }
 
+impl Interval {
+    /// A rigorous enclosure of `{cos x : x ∈ X}`.
+    ///
+    /// The end values are widened by a few ulps (libm's `cos` is accurate to within one ulp)
+    /// and raised to `±1` when `X` contains an extremum `kπ` (tested with a small outward
+    /// tolerance, so an extremum near an end is always included). Intervals of width `≥ 2π`
+    /// give `[−1, 1]`.
+    pub fn cos(self) -> Interval {
+        use std::f64::consts::PI;
+        if !(self.width() < 2.0 * PI) || !self.lo.is_finite() || !self.hi.is_finite() {
+            return Interval::new(-1.0, 1.0);
+        }
+        let a = self.lo.cos();
+        let b = self.hi.cos();
+        let mut lo = a.min(b);
+        let mut hi = a.max(b);
+        let tol = 1e-12 * (1.0 + self.mag());
+        let n0 = ((self.lo - tol) / PI).ceil() as i64;
+        let n1 = ((self.hi + tol) / PI).floor() as i64;
+        for n in n0..=n1 {
+            if n.rem_euclid(2) == 0 {
+                hi = 1.0;
+            } else {
+                lo = -1.0;
+            }
+        }
+        let slack = 4.0 * f64::EPSILON;
+        Interval { lo: (lo - slack).max(-1.0), hi: (hi + slack).min(1.0) }
+    }
+
+    /// A rigorous enclosure of `{sin x : x ∈ X}`, as `cos(X − π/2)` with `π/2` enclosed.
+    pub fn sin(self) -> Interval {
+        let half_pi =
+            Interval { lo: std::f64::consts::FRAC_PI_2, hi: std::f64::consts::FRAC_PI_2 }.widen_ulp();
+        (self - half_pi).cos()
+    }
+
+    /// True if the interval is the single point `0`.
+    pub fn is_zero(&self) -> bool {
+        self.lo == 0.0 && self.hi == 0.0
+    }
+}
+
 impl From<Interval> for [f64; 2] {
     fn from(i: Interval) -> Self {
         [i.lo, i.hi]
@@ -274,5 +317,27 @@ mod tests {
         let e = Interval::checked("u", 2.0, 1.0).unwrap_err().to_string();
         assert!(e.contains("`u`"), "{e}");
         assert!(serde_json::from_str::<Interval>("[3, 1]").is_err());
+    }
+
+    #[test]
+    fn sin_cos_enclosures_are_sound_and_tight() {
+        let cases = [(-0.5, 0.5), (0.2, 1.0), (1.0, 2.0), (-3.5, -2.9), (2.0, 7.0), (-10.0, -9.0)];
+        for &(lo, hi) in &cases {
+            let x = Interval::new(lo, hi);
+            let (s, c) = (x.sin(), x.cos());
+            let (mut smin, mut smax, mut cmin, mut cmax) = (1.0f64, -1.0f64, 1.0f64, -1.0f64);
+            for k in 0..=2000 {
+                let t = lo + (hi - lo) * k as f64 / 2000.0;
+                assert!(s.contains(t.sin()) && c.contains(t.cos()), "{t} in [{lo}, {hi}]");
+                smin = smin.min(t.sin());
+                smax = smax.max(t.sin());
+                cmin = cmin.min(t.cos());
+                cmax = cmax.max(t.cos());
+            }
+            // Tight: within the sampling resolution of the true range.
+            assert!(s.lo > smin - 1e-5 && s.hi < smax + 1e-5, "sin [{lo},{hi}] -> {s:?}");
+            assert!(c.lo > cmin - 1e-5 && c.hi < cmax + 1e-5, "cos [{lo},{hi}] -> {c:?}");
+        }
+        assert_eq!(Interval::new(0.0, 7.0).cos(), Interval::new(-1.0, 1.0));
     }
 }

@@ -8,7 +8,9 @@
 pub mod error;
 pub mod interval;
 pub mod polynomial;
+pub mod taylor;
 
 pub use error::{CoreError, Result};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
+pub use taylor::{poly_range, TaylorContext, TaylorModel};
