@@ -6,11 +6,13 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod expr;
 pub mod interval;
 pub mod polynomial;
 pub mod taylor;
 
 pub use error::{CoreError, Result};
+pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use taylor::{poly_range, TaylorContext, TaylorModel};
