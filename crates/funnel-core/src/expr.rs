@@ -123,6 +123,18 @@ impl Expr {
         t
     }
 
+    /// True if the variable `name` occurs somewhere that is not inside a `sin`/`cos` argument.
+    pub fn occurs_outside_trig(&self, name: &str) -> bool {
+        match self {
+            Expr::Var(v) => v == name,
+            Expr::Num(_) | Expr::Const(..) | Expr::Fn(..) => false,
+            Expr::Neg(a) | Expr::Pow(a, _) => a.occurs_outside_trig(name),
+            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                a.occurs_outside_trig(name) || b.occurs_outside_trig(name)
+            }
+        }
+    }
+
     fn visit(&self, f: &mut impl FnMut(&Expr)) {
         f(self);
         match self {

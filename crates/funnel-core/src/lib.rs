@@ -9,10 +9,14 @@ pub mod error;
 pub mod expr;
 pub mod interval;
 pub mod polynomial;
+pub mod spec;
+pub mod system;
 pub mod taylor;
 
 pub use error::{CoreError, Result};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
+pub use spec::{ErrorMapKind, Spec};
+pub use system::System;
 pub use taylor::{poly_range, TaylorContext, TaylorModel};

@@ -1,0 +1,188 @@
+//! System specs in TOML (issue 2, item 5).
+//!
+//! ```toml
+//! [system]
+//! name = "pendulum"
+//! states = ["theta", "omega"]
+//! inputs = ["u"]
+//! disturbances = []
+//! error = "difference"            # or "planar_vehicle"
+//! [system.constants]              # optional, usable in expressions
+//! g = 1.0
+//! [system.dynamics]
+//! theta = "omega - 0.2*sin(theta)"
+//! omega = "g*sin(theta) + u"
+//! [system.bounds]                 # inputs and disturbances
+//! u = [-1.15, 1.15]
+//! [reference]
+//! states = ["theta_r", "omega_r"]
+//! inputs = ["u_r"]
+//! [reference.dynamics]
+//! theta_r = "omega_r"
+//! omega_r = "u_r"
+//! ```
+//!
+//! Unknown keys inside `[system]` and `[reference]` are errors naming them; other top-level
+//! tables (e.g. `[synthesis]`) are kept raw in [`Spec::extra`] for later stages.
+
+use crate::error::{CoreError, Result};
+use crate::interval::{Interval, NamedBox};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// How tracking errors are formed from true and reference states (DESIGN §3.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorMapKind {
+    /// `e = x − x_r`.
+    Difference,
+    /// States `(x, y, θ, v, …)`, heading θ from the +y axis: `e_along = sin θ_r Δx + cos θ_r Δy`,
+    /// `e_cross = cos θ_r Δx − sin θ_r Δy`, `e_θ = wrap(θ − θ_r)`, then differences.
+    PlanarVehicle,
+}
+
+impl ErrorMapKind {
+    /// `"difference"` or `"planar_vehicle"`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ErrorMapKind::Difference => "difference",
+            ErrorMapKind::PlanarVehicle => "planar_vehicle",
+        }
+    }
+}
+
+/// The `[system]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSection {
+    /// System name.
+    pub name: String,
+    /// State names, in order.
+    pub states: Vec<String>,
+    /// Input names, in order.
+    #[serde(default)]
+    pub inputs: Vec<String>,
+    /// Disturbance names, in order.
+    #[serde(default)]
+    pub disturbances: Vec<String>,
+    /// The error map.
+    pub error: ErrorMapKind,
+    /// Named constants usable in expressions.
+    #[serde(default)]
+    pub constants: BTreeMap<String, f64>,
+    /// One expression per state: `ẋ_i`.
+    pub dynamics: BTreeMap<String, String>,
+    /// `[lo, hi]` for every input and disturbance.
+    #[serde(default)]
+    pub bounds: BTreeMap<String, [f64; 2]>,
+}
+
+/// The `[reference]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSection {
+    /// Reference state names (one per true state, same order).
+    pub states: Vec<String>,
+    /// Reference input names.
+    #[serde(default)]
+    pub inputs: Vec<String>,
+    /// One expression per reference state.
+    pub dynamics: BTreeMap<String, String>,
+}
+
+/// A parsed spec: the system and reference tables, other top-level tables raw, and the text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spec {
+    /// `[system]`.
+    pub system: SystemSection,
+    /// `[reference]`.
+    pub reference: ReferenceSection,
+    /// Every other top-level table or key (e.g. `[synthesis]`), unparsed.
+    pub extra: toml::Table,
+    /// The TOML text the spec was read from.
+    pub source: String,
+}
+
+impl Spec {
+    /// Parses a spec from TOML text. Errors are [`CoreError::Spec`] with the TOML parser's
+    /// line and column, or naming the missing/unknown key.
+    pub fn from_toml_str(text: &str) -> Result<Spec> {
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| CoreError::Spec(format!("TOML syntax: {e}")))?;
+        let system = table
+            .remove("system")
+            .ok_or_else(|| CoreError::Spec("missing table [system]".into()))?;
+        let reference = table
+            .remove("reference")
+            .ok_or_else(|| CoreError::Spec("missing table [reference]".into()))?;
+        let system: SystemSection = system
+            .try_into()
+            .map_err(|e: toml::de::Error| CoreError::Spec(format!("[system]: {}", e.message())))?;
+        let reference: ReferenceSection = reference
+            .try_into()
+            .map_err(|e: toml::de::Error| CoreError::Spec(format!("[reference]: {}", e.message())))?;
+        Ok(Spec { system, reference, extra: table, source: text.to_string() })
+    }
+
+    /// Reads and parses a spec file.
+    pub fn from_file(path: &std::path::Path) -> Result<Spec> {
+        let text = std::fs::read_to_string(path).map_err(|e| CoreError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Spec::from_toml_str(&text).map_err(|e| match e {
+            CoreError::Spec(m) => CoreError::Spec(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// `"line N"` of the entry `key = …` inside the table `[section]` of the source, if found.
+    pub fn locate(&self, section: &str, key: &str) -> Option<usize> {
+        let mut current = String::new();
+        for (i, line) in self.source.lines().enumerate() {
+            let t = line.trim();
+            if let Some(h) = t.strip_prefix('[') {
+                current = h.split(']').next().unwrap_or("").trim().to_string();
+                continue;
+            }
+            if current == section {
+                if let Some(rest) = t.strip_prefix(key) {
+                    if rest.trim_start().starts_with('=') {
+                        return Some(i + 1);
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// The box `[synthesis].tracking ∪ [synthesis].region_max` if the spec has one (numbers
+    /// only), e.g. as the default domain of the error dynamics. `Ok(None)` without a
+    /// `[synthesis]` table.
+    pub fn synthesis_domain(&self) -> Result<Option<NamedBox>> {
+        let Some(syn) = self.extra.get("synthesis").and_then(|v| v.as_table()) else {
+            return Ok(None);
+        };
+        let mut b = NamedBox::new();
+        for key in ["tracking", "region_max"] {
+            let Some(t) = syn.get(key) else { continue };
+            let t = t
+                .as_table()
+                .ok_or_else(|| CoreError::Spec(format!("[synthesis].{key} must be a table")))?;
+            for (name, v) in t {
+                let pair = v.as_array().filter(|a| a.len() == 2).ok_or_else(|| {
+                    CoreError::Spec(format!("[synthesis].{key}.{name} must be [lo, hi]"))
+                })?;
+                let num = |x: &toml::Value| {
+                    x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).ok_or_else(|| {
+                        CoreError::Spec(format!(
+                            "[synthesis].{key}.{name}: `{x}` is not a number (time-varying bounds need an explicit domain)"
+                        ))
+                    })
+                };
+                b.set(name, Interval::checked(name, num(&pair[0])?, num(&pair[1])?)?);
+            }
+        }
+        Ok(Some(b))
+    }
+}
