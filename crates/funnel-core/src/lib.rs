@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod error_dynamics;
 pub mod expr;
 pub mod interval;
 pub mod polynomial;
@@ -14,6 +15,7 @@ pub mod system;
 pub mod taylor;
 
 pub use error::{CoreError, Result};
+pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};

@@ -22,8 +22,10 @@
 //!   looser than it.
 //!
 //! Remainders are never sampled. Floating-point rounding of the coefficient arithmetic is
-//! covered by a slack of `8(d+1)ε·Σ|c_α|·|B|^α` added to the remainder of every nonlinear
-//! operation (a standard bound on the accumulated rounding of sums of `d`-fold products).
+//! covered by a slack of `8(d+1)ε·Σ|c_α|·|B|^α` added to the remainder of every series and of
+//! every product involving an inexact model (a standard bound on the accumulated rounding of
+//! sums of `d`-fold products). Products of exact models are ordinary polynomial algebra and
+//! stay exact.
 
 use crate::error::{CoreError, Result};
 use crate::interval::{Interval, NamedBox};
@@ -171,9 +173,10 @@ impl TaylorContext {
             rem = add_rem(rem, a.remainder * b.remainder);
         }
         let mut out = TaylorModel { poly, remainder: rem };
-        // Products of constants (or by a constant) are exact up to one rounding per coefficient,
-        // negligible against every other error; nonlinear products get the rounding slack.
-        if a.poly.degree() > 0 && b.poly.degree() > 0 {
+        // Products of exact models are plain polynomial algebra (exact models stay exact, so
+        // polynomial dynamics are never approximated); products involving a remainder get the
+        // rounding slack.
+        if (!a.is_exact() || !b.is_exact()) && a.poly.degree() > 0 && b.poly.degree() > 0 {
             out.remainder = add_rem(out.remainder, Interval::symmetric(self.rounding_slack(&out.poly)?));
         }
         match deg {
