@@ -30,7 +30,7 @@
 //! mean, free of `(s, c)`; the zero-mean rest —
 //! e.g. the bicycle's slide terms `v d sin(θ + θ_r)`, `v d cos(θ + θ_r)` — is bounded, not
 //! modelled: its interval enclosure over the domain and over all admissible headings
-//! (`θ_r` subdivided into 64 pieces, `s`, `c` enclosed on each) becomes one more remainder
+//! (`θ_r` subdivided into 256 pieces, `s`, `c` enclosed on each) becomes one more remainder
 //! variable of that equation. So `F` never depends on the reference position or heading.
 //!
 //! For the bicycle this reproduces (DESIGN §3.3, `ω_r = v_r u_r2 / l`, `v = v_r + e_v`):
@@ -353,7 +353,7 @@ impl ErrorDynamics {
                 if dep.is_zero() {
                     continue;
                 }
-                let pieces = 64;
+                let pieces = 256;
                 let mut hull: Option<Interval> = None;
                 for j in 0..pieces {
                     let lo = phi.lo + phi.width() * j as f64 / pieces as f64;

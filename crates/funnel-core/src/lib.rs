@@ -10,6 +10,7 @@ pub mod error_dynamics;
 pub mod expr;
 pub mod interval;
 pub mod polynomial;
+pub mod simulate;
 pub mod spec;
 pub mod system;
 pub mod taylor;
@@ -19,6 +20,10 @@ pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
+pub use simulate::{
+    integrate, simulate_closed_loop, simulate_reference, Disturbance, Feedback, Integrator, NoDisturbance,
+    OdeSystem, ReferenceInputs, Trajectory,
+};
 pub use spec::{ErrorMapKind, Spec};
 pub use system::System;
 pub use taylor::{poly_range, TaylorContext, TaylorModel};

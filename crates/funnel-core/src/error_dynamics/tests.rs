@@ -110,7 +110,7 @@ fn bicycle_error_dynamics_match_the_reference_formulas() {
     // The slide term is bounded by |v d| ≤ 2.8·0.05 = 0.14 (sin/cos over the tracking box add a
     // few per cent of interval overestimation).
     for r in &heading {
-        assert!(r.bounds.mag() >= 0.14 && r.bounds.mag() < 0.14 * 1.25, "{r:?}");
+        assert!(r.bounds.mag() >= 0.14 && r.bounds.mag() < 0.14 * 1.15, "{r:?}");
     }
     // ė_θ = (v u2 − v_r u_r2)/l and ė_v = u1 − u_r1 are exact polynomials.
     let l = 0.3;
@@ -156,7 +156,9 @@ fn bicycle_error_dynamics_match_the_reference_formulas() {
             assert!((fd - ed_exact[i]).abs() < 1e-6, "fd {i}: {fd} vs {}", ed_exact[i]);
         }
     }
+
     let fill = check_exact_and_sound(&sys, &ed, 2);
+
     assert!(fill > 0.5, "{fill}");
 }
 
