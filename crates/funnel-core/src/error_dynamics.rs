@@ -218,7 +218,7 @@ fn split_heading_terms(p: &Polynomial, s: &str, c: &str) -> (Polynomial, Polynom
             continue;
         }
         dep += &term;
-        if a == 0 && b % 2 == 0 {
+        if a == 0 && b.is_multiple_of(2) {
             let mean: f64 = (1..=b).map(|k| if k % 2 == 1 { k as f64 } else { 1.0 / k as f64 }).product();
             let mut e = m.exponents().to_vec();
             e[ci.expect("b > 0")] = 0;
@@ -286,8 +286,8 @@ impl ErrorDynamics {
                 let c_name = format!("cos({th_r})");
                 let mut subs: Vec<(&str, TaylorModel)> =
                     vec![(system.states[2].as_str(), tm(Polynomial::var(&th_r) + Polynomial::var(&evars[2])))];
-                for i in 3..n {
-                    subs.push((system.states[i].as_str(), tm(Polynomial::var(&r.states[i]) + Polynomial::var(&evars[i]))));
+                for ((st, rs), ev) in system.states.iter().zip(&r.states).zip(&evars).skip(3) {
+                    subs.push((st.as_str(), tm(Polynomial::var(rs) + Polynomial::var(ev))));
                 }
                 let mut hook = |f: Trig, a: &TaylorModel| -> Result<TaylorModel> {
                     let parts = a.poly.coefficients_in(&[th_r.as_str()]);

@@ -106,9 +106,7 @@ impl Interval {
         }
         let a = self.lo.powi(n as i32);
         let b = self.hi.powi(n as i32);
-        let r = if n % 2 == 1 {
-            Interval { lo: a, hi: b }
-        } else if self.lo >= 0.0 {
+        let r = if n % 2 == 1 || self.lo >= 0.0 {
             Interval { lo: a, hi: b }
         } else if self.hi <= 0.0 {
             Interval { lo: b, hi: a }
@@ -130,7 +128,7 @@ impl Interval {
     /// give `[−1, 1]`.
     pub fn cos(self) -> Interval {
         use std::f64::consts::PI;
-        if !(self.width() < 2.0 * PI) || !self.lo.is_finite() || !self.hi.is_finite() {
+        if !self.lo.is_finite() || !self.hi.is_finite() || self.width() >= 2.0 * PI {
             return Interval::new(-1.0, 1.0);
         }
         let a = self.lo.cos();

@@ -7,6 +7,9 @@
 //! segment at a time (so no step straddles a jump of `u_r`). Integration loops allocate
 //! nothing per step; trajectories are stored flat.
 
+// Index loops over stages and components mirror the Butcher tableau; iterator forms obscure it.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{CoreError, Result};
 use crate::system::System;
 

@@ -262,7 +262,7 @@ impl TaylorContext {
         }
         let fallback = TaylorModel { poly: Polynomial::zero(), remainder: Interval::new(-1.0, 1.0) };
         let g = self.bound(a)?;
-        if !g.lo.is_finite() || !g.hi.is_finite() || !(g.width() <= 2.0 * std::f64::consts::PI) {
+        if !g.lo.is_finite() || !g.hi.is_finite() || g.width() > 2.0 * std::f64::consts::PI {
             return Ok(fallback);
         }
         let c = g.mid();
@@ -290,7 +290,7 @@ impl TaylorContext {
         out.remainder = add_rem(out.remainder, t1 + t2);
         out.remainder =
             add_rem(out.remainder, Interval::symmetric(self.rounding_slack(&out.poly)?));
-        if !(out.remainder.width() < 2.0) || !out.remainder.lo.is_finite() {
+        if !out.remainder.lo.is_finite() || !out.remainder.hi.is_finite() || out.remainder.width() >= 2.0 {
             return Ok(fallback);
         }
         Ok(out)
@@ -460,7 +460,8 @@ mod tests {
             let x = TaylorModel::var("x");
             let y = TaylorModel::var("y");
             let arg = x.add(&y.scale(2.0));
-            let cases: Vec<(&str, TaylorModel, Box<dyn Fn(f64, f64) -> f64>)> = vec![
+            type Case = (&'static str, TaylorModel, Box<dyn Fn(f64, f64) -> f64>);
+            let cases: Vec<Case> = vec![
                 ("sin(x+2y)", ctx.sin(&arg).unwrap(), Box::new(|x: f64, y: f64| (x + 2.0 * y).sin())),
                 (
                     "sin x cos y",

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 use super::*;
 use crate::error_dynamics::ErrorDynamics;
 use crate::interval::NamedBox;
