@@ -6,14 +6,29 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod error_dynamics;
+pub mod expr;
 pub mod generator;
 pub mod interval;
 pub mod lqr;
 pub mod polynomial;
 pub mod region;
+pub mod simulate;
+pub mod spec;
+pub mod system;
+pub mod taylor;
 
 pub use error::{CoreError, Result};
+pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
+pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, SystemRef};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use region::{Region, RegionBound, TimePolynomial};
+pub use simulate::{
+    integrate, simulate_closed_loop, simulate_reference, Disturbance, Feedback, Integrator, NoDisturbance,
+    OdeSystem, ReferenceInputs, Trajectory,
+};
+pub use spec::{ErrorMapKind, Spec};
+pub use system::System;
+pub use taylor::{poly_range, TaylorContext, TaylorModel};
