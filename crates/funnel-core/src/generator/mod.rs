@@ -15,6 +15,7 @@ use crate::error::{CoreError, Result};
 use crate::interval::Interval;
 use crate::polynomial::{CompiledPolynomial, Polynomial};
 use crate::region::Region;
+use crate::spec::ErrorMapKind;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -95,7 +96,7 @@ pub struct FunnelGenerator {
     /// The system it was computed for.
     pub system: SystemRef,
     /// The error map: `"difference"` or `"planar_vehicle"`.
-    pub error: String,
+    pub error: ErrorMapKind,
     /// True system state variables.
     pub state_vars: Vec<String>,
     /// True system input variables.
@@ -206,12 +207,6 @@ impl FunnelGenerator {
         let bad = |m: String| Err(CoreError::Generator(m));
         if self.format != GENERATOR_FORMAT {
             return bad(format!("format `{}` is not `{GENERATOR_FORMAT}`", self.format));
-        }
-        if self.error != "difference" && self.error != "planar_vehicle" {
-            return bad(format!(
-                "unknown error map `{}`; expected `difference` or `planar_vehicle`",
-                self.error
-            ));
         }
         if !(self.beta.is_finite() && self.beta > 0.0) {
             return bad(format!("beta must be a positive number, got {}", self.beta));

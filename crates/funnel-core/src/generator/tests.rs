@@ -26,7 +26,7 @@ pub(crate) fn sample_generator() -> FunnelGenerator {
         format: GENERATOR_FORMAT.into(),
         name: "test".into(),
         system: SystemRef { name: "pendulum".into(), spec: String::new() },
-        error: "difference".into(),
+        error: ErrorMapKind::Difference,
         state_vars: vec!["theta".into(), "omega".into()],
         input_vars: vec!["u".into()],
         ref_state_vars: vec!["theta_r".into(), "omega_r".into()],
@@ -56,6 +56,9 @@ fn json_round_trip_and_format_check() {
     let e = FunnelGenerator::from_json(&other).unwrap_err().to_string();
     assert!(e.contains("funnelgen.generator/9"), "{e}");
     assert!(FunnelGenerator::from_json("{").unwrap_err().to_string().contains("JSON"));
+    let unknown_map = s.replace("\"difference\"", "\"polar\"");
+    let e = FunnelGenerator::from_json(&unknown_map).unwrap_err().to_string();
+    assert!(e.contains("polar"), "{e}");
 }
 
 #[test]
