@@ -1,0 +1,155 @@
+//! Solver settings, built with [`SosSettingsBuilder`] in the style of Clarabel's
+//! `DefaultSettingsBuilder`.
+
+use crate::error::{Result, SosError};
+use clarabel::solver::DefaultSettings;
+
+/// Settings of an SOS solve: Clarabel's tolerances and limits, plus the certificate check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SosSettings {
+    /// Interior-point iteration limit.
+    pub max_iter: u32,
+    /// Time limit in seconds (`f64::INFINITY` for none).
+    pub time_limit: f64,
+    /// Print Clarabel's iteration log.
+    pub verbose: bool,
+    /// Absolute duality-gap tolerance.
+    pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance.
+    pub tol_gap_rel: f64,
+    /// Feasibility tolerance.
+    pub tol_feas: f64,
+    /// Absolute infeasibility tolerance.
+    pub tol_infeas_abs: f64,
+    /// Relative infeasibility tolerance.
+    pub tol_infeas_rel: f64,
+    /// Ruiz equilibration of the problem data.
+    pub equilibrate_enable: bool,
+    /// Clarabel's presolve (drops rows with infinite bounds; none arise here).
+    pub presolve_enable: bool,
+    /// Clarabel's chordal decomposition of PSD cones.
+    pub chordal_decomposition_enable: bool,
+    /// Tolerance on the residuals of equality constraints and scalar constraints in the
+    /// certificate (these are not polynomial certificates; SOS constraints are checked
+    /// rigorously, see [`crate::certificate`]).
+    pub check_tol: f64,
+}
+
+impl Default for SosSettings {
+    fn default() -> Self {
+        let d = DefaultSettings::<f64>::default();
+        SosSettings {
+            max_iter: d.max_iter,
+            time_limit: d.time_limit,
+            verbose: false,
+            tol_gap_abs: d.tol_gap_abs,
+            tol_gap_rel: d.tol_gap_rel,
+            tol_feas: d.tol_feas,
+            tol_infeas_abs: d.tol_infeas_abs,
+            tol_infeas_rel: d.tol_infeas_rel,
+            equilibrate_enable: d.equilibrate_enable,
+            presolve_enable: d.presolve_enable,
+            chordal_decomposition_enable: d.chordal_decomposition_enable,
+            check_tol: 1e-6,
+        }
+    }
+}
+
+impl SosSettings {
+    /// The equivalent Clarabel settings.
+    pub fn to_clarabel(&self) -> DefaultSettings<f64> {
+        DefaultSettings {
+            max_iter: self.max_iter,
+            time_limit: self.time_limit,
+            verbose: self.verbose,
+            tol_gap_abs: self.tol_gap_abs,
+            tol_gap_rel: self.tol_gap_rel,
+            tol_feas: self.tol_feas,
+            tol_infeas_abs: self.tol_infeas_abs,
+            tol_infeas_rel: self.tol_infeas_rel,
+            equilibrate_enable: self.equilibrate_enable,
+            presolve_enable: self.presolve_enable,
+            chordal_decomposition_enable: self.chordal_decomposition_enable,
+            ..DefaultSettings::default()
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let pos = [
+            ("tol_gap_abs", self.tol_gap_abs),
+            ("tol_gap_rel", self.tol_gap_rel),
+            ("tol_feas", self.tol_feas),
+            ("tol_infeas_abs", self.tol_infeas_abs),
+            ("tol_infeas_rel", self.tol_infeas_rel),
+            ("check_tol", self.check_tol),
+        ];
+        for (name, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SosError::Malformed(format!(
+                    "setting `{name}` = {v} must be a positive finite number"
+                )));
+            }
+        }
+        if self.time_limit.is_nan() || self.time_limit <= 0.0 {
+            return Err(SosError::Malformed(format!(
+                "setting `time_limit` = {} must be positive (f64::INFINITY for none)",
+                self.time_limit
+            )));
+        }
+        if self.max_iter == 0 {
+            return Err(SosError::Malformed("setting `max_iter` must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Builder for [`SosSettings`]: `SosSettingsBuilder::default().max_iter(100).verbose(true).build()?`.
+#[derive(Clone, Debug, Default)]
+pub struct SosSettingsBuilder {
+    s: SosSettings,
+}
+
+macro_rules! setter {
+    ($name:ident, $t:ty, $doc:literal) => {
+        #[doc = $doc]
+        pub fn $name(mut self, v: $t) -> Self {
+            self.s.$name = v;
+            self
+        }
+    };
+}
+
+impl SosSettingsBuilder {
+    setter!(max_iter, u32, "Interior-point iteration limit.");
+    setter!(time_limit, f64, "Time limit in seconds.");
+    setter!(verbose, bool, "Print Clarabel's iteration log.");
+    setter!(tol_gap_abs, f64, "Absolute duality-gap tolerance.");
+    setter!(tol_gap_rel, f64, "Relative duality-gap tolerance.");
+    setter!(tol_feas, f64, "Feasibility tolerance.");
+    setter!(tol_infeas_abs, f64, "Absolute infeasibility tolerance.");
+    setter!(tol_infeas_rel, f64, "Relative infeasibility tolerance.");
+    setter!(equilibrate_enable, bool, "Ruiz equilibration.");
+    setter!(presolve_enable, bool, "Clarabel's presolve.");
+    setter!(chordal_decomposition_enable, bool, "Chordal decomposition of PSD cones.");
+    setter!(check_tol, f64, "Tolerance for equality and scalar constraints in the certificate.");
+
+    /// Validates and returns the settings.
+    pub fn build(self) -> Result<SosSettings> {
+        self.s.validate()?;
+        Ok(self.s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builder_validates() {
+        assert!(SosSettingsBuilder::default().max_iter(10).build().is_ok());
+        assert!(matches!(
+            SosSettingsBuilder::default().tol_feas(-1.0).build(),
+            Err(SosError::Malformed(_))
+        ));
+    }
+}

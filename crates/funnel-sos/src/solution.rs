@@ -1,0 +1,317 @@
+//! Solve results: typed status, sizes, times, decision-variable values, Gram matrices, and the
+//! certificate check.
+
+use crate::certificate::Certificate;
+use crate::error::{Result, SosError};
+use crate::expr::{AffineExpr, Var};
+use crate::poly::AffinePolynomial;
+use crate::program::{SosConstraint, SosPolynomial, SosProgram};
+use clarabel::solver::SolverStatus;
+use funnel_core::{Monomial, Polynomial};
+use nalgebra::DMatrix;
+use std::fmt;
+use std::sync::Arc;
+use std::time::Duration;
+
+/// The solver's status, mirroring Clarabel's `SolverStatus`, plus
+/// [`SolveStatus::StructurallyInfeasible`] for programs rejected before the SDP is solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SolveStatus {
+    /// Solved to the requested accuracy.
+    Solved,
+    /// Solved to reduced accuracy (never a certificate by itself; the check decides).
+    AlmostSolved,
+    /// Primal infeasible.
+    PrimalInfeasible,
+    /// Primal infeasible, reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// Dual infeasible (unbounded objective).
+    DualInfeasible,
+    /// Dual infeasible, reduced accuracy.
+    AlmostDualInfeasible,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// Time limit reached.
+    MaxTime,
+    /// Numerical error.
+    NumericalError,
+    /// Insufficient progress.
+    InsufficientProgress,
+    /// A coefficient can never be matched (a fixed non-zero coefficient of a monomial no
+    /// Gram product produces): infeasible without solving.
+    StructurallyInfeasible,
+    /// Any other solver state (unsolved, callback terminated).
+    Other,
+}
+
+impl From<SolverStatus> for SolveStatus {
+    fn from(s: SolverStatus) -> Self {
+        match s {
+            SolverStatus::Solved => SolveStatus::Solved,
+            SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
+            SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+            SolverStatus::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
+            SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
+            SolverStatus::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
+            SolverStatus::MaxIterations => SolveStatus::MaxIterations,
+            SolverStatus::MaxTime => SolveStatus::MaxTime,
+            SolverStatus::NumericalError => SolveStatus::NumericalError,
+            SolverStatus::InsufficientProgress => SolveStatus::InsufficientProgress,
+            _ => SolveStatus::Other,
+        }
+    }
+}
+
+impl fmt::Display for SolveStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// Sizes of the assembled conic problem `min qᵀx s.t. Ax + s = b, s ∈ K`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ProblemSize {
+    /// Columns of `A` (decision variables).
+    pub columns: usize,
+    /// Rows of `A`.
+    pub rows: usize,
+    /// Stored non-zeros of `A` (no explicit zeros are stored).
+    pub nnz: usize,
+    /// Zero-cone rows (coefficient matching, equalities).
+    pub zero_rows: usize,
+    /// Nonnegative-cone rows (scalar inequalities and 1×1 Gram blocks).
+    pub nonneg_rows: usize,
+    /// Second-order cones of dimension 3 (2×2 Gram blocks).
+    pub soc_cones: usize,
+    /// Orders of the PSD triangle cones (Gram blocks of order ≥ 3).
+    pub psd_orders: Vec<usize>,
+    /// Orders of every Gram block, including the 1×1 and 2×2 ones, in program order.
+    pub gram_orders: Vec<usize>,
+}
+
+impl fmt::Display for ProblemSize {
+    /// `681 cols, 1200 rows (266 zero, 3 nonneg, 2 soc3, 5 psd [21, 15, 15, 6, 6]), nnz 4321`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} cols, {} rows ({} zero, {} nonneg, {} soc3, {} psd {:?}), nnz {}",
+            self.columns,
+            self.rows,
+            self.zero_rows,
+            self.nonneg_rows,
+            self.soc_cones,
+            self.psd_orders.len(),
+            self.psd_orders,
+            self.nnz
+        )
+    }
+}
+
+/// What one solve did: status, objective, iterations, times and sizes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveInfo {
+    /// The solver's status.
+    pub status: SolveStatus,
+    /// The objective `cᵀx + c₀` at the returned point (0 without an objective; NaN when
+    /// there is no solution).
+    pub objective: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// One-off compilation of the program into the conic structure (in `SosSolver::new`).
+    pub compile_time: Duration,
+    /// Numeric assembly of `A`, `b`, `q` for this solve (parameter evaluation, CSC build).
+    pub assembly_time: Duration,
+    /// Clarabel's setup (equilibration, KKT symbolic factorisation).
+    pub setup_time: Duration,
+    /// Clarabel's interior-point iterations.
+    pub solve_time: Duration,
+    /// The certificate check.
+    pub check_time: Duration,
+    /// Primal residual reported by Clarabel.
+    pub primal_residual: f64,
+    /// Dual residual reported by Clarabel.
+    pub dual_residual: f64,
+    /// Problem sizes.
+    pub sizes: ProblemSize,
+}
+
+impl SolveInfo {
+    /// Formulation time of this solve: compilation plus assembly.
+    pub fn formulation_time(&self) -> Duration {
+        self.compile_time + self.assembly_time
+    }
+
+    /// Clarabel's time: setup plus iterations.
+    pub fn solver_time(&self) -> Duration {
+        self.setup_time + self.solve_time
+    }
+}
+
+impl fmt::Display for SolveInfo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} in {} it, objective {:.6e}, solver {:.1} ms (setup {:.1} ms), formulation {:.2} ms; {}",
+            self.status,
+            self.iterations,
+            self.objective,
+            self.solver_time().as_secs_f64() * 1e3,
+            self.setup_time.as_secs_f64() * 1e3,
+            self.formulation_time().as_secs_f64() * 1e3,
+            self.sizes
+        )
+    }
+}
+
+/// A Gram matrix with its basis: the polynomial `m(z)ᵀ Q m(z)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GramMatrix {
+    /// Name of the constraint or multiplier.
+    pub name: String,
+    /// The variables the basis monomials are over.
+    pub vars: Vec<String>,
+    /// The basis `m`.
+    pub basis: Vec<Monomial>,
+    /// `Q` (symmetric).
+    pub matrix: DMatrix<f64>,
+}
+
+impl GramMatrix {
+    /// Smallest eigenvalue of `Q` (`+∞` for an empty basis).
+    pub fn lambda_min(&self) -> f64 {
+        if self.basis.is_empty() {
+            return f64::INFINITY;
+        }
+        self.matrix.clone().symmetric_eigen().eigenvalues.min()
+    }
+
+    /// `mᵀQm` as a polynomial.
+    pub fn polynomial(&self) -> Polynomial {
+        let n = self.basis.len();
+        let mut terms = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                terms.push((self.basis[i].mul(&self.basis[j]).into_exponents(), self.matrix[(i, j)]));
+            }
+        }
+        Polynomial::from_terms(self.vars.clone(), terms).expect("unique vars")
+    }
+
+    /// The basis as text: `[1, x, y, x^2]`.
+    pub fn basis_string(&self) -> String {
+        let v: Vec<String> =
+            self.basis.iter().map(|m| crate::program::display_mono(m, &self.vars)).collect();
+        format!("[{}]", v.join(", "))
+    }
+}
+
+/// The compiled program shared by a solver and its solutions.
+pub(crate) type Shared = Arc<crate::sdp::Compiled>;
+
+/// A solution: the point the solver returned (Gram entries taken from the cone slacks, which
+/// are strictly inside their cones), its [`SolveInfo`], and its [`Certificate`].
+///
+/// **A solution is a proof only if [`SosSolution::certified`] is true**, whatever
+/// [`SolveInfo::status`] says; [`SosSolution::require_certified`] turns a failed check into an
+/// error.
+#[derive(Clone, Debug)]
+pub struct SosSolution {
+    pub(crate) info: SolveInfo,
+    pub(crate) x: Vec<f64>,
+    pub(crate) theta: Vec<f64>,
+    pub(crate) compiled: Shared,
+    pub(crate) certificate: Certificate,
+    pub(crate) check_tol: f64,
+}
+
+impl SosSolution {
+    /// Status, objective, iterations, times and sizes.
+    pub fn info(&self) -> &SolveInfo {
+        &self.info
+    }
+
+    /// The solver's status.
+    pub fn status(&self) -> SolveStatus {
+        self.info.status
+    }
+
+    /// The objective value.
+    pub fn objective(&self) -> f64 {
+        self.info.objective
+    }
+
+    /// The certificate check of every constraint.
+    pub fn certificate(&self) -> &Certificate {
+        &self.certificate
+    }
+
+    /// True only if every check of the certificate passed.
+    pub fn certified(&self) -> bool {
+        self.certificate.passed()
+    }
+
+    /// `Ok(self)` if certified, otherwise [`SosError::NotCertified`] naming the first failure.
+    pub fn require_certified(&self) -> Result<&Self> {
+        match self.certificate.first_failure() {
+            None => Ok(self),
+            Some((name, margin)) => Err(SosError::NotCertified { constraint: name, margin }),
+        }
+    }
+
+    /// The value of a decision variable (NaN if it is not one of this program's).
+    pub fn value(&self, v: Var) -> f64 {
+        self.x.get(v.index()).copied().unwrap_or(f64::NAN)
+    }
+
+    /// All decision-variable values, indexed by [`Var::index`].
+    pub fn values(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The parameter values this solution was computed with.
+    pub fn parameters(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// An affine expression evaluated at the solution.
+    pub fn eval(&self, e: &AffineExpr) -> f64 {
+        e.eval(&self.x, &self.theta)
+    }
+
+    /// An affine polynomial with the solution substituted into its coefficients.
+    pub fn polynomial(&self, p: &AffinePolynomial) -> Polynomial {
+        p.eval_coefficients(&self.x, &self.theta)
+    }
+
+    fn gram_matrix(&self, g: usize) -> GramMatrix {
+        let gram = &self.compiled.program.grams[g];
+        let n = gram.order();
+        let matrix = DMatrix::from_fn(n, n, |i, j| self.x[gram.var(i, j) as usize]);
+        GramMatrix { name: gram.name.clone(), vars: gram.vars.clone(), basis: gram.basis.clone(), matrix }
+    }
+
+    /// The Gram matrix of an SOS constraint (`None` for a constraint with an empty basis or a
+    /// handle of another program).
+    pub fn gram(&self, c: SosConstraint) -> Option<GramMatrix> {
+        let g = self.compiled.program.sos.get(c.0)?.gram?;
+        Some(self.gram_matrix(g))
+    }
+
+    /// The Gram matrix of an SOS polynomial (multiplier).
+    pub fn multiplier_gram(&self, s: &SosPolynomial) -> Option<GramMatrix> {
+        (s.gram < self.compiled.program.grams.len()).then(|| self.gram_matrix(s.gram))
+    }
+
+    /// The program that was solved.
+    pub fn program(&self) -> &SosProgram {
+        &self.compiled.program
+    }
+
+    /// The same solution with other decision-variable values, re-checked: the way to test that
+    /// the check can fail (perturb a value) or to check a rounded solution.
+    pub fn with_values(&self, x: Vec<f64>) -> SosSolution {
+        let certificate =
+            crate::certificate::check(&self.compiled.program, &x, &self.theta, self.check_tol);
+        SosSolution { x, certificate, ..self.clone() }
+    }
+}
