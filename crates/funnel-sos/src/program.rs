@@ -147,12 +147,29 @@ pub struct ScalarConstraint(pub(crate) usize);
 pub struct SosPolynomial {
     poly: AffinePolynomial,
     pub(crate) gram: usize,
+    first: u32,
+    order: usize,
 }
 
 impl SosPolynomial {
     /// `mᵀQm` with the Gram entries as decision variables.
     pub fn polynomial(&self) -> &AffinePolynomial {
         &self.poly
+    }
+
+    /// Order `N` of the Gram matrix (the basis size).
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// The decision variable of the Gram entry `Q_ij` (`Q_ji` is the same variable); `None`
+    /// out of range.
+    pub fn entry(&self, i: usize, j: usize) -> Option<Var> {
+        if i >= self.order || j >= self.order {
+            return None;
+        }
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        Some(Var(self.first + (j * (j + 1) / 2 + i) as u32))
     }
 }
 
@@ -435,7 +452,8 @@ impl SosProgram {
         basis.dedup();
         let name = format!("sigma{}", self.grams.len());
         let g = self.push_gram(name, names, basis, GramOrigin::Multiplier);
-        Ok(SosPolynomial { poly: self.grams[g].quadratic_form(), gram: g })
+        let gram = &self.grams[g];
+        Ok(SosPolynomial { poly: gram.quadratic_form(), gram: g, first: gram.first, order: gram.order() })
     }
 
     fn validate_expr(&self, e: &AffineExpr, what: &str) -> Result<()> {

@@ -1,0 +1,208 @@
+//! Known-answer tests of the SOS engine (issue 3, "Must show").
+
+use funnel_core::{Monomial, NamedBox, Polynomial};
+use funnel_sos::basis::full_basis;
+use funnel_sos::{AffinePolynomial, SosError, SosProgram, SosSettings, SosSolver};
+
+fn x() -> Polynomial {
+    Polynomial::var("x")
+}
+fn y() -> Polynomial {
+    Polynomial::var("y")
+}
+
+fn motzkin() -> Polynomial {
+    let (x, y) = (x(), y());
+    &(&(&x.pow(4) * &y.pow(2)) + &(&x.pow(2) * &y.pow(4))) - &(&(&(&x.pow(2) * &y.pow(2)) * 3.0) - 1.0)
+}
+
+#[test]
+fn quartic_is_sos_and_certified() {
+    let x = x();
+    let p = &(&x.pow(4) + &(&x.pow(2) * 2.0)) + 1.0;
+    let mut prog = SosProgram::new();
+    let c = prog.add_sos(&AffinePolynomial::from(&p)).unwrap();
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    println!("{}\n{}", sol.info(), sol.certificate());
+    assert!(sol.certified(), "{}", sol.certificate());
+    let g = sol.gram(c).unwrap();
+    println!("basis {}", g.basis_string());
+    assert_eq!(g.basis.len(), 3);
+    assert!(g.polynomial().approx_eq(&p, 1e-6));
+    assert!(sol.require_certified().is_ok());
+}
+
+#[test]
+fn motzkin_is_not_sos() {
+    let mut prog = SosProgram::new();
+    let c = prog.add_sos(&AffinePolynomial::from(&motzkin())).unwrap();
+    let st = prog.basis_stats(c).unwrap().clone();
+    println!("Motzkin: Newton basis {} vs full basis {}", st.basis, st.full);
+    match prog.solve(&SosSettings::default()) {
+        Err(e @ SosError::Infeasible { .. }) => println!("{e}"),
+        other => panic!("Motzkin must be reported infeasible, got {other:?}"),
+    }
+}
+
+#[test]
+fn motzkin_times_sum_of_squares_is_sos() {
+    let (x, y) = (x(), y());
+    let q = &(&(&x * &x) + &(&y * &y)) + 1.0;
+    let p = &q * &motzkin();
+    let mut prog = SosProgram::new();
+    let c = prog.add_sos(&AffinePolynomial::from(&p)).unwrap();
+    let st = prog.basis_stats(c).unwrap().clone();
+    println!("(x²+y²+1)·Motzkin: Newton basis {} vs full basis {}", st.basis, st.full);
+    assert!(st.basis < st.full);
+    let sol = prog.solve(&SosSettings::default()).expect("(x²+y²+1)·Motzkin is SOS");
+    println!("{}\n{}", sol.info(), sol.certificate());
+    let chk = &sol.certificate().sos[0];
+    assert!(chk.max_residual < 1e-6, "{}", sol.certificate());
+    // p has real zeros at (±1, ±1), so every Gram matrix of p is singular
+    // (m(1,1)ᵀ Q m(1,1) = p(1,1) = 0): a floating-point certificate with a positive margin
+    // cannot exist, and the check must say so rather than trust the solver.
+    assert!(chk.lambda_min < 1e-6);
+    let g = sol.gram(c).unwrap();
+    assert!(g.polynomial().approx_eq(&p, 1e-5));
+}
+
+fn camel() -> Polynomial {
+    let (x, y) = (x(), y());
+    let terms = [
+        &x.pow(2) * 4.0,
+        &x.pow(4) * -2.1,
+        &x.pow(6) * (1.0 / 3.0),
+        &x * &y,
+        &y.pow(2) * -4.0,
+        &y.pow(4) * 4.0,
+    ];
+    terms.into_iter().sum()
+}
+
+#[test]
+fn six_hump_camel_minimum() {
+    let p = camel();
+    let mut prog = SosProgram::new();
+    let gamma = prog.new_variable("gamma");
+    let c = prog.add_sos(&(AffinePolynomial::from(&p) - gamma)).unwrap();
+    prog.maximize(gamma).unwrap();
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    let g = sol.value(gamma);
+    println!("camel: γ* = {g:.6}; {}", sol.info());
+    println!("basis {}", sol.gram(c).unwrap().basis_string());
+    assert!((g - (-1.0316)).abs() < 1e-3, "γ* = {g}");
+    println!("{}", sol.certificate());
+
+    // Re-solve the same compiled program with γ a parameter: certified below γ*, infeasible
+    // above it. Only numbers change between the solves.
+    let mut prog = SosProgram::new();
+    let t = prog.new_parameter("gamma", 0.0).unwrap();
+    prog.add_sos(&(AffinePolynomial::from(&p) - t)).unwrap();
+    let mut solver = SosSolver::new(&prog, SosSettings::default()).unwrap();
+    solver.set_parameter(t, g - 0.01).unwrap();
+    let below = solver.solve().unwrap();
+    println!("γ = γ* − 0.01: {}\n{}", below.info(), below.certificate());
+    assert!(below.certified());
+    solver.set_parameter(t, g + 0.01).unwrap();
+    let above = solver.solve();
+    assert!(matches!(above, Err(SosError::Infeasible { .. })), "{above:?}");
+}
+
+/// Searches a quadratic V = a x² + b xy + c y² with V − ε(x² + y²) SOS and
+/// −V̇ − ε(x² + y²) ≥ 0 on the box [−r, r]² by the S-procedure
+/// `−V̇ − ε|z|² − Σ μ_i (r² − z_i²)` SOS, with μ_i SOS quadratic forms (basis {x, y}: a constant
+/// term in μ_i would force p(0) < 0 unless it vanished, making every Gram matrix singular).
+fn lyapunov(fx: &Polynomial, fy: &Polynomial, r: f64) -> Result<funnel_sos::SosSolution, SosError> {
+    let eps = 1e-2;
+    let mut prog = SosProgram::new();
+    let quad = full_basis(2, 2, 2);
+    let lin = full_basis(2, 1, 1);
+    let v = prog.new_free_polynomial_with_basis(&["x", "y"], &quad).unwrap();
+    let n2 = &(&x() * &x()) + &(&y() * &y());
+    prog.add_sos(&(&v - &(&n2 * eps))).unwrap();
+    let vdot = &(&v.derivative("x") * fx) + &(&v.derivative("y") * fy);
+    let mut p = &(-&vdot) - &(&n2 * eps);
+    for z in [x(), y()] {
+        let mu = prog.new_sos_polynomial_with_basis(&["x", "y"], &lin).unwrap();
+        p = &p - &(mu.polynomial() * &(r * r - &(&z * &z)));
+    }
+    prog.add_sos_named("lyapunov decrease", &p).unwrap();
+    let sol = prog.solve(&SosSettings::default())?;
+    println!("V = {:.4}; {}\n{}", sol.polynomial(&v), sol.info(), sol.certificate());
+    Ok(sol)
+}
+
+#[test]
+fn add_sos_on_box_runs() {
+    // x² + 1 ≥ 0 on [−1, 1] with degree-0 multipliers: trivially certified.
+    let p = AffinePolynomial::from(&(&(&x() * &x()) + 1.0));
+    let mut prog = SosProgram::new();
+    let bx = NamedBox::new().with("x", -1.0, 1.0).unwrap();
+    let on = prog.add_sos_on_box(&p, &bx, 0).unwrap();
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    println!("{}\n{}", sol.info(), sol.certificate());
+    assert!(sol.certified());
+    assert_eq!(sol.multiplier_gram(&on.multipliers[0]).unwrap().basis.len(), 1);
+    // 1 − x² ≥ 0 on [−1, 1] needs the multiplier (global SOS fails).
+    let p = AffinePolynomial::from(&(1.0 - &(&x() * &x())));
+    let mut prog = SosProgram::new();
+    prog.add_sos_on_box(&p, &bx, 0).unwrap();
+    assert!(prog.solve(&SosSettings::default()).is_ok());
+    let mut prog = SosProgram::new();
+    prog.add_sos(&p).unwrap();
+    assert!(prog.solve(&SosSettings::default()).unwrap_err().is_infeasible());
+}
+
+#[test]
+fn lyapunov_found_for_stable_rejected_for_unstable() {
+    // ẋ = −x + y², ẏ = −y: locally asymptotically stable.
+    let fx = &-&x() + &(&y() * &y());
+    let fy = -&y();
+    let sol = lyapunov(&fx, &fy, 0.5).expect("stable system has a quadratic Lyapunov function");
+    assert!(sol.certified(), "{}", sol.certificate());
+    // ẋ = x + y², ẏ = −y: a saddle, unstable.
+    let fx = &x() + &(&y() * &y());
+    match lyapunov(&fx, &fy, 0.5) {
+        Err(e) => {
+            println!("unstable: {e}");
+            assert!(e.is_infeasible());
+        }
+        Ok(sol) => panic!("unstable system must have no Lyapunov function: {}", sol.info()),
+    }
+}
+
+#[test]
+fn equality_constrained_program() {
+    // q free quartic with q = x⁴ + b x² + 1 coefficient-wise, q SOS, minimise b: b* = −2
+    // ((x² − 1)² + (b + 2)x²).
+    let xx = x();
+    let mut prog = SosProgram::new();
+    let q = prog.new_free_polynomial(&["x"], 4).unwrap();
+    let b = prog.new_variable("b");
+    let target = AffinePolynomial::from(&(&xx.pow(4) + 1.0))
+        + AffinePolynomial::from(b).mul_poly(&xx.pow(2));
+    prog.add_equal(&q, &target).unwrap();
+    prog.add_sos(&q).unwrap();
+    prog.minimize(b).unwrap();
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    println!("b* = {}; {}\n{}", sol.value(b), sol.info(), sol.certificate());
+    assert!((sol.value(b) + 2.0).abs() < 1e-5);
+    assert!(sol.certificate().equalities[0].passed);
+    assert!(sol.polynomial(&q).approx_eq(&(&(&xx.pow(4) - &(&xx.pow(2) * 2.0)) + 1.0), 1e-4));
+}
+
+#[test]
+fn newton_basis_smaller_on_sparse_example() {
+    // x⁴y⁴ + x²y² + x² + 1 in (x, y, z-free): Newton basis vs all monomials of degree ≤ 4.
+    let (x, y) = (x(), y());
+    let p = &(&(&(&x.pow(4) * &y.pow(4)) + &(&x.pow(2) * &y.pow(2))) + &x.pow(2)) + 1.0;
+    let mut prog = SosProgram::new();
+    let c = prog.add_sos(&AffinePolynomial::from(&p)).unwrap();
+    let st = prog.basis_stats(c).unwrap().clone();
+    let basis: Vec<String> =
+        prog.sos_constraint_basis(c).iter().map(|m: &Monomial| m.display(&prog.sos_constraint_vars(c))).collect();
+    println!("Newton basis {} {:?} vs full basis {}", st.basis, basis, st.full);
+    assert!(st.basis < st.full);
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    assert!(sol.certified(), "{}", sol.certificate());
+}
