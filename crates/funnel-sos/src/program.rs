@@ -295,6 +295,17 @@ impl SosProgram {
         self.vars.get(v.index()).map(|i| i.name.as_str())
     }
 
+    /// The decision variable with this index (`None` out of range).
+    pub fn variable(&self, index: usize) -> Option<Var> {
+        (index < self.vars.len()).then_some(Var(index as u32))
+    }
+
+    /// The decision variable of entry `Q_ij` of an SOS constraint's Gram matrix.
+    pub fn gram_entry(&self, c: SosConstraint, i: usize, j: usize) -> Option<Var> {
+        let g = &self.grams[self.sos.get(c.0)?.gram?];
+        (i < g.order() && j < g.order()).then(|| Var(g.var(i, j)))
+    }
+
     /// True if `v` is an entry of a Gram matrix (rather than a scalar or a coefficient).
     pub fn is_gram_entry(&self, v: Var) -> bool {
         self.vars.get(v.index()).is_some_and(|i| matches!(i.kind, VarKind::Gram(_)))
