@@ -85,7 +85,7 @@ fn bench(c: &mut Criterion) {
     );
 
     let mut g = c.benchmark_group("sos_solve");
-    g.sample_size(10);
+    g.sample_size(20);
     g.bench_function("formulate (build + compile)", |b| {
         b.iter(|| {
             let (prog, _) = formulate(&f);

@@ -39,6 +39,7 @@ use std::time::{Duration, Instant};
 /// Where a Gram block lives among the cone rows.
 #[derive(Clone, Copy, Debug)]
 enum Layout {
+    Empty,
     Nonneg(usize),
     Soc(usize),
     Psd(usize),
@@ -207,7 +208,7 @@ impl Compiled {
             let r = bld.next();
             bld.expr(r, &s.expr, -1.0);
         }
-        let mut layout = vec![Layout::Nonneg(0); program.grams.len()];
+        let mut layout = vec![Layout::Empty; program.grams.len()];
         for (g, gram) in program.grams.iter().enumerate() {
             if gram.order() == 1 {
                 let r = bld.next();
@@ -583,6 +584,7 @@ impl SosSolver {
         let shift = num.dropped;
         for (g, gram) in c.program.grams.iter().enumerate() {
             match c.layout[g] {
+                Layout::Empty => {}
                 Layout::Nonneg(r) => x[gram.var(0, 0) as usize] = s[r - shift],
                 Layout::Soc(r) => {
                     let (s0, s1, s2) = (s[r - shift], s[r + 1 - shift], s[r + 2 - shift]);

@@ -286,7 +286,8 @@ impl SosSolution {
     fn gram_matrix(&self, g: usize) -> GramMatrix {
         let gram = &self.compiled.program.grams[g];
         let n = gram.order();
-        let matrix = DMatrix::from_fn(n, n, |i, j| self.x[gram.var(i, j) as usize]);
+        let matrix =
+            DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
         GramMatrix { name: gram.name.clone(), vars: gram.vars.clone(), basis: gram.basis.clone(), matrix }
     }
 
