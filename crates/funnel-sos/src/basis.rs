@@ -40,41 +40,42 @@ pub fn full_basis(nvars: usize, min_deg: u32, max_deg: u32) -> Vec<Monomial> {
 
 /// Enumerates exponent vectors with `lo ≤ α ≤ hi` and `dlo ≤ |α| ≤ dhi`.
 fn enumerate(lo: &[u32], hi: &[u32], dlo: u32, dhi: u32, out: &mut Vec<Monomial>) {
-    fn rec(
-        i: usize,
-        cur: &mut Vec<u32>,
-        sum: u32,
-        lo: &[u32],
-        hi: &[u32],
-        rest_lo: &[u32],
+    struct Walk<'a> {
+        lo: &'a [u32],
+        hi: &'a [u32],
+        /// `rest_lo[i] = Σ_{j ≥ i} lo[j]`.
+        rest_lo: Vec<u32>,
         dlo: u32,
         dhi: u32,
-        out: &mut Vec<Monomial>,
-    ) {
-        if i == lo.len() {
-            if sum >= dlo && sum <= dhi {
-                out.push(Monomial::new(cur.clone()));
+        cur: Vec<u32>,
+    }
+    impl Walk<'_> {
+        fn rec(&mut self, i: usize, sum: u32, out: &mut Vec<Monomial>) {
+            if i == self.lo.len() {
+                if sum >= self.dlo && sum <= self.dhi {
+                    out.push(Monomial::new(self.cur.clone()));
+                }
+                return;
             }
-            return;
-        }
-        let mut k = lo[i];
-        while k <= hi[i] && sum + k + rest_lo[i + 1] <= dhi {
-            cur.push(k);
-            rec(i + 1, cur, sum + k, lo, hi, rest_lo, dlo, dhi, out);
-            cur.pop();
-            k += 1;
+            let mut k = self.lo[i];
+            while k <= self.hi[i] && sum + k + self.rest_lo[i + 1] <= self.dhi {
+                self.cur.push(k);
+                self.rec(i + 1, sum + k, out);
+                self.cur.pop();
+                k += 1;
+            }
         }
     }
     let n = lo.len();
     if lo.iter().zip(hi).any(|(a, b)| a > b) {
         return;
     }
-    // rest_lo[i] = Σ_{j ≥ i} lo[j]
     let mut rest_lo = vec![0; n + 1];
     for i in (0..n).rev() {
         rest_lo[i] = rest_lo[i + 1] + lo[i];
     }
-    rec(0, &mut Vec::with_capacity(n), 0, lo, hi, &rest_lo, dlo, dhi, out);
+    let mut w = Walk { lo, hi, rest_lo, dlo, dhi, cur: Vec::with_capacity(n) };
+    w.rec(0, 0, out);
 }
 
 /// Statistics of a basis reduction, for reports.

@@ -222,3 +222,35 @@ fn parametrised_box_bisection() {
     println!("bisection: certified r = {ok:.4} after {solves} solves");
     assert!((ok - 0.7808).abs() < 5e-3, "{ok}");
 }
+
+/// The controller/multiplier step of bilinear alternation: V̂ is a parameter polynomial (fixed
+/// data), multipliers are decision variables; replacing V̂'s coefficients re-solves the same
+/// compiled program.
+#[test]
+fn parameter_polynomial_resolve() {
+    let (x, y) = (Polynomial::var("x"), Polynomial::var("y"));
+    // ẋ = −x + y², ẏ = −y on the box [−0.5, 0.5]².
+    let fx = &-&x + &(&y * &y);
+    let fy = -&y;
+    let mut prog = SosProgram::new();
+    let v = prog.new_parameter_polynomial("V", &["x", "y"], 2).unwrap();
+    let vp = v.polynomial();
+    let vdot = &(&vp.derivative("x") * &fx) + &(&vp.derivative("y") * &fy);
+    let n2 = &(&x * &x) + &(&y * &y);
+    let lin = funnel_sos::basis::full_basis(2, 1, 1);
+    let mut p = &(-&vdot) - &(AffinePolynomial::from(&n2) * 1e-2);
+    for z in [&x, &y] {
+        let mu = prog.new_sos_polynomial_with_basis(&["x", "y"], &lin).unwrap();
+        p = &p - &(mu.polynomial() * &(0.25 - &(z * z)));
+    }
+    prog.add_sos(&p).unwrap();
+    let mut solver = SosSolver::new(&prog, SosSettings::default()).unwrap();
+    solver.set_parameter_polynomial(&v, &n2).unwrap();
+    let good = solver.solve().unwrap();
+    assert!(good.certified(), "{}", good.certificate());
+    // V = x² − y² is not a Lyapunov function: its derivative is positive along y.
+    solver.set_parameter_polynomial(&v, &(&(&x * &x) - &(&y * &y))).unwrap();
+    assert!(solver.solve().map(|s| !s.certified()).unwrap_or(true));
+    // A term outside the parameter polynomial's support is rejected.
+    assert!(solver.set_parameter_polynomial(&v, &x.pow(3)).is_err());
+}
