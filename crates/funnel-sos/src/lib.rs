@@ -33,6 +33,32 @@
 //! println!("{} {}", sol.value(gamma), sol.info());
 //! # Ok::<(), funnel_sos::SosError>(())
 //! ```
+//!
+//! `p ≥ 0` on a box by the S-procedure, and re-solving after a parameter change (a bisection
+//! only changes numbers; the compiled structure is reused):
+//!
+//! ```no_run
+//! use funnel_core::{NamedBox, Polynomial};
+//! use funnel_sos::{box_polynomial, AffinePolynomial, SosProgram, SosSettings, SosSolver};
+//! let x = Polynomial::var("x");
+//! let p = AffinePolynomial::from(&(1.0 - &(&x * &x)));
+//! let mut prog = SosProgram::new();
+//! // fixed box: 1 − x² − μ(x)(x + 1)(1 − x) SOS, μ SOS of degree 2
+//! prog.add_sos_on_box(&p, &NamedBox::new().with("x", -1.0, 1.0)?, 2)?;
+//! // box [−r, r] with r a parameter
+//! let r = prog.new_parameter("r", 0.5)?;
+//! let g = box_polynomial("x", -(r * 1.0), r)?;
+//! prog.add_sos_on_set(&p, &[g], 2)?;
+//! let mut solver = SosSolver::new(&prog, SosSettings::default())?;
+//! for value in [0.5, 0.9, 1.1] {
+//!     solver.set_parameter(r, value)?;
+//!     match solver.solve() {
+//!         Ok(sol) => println!("r = {value}: certified {}", sol.certified()),
+//!         Err(e) => println!("r = {value}: {e}"),
+//!     }
+//! }
+//! # Ok::<(), funnel_sos::SosError>(())
+//! ```
 #![warn(missing_docs)]
 
 // Clarabel's SDP support calls LAPACK; linking openblas-src with "system" uses Debian's OpenBLAS.

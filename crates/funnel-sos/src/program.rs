@@ -13,7 +13,7 @@
 //! changed between solves), `z` the polynomials' named indeterminates. Every SOS constraint
 //! `p = mᵀQm, Q ⪰ 0` gets its own Gram matrix `Q` over a Newton-polytope basis `m`
 //! ([`crate::basis`]), computed when the constraint is added: the structure of the program is
-//! fixed at build time, so [`SosSolver`](crate::SosSolver) can re-solve it for new parameter
+//! fixed at build time, so [`SosSolver`] can re-solve it for new parameter
 //! values by recomputing numbers only.
 
 use crate::basis::{full_basis, newton_basis_with_stats, BasisStats};
@@ -237,7 +237,7 @@ impl ParameterPolynomial {
 
 /// An SOS program under construction (the problem data). Solve it with
 /// [`SosProgram::solve`] or, to re-solve with changed parameters, through a
-/// [`SosSolver`](crate::SosSolver).
+/// [`SosSolver`].
 #[derive(Clone, Debug, Default)]
 pub struct SosProgram {
     pub(crate) vars: Vec<VarInfo>,
@@ -325,7 +325,7 @@ impl SosProgram {
         Ok(Param((self.params.len() - 1) as u32))
     }
 
-    /// Sets a parameter's value (the value a new [`SosSolver`](crate::SosSolver) starts with).
+    /// Sets a parameter's value (the value a new [`SosSolver`] starts with).
     pub fn set_parameter(&mut self, p: Param, value: f64) -> Result<()> {
         check_finite("parameter", value)?;
         match self.params.get_mut(p.index()) {
@@ -351,7 +351,7 @@ impl SosProgram {
 
     /// A parameter polynomial `Σ_{|α| ≤ degree} θ_α z^α` over `vars`, all parameters 0; set its
     /// coefficients with [`Self::set_parameter_polynomial`] or
-    /// [`SosSolver::set_parameter_polynomial`](crate::SosSolver::set_parameter_polynomial).
+    /// [`SosSolver::set_parameter_polynomial`].
     pub fn new_parameter_polynomial(
         &mut self,
         prefix: &str,
@@ -731,7 +731,7 @@ impl SosProgram {
         self.sos.get(c.0).map(|s| &s.stats)
     }
 
-    /// Compiles and solves once (see [`SosSolver`](crate::SosSolver) to re-solve).
+    /// Compiles and solves once (see [`SosSolver`] to re-solve).
     pub fn solve(&self, settings: &SosSettings) -> Result<SosSolution> {
         SosSolver::new(self, settings.clone())?.solve()
     }
