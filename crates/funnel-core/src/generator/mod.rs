@@ -122,7 +122,9 @@ pub struct FunnelGenerator {
     /// `K̂(t, e, x_r, u_r)`: one polynomial per input, giving the total input.
     #[serde(rename = "K")]
     pub k: Vec<Polynomial>,
-    /// The admissible region `R^s(t)` over `ref_state_vars` then `ref_input_vars`.
+    /// The admissible region `R^s(t)`: bounds for every reference input and for the reference
+    /// states that are restricted (a state it does not list — a position, an unconstrained
+    /// heading — is unrestricted).
     pub region: Region,
     /// Input limits `U`, one interval per input.
     pub input_bounds: Vec<Interval>,
@@ -246,11 +248,13 @@ impl FunnelGenerator {
                 self.horizon
             ));
         }
-        let region_vars: Vec<&str> = self.region.names().collect();
         let ref_vars: Vec<&str> =
             self.ref_state_vars.iter().chain(&self.ref_input_vars).map(String::as_str).collect();
-        if region_vars != ref_vars {
-            return bad(format!("region variables {region_vars:?} differ from reference variables {ref_vars:?}"));
+        if let Some(x) = self.region.names().find(|n| !ref_vars.contains(n)) {
+            return bad(format!("region bounds `{x}`, which is not a reference variable {ref_vars:?}"));
+        }
+        if let Some(x) = self.ref_input_vars.iter().find(|u| !self.region.names().any(|n| n == *u)) {
+            return bad(format!("region has no bounds for the reference input `{x}`; every reference input must be bounded"));
         }
         let v_vars = self.v_vars();
         if let Some(x) = self.v.used_vars().into_iter().find(|x| !v_vars.iter().any(|v| v == x)) {

@@ -70,6 +70,12 @@ fn inconsistent_generators_are_rejected_naming_the_problem() {
     g.v = &g.v + &Polynomial::var("theta");
     assert!(g.validate().unwrap_err().to_string().contains("`theta`"));
     let mut g = sample_generator();
+    g.region = Region::constant(&NamedBox::new().with("theta_r", -0.5, 0.5).unwrap());
+    assert!(g.validate().unwrap_err().to_string().contains("reference input `u_r`"));
+    let mut g = sample_generator();
+    g.region = Region::constant(&NamedBox::new().with("u_r", -0.5, 0.5).unwrap().with("v_r", 0.0, 1.0).unwrap());
+    assert!(g.validate().unwrap_err().to_string().contains("`v_r`"));
+    let mut g = sample_generator();
     g.beta = f64::NAN;
     assert!(g.validate().unwrap_err().to_string().contains("beta"));
     let mut g = sample_generator();
