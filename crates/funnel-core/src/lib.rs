@@ -17,6 +17,7 @@ pub mod simulate;
 pub mod spec;
 pub mod system;
 pub mod taylor;
+pub mod verify;
 
 pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
@@ -32,3 +33,4 @@ pub use simulate::{
 pub use spec::{ErrorMapKind, Spec};
 pub use system::System;
 pub use taylor::{poly_range, TaylorContext, TaylorModel};
+pub use verify::{verify, verify_and_record, Escape, VerifyOptions, VerifyReport};

@@ -363,6 +363,11 @@ impl FunnelEvaluator {
         self.beta
     }
 
+    /// Number of error variables.
+    pub fn num_errors(&self) -> usize {
+        self.n_e
+    }
+
     /// Number of inputs.
     pub fn num_inputs(&self) -> usize {
         self.k.len()

@@ -1,0 +1,635 @@
+//! The Monte Carlo check of a funnel generator (DESIGN §3.4), independent of the SOS proof.
+//!
+//! Each trial simulates the **true** system — exact `sin`/`cos`, inputs clipped to `U` — in
+//! closed loop with `u = K̂(t, e, x_r, u_r)`, tracking an admissible reference, and counts an
+//! escape when the state leaves the funnel (`V̂(t, e, x_r) > β(1 + level_tol)`) or the error
+//! leaves the tracking box `E`. Trials start *on* the funnel boundary, where condition 2 of
+//! §3.2 is tight, so a wrong `V̂` or `K̂` shows quickly.
+//!
+//! * **References** are piecewise constant in the reference inputs, chosen by rejection so that
+//!   the reference stays in `R^s(t)`: a candidate segment (a random point of the input box, or a
+//!   bang-bang corner) is accepted if the reference stays inside over the segment and some
+//!   constant continuation keeps it inside for a look-ahead window afterwards (a witness that
+//!   the end state is viable — a double integrator at full speed near its bound cannot stop in
+//!   time). Time-varying input bounds are respected over the whole segment (the input is drawn
+//!   from the intersection of the bounds over the segment). Unrestricted reference states
+//!   start uniformly in `[−π, π]`.
+//! * **Disturbances**, per trial: a constant vertex of `D` (worst case), bang-bang switching
+//!   between vertices at random times, or random piecewise-constant values in `D`.
+//! * Trials are independent and deterministic given `(seed, trial index)`, whatever the number
+//!   of threads.
+
+use crate::error::{CoreError, Result};
+use crate::generator::{FunnelEvaluator, FunnelGenerator, MonteCarloResult};
+use crate::region::Region;
+use crate::simulate::{simulate_closed_loop, Integrator, ReferenceInputs};
+use crate::system::System;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Options of [`verify`].
+#[derive(Clone, Debug)]
+pub struct VerifyOptions {
+    /// Number of closed-loop runs.
+    pub trials: u64,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Length of a run in seconds for a time-invariant generator (a time-varying one runs its
+    /// whole horizon).
+    pub duration: f64,
+    /// RK4 step in seconds.
+    pub dt: f64,
+    /// Range of reference segment durations in seconds.
+    pub segment: (f64, f64),
+    /// Look-ahead window of the reference viability check, seconds.
+    pub lookahead: f64,
+    /// Relative tolerance on the level: an escape is `V̂ > β(1 + level_tol)`. RK4 at the default
+    /// step is accurate to far below it, so it only absorbs rounding at the starting boundary.
+    pub level_tol: f64,
+    /// Worker threads (0: all available cores).
+    pub threads: usize,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        Self {
+            trials: 1000,
+            seed: 1,
+            duration: 3.0,
+            dt: 2e-3,
+            segment: (0.1, 0.6),
+            lookahead: 2.0,
+            level_tol: 1e-6,
+            threads: 0,
+        }
+    }
+}
+
+/// Where and how a run first left the funnel or the tracking box.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Escape {
+    /// Trial index.
+    pub trial: u64,
+    /// Time of the escape.
+    pub t: f64,
+    /// `V̂/β` at that time.
+    pub level: f64,
+    /// The error at that time.
+    pub error: Vec<f64>,
+    /// The reference state at that time.
+    pub ref_state: Vec<f64>,
+    /// True if it left the funnel, false if only the tracking box.
+    pub left_funnel: bool,
+}
+
+/// The outcome of [`verify`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct VerifyReport {
+    /// The counts written into the generator's certificate.
+    pub result: MonteCarloResult,
+    /// Runs whose reference could not be extended inside the region for the whole duration
+    /// (they are checked over the part that was generated).
+    pub truncated_references: u64,
+    /// Samples at which the feedback exceeded the input limits (clipping acted).
+    pub clipped_samples: u64,
+    /// The first escape, by trial index, if any.
+    pub first_escape: Option<Escape>,
+    /// Wall-clock time in seconds.
+    pub seconds: f64,
+}
+
+impl VerifyReport {
+    /// True if no run escaped.
+    pub fn passed(&self) -> bool {
+        self.result.funnel_escapes == 0 && self.result.tracking_escapes == 0
+    }
+}
+
+/// Runs the Monte Carlo check of `generator` on `system` (the system it was computed for).
+pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions) -> Result<VerifyReport> {
+    let ev = generator.evaluator()?;
+    let plan = TrialPlan::new(generator, system, opts)?;
+    let start = std::time::Instant::now();
+    let threads = match opts.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .max(1);
+    let outcomes: Vec<Result<Vec<TrialOutcome>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads as u64)
+            .map(|w| {
+                let (plan, ev) = (&plan, &ev);
+                s.spawn(move || {
+                    (w..opts.trials).step_by(threads).map(|i| plan.run(ev, i)).collect::<Result<Vec<_>>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(CoreError::Domain("a verification worker panicked".into()))))
+            .collect()
+    });
+    let mut report = VerifyReport {
+        result: MonteCarloResult {
+            trials: opts.trials,
+            funnel_escapes: 0,
+            tracking_escapes: 0,
+            seed: opts.seed,
+            max_level: 0.0,
+        },
+        truncated_references: 0,
+        clipped_samples: 0,
+        first_escape: None,
+        seconds: 0.0,
+    };
+    for o in outcomes {
+        for t in o? {
+            report.result.max_level = report.result.max_level.max(t.max_level);
+            report.truncated_references += t.truncated as u64;
+            report.clipped_samples += t.clipped;
+            report.result.funnel_escapes += t.left_funnel as u64;
+            report.result.tracking_escapes += t.left_tracking as u64;
+            if let Some(esc) = t.escape {
+                if report.first_escape.as_ref().is_none_or(|f| esc.trial < f.trial) {
+                    report.first_escape = Some(esc);
+                }
+            }
+        }
+    }
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// [`verify`], then writes the result into the generator's certificate.
+pub fn verify_and_record(generator: &mut FunnelGenerator, system: &System, opts: &VerifyOptions) -> Result<VerifyReport> {
+    let report = verify(generator, system, opts)?;
+    generator.certificate.monte_carlo = Some(report.result.clone());
+    Ok(report)
+}
+
+struct TrialOutcome {
+    max_level: f64,
+    truncated: bool,
+    clipped: u64,
+    left_funnel: bool,
+    left_tracking: bool,
+    escape: Option<Escape>,
+}
+
+/// What every trial shares: the system, the region mapped onto reference indices, options.
+struct TrialPlan<'a> {
+    system: &'a System,
+    region: &'a Region,
+    /// For each reference state: its index in the region, if restricted.
+    state_bound: Vec<Option<usize>>,
+    /// For each reference input: its index in the region.
+    input_bound: Vec<usize>,
+    tracking: Vec<Option<(f64, f64)>>,
+    horizon: Option<f64>,
+    duration: f64,
+    opts: &'a VerifyOptions,
+}
+
+impl<'a> TrialPlan<'a> {
+    fn new(g: &'a FunnelGenerator, system: &'a System, opts: &'a VerifyOptions) -> Result<Self> {
+        if system.states != g.state_vars || system.inputs != g.input_vars || system.reference.states != g.ref_state_vars {
+            return Err(CoreError::Generator(format!(
+                "the generator is for states {:?}, inputs {:?}, reference states {:?}; the system `{}` has {:?}, {:?}, {:?}",
+                g.state_vars, g.input_vars, g.ref_state_vars, system.name, system.states, system.inputs, system.reference.states
+            )));
+        }
+        if system.error_map != g.error {
+            return Err(CoreError::Generator(format!(
+                "the generator uses the `{}` error map, the system `{}` the `{}` one",
+                g.error.as_str(),
+                system.name,
+                system.error_map.as_str()
+            )));
+        }
+        if opts.trials == 0 {
+            return Err(CoreError::Domain("verification needs at least one trial".into()));
+        }
+        let ok = |x: f64| x.is_finite() && x > 0.0;
+        if !(ok(opts.duration) && ok(opts.dt) && ok(opts.segment.0) && opts.segment.0 <= opts.segment.1 && ok(opts.lookahead))
+            || !opts.level_tol.is_finite()
+            || opts.level_tol < 0.0
+        {
+            return Err(CoreError::Domain(format!(
+                "verification options must be positive and finite (duration {}, dt {}, segment {:?}, lookahead {}, level_tol {})",
+                opts.duration, opts.dt, opts.segment, opts.lookahead, opts.level_tol
+            )));
+        }
+        let names: Vec<&str> = g.region.names().collect();
+        let state_bound = g.ref_state_vars.iter().map(|v| names.iter().position(|n| n == v)).collect();
+        let input_bound = g
+            .ref_input_vars
+            .iter()
+            .map(|v| names.iter().position(|n| n == v).expect("validated: every reference input is bounded"))
+            .collect();
+        let tracking = g.tracking_bounds.iter().map(|b| b.map(|i| (i.lo, i.hi))).collect();
+        Ok(Self {
+            system,
+            region: &g.region,
+            state_bound,
+            input_bound,
+            tracking,
+            horizon: g.horizon,
+            duration: g.horizon.unwrap_or(opts.duration),
+            opts,
+        })
+    }
+
+    fn state_ok(&self, t: f64, xr: &[f64]) -> bool {
+        self.state_bound.iter().zip(xr).all(|(b, &x)| {
+            b.is_none_or(|k| {
+                let (lo, hi) = self.region.bounds_at(k, t);
+                lo <= x && x <= hi
+            })
+        })
+    }
+
+    /// The box of admissible constant reference inputs over `[t0, t1]`: the intersection of
+    /// the bounds over the interval (rigorous enclosure of each bound's range).
+    fn input_box(&self, t0: f64, t1: f64) -> Option<Vec<(f64, f64)>> {
+        let span = crate::interval::Interval::new(t0, t1);
+        self.input_bound
+            .iter()
+            .map(|&k| {
+                let b = &self.region.bounds()[k];
+                let lo = b.lower.range(span).hi;
+                let hi = b.upper.range(span).lo;
+                (lo <= hi).then_some((lo, hi))
+            })
+            .collect()
+    }
+
+    /// Integrates the reference model with constant `ur` from `(t0, xr)` for `dur`, returning
+    /// the end state if it stays in the region throughout.
+    fn ref_segment(&self, t0: f64, xr: &[f64], ur: &[f64], dur: f64) -> Option<Vec<f64>> {
+        let n = xr.len();
+        let steps = (dur / self.opts.dt).ceil().max(1.0) as usize;
+        let h = dur / steps as f64;
+        let mut y = xr.to_vec();
+        let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for s in 0..steps {
+            self.system.f_ref(&y, ur, &mut k1);
+            for i in 0..n {
+                tmp[i] = y[i] + 0.5 * h * k1[i];
+            }
+            self.system.f_ref(&tmp, ur, &mut k2);
+            for i in 0..n {
+                tmp[i] = y[i] + 0.5 * h * k2[i];
+            }
+            self.system.f_ref(&tmp, ur, &mut k3);
+            for i in 0..n {
+                tmp[i] = y[i] + h * k3[i];
+            }
+            self.system.f_ref(&tmp, ur, &mut k4);
+            for i in 0..n {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            if !self.state_ok(t0 + (s + 1) as f64 * h, &y) {
+                return None;
+            }
+        }
+        Some(y)
+    }
+
+    fn candidate(&self, rng: &mut ChaCha8Rng, bx: &[(f64, f64)], bang: bool) -> Vec<f64> {
+        bx.iter()
+            .map(|&(lo, hi)| if bang { if rng.gen_bool(0.5) { hi } else { lo } } else { rng.gen_range(lo..=hi) })
+            .collect()
+    }
+
+    /// True if some constant input keeps the reference inside for the look-ahead window.
+    fn viable(&self, rng: &mut ChaCha8Rng, t: f64, xr: &[f64]) -> bool {
+        let end = match self.horizon {
+            Some(h) => (t + self.opts.lookahead).min(h),
+            None => t + self.opts.lookahead,
+        };
+        if end <= t {
+            return true;
+        }
+        let Some(bx) = self.input_box(t, end) else { return false };
+        let mid: Vec<f64> = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect();
+        let mut tries = vec![mid];
+        for _ in 0..6 {
+            tries.push(self.candidate(rng, &bx, true));
+            tries.push(self.candidate(rng, &bx, false));
+        }
+        tries.iter().any(|u| self.ref_segment(t, xr, u, end - t).is_some())
+    }
+
+    /// A random admissible reference: initial state and piecewise-constant inputs.
+    fn reference(&self, rng: &mut ChaCha8Rng) -> Result<(Vec<f64>, ReferenceInputs, bool)> {
+        let n = self.state_bound.len();
+        let mut xr0 = vec![0.0; n];
+        let mut found = false;
+        for _ in 0..200 {
+            for (i, b) in self.state_bound.iter().enumerate() {
+                xr0[i] = match b {
+                    Some(k) => {
+                        let (lo, hi) = self.region.bounds_at(*k, 0.0);
+                        rng.gen_range(lo..=hi)
+                    }
+                    None => rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+                };
+            }
+            if self.viable(rng, 0.0, &xr0) {
+                found = true;
+                break;
+            }
+        }
+        if !found {
+            return Err(CoreError::Domain(
+                "no admissible reference start found: the region admits no reference that stays inside for the look-ahead window"
+                    .into(),
+            ));
+        }
+        let bang_style = rng.gen_bool(0.5);
+        let mut segments: Vec<(f64, Vec<f64>)> = Vec::new();
+        let (mut t, mut xr) = (0.0, xr0.clone());
+        let mut truncated = false;
+        while t < self.duration - 1e-12 {
+            let dur = rng.gen_range(self.opts.segment.0..=self.opts.segment.1).min(self.duration - t);
+            let Some(bx) = self.input_box(t, t + dur) else {
+                truncated = true;
+                break;
+            };
+            let mut accepted = None;
+            let mut fallback = None;
+            for attempt in 0..24 {
+                let u = self.candidate(rng, &bx, bang_style && attempt < 12);
+                if let Some(end) = self.ref_segment(t, &xr, &u, dur) {
+                    if self.viable(rng, t + dur, &end) {
+                        accepted = Some((u, end));
+                        break;
+                    }
+                    fallback.get_or_insert((u, end));
+                }
+            }
+            match accepted.or(fallback) {
+                Some((u, end)) => {
+                    segments.push((dur, u));
+                    xr = end;
+                    t += dur;
+                }
+                None => {
+                    truncated = true;
+                    break;
+                }
+            }
+        }
+        if segments.is_empty() {
+            // Nothing could be generated: check the start alone over one short step.
+            let bx = self.input_box(0.0, self.opts.dt).unwrap_or_default();
+            segments.push((self.opts.dt, bx.iter().map(|(l, h)| 0.5 * (l + h)).collect()));
+        }
+        Ok((xr0, ReferenceInputs::new(segments)?, truncated))
+    }
+
+    fn run(&self, ev: &FunnelEvaluator, trial: u64) -> Result<TrialOutcome> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.opts.seed);
+        rng.set_stream(trial);
+        let (xr0, reference, truncated) = self.reference(&mut rng)?;
+        let sys = self.system;
+        let (n, ne) = (sys.n_states(), ev.num_errors());
+        // Initial error on the funnel boundary along a random direction.
+        let dir: Vec<f64> = (0..ne).map(|_| gaussian(&mut rng)).collect();
+        let e0 = boundary_point(ev, &xr0, &dir)?;
+        let mut x0 = vec![0.0; n];
+        sys.state_from_error(&e0, &xr0, &mut x0);
+        // Disturbance schedule.
+        let dist = DisturbanceSchedule::random(&mut rng, &sys.disturbance_bounds, self.duration, self.opts.segment);
+        let mut e_buf = vec![0.0; ne];
+        let mut feedback = |t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
+            sys.error(x, xr, &mut e_buf);
+            // Dimensions were validated with the generator; an error here cannot occur.
+            let _ = ev.feedback(t, &e_buf, xr, ur, u);
+        };
+        let mut disturbance = |t: f64, _x: &[f64], d: &mut [f64]| dist.at(t, d);
+        let traj = simulate_closed_loop(
+            sys,
+            &x0,
+            &xr0,
+            &reference,
+            &mut feedback,
+            &mut disturbance,
+            Integrator::Rk4 { dt: self.opts.dt },
+        )?;
+        let mut out = TrialOutcome { max_level: 0.0, truncated, clipped: 0, left_funnel: false, left_tracking: false, escape: None };
+        let mut e = vec![0.0; ne];
+        let mut u_raw = vec![0.0; sys.n_inputs()];
+        let beta = ev.beta();
+        for k in 0..traj.len() {
+            let t = traj.times[k];
+            let (x, xr, ur) = (traj.state(k), traj.ref_state(k), traj.ref_input(k));
+            sys.error(x, xr, &mut e);
+            let level = ev.value(t, &e, xr)? / beta;
+            out.max_level = out.max_level.max(level);
+            ev.feedback(t, &e, xr, ur, &mut u_raw)?;
+            if u_raw.iter().zip(&sys.input_bounds).any(|(u, b)| !b.contains(*u)) {
+                out.clipped += 1;
+            }
+            let left_funnel = level > 1.0 + self.opts.level_tol;
+            let left_tracking = self
+                .tracking
+                .iter()
+                .zip(&e)
+                .any(|(b, &ei)| b.is_some_and(|(lo, hi)| ei < lo - 1e-9 || ei > hi + 1e-9));
+            out.left_funnel |= left_funnel;
+            out.left_tracking |= left_tracking;
+            if (left_funnel || left_tracking) && out.escape.is_none() {
+                out.escape = Some(Escape { trial, t, level, error: e.clone(), ref_state: xr.to_vec(), left_funnel });
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// A standard normal sample (Box–Muller).
+fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.gen_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The point `s·dir` with `V̂(0, s·dir, x_r) = β` (just inside), by doubling then bisection.
+/// The funnel is star-shaped about `e = 0` along the ray in the cases that matter; if `V̂`
+/// exceeds `β` already at `e = 0` (condition 1 violated) the trial starts at `e = 0`, which
+/// then counts as an escape.
+fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], dir: &[f64]) -> Result<Vec<f64>> {
+    let beta = ev.beta();
+    let at = |s: f64| -> Result<f64> {
+        let e: Vec<f64> = dir.iter().map(|d| s * d).collect();
+        ev.value(0.0, &e, xr)
+    };
+    if at(0.0)? > beta {
+        return Ok(vec![0.0; dir.len()]);
+    }
+    let mut hi = 1e-3;
+    while at(hi)? <= beta {
+        hi *= 2.0;
+        if hi > 1e6 {
+            return Err(CoreError::Generator("the funnel is unbounded along a direction; V̂ is not radially unbounded".into()));
+        }
+    }
+    let mut lo = 0.0;
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        if at(m)? <= beta {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    Ok(dir.iter().map(|d| lo * d).collect())
+}
+
+/// A disturbance signal chosen per trial: constant at a vertex of `D`, bang-bang between
+/// vertices, or random piecewise-constant inside `D`.
+struct DisturbanceSchedule {
+    /// `(start time, value)` in increasing time.
+    pieces: Vec<(f64, Vec<f64>)>,
+}
+
+impl DisturbanceSchedule {
+    fn random(rng: &mut ChaCha8Rng, bounds: &[crate::interval::Interval], duration: f64, seg: (f64, f64)) -> Self {
+        let vertex = |rng: &mut ChaCha8Rng| -> Vec<f64> {
+            bounds.iter().map(|b| if rng.gen_bool(0.5) { b.hi } else { b.lo }).collect()
+        };
+        let mode = rng.gen_range(0..3);
+        let mut pieces = vec![(0.0, vertex(rng))];
+        if mode > 0 {
+            let mut t = 0.0;
+            while t < duration {
+                t += rng.gen_range(seg.0..=seg.1);
+                let v = if mode == 1 { vertex(rng) } else { bounds.iter().map(|b| rng.gen_range(b.lo..=b.hi)).collect() };
+                pieces.push((t, v));
+            }
+        }
+        Self { pieces }
+    }
+
+    fn at(&self, t: f64, d: &mut [f64]) {
+        let k = self.pieces.partition_point(|(s, _)| *s <= t).saturating_sub(1);
+        d.copy_from_slice(&self.pieces[k].1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generator::{Certificate, SystemRef, GENERATOR_FORMAT};
+    use crate::interval::{Interval, NamedBox};
+    use crate::polynomial::Polynomial;
+    use crate::spec::ErrorMapKind;
+
+    /// The double integrator with the LQR funnel (Q = I, R = 1): `P = [[√3, 1], [1, √3]]`,
+    /// `K = [1, √3]`. The error dynamics are exactly `ė = (A − BK)e`, so `V̇ = −eᵀ(Q + KᵀK)e < 0`
+    /// everywhere; the input `u_r − Ke` stays in `|u| ≤ 1` for `|u_r| ≤ 0.5` when
+    /// `max_{V ≤ β} |Ke| = √(β·KP⁻¹Kᵀ) = √(√3 β) ≤ 0.5`, i.e. `β ≤ 0.1443`. A certificate by
+    /// hand, so the check must see no escape.
+    fn lqr_generator(v: Polynomial, beta: f64) -> FunnelGenerator {
+        let (e0, e1) = (Polynomial::var("e_x"), Polynomial::var("e_v"));
+        let k = &(&Polynomial::var("u_r") - &e0) - &(3f64.sqrt() * &e1);
+        FunnelGenerator {
+            format: GENERATOR_FORMAT.into(),
+            name: "di-lqr".into(),
+            system: SystemRef { name: "double_integrator".into(), spec: String::new() },
+            error: ErrorMapKind::Difference,
+            state_vars: vec!["x".into(), "v".into()],
+            input_vars: vec!["u".into()],
+            ref_state_vars: vec!["x_r".into(), "v_r".into()],
+            ref_input_vars: vec!["u_r".into()],
+            error_vars: vec!["e_x".into(), "e_v".into()],
+            disturbance_vars: vec![],
+            time_varying: false,
+            horizon: None,
+            v,
+            beta,
+            k: vec![k],
+            region: Region::constant(&NamedBox::new().with("v_r", -1.0, 1.0).unwrap().with("u_r", -0.5, 0.5).unwrap()),
+            input_bounds: vec![Interval::new(-1.0, 1.0)],
+            disturbance_bounds: vec![],
+            tracking_bounds: vec![Some(Interval::new(-0.4, 0.4)), Some(Interval::new(-0.4, 0.4))],
+            certificate: Certificate::default(),
+        }
+    }
+
+    fn lqr_v() -> Polynomial {
+        let (e0, e1) = (Polynomial::var("e_x"), Polynomial::var("e_v"));
+        let r3 = 3f64.sqrt();
+        &(&(r3 * &e0.pow(2)) + &(2.0 * &(&e0 * &e1))) + &(r3 * &e1.pow(2))
+    }
+
+    fn opts(trials: u64, threads: usize) -> VerifyOptions {
+        VerifyOptions { trials, threads, duration: 2.0, ..VerifyOptions::default() }
+    }
+
+    #[test]
+    fn a_true_funnel_has_no_escapes() {
+        let sys = System::builtin("double_integrator").unwrap();
+        let mut g = lqr_generator(lqr_v(), 0.14);
+        let r = verify_and_record(&mut g, &sys, &opts(200, 0)).unwrap();
+        assert!(r.passed(), "{r:?}");
+        assert_eq!(r.clipped_samples, 0, "K̂ stays within U inside the funnel");
+        // Trials start on the boundary: the level starts at 1 and only decreases.
+        assert!(r.result.max_level > 0.999 && r.result.max_level <= 1.0 + 1e-6, "{}", r.result.max_level);
+        assert_eq!(g.certificate.monte_carlo.as_ref().unwrap().trials, 200);
+    }
+
+    #[test]
+    fn a_wrong_funnel_is_caught() {
+        // V = e_x² + 0.1 e_v² is not a Lyapunov function of the closed loop:
+        // V̇ = 1.8 e_x e_v − 0.35 e_v², positive on part of every level set.
+        let sys = System::builtin("double_integrator").unwrap();
+        let (e0, e1) = (Polynomial::var("e_x"), Polynomial::var("e_v"));
+        let bad_v = &e0.pow(2) + &(0.1 * &e1.pow(2));
+        let g = lqr_generator(bad_v, 0.02);
+        let r = verify(&g, &sys, &opts(100, 0)).unwrap();
+        assert!(r.result.funnel_escapes > 10, "{r:?}");
+        let esc = r.first_escape.unwrap();
+        assert!(esc.left_funnel && esc.level > 1.0);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let sys = System::builtin("double_integrator").unwrap();
+        let g = lqr_generator(lqr_v(), 0.14);
+        let a = verify(&g, &sys, &opts(20, 1)).unwrap();
+        let b = verify(&g, &sys, &opts(20, 2)).unwrap();
+        assert_eq!(a.result, b.result);
+        assert_eq!(a.truncated_references, b.truncated_references);
+    }
+
+    #[test]
+    fn references_stay_in_the_region() {
+        let sys = System::builtin("double_integrator").unwrap();
+        let g = lqr_generator(lqr_v(), 0.14);
+        let o = opts(1, 1);
+        let plan = TrialPlan::new(&g, &sys, &o).unwrap();
+        for trial in 0..50 {
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            rng.set_stream(trial);
+            let (xr0, refs, _) = plan.reference(&mut rng).unwrap();
+            let tr = crate::simulate::simulate_reference(&sys, &xr0, &refs, 1e-3).unwrap();
+            for k in 0..tr.len() {
+                let (v, u) = (tr.ref_state(k)[1], tr.ref_input(k)[0]);
+                assert!((-1.0 - 1e-9..=1.0 + 1e-9).contains(&v), "v_r = {v}");
+                assert!((-0.5..=0.5).contains(&u), "u_r = {u}");
+            }
+        }
+    }
+
+    #[test]
+    fn mismatched_system_and_bad_options_are_errors() {
+        let g = lqr_generator(lqr_v(), 0.14);
+        let pendulum = System::builtin("pendulum").unwrap();
+        assert!(verify(&g, &pendulum, &opts(1, 1)).unwrap_err().to_string().contains("pendulum"));
+        let sys = System::builtin("double_integrator").unwrap();
+        let bad = VerifyOptions { dt: f64::NAN, ..opts(1, 1) };
+        assert!(verify(&g, &sys, &bad).is_err());
+        assert!(verify(&g, &sys, &opts(0, 1)).is_err());
+    }
+}
