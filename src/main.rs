@@ -1,7 +1,7 @@
 //! `funnel`: the command-line tool of funnelgen.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
-//! 2 a usage error (from the argument parser).
+//! 2 a usage error (from the argument parser); 4 `verify` saw an escape.
 
 mod args;
 mod commands;
@@ -20,6 +20,8 @@ struct Cli {
 enum Command {
     /// Print a system's polynomial error dynamics and the bound of every Taylor remainder.
     Model(commands::model::ModelArgs),
+    /// Monte Carlo check of a generator on the true system; writes the result into the file.
+    Verify(commands::verify::VerifyArgs),
     /// The main job: what the README's first command runs.
     Demo,
 }
@@ -27,11 +29,13 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Model(a) => commands::model::run(&a),
-        Command::Demo => commands::demo::run(),
+        Command::Model(a) => commands::model::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Verify(a) => commands::verify::run(&a)
+            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
+        Command::Demo => commands::demo::run().map(|()| ExitCode::SUCCESS),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(1)

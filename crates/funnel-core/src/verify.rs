@@ -210,10 +210,15 @@ impl<'a> TrialPlan<'a> {
             return Err(CoreError::Domain("verification needs at least one trial".into()));
         }
         let ok = |x: f64| x.is_finite() && x > 0.0;
-        if !(ok(opts.duration) && ok(opts.dt) && ok(opts.segment.0) && opts.segment.0 <= opts.segment.1 && ok(opts.lookahead))
-            || !opts.level_tol.is_finite()
-            || opts.level_tol < 0.0
-        {
+        let valid = ok(opts.duration)
+            && ok(opts.dt)
+            && ok(opts.segment.0)
+            && opts.segment.0 <= opts.segment.1
+            && opts.segment.1.is_finite()
+            && ok(opts.lookahead)
+            && opts.level_tol.is_finite()
+            && opts.level_tol >= 0.0;
+        if !valid {
             return Err(CoreError::Domain(format!(
                 "verification options must be positive and finite (duration {}, dt {}, segment {:?}, lookahead {}, level_tol {})",
                 opts.duration, opts.dt, opts.segment, opts.lookahead, opts.level_tol
