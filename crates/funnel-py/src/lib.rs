@@ -3,7 +3,10 @@
 //! Every fallible call maps [`funnel_core::CoreError`] to `funnelgen.FunnelError` (a
 //! `ValueError`) with the same message; nothing panics across the boundary.
 
-use funnel_core::{CoreError, FunnelEvaluator, FunnelGenerator as CoreGenerator, Polynomial as CorePolynomial};
+use funnel_core::{
+    CoreError, ErrorDynamics, FunnelEvaluator, FunnelGenerator as CoreGenerator, Interval, NamedBox,
+    Polynomial as CorePolynomial, System as CoreSystem, VerifyOptions,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -83,6 +86,112 @@ impl Polynomial {
 
     fn __repr__(&self) -> String {
         format!("Polynomial({})", self.0)
+    }
+}
+
+/// A dynamical system with its reference model and error map (built-in or from a TOML spec).
+#[pyclass(module = "funnelgen", name = "System", frozen)]
+struct System(CoreSystem);
+
+#[pymethods]
+impl System {
+    /// A built-in system (`pendulum`, `bicycle`, `double_integrator`) or a spec file's path.
+    #[staticmethod]
+    fn load(name_or_path: &str) -> PyResult<Self> {
+        CoreSystem::load(name_or_path).map(System).map_err(err)
+    }
+
+    /// A system from the TOML text of a spec.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        CoreSystem::from_toml_str(text).map(System).map_err(err)
+    }
+
+    /// The names of the built-in systems.
+    #[staticmethod]
+    fn builtins() -> Vec<&'static str> {
+        CoreSystem::builtin_names()
+    }
+
+    /// The system's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.0.name.clone()
+    }
+
+    /// State names.
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        self.0.states.clone()
+    }
+
+    /// Input names.
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.0.inputs.clone()
+    }
+
+    /// Disturbance names.
+    #[getter]
+    fn disturbances(&self) -> Vec<String> {
+        self.0.disturbances.clone()
+    }
+
+    /// Error variable names.
+    #[getter]
+    fn error_vars(&self) -> Vec<String> {
+        self.0.error_vars()
+    }
+
+    /// ẋ = f(x, u, d) with exact trigonometry.
+    #[pyo3(signature = (x, u, d = None))]
+    fn f(&self, x: Vec<f64>, u: Vec<f64>, d: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
+        let d = d.unwrap_or_else(|| vec![0.0; self.0.n_disturbances()]);
+        check_len("x", x.len(), self.0.n_states())?;
+        check_len("u", u.len(), self.0.n_inputs())?;
+        check_len("d", d.len(), self.0.n_disturbances())?;
+        let mut out = vec![0.0; self.0.n_states()];
+        self.0.f(&x, &u, &d, &mut out);
+        Ok(out)
+    }
+
+    /// The error e(x, x_r).
+    fn error(&self, x: Vec<f64>, x_r: Vec<f64>) -> PyResult<Vec<f64>> {
+        check_len("x", x.len(), self.0.n_states())?;
+        check_len("x_r", x_r.len(), self.0.n_states())?;
+        let mut e = vec![0.0; self.0.n_states()];
+        self.0.error(&x, &x_r, &mut e);
+        Ok(e)
+    }
+
+    /// The polynomial error dynamics over a domain `{name: (lo, hi)}` (reference variables and
+    /// errors), as the dict `{"error_vars", "dynamics", "remainders", ...}`; polynomials are
+    /// given in their JSON form.
+    #[pyo3(signature = (domain, taylor_degree = 3))]
+    fn error_dynamics(&self, py: Python<'_>, domain: HashMap<String, (f64, f64)>, taylor_degree: u32) -> PyResult<PyObject> {
+        let mut b = NamedBox::new();
+        let mut names: Vec<&String> = domain.keys().collect();
+        names.sort();
+        for n in names {
+            let (lo, hi) = domain[n];
+            b.set(n, Interval::checked(n, lo, hi).map_err(err)?);
+        }
+        let f = ErrorDynamics::build(&self.0, &b, taylor_degree).map_err(err)?;
+        let json = serde_json::to_string(&f.to_json()).expect("serialises");
+        let module = py.import("json")?;
+        Ok(module.call_method1("loads", (json,))?.unbind())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("System({:?}, states={:?}, inputs={:?})", self.0.name, self.0.states, self.0.inputs)
+    }
+}
+
+fn check_len(what: &str, got: usize, want: usize) -> PyResult<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(FunnelError::new_err(format!("{what} has {got} entries, expected {want}")))
     }
 }
 
@@ -184,6 +293,27 @@ impl FunnelGenerator {
         Ok((el.center.iter().copied().collect(), shape))
     }
 
+    /// The Monte Carlo check on the true system (DESIGN §3.4): a dict with the escape counts.
+    /// Runs without holding the GIL.
+    #[pyo3(signature = (trials = 1000, seed = 1, duration = 3.0))]
+    fn verify(&self, py: Python<'_>, trials: u64, seed: u64, duration: f64) -> PyResult<HashMap<String, f64>> {
+        let system = if self.data.system.spec.trim().is_empty() {
+            CoreSystem::builtin(&self.data.system.name)
+        } else {
+            CoreSystem::from_toml_str(&self.data.system.spec)
+        }
+        .map_err(err)?;
+        let opts = VerifyOptions { trials, seed, duration, ..VerifyOptions::default() };
+        let r = py.allow_threads(|| funnel_core::verify(&self.data, &system, &opts)).map_err(err)?;
+        Ok(HashMap::from([
+            ("trials".to_string(), r.result.trials as f64),
+            ("funnel_escapes".to_string(), r.result.funnel_escapes as f64),
+            ("tracking_escapes".to_string(), r.result.tracking_escapes as f64),
+            ("max_level".to_string(), r.result.max_level),
+            ("seconds".to_string(), r.seconds),
+        ]))
+    }
+
     fn __repr__(&self) -> String {
         format!("FunnelGenerator(name={:?}, errors={:?})", self.data.name, self.data.error_vars)
     }
@@ -196,5 +326,6 @@ fn _funnelgen(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FunnelError", m.py().get_type::<FunnelError>())?;
     m.add_class::<Polynomial>()?;
     m.add_class::<FunnelGenerator>()?;
+    m.add_class::<System>()?;
     Ok(())
 }

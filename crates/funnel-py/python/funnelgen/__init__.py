@@ -8,7 +8,8 @@ from ._funnelgen import (  # noqa: F401
     FunnelError,
     FunnelGenerator,
     Polynomial,
+    System,
     __version__,
 )
 
-__all__ = ["FunnelError", "FunnelGenerator", "Polynomial", "__version__"]
+__all__ = ["FunnelError", "FunnelGenerator", "Polynomial", "System", "__version__"]
