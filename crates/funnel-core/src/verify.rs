@@ -254,7 +254,8 @@ impl<'a> TrialPlan<'a> {
     }
 
     /// The box of admissible constant reference inputs over `[t0, t1]`: the intersection of
-    /// the bounds over the interval (rigorous enclosure of each bound's range).
+    /// the bounds over the interval (rigorous enclosure of each bound's range). Bounds that
+    /// touch (an intersection empty only by the enclosure's outward rounding) give a point.
     fn input_box(&self, t0: f64, t1: f64) -> Option<Vec<(f64, f64)>> {
         let span = crate::interval::Interval::new(t0, t1);
         self.input_bound
@@ -263,37 +264,58 @@ impl<'a> TrialPlan<'a> {
                 let b = &self.region.bounds()[k];
                 let lo = b.lower.range(span).hi;
                 let hi = b.upper.range(span).lo;
-                (lo <= hi).then_some((lo, hi))
+                if lo <= hi {
+                    Some((lo, hi))
+                } else if lo - hi <= 1e-12 * (1.0 + lo.abs().max(hi.abs())) {
+                    let m = 0.5 * (lo + hi);
+                    Some((m, m))
+                } else {
+                    None
+                }
             })
             .collect()
     }
 
-    /// Integrates the reference model with constant `ur` from `(t0, xr)` for `dur`, returning
-    /// the end state if it stays in the region throughout.
-    fn ref_segment(&self, t0: f64, xr: &[f64], ur: &[f64], dur: f64) -> Option<Vec<f64>> {
+    /// `u_r(t) = lo(t) + α∘(hi(t) − lo(t))`: a constant fraction `α ∈ [0, 1]^m` of the input
+    /// bounds, admissible at every time even when the bounds vary.
+    fn fraction_input(&self, t: f64, alpha: &[f64], u: &mut [f64]) {
+        for ((ui, &k), a) in u.iter_mut().zip(&self.input_bound).zip(alpha) {
+            let (lo, hi) = self.region.bounds_at(k, t);
+            *ui = lo + a * (hi - lo);
+        }
+    }
+
+    /// Integrates the reference model from `(t0, xr)` for `dur` under the input `input(t, u)`,
+    /// returning the end state if it stays in the region throughout.
+    fn ref_segment(&self, t0: f64, xr: &[f64], input: impl Fn(f64, &mut [f64]), dur: f64) -> Option<Vec<f64>> {
         let n = xr.len();
         let steps = (dur / self.opts.dt).ceil().max(1.0) as usize;
         let h = dur / steps as f64;
         let mut y = xr.to_vec();
+        let mut u = vec![0.0; self.input_bound.len()];
         let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for s in 0..steps {
-            self.system.f_ref(&y, ur, &mut k1);
+            let t = t0 + s as f64 * h;
+            input(t, &mut u);
+            self.system.f_ref(&y, &u, &mut k1);
             for i in 0..n {
                 tmp[i] = y[i] + 0.5 * h * k1[i];
             }
-            self.system.f_ref(&tmp, ur, &mut k2);
+            input(t + 0.5 * h, &mut u);
+            self.system.f_ref(&tmp, &u, &mut k2);
             for i in 0..n {
                 tmp[i] = y[i] + 0.5 * h * k2[i];
             }
-            self.system.f_ref(&tmp, ur, &mut k3);
+            self.system.f_ref(&tmp, &u, &mut k3);
             for i in 0..n {
                 tmp[i] = y[i] + h * k3[i];
             }
-            self.system.f_ref(&tmp, ur, &mut k4);
+            input(t + h, &mut u);
+            self.system.f_ref(&tmp, &u, &mut k4);
             for i in 0..n {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
-            if !self.state_ok(t0 + (s + 1) as f64 * h, &y) {
+            if !self.state_ok(t + h, &y) {
                 return None;
             }
         }
@@ -306,7 +328,8 @@ impl<'a> TrialPlan<'a> {
             .collect()
     }
 
-    /// True if some constant input keeps the reference inside for the look-ahead window.
+    /// True if some continuation keeps the reference inside for the look-ahead window: a
+    /// constant fraction of the input bounds (the middle, corners, random points).
     fn viable(&self, rng: &mut ChaCha8Rng, t: f64, xr: &[f64]) -> bool {
         let end = match self.horizon {
             Some(h) => (t + self.opts.lookahead).min(h),
@@ -315,14 +338,14 @@ impl<'a> TrialPlan<'a> {
         if end <= t {
             return true;
         }
-        let Some(bx) = self.input_box(t, end) else { return false };
-        let mid: Vec<f64> = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect();
-        let mut tries = vec![mid];
+        let m = self.input_bound.len();
+        let unit = vec![(0.0, 1.0); m];
+        let mut tries = vec![vec![0.5; m]];
         for _ in 0..6 {
-            tries.push(self.candidate(rng, &bx, true));
-            tries.push(self.candidate(rng, &bx, false));
+            tries.push(self.candidate(rng, &unit, true));
+            tries.push(self.candidate(rng, &unit, false));
         }
-        tries.iter().any(|u| self.ref_segment(t, xr, u, end - t).is_some())
+        tries.iter().any(|a| self.ref_segment(t, xr, |tt, u| self.fraction_input(tt, a, u), end - t).is_some())
     }
 
     /// A random admissible reference: initial state and piecewise-constant inputs.
@@ -365,7 +388,7 @@ impl<'a> TrialPlan<'a> {
             let mut fallback = None;
             for attempt in 0..24 {
                 let u = self.candidate(rng, &bx, bang_style && attempt < 12);
-                if let Some(end) = self.ref_segment(t, &xr, &u, dur) {
+                if let Some(end) = self.ref_segment(t, &xr, |_, v| v.copy_from_slice(&u), dur) {
                     if self.viable(rng, t + dur, &end) {
                         accepted = Some((u, end));
                         break;
@@ -536,6 +559,7 @@ mod tests {
     /// `max_{V ≤ β} |Ke| = √(β·KP⁻¹Kᵀ) = √(√3 β) ≤ 0.5`, i.e. `β ≤ 0.1443`. A certificate by
     /// hand, so the check must see no escape.
     fn lqr_generator(v: Polynomial, beta: f64) -> FunnelGenerator {
+
         let (e0, e1) = (Polynomial::var("e_x"), Polynomial::var("e_v"));
         let k = &(&Polynomial::var("u_r") - &e0) - &(3f64.sqrt() * &e1);
         FunnelGenerator {
@@ -624,6 +648,40 @@ mod tests {
                 assert!((-1.0 - 1e-9..=1.0 + 1e-9).contains(&v), "v_r = {v}");
                 assert!((-0.5..=0.5).contains(&u), "u_r = {u}");
             }
+        }
+    }
+
+    #[test]
+    fn time_varying_generators_run_their_horizon_inside_shrinking_bounds() {
+        // V = (1 + 0.1 t)·eᵀPe: V̇ = 0.1 eᵀPe − (1 + 0.1t) eᵀ(Q + KᵀK)e < 0 because
+        // λ_min(Q + KᵀK) ≈ 1.0 > 0.1·λ_max(P) ≈ 0.27; its level sets lie inside the LQR ones,
+        // so the input bound still holds. u_r is bounded by ±0.5(1 − t) on [0, 1].
+        use crate::region::{RegionBound, TimePolynomial};
+        let sys = System::builtin("double_integrator").unwrap();
+        let mut g = lqr_generator(&(&Polynomial::constant(1.0) + &(0.1 * &Polynomial::var("t"))) * &lqr_v(), 0.14);
+        g.time_varying = true;
+        g.horizon = Some(1.0);
+        g.region = Region::new(
+            vec![RegionBound {
+                name: "u_r".into(),
+                lower: TimePolynomial(vec![-0.5, 0.5]),
+                upper: TimePolynomial(vec![0.5, -0.5]),
+            }],
+            Some(1.0),
+        )
+        .unwrap();
+        let o = opts(100, 0);
+        let r = verify(&g, &sys, &o).unwrap();
+        assert!(r.passed(), "{r:?}");
+        let plan = TrialPlan::new(&g, &sys, &o).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (_, refs, _) = plan.reference(&mut rng).unwrap();
+        assert!((refs.duration() - 1.0).abs() < 1e-9, "runs the whole horizon");
+        let mut t = 0.0;
+        for (dur, u) in refs.segments() {
+            // Constant on the segment and inside the bounds at its end, where they are tightest.
+            assert!(u[0].abs() <= 0.5 * (1.0 - (t + dur)) + 1e-12, "u_r = {} on [{t}, {}]", u[0], t + dur);
+            t += dur;
         }
     }
 
