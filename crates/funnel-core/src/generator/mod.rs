@@ -16,6 +16,7 @@ use crate::interval::Interval;
 use crate::polynomial::{CompiledPolynomial, Polynomial};
 use crate::region::Region;
 use crate::spec::ErrorMapKind;
+use crate::system::System;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -423,6 +424,56 @@ impl FunnelEvaluator {
             *ui = k.eval(&buf[..n]);
         }
         Ok(())
+    }
+
+    /// True if the true state `x` lies in the funnel around `x_r` at time `t`:
+    /// `V̂(t, φ(x, x_r), x_r) ≤ β` with the system's error map `φ`.
+    pub fn contains_state(&self, system: &System, t: f64, x: &[f64], xr: &[f64]) -> Result<bool> {
+        let n = system.n_states();
+        if x.len() != n || xr.len() != n || n != self.n_e || n > MAX_EVAL_VARS {
+            return Err(CoreError::Generator(format!(
+                "state has {} entries and reference {}; the system has {n} states and the generator {} errors",
+                x.len(),
+                xr.len(),
+                self.n_e
+            )));
+        }
+        let mut e = [0.0; MAX_EVAL_VARS];
+        system.error(x, xr, &mut e[..n]);
+        self.contains_error(t, &e[..n], xr)
+    }
+
+    /// The funnel's cross-section on the state coordinates `states` in world coordinates, as
+    /// an outer ellipsoid: the set of `(x_i)_{i ∈ states}` of the states in the funnel.
+    ///
+    /// For `difference` errors this is [`FunnelEvaluator::project`] on the same indices,
+    /// centred at the reference. For `planar_vehicle` the position errors live in the
+    /// reference frame, `(e_along, e_cross) = M (Δx, Δy)` with the symmetric orthogonal
+    /// `M = [[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]`, so the world ellipse has centre
+    /// `p_r + M c` and shape `M Σ M` (only `states = [0, 1]`, the position, is supported).
+    pub fn world_ellipse(&self, system: &System, t: f64, xr: &[f64], states: &[usize]) -> Result<Ellipsoid> {
+        if xr.len() != system.n_states() {
+            return Err(CoreError::Generator(format!("reference has {} entries, the system {} states", xr.len(), system.n_states())));
+        }
+        let el = self.project(t, xr, states)?;
+        match system.error_map {
+            ErrorMapKind::Difference => {
+                let offset = DVector::from_iterator(states.len(), states.iter().map(|&i| xr[i]));
+                Ok(Ellipsoid { center: &el.center + offset, shape: el.shape })
+            }
+            ErrorMapKind::PlanarVehicle => {
+                if states != [0, 1] {
+                    return Err(CoreError::Generator(
+                        "for planar_vehicle errors the world cross-section is only defined on the position, states [0, 1]".into(),
+                    ));
+                }
+                let (s, c) = xr[2].sin_cos();
+                let m = DMatrix::from_row_slice(2, 2, &[s, c, c, -s]);
+                let center = DVector::from_column_slice(&[xr[0], xr[1]]) + &m * &el.center;
+                let shape = &m * &el.shape * &m;
+                Ok(Ellipsoid { center, shape })
+            }
+        }
     }
 
     /// The funnel's cross-section `{e : V̂(t, e, x_r) ≤ β}` projected onto the error

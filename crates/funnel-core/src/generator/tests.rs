@@ -1,5 +1,6 @@
 use super::*;
 use crate::interval::NamedBox;
+use crate::spec::ErrorMapKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -143,4 +144,50 @@ fn projection_is_the_exact_outer_ellipse() {
     let hi = proj.center[0] + proj.shape[(0, 0)].sqrt();
     assert!(max_e0 <= hi + 1e-9 && max_e0 > hi - 1e-4, "sampled max {max_e0} vs exact {hi}");
     assert!(ev.project(0.0, &xr, &[2]).is_err());
+}
+
+#[test]
+fn state_membership_and_world_ellipses() {
+    let g = sample_generator();
+    let ev = g.evaluator().unwrap();
+    let pendulum = crate::system::System::builtin("pendulum").unwrap();
+    let xr = [0.2, 0.1];
+    assert!(ev.contains_state(&pendulum, 0.0, &[0.2, 0.1], &xr).unwrap());
+    assert!(!ev.contains_state(&pendulum, 0.0, &[0.6, 0.1], &xr).unwrap());
+    assert!(ev.contains_state(&pendulum, 0.0, &[0.6], &xr).is_err());
+    let w = ev.world_ellipse(&pendulum, 0.0, &xr, &[0]).unwrap();
+    let p = ev.project(0.0, &xr, &[0]).unwrap();
+    assert!((w.center[0] - (p.center[0] + 0.2)).abs() < 1e-15);
+
+    // A vehicle funnel V = 4 e_along² + 25 e_cross² + e_θ² + e_v²: a world ellipse with
+    // semi-axes 1/2 along the heading and 1/5 across it, whatever the heading.
+    let bicycle = crate::system::System::builtin("bicycle").unwrap();
+    let sq = |n: &str, c: f64| c * &Polynomial::var(n).pow(2);
+    let mut vg = g.clone();
+    vg.error = ErrorMapKind::PlanarVehicle;
+    vg.state_vars = bicycle.states.clone();
+    vg.input_vars = bicycle.inputs.clone();
+    vg.ref_state_vars = bicycle.reference.states.clone();
+    vg.ref_input_vars = bicycle.reference.inputs.clone();
+    vg.error_vars = bicycle.error_vars();
+    vg.v = &(&sq("e_along", 4.0) + &sq("e_cross", 25.0)) + &(&sq("e_theta", 1.0) + &sq("e_v", 1.0));
+    vg.k = vec![Polynomial::zero(), Polynomial::zero()];
+    vg.input_bounds = bicycle.input_bounds.clone();
+    vg.tracking_bounds = vec![None; 4];
+    vg.region = Region::constant(&NamedBox::new().with("u_r1", -1.0, 1.0).unwrap().with("u_r2", -0.6, 0.6).unwrap());
+    let vev = vg.evaluator().unwrap();
+    for heading in [0.0, 0.7, -2.5] {
+        let xr = [1.0, -2.0, heading, 1.5];
+        let el = vev.world_ellipse(&bicycle, 0.0, &xr, &[0, 1]).unwrap();
+        assert!((el.center[0] - 1.0).abs() < 1e-12 && (el.center[1] + 2.0).abs() < 1e-12);
+        let axes = el.semi_axes();
+        assert!((axes[0] - 0.2).abs() < 1e-12 && (axes[1] - 0.5).abs() < 1e-12, "{axes:?}");
+        // The long axis points along the heading (sin θ, cos θ).
+        let inside = [1.0 + 0.49 * heading.sin(), -2.0 + 0.49 * heading.cos(), heading, 1.5];
+        assert!(vev.contains_state(&bicycle, 0.0, &inside, &xr).unwrap());
+        let outside = [1.0 + 0.51 * heading.sin(), -2.0 + 0.51 * heading.cos(), heading, 1.5];
+        assert!(!vev.contains_state(&bicycle, 0.0, &outside, &xr).unwrap());
+        assert!(el.contains(&[inside[0], inside[1]]) && !el.contains(&[outside[0], outside[1]]));
+    }
+    assert!(vev.world_ellipse(&bicycle, 0.0, &[0.0, 0.0, 0.0, 1.0], &[0, 2]).is_err());
 }
