@@ -1,0 +1,193 @@
+//! Bilinear alternation at a fixed region scale `p` (DESIGN §3.3).
+//!
+//! Start from a `V̂` (the LQR quadratic, or the best certified `V̂` of a smaller `p`); then
+//! repeat: the **K̂ step** (minimise `γ` over `K̂`, `λ`, multipliers with `V̂` fixed) and the
+//! **V̂ step** (minimise `γ` over `V̂` and the box multipliers with `K̂`, `λ`, `σ±` fixed, under
+//! the tracking LMIs and the conditioning cap). Both are monotone: each step's optimum is
+//! feasible for the next. Stop when `γ < −feasibility_tol` (then the **margin re-solve**: the
+//! K̂ step again with `γ` held at `γ*/2`, whose interior-point solution is central, so every
+//! Gram matrix is strictly positive definite, and the certificate check of DESIGN §3.4 decides)
+//! or when an iteration improves `γ` by less than the stall tolerance.
+
+use super::problem::{Formulation, KStep, VStep};
+use super::spec::SynthesisSpec;
+use super::{ProgressEvent, SdpRecord, StepKind};
+use crate::error::{Result, SosError};
+use crate::solution::{SolveInfo, SosSolution};
+use funnel_core::Polynomial;
+use std::time::Duration;
+
+/// A certified solution at one `p`.
+#[derive(Clone, Debug)]
+pub struct CertifiedSolution {
+    /// `V̂ = eᵀPe`.
+    pub v: Polynomial,
+    /// `K̂` (total input).
+    pub k: Vec<Polynomial>,
+    /// `γ` of the margin re-solve.
+    pub gamma: f64,
+    /// Solver status of the certificate SDP.
+    pub status: String,
+    /// Names and margins of every check: Gram blocks of the certificate SDP, then the tracking
+    /// LMIs and `λ_min(P)` of the final `V̂`.
+    pub margins: Vec<(String, f64)>,
+}
+
+/// The outcome of the alternation at one `p`.
+#[derive(Clone, Debug)]
+pub struct AttemptOutcome {
+    /// The region scale.
+    pub p: f64,
+    /// The certified solution, if any.
+    pub certified: Option<CertifiedSolution>,
+    /// Best `γ` reached.
+    pub best_gamma: f64,
+    /// Why the attempt ended.
+    pub reason: String,
+}
+
+/// The compiled programs of one synthesis.
+pub struct Steps {
+    /// The K̂ step.
+    pub kstep: KStep,
+    /// The V̂ step.
+    pub vstep: VStep,
+}
+
+fn time_of(info: &SolveInfo) -> Duration {
+    info.assembly_time + info.setup_time + info.solve_time + info.check_time
+}
+
+fn record_of(step: StepKind, p: f64, iteration: u32, r: &Result<(SosSolution, f64)>) -> SdpRecord {
+    match r {
+        Ok((sol, g)) => SdpRecord {
+            step,
+            p,
+            iteration,
+            gamma: Some(*g),
+            time: time_of(sol.info()),
+            sizes: sol.info().sizes.clone(),
+            iterations: sol.info().iterations,
+            status: sol.status().to_string(),
+            certified: sol.certified(),
+        },
+        Err(e) => SdpRecord {
+            step,
+            p,
+            iteration,
+            gamma: None,
+            time: e.info().map(time_of).unwrap_or_default(),
+            sizes: e.info().map(|i| i.sizes.clone()).unwrap_or_default(),
+            iterations: e.info().map_or(0, |i| i.iterations),
+            status: e.info().map_or_else(|| "error".to_string(), |i| i.status.to_string()),
+            certified: false,
+        },
+    }
+}
+
+/// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` (exact `c_i`) and of `P ≻ 0`.
+pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> {
+    let p = f.matrix_of(v);
+    let mut out = Vec::new();
+    for (i, c) in f.tracking_radius.iter().enumerate() {
+        if let Some(c) = c {
+            let mut q = p.clone();
+            q[(i, i)] -= 1.0 / (c * c);
+            out.push((format!("tracking {}", f.evars[i]), q.symmetric_eigenvalues().min()));
+        }
+    }
+    out.push(("P positive definite".into(), p.symmetric_eigenvalues().min()));
+    out
+}
+
+/// Runs the alternation at `p` from `v0`, recording every SDP.
+pub fn attempt(
+    steps: &mut Steps,
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    p: f64,
+    v0: &Polynomial,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<AttemptOutcome> {
+    let region = spec.region_at(p);
+    let mut v = v0.clone();
+    let mut best = f64::INFINITY;
+    let mut push = |rec: SdpRecord, records: &mut Vec<SdpRecord>| {
+        progress(&ProgressEvent::Sdp(rec.clone()));
+        records.push(rec);
+    };
+    let stall = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
+    for it in 0..spec.max_iterations {
+        steps.kstep.set(&v, &region, -1e3)?;
+        let r = steps.kstep.solve();
+        let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+        push(record_of(StepKind::Controller, p, it, &rr), records);
+        let (_, kr) = match r {
+            Ok(x) => x,
+            Err(e) if e.info().is_some() => {
+                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("K̂ step failed: {e}") })
+            }
+            Err(e) => return Err(e),
+        };
+        let improvement = best - kr.gamma;
+        best = best.min(kr.gamma);
+        if kr.gamma < -spec.feasibility_tol {
+            // Margin re-solve at γ*/2.
+            steps.kstep.set(&v, &region, 0.5 * kr.gamma)?;
+            let m = steps.kstep.solve();
+            let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+            push(record_of(StepKind::Margin, p, it, &mr), records);
+            if let Ok((sol, km)) = m {
+                let mut margins: Vec<(String, f64)> =
+                    sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
+                let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
+                    && sol.certificate().scalars.iter().all(|c| c.passed);
+                margins.extend(quadratic_margins(f, &v));
+                let ok = sol.certified() && eq_ok && km.gamma < 0.0 && margins.iter().all(|(_, m)| *m > 0.0);
+                if ok {
+                    return Ok(AttemptOutcome {
+                        p,
+                        certified: Some(CertifiedSolution {
+                            v: v.clone(),
+                            k: km.k,
+                            gamma: km.gamma,
+                            status: sol.status().to_string(),
+                            margins,
+                        }),
+                        best_gamma: best,
+                        reason: "certified".into(),
+                    });
+                }
+            }
+        } else if it > 0 && improvement < stall {
+            return Ok(AttemptOutcome {
+                p,
+                certified: None,
+                best_gamma: best,
+                reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
+            });
+        }
+        steps.vstep.set(&kr, &region, -1e3)?;
+        let r = steps.vstep.solve();
+        let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
+        push(record_of(StepKind::Lyapunov, p, it, &rr), records);
+        match r {
+            Ok((_, g, vn)) => {
+                best = best.min(g);
+                v = vn;
+            }
+            Err(e) if e.info().is_some() => {
+                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("V̂ step failed: {e}") })
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let _ = SosError::Malformed;
+    Ok(AttemptOutcome {
+        p,
+        certified: None,
+        best_gamma: best,
+        reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
+    })
+}

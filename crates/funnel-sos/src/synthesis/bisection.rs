@@ -1,0 +1,60 @@
+//! Bisection over the region scale `p` (DESIGN §3.3): the largest `p` whose alternation ends
+//! in a checked certificate, reported as the bracket `[p_certified, p_failed]`.
+//!
+//! `p_max` is tried first (if it certifies, the region saturates at `R^max`); then the bracket
+//! `[0, p_max]` is halved until its width is at most `bisection_tol`. Each attempt starts from
+//! the best certified `V̂` so far (the LQR quadratic before the first certificate). Both SOS
+//! programs are compiled once; an attempt only changes parameter values.
+
+use super::alternation::{attempt, AttemptOutcome, CertifiedSolution, Steps};
+use super::problem::Formulation;
+use super::spec::SynthesisSpec;
+use super::{ProgressEvent, SdpRecord};
+use crate::error::Result;
+
+/// The result of the bisection.
+pub struct BisectionResult {
+    /// Largest certified `p` and its solution.
+    pub best: Option<(f64, CertifiedSolution)>,
+    /// Smallest `p` that failed.
+    pub p_failed: Option<f64>,
+    /// Every attempt, in order.
+    pub attempts: Vec<AttemptOutcome>,
+}
+
+/// Runs the bisection.
+pub fn bisect(
+    steps: &mut Steps,
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<BisectionResult> {
+    let mut best: Option<(f64, CertifiedSolution)> = None;
+    let mut p_failed: Option<f64> = None;
+    let mut attempts = Vec::new();
+    let mut p = spec.p_max;
+    loop {
+        let v0 = best.as_ref().map_or_else(|| f.lqr_v.clone(), |(_, c)| c.v.clone());
+        progress(&ProgressEvent::AttemptStarted { p });
+        let out = attempt(steps, f, spec, p, &v0, records, progress)?;
+        progress(&ProgressEvent::AttemptFinished {
+            p,
+            certified: out.certified.is_some(),
+            best_gamma: out.best_gamma,
+            reason: out.reason.clone(),
+        });
+        match &out.certified {
+            Some(c) => best = Some((p, c.clone())),
+            None => p_failed = Some(p),
+        }
+        attempts.push(out);
+        let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
+        let Some(hi) = p_failed else { break };
+        if hi - lo <= spec.bisection_tol {
+            break;
+        }
+        p = 0.5 * (lo + hi);
+    }
+    Ok(BisectionResult { best, p_failed, attempts })
+}

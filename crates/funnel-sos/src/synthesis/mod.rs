@@ -1,0 +1,258 @@
+//! Funnel-generator synthesis (DESIGN §3.2–3.3): from a system and its `[synthesis]` spec, the
+//! largest region scale `p` with a checked SOS certificate, and the [`FunnelGenerator`].
+//!
+//! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
+//! * [`problem`]: the SOS programs of the K̂ step and the V̂ step;
+//! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
+//! * [`bisection`]: bisection over `p`.
+//!
+//! ```no_run
+//! use funnel_core::System;
+//! use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+//! let system = System::load("examples/pendulum.toml")?;
+//! let spec = SynthesisSpec::from_system(&system)?;
+//! let result = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |ev| println!("{ev}"))?;
+//! match &result.generator {
+//!     Some(g) => println!("certified: {:?}", g.region),
+//!     None => println!("no certificate; bracket {:?}", result.bracket()),
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! A generator is returned only when the certificate SDP passed the check of DESIGN §3.4 on
+//! every Gram block, `γ < 0`, the tracking LMIs and `P ≻ 0` hold with positive margins
+//! ([`funnel_core::Certificate::is_certified`]).
+
+pub mod alternation;
+pub mod bisection;
+pub mod problem;
+pub mod spec;
+
+pub use alternation::{AttemptOutcome, CertifiedSolution};
+pub use problem::Formulation;
+pub use spec::SynthesisSpec;
+
+use crate::error::Result;
+use crate::settings::SosSettings;
+use crate::solution::ProblemSize;
+use funnel_core::{Certificate, FunnelGenerator, NamedBox, Region, System, SystemRef};
+use std::fmt;
+use std::time::{Duration, Instant};
+
+/// Which step an SDP belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepKind {
+    /// The K̂ step (controller and multipliers, `V̂` fixed).
+    Controller,
+    /// The V̂ step (`V̂` and box multipliers, `K̂` and `λ` fixed).
+    Lyapunov,
+    /// The margin re-solve at `γ*/2` whose solution is the certificate.
+    Margin,
+}
+
+impl fmt::Display for StepKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            StepKind::Controller => "K-step",
+            StepKind::Lyapunov => "V-step",
+            StepKind::Margin => "margin",
+        })
+    }
+}
+
+/// The record of one SDP.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SdpRecord {
+    /// The step.
+    pub step: StepKind,
+    /// Region scale.
+    pub p: f64,
+    /// Alternation round.
+    pub iteration: u32,
+    /// `γ` (`None` when the solve failed).
+    pub gamma: Option<f64>,
+    /// Assembly + solver + check time.
+    pub time: Duration,
+    /// Sizes of the conic problem.
+    pub sizes: ProblemSize,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Solver status.
+    pub status: String,
+    /// Whether the solution passed the certificate check.
+    pub certified: bool,
+}
+
+impl fmt::Display for SdpRecord {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let g = self.gamma.map_or_else(|| "—".to_string(), |g| format!("{g:+.4e}"));
+        write!(
+            f,
+            "p = {:.4} {} #{}: γ = {g}, {} in {} it, {:.1} ms, check {}",
+            self.p,
+            self.step,
+            self.iteration,
+            self.status,
+            self.iterations,
+            self.time.as_secs_f64() * 1e3,
+            if self.certified { "passed" } else { "failed" }
+        )
+    }
+}
+
+/// What the progress callback hears.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProgressEvent {
+    /// An attempt at region scale `p` starts.
+    AttemptStarted {
+        /// Region scale.
+        p: f64,
+    },
+    /// An SDP was solved (or failed).
+    Sdp(SdpRecord),
+    /// An attempt ended.
+    AttemptFinished {
+        /// Region scale.
+        p: f64,
+        /// Whether it certified.
+        certified: bool,
+        /// Best `γ`.
+        best_gamma: f64,
+        /// Why it ended.
+        reason: String,
+    },
+}
+
+impl fmt::Display for ProgressEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
+            ProgressEvent::Sdp(r) => write!(f, "{r}"),
+            ProgressEvent::AttemptFinished { p, certified, reason, .. } => {
+                write!(f, "p = {p:.4}: {} ({reason})", if *certified { "CERTIFIED" } else { "failed" })
+            }
+        }
+    }
+}
+
+/// Options that are not part of the spec.
+#[derive(Clone, Debug)]
+pub struct SynthesisOptions {
+    /// Solver settings for every SDP.
+    pub settings: SosSettings,
+    /// Name of the generator (default: the system's name).
+    pub name: Option<String>,
+}
+
+impl Default for SynthesisOptions {
+    fn default() -> Self {
+        SynthesisOptions { settings: SosSettings::default(), name: None }
+    }
+}
+
+/// The result of a synthesis.
+#[derive(Clone, Debug)]
+pub struct SynthesisResult {
+    /// The best certified generator, if any.
+    pub generator: Option<FunnelGenerator>,
+    /// Largest certified `p`.
+    pub p_certified: Option<f64>,
+    /// Smallest failed `p`.
+    pub p_failed: Option<f64>,
+    /// The certified region `R^s_p`, if any.
+    pub region: Option<NamedBox>,
+    /// Check margins of the certificate (name, margin).
+    pub margins: Vec<(String, f64)>,
+    /// Every SDP, in order.
+    pub sdps: Vec<SdpRecord>,
+    /// Every attempt (one per `p` tried).
+    pub attempts: Vec<AttemptOutcome>,
+    /// Wall time, including formulation and compilation.
+    pub total_time: Duration,
+    /// Time to build and compile both programs.
+    pub setup_time: Duration,
+}
+
+impl SynthesisResult {
+    /// `[p_certified, p_failed]`.
+    pub fn bracket(&self) -> (Option<f64>, Option<f64>) {
+        (self.p_certified, self.p_failed)
+    }
+
+    /// Total SDP time (assembly, solver, check).
+    pub fn sdp_time(&self) -> Duration {
+        self.sdps.iter().map(|r| r.time).sum()
+    }
+}
+
+/// Synthesises a funnel generator (DESIGN §3.3): formulation, LQR start, bisection over `p`
+/// with bilinear alternation at each `p`, margin re-solve and certificate check.
+///
+/// Fails only for malformed input (spec, dynamics) or solver setup errors; "no certificate at
+/// any `p`" is a successful result with `generator = None` and the bracket.
+pub fn synthesize(
+    system: &System,
+    spec: &SynthesisSpec,
+    options: &SynthesisOptions,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<SynthesisResult> {
+    let t0 = Instant::now();
+    let f = Formulation::new(system, spec)?;
+    let mut steps = alternation::Steps {
+        kstep: problem::KStep::new(&f, spec, &options.settings)?,
+        vstep: problem::VStep::new(&f, spec, &options.settings)?,
+    };
+    let setup_time = t0.elapsed();
+    let mut sdps = Vec::new();
+    let b = bisection::bisect(&mut steps, &f, spec, &mut sdps, progress)?;
+    let (generator, p_certified, region, margins) = match &b.best {
+        Some((p, c)) => {
+            let region = spec.region_at(*p);
+            let g = FunnelGenerator {
+                format: funnel_core::generator::GENERATOR_FORMAT.to_string(),
+                name: options.name.clone().unwrap_or_else(|| system.name.clone()),
+                system: SystemRef { name: system.name.clone(), spec: system.spec.source.clone() },
+                error: system.error_map,
+                state_vars: system.states.clone(),
+                input_vars: system.inputs.clone(),
+                ref_state_vars: system.reference.states.clone(),
+                ref_input_vars: system.reference.inputs.clone(),
+                error_vars: system.error_vars(),
+                disturbance_vars: system.disturbances.clone(),
+                time_varying: false,
+                horizon: None,
+                v: c.v.clone(),
+                beta: 1.0,
+                k: c.k.clone(),
+                region: Region::constant(&region),
+                input_bounds: system.input_bounds.clone(),
+                disturbance_bounds: system.disturbance_bounds.clone(),
+                tracking_bounds: spec.tracking.clone(),
+                certificate: Certificate {
+                    solver: "clarabel 0.11 (funnel-sos)".into(),
+                    statuses: vec![c.status.clone()],
+                    gamma: Some(c.gamma),
+                    sos_check_passed: c.margins.iter().all(|(_, m)| *m > 0.0),
+                    sos_margins: c.margins.iter().map(|(_, m)| *m).collect(),
+                    monte_carlo: None,
+                },
+            };
+            g.validate()?;
+            // Never hand out a generator whose certificate does not hold.
+            let g = g.certificate.is_certified().then_some(g);
+            (g, Some(*p), Some(region), c.margins.clone())
+        }
+        None => (None, None, None, Vec::new()),
+    };
+    Ok(SynthesisResult {
+        generator,
+        p_certified,
+        p_failed: b.p_failed,
+        region,
+        margins,
+        sdps,
+        attempts: b.attempts,
+        total_time: t0.elapsed(),
+        setup_time,
+    })
+}

@@ -1,0 +1,342 @@
+//! The `[synthesis]` table of a spec, parsed and validated into a [`SynthesisSpec`].
+//!
+//! ```toml
+//! [synthesis]
+//! tracking = { theta = [-0.2, 0.2], omega = [-0.2, 0.2] }   # errors, by error or state name
+//! nominal = { theta_r = 0.0, omega_r = 0.0, u_r = 0.0 }      # r*; default: mid of region_max, else 0
+//! region_max = { theta_r = [-0.5, 0.5], omega_r = [-1, 1], u_r = [-1, 1] }  # absent: unbounded
+//! region_expand = { theta_r = [-10, 10], omega_r = [-10, 10], u_r = [-1, 1] }
+//! horizon = "infinite"        # only "infinite" is supported so far
+//! degree_v = 2                # degree of V̂ in the errors (quadratic only so far)
+//! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
+//! # optional, with their defaults:
+//! taylor_degree = 3           # Taylor order of sin/cos models
+//! degree_lambda = 2           # degree of the free multiplier of V̂ = 1
+//! degree_multiplier = 2       # degree of the SOS box multipliers
+//! bisection_tol = 0.005       # stop when p_failed − p_certified ≤ this
+//! p_max = 1.0                 # default: the smallest p at which every expanded bound saturates
+//! feasibility_tol = 1e-3      # a p is feasible when γ < −feasibility_tol
+//! max_iterations = 6          # alternation rounds (K̂ step + V̂ step) per p
+//! max_condition = 1000.0      # cap on the condition number of P (V̂ = eᵀPe)
+//! ```
+//!
+//! The admissible region at scale `p` is `R^s_p = (r* ⊕ p·R^expand) ∩ R^max` (DESIGN §3.3).
+//! A reference variable absent from `region_expand` keeps its `region_max` box at every `p`;
+//! a variable in neither is an error (the certificate needs a bound). Every error names the key.
+
+use crate::error::{Result, SosError};
+use funnel_core::{Interval, NamedBox, System};
+
+/// A typed, validated `[synthesis]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthesisSpec {
+    /// Tracking bounds `E`, one entry (or none) per error variable, in error order.
+    pub tracking: Vec<Option<Interval>>,
+    /// The nominal reference `r*` over reference states then inputs.
+    pub nominal: Vec<f64>,
+    /// `R^max`, one entry (or none: unbounded) per reference variable.
+    pub region_max: Vec<Option<Interval>>,
+    /// `R^expand`, one entry (or none: held at `R^max`) per reference variable.
+    pub region_expand: Vec<Option<Interval>>,
+    /// Reference variable names (states then inputs), aligned with the vectors above.
+    pub ref_vars: Vec<String>,
+    /// Error variable names.
+    pub error_vars: Vec<String>,
+    /// `None` for a time-invariant generator.
+    pub horizon: Option<f64>,
+    /// Degree of V̂ in the errors.
+    pub degree_v: u32,
+    /// Degree of K̂.
+    pub degree_k: u32,
+    /// Taylor order of the sin/cos models.
+    pub taylor_degree: u32,
+    /// Degree of the free multiplier λ of `V̂ = 1`.
+    pub degree_lambda: u32,
+    /// Degree of the SOS box multipliers.
+    pub degree_multiplier: u32,
+    /// Bisection tolerance on `p`.
+    pub bisection_tol: f64,
+    /// Largest `p` tried.
+    pub p_max: f64,
+    /// `p` is feasible when `γ < −feasibility_tol`.
+    pub feasibility_tol: f64,
+    /// Alternation rounds per `p`.
+    pub max_iterations: u32,
+    /// Cap on `cond(P)`.
+    pub max_condition: f64,
+}
+
+fn err(key: &str, msg: impl std::fmt::Display) -> SosError {
+    SosError::Malformed(format!("[synthesis].{key}: {msg}"))
+}
+
+fn num(key: &str, v: &toml::Value) -> Result<f64> {
+    let x = v
+        .as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .ok_or_else(|| err(key, format!("`{v}` is not a number")))?;
+    if !x.is_finite() {
+        return Err(err(key, format!("{x} is not finite")));
+    }
+    Ok(x)
+}
+
+fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
+    let (lo, hi) = (num(key, &a[0])?, num(key, &a[1])?);
+    if lo > hi {
+        return Err(err(key, format!("empty interval [{lo}, {hi}]")));
+    }
+    Ok(Interval { lo, hi })
+}
+
+fn uint(t: &toml::Table, key: &str, default: u32, range: std::ops::RangeInclusive<u32>) -> Result<u32> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(v) => {
+            let i = v.as_integer().ok_or_else(|| err(key, format!("`{v}` is not an integer")))?;
+            let i = u32::try_from(i).map_err(|_| err(key, format!("{i} is out of range")))?;
+            if !range.contains(&i) {
+                return Err(err(key, format!("{i} must be in {}..={}", range.start(), range.end())));
+            }
+            Ok(i)
+        }
+    }
+}
+
+fn positive(t: &toml::Table, key: &str, default: Option<f64>) -> Result<Option<f64>> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(v) => {
+            let x = num(key, v)?;
+            if x <= 0.0 {
+                return Err(err(key, format!("{x} must be positive")));
+            }
+            Ok(Some(x))
+        }
+    }
+}
+
+const KEYS: &[&str] = &[
+    "tracking",
+    "nominal",
+    "region_max",
+    "region_expand",
+    "horizon",
+    "degree_v",
+    "degree_k",
+    "taylor_degree",
+    "degree_lambda",
+    "degree_multiplier",
+    "bisection_tol",
+    "p_max",
+    "feasibility_tol",
+    "max_iterations",
+    "max_condition",
+];
+
+impl SynthesisSpec {
+    /// Parses the system's `[synthesis]` table (`system.spec.extra["synthesis"]`).
+    pub fn from_system(system: &System) -> Result<SynthesisSpec> {
+        let t = system
+            .spec
+            .extra
+            .get("synthesis")
+            .and_then(|v| v.as_table())
+            .ok_or_else(|| SosError::Malformed("the spec has no [synthesis] table".into()))?;
+        Self::from_table(system, t)
+    }
+
+    /// Parses a `[synthesis]` table for `system`.
+    pub fn from_table(system: &System, t: &toml::Table) -> Result<SynthesisSpec> {
+        for k in t.keys() {
+            if !KEYS.contains(&k.as_str()) {
+                return Err(err(k, format!("unknown key; known keys: {}", KEYS.join(", "))));
+            }
+        }
+        let error_vars = system.error_vars();
+        let ref_vars: Vec<String> =
+            system.reference.states.iter().chain(&system.reference.inputs).cloned().collect();
+        let table = |key: &str| -> Result<Option<&toml::Table>> {
+            match t.get(key) {
+                None => Ok(None),
+                Some(v) => v.as_table().map(Some).ok_or_else(|| err(key, "must be a table")),
+            }
+        };
+        let mut tracking = vec![None; error_vars.len()];
+        if let Some(tt) = table("tracking")? {
+            for (name, v) in tt {
+                let key = format!("tracking.{name}");
+                let i = system.error_var_index(name).ok_or_else(|| {
+                    err(&key, format!("`{name}` is not an error variable ({})", error_vars.join(", ")))
+                })?;
+                let iv = interval(&key, v)?;
+                if !(iv.lo < 0.0 && iv.hi > 0.0) {
+                    return Err(err(&key, "a tracking bound must contain 0 in its interior"));
+                }
+                tracking[i] = Some(iv);
+            }
+        }
+        let ref_index = |key: &str, name: &str| -> Result<usize> {
+            ref_vars.iter().position(|v| v == name).ok_or_else(|| {
+                err(key, format!("`{name}` is not a reference variable ({})", ref_vars.join(", ")))
+            })
+        };
+        let boxes = |key: &str| -> Result<Vec<Option<Interval>>> {
+            let mut out = vec![None; ref_vars.len()];
+            if let Some(tt) = table(key)? {
+                for (name, v) in tt {
+                    let k = format!("{key}.{name}");
+                    out[ref_index(&k, name)?] = Some(interval(&k, v)?);
+                }
+            }
+            Ok(out)
+        };
+        let region_max = boxes("region_max")?;
+        let region_expand = boxes("region_expand")?;
+        let mut nominal: Vec<f64> =
+            region_max.iter().map(|b| b.map_or(0.0, |b| 0.5 * (b.lo + b.hi))).collect();
+        if let Some(tt) = table("nominal")? {
+            for (name, v) in tt {
+                let k = format!("nominal.{name}");
+                nominal[ref_index(&k, name)?] = num(&k, v)?;
+            }
+        }
+        for (i, name) in ref_vars.iter().enumerate() {
+            if let Some(b) = region_max[i] {
+                if !b.contains(nominal[i]) {
+                    return Err(err(
+                        &format!("nominal.{name}"),
+                        format!("{} lies outside region_max [{}, {}]", nominal[i], b.lo, b.hi),
+                    ));
+                }
+            }
+            if let Some(b) = region_expand[i] {
+                if !(b.lo <= 0.0 && b.hi >= 0.0) {
+                    return Err(err(
+                        &format!("region_expand.{name}"),
+                        "must contain 0 (it is added to the nominal reference)",
+                    ));
+                }
+            }
+        }
+        let horizon = match t.get("horizon") {
+            None => None,
+            Some(toml::Value::String(s)) if s == "infinite" => None,
+            Some(v) => {
+                let h = num("horizon", v)?;
+                if h <= 0.0 {
+                    return Err(err("horizon", "must be positive or \"infinite\""));
+                }
+                Some(h)
+            }
+        };
+        if horizon.is_some() {
+            return Err(err(
+                "horizon",
+                "time-varying synthesis (a finite horizon) is not implemented yet; use \"infinite\"",
+            ));
+        }
+        let degree_v = uint(t, "degree_v", 2, 2..=2).map_err(|e| {
+            SosError::Malformed(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)"))
+        })?;
+        let degree_k = uint(t, "degree_k", 3, 1..=5)?;
+        let taylor_degree = uint(t, "taylor_degree", 3, 0..=9)?;
+        let degree_lambda = uint(t, "degree_lambda", 2, 0..=4)?;
+        let degree_multiplier = uint(t, "degree_multiplier", 2, 0..=4)?;
+        if degree_multiplier % 2 == 1 {
+            return Err(err("degree_multiplier", "SOS multipliers have even degree"));
+        }
+        let bisection_tol = positive(t, "bisection_tol", Some(0.005))?.unwrap();
+        let feasibility_tol = positive(t, "feasibility_tol", Some(1e-3))?.unwrap();
+        let max_iterations = uint(t, "max_iterations", 6, 1..=100)?;
+        let max_condition = positive(t, "max_condition", Some(1e3))?.unwrap();
+        if max_condition < 1.0 {
+            return Err(err("max_condition", "a condition number is at least 1"));
+        }
+        let mut spec = SynthesisSpec {
+            tracking,
+            nominal,
+            region_max,
+            region_expand,
+            ref_vars,
+            error_vars,
+            horizon,
+            degree_v,
+            degree_k,
+            taylor_degree,
+            degree_lambda,
+            degree_multiplier,
+            bisection_tol,
+            p_max: 1.0,
+            feasibility_tol,
+            max_iterations,
+            max_condition,
+        };
+        for (i, name) in spec.ref_vars.iter().enumerate() {
+            if spec.region_max[i].is_none() && spec.region_expand[i].is_none() {
+                return Err(err(
+                    "region_max",
+                    format!("reference variable `{name}` has no bound in region_max or region_expand"),
+                ));
+            }
+        }
+        spec.p_max = match positive(t, "p_max", None)? {
+            Some(p) => p,
+            None => spec.saturation_p(),
+        };
+        Ok(spec)
+    }
+
+    /// The smallest `p` at which every expanded bound reaches `R^max` (1 if some expanded
+    /// variable is unbounded in `R^max` or nothing expands).
+    pub fn saturation_p(&self) -> f64 {
+        let mut p: f64 = 0.0;
+        for i in 0..self.ref_vars.len() {
+            let Some(x) = self.region_expand[i] else { continue };
+            let Some(m) = self.region_max[i] else { return 1.0f64.max(p) };
+            let r = self.nominal[i];
+            if x.hi > 0.0 {
+                p = p.max((m.hi - r) / x.hi);
+            }
+            if x.lo < 0.0 {
+                p = p.max((m.lo - r) / x.lo);
+            }
+        }
+        if p > 0.0 {
+            p
+        } else {
+            1.0
+        }
+    }
+
+    /// `R^s_p = (r* ⊕ p·R^expand) ∩ R^max`, over the reference variables in order.
+    pub fn region_at(&self, p: f64) -> NamedBox {
+        let mut b = NamedBox::new();
+        for (i, name) in self.ref_vars.iter().enumerate() {
+            let r = self.nominal[i];
+            let iv = match (self.region_expand[i], self.region_max[i]) {
+                (Some(x), Some(m)) => Interval { lo: (r + p * x.lo).max(m.lo), hi: (r + p * x.hi).min(m.hi) },
+                (Some(x), None) => Interval { lo: r + p * x.lo, hi: r + p * x.hi },
+                (None, Some(m)) => m,
+                (None, None) => Interval::point(r),
+            };
+            b.set(name, iv);
+        }
+        b
+    }
+
+    /// The tracking box `E` as a [`NamedBox`] over the error names that have a bound.
+    pub fn tracking_box(&self) -> NamedBox {
+        let mut b = NamedBox::new();
+        for (n, t) in self.error_vars.iter().zip(&self.tracking) {
+            if let Some(t) = t {
+                b.set(n, *t);
+            }
+        }
+        b
+    }
+}
