@@ -1,7 +1,7 @@
 //! `funnel`: the command-line tool of funnelgen.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
-//! 2 a usage error (from the argument parser).
+//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p.
 
 mod args;
 mod commands;
@@ -20,6 +20,8 @@ struct Cli {
 enum Command {
     /// Print a system's polynomial error dynamics and the bound of every Taylor remainder.
     Model(commands::model::ModelArgs),
+    /// Synthesise a certified funnel generator from a spec's [synthesis] table.
+    Synth(commands::synth::SynthArgs),
     /// The main job: what the README's first command runs.
     Demo,
 }
@@ -28,6 +30,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model(a) => commands::model::run(&a),
+        Command::Synth(a) => match commands::synth::run(&a) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
         Command::Demo => commands::demo::run(),
     };
     match result {

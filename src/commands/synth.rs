@@ -1,0 +1,144 @@
+//! `funnel synth`: funnel-generator synthesis from a spec's `[synthesis]` table.
+//!
+//! Exit codes: 0 certified (generator written); 3 no certificate at any region scale `p`
+//! (nothing written; the message gives the best bracket); 1 other errors.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use funnel_core::System;
+use funnel_sos::synthesis::{synthesize, ProgressEvent, SynthesisOptions, SynthesisResult, SynthesisSpec};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Exit code when no certificate exists at any `p`.
+pub const NO_CERTIFICATE: u8 = 3;
+
+/// Arguments of `funnel synth`.
+#[derive(Args)]
+pub struct SynthArgs {
+    /// A TOML spec with a [synthesis] table (or a built-in system name).
+    pub spec: String,
+    /// Where to write the generator JSON (funnelgen.generator/1).
+    #[arg(short, long, value_name = "GEN.json")]
+    pub output: PathBuf,
+    /// Print the summary as JSON on stdout (progress still goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Print every SDP as a line on stderr instead of a progress bar.
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value {
+    let region = r.region.as_ref().map(|b| {
+        b.iter().map(|(n, iv)| (n.to_string(), serde_json::json!([iv.lo, iv.hi]))).collect::<serde_json::Map<_, _>>()
+    });
+    serde_json::json!({
+        "certified": r.generator.is_some(),
+        "p_certified": r.p_certified,
+        "p_failed": r.p_failed,
+        "p_max": spec.p_max,
+        "region": region,
+        "sdps": r.sdps.len(),
+        "total_time_s": r.total_time.as_secs_f64(),
+        "sdp_time_s": r.sdp_time().as_secs_f64(),
+        "gamma": r.generator.as_ref().and_then(|g| g.certificate.gamma),
+        "margins": r.margins.iter().map(|(n, m)| serde_json::json!({"name": n, "margin": m})).collect::<Vec<_>>(),
+        "sdp_records": r.sdps.iter().map(|s| serde_json::json!({
+            "step": s.step.to_string(), "p": s.p, "iteration": s.iteration, "gamma": s.gamma,
+            "time_ms": s.time.as_secs_f64() * 1e3, "status": s.status, "certified": s.certified,
+            "psd_orders": s.sizes.psd_orders, "rows": s.sizes.rows, "columns": s.sizes.columns,
+            "ipm_iterations": s.iterations,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
+    let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
+    println!("synthesis summary");
+    println!("  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})", fmt_p(r.p_certified), fmt_p(r.p_failed), spec.p_max, spec.bisection_tol);
+    let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
+    println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
+    for (i, n) in spec.ref_vars.iter().enumerate() {
+        let cert = if r.region.is_some() {
+            let iv = region.get(n).unwrap();
+            format!("[{:.4}, {:.4}]", iv.lo, iv.hi)
+        } else {
+            "—".into()
+        };
+        let max = spec.region_max[i].map_or_else(|| "unbounded".to_string(), |m| format!("[{}, {}]", m.lo, m.hi));
+        println!("  {n:<12} {cert:>22} {max:>22}");
+    }
+    let n = r.sdps.len().max(1);
+    let max_sdp = r.sdps.iter().map(|s| s.time).max().unwrap_or_default();
+    println!(
+        "  SDPs solved         {} in {:.2} s total ({:.2} s in SDPs; {:.0} ms mean, {:.0} ms max per SDP)",
+        r.sdps.len(),
+        r.total_time.as_secs_f64(),
+        r.sdp_time().as_secs_f64(),
+        r.sdp_time().as_secs_f64() * 1e3 / n as f64,
+        max_sdp.as_secs_f64() * 1e3
+    );
+    if let Some(s) = r.sdps.first() {
+        println!("  SDP sizes           {}", s.sizes);
+    }
+    if let Some(g) = &r.generator {
+        println!("  gamma               {:.4e}", g.certificate.gamma.unwrap_or(f64::NAN));
+        let min = r.margins.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
+        println!("  certificate checks  {} passed, smallest margin {:.3e}", r.margins.len(), min);
+        for (name, m) in &r.margins {
+            println!("    {name:<24} {m:.3e}");
+        }
+    }
+}
+
+/// Runs `funnel synth`.
+pub fn run(a: &SynthArgs) -> Result<ExitCode> {
+    let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
+    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    let bar = if a.verbose { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").unwrap());
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    let mut best: Option<f64> = None;
+    let mut progress = |ev: &ProgressEvent| {
+        if a.verbose {
+            eprintln!("{ev}");
+        }
+        match ev {
+            ProgressEvent::Sdp(rec) => {
+                bar.inc(1);
+                let g = rec.gamma.map_or_else(|| "—".into(), |g| format!("{g:+.3e}"));
+                let b = best.map_or_else(|| "none".into(), |p| format!("{p:.4}"));
+                bar.set_message(format!("p = {:.4} {} γ = {g} ({:.0} ms) | certified so far: {b}", rec.p, rec.step, rec.time.as_secs_f64() * 1e3));
+            }
+            ProgressEvent::AttemptFinished { p, certified: true, .. } => best = Some(*p),
+            _ => {}
+        }
+    };
+    let options = SynthesisOptions { name: Some(system.name.clone()), ..Default::default() };
+    let r = synthesize(&system, &spec, &options, &mut progress).context("synthesis")?;
+    bar.finish_and_clear();
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
+    } else {
+        print_summary(&r, &spec);
+    }
+    match &r.generator {
+        Some(g) => {
+            g.save(&a.output).with_context(|| format!("writing {}", a.output.display()))?;
+            if !a.json {
+                println!("wrote {}", a.output.display());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        None => {
+            eprintln!(
+                "no certificate: no funnel generator was certified at any region scale p (best bracket [{}, {}]); nothing written",
+                r.p_certified.map_or_else(|| "none".to_string(), |p| format!("{p:.4}")),
+                r.p_failed.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"))
+            );
+            Ok(ExitCode::from(NO_CERTIFICATE))
+        }
+    }
+}
