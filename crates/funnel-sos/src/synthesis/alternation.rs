@@ -12,7 +12,7 @@
 use super::problem::{Formulation, KStep, VStep};
 use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
-use crate::error::{Result, SosError};
+use crate::error::Result;
 use crate::solution::{SolveInfo, SosSolution};
 use funnel_core::Polynomial;
 use std::time::Duration;
@@ -174,8 +174,19 @@ pub fn attempt(
         push(record_of(StepKind::Lyapunov, p, it, &rr), records);
         match r {
             Ok((_, g, vn)) => {
+                let gain = kr.gamma - g;
                 best = best.min(g);
                 v = vn;
+                // A V̂ step that barely moved cannot give the next K̂ step room: stop here
+                // rather than spend one more SDP to confirm the stall.
+                if g >= -spec.feasibility_tol && gain < stall {
+                    return Ok(AttemptOutcome {
+                        p,
+                        certified: None,
+                        best_gamma: best,
+                        reason: format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
+                    });
+                }
             }
             Err(e) if e.info().is_some() => {
                 return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("V̂ step failed: {e}") })
@@ -183,7 +194,6 @@ pub fn attempt(
             Err(e) => return Err(e),
         }
     }
-    let _ = SosError::Malformed;
     Ok(AttemptOutcome {
         p,
         certified: None,
