@@ -136,7 +136,7 @@ impl fmt::Display for ProgressEvent {
 }
 
 /// Options that are not part of the spec.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct SynthesisOptions {
     /// Solver settings for every SDP.
     pub settings: SosSettings,
@@ -144,11 +144,6 @@ pub struct SynthesisOptions {
     pub name: Option<String>,
 }
 
-impl Default for SynthesisOptions {
-    fn default() -> Self {
-        SynthesisOptions { settings: SosSettings::default(), name: None }
-    }
-}
 
 /// The result of a synthesis.
 #[derive(Clone, Debug)]

@@ -363,6 +363,7 @@ fn gamma_vars(prog: &mut SosProgram) -> Result<(Var, Param)> {
     Ok((gamma, floor))
 }
 
+#[allow(clippy::too_many_arguments)]
 fn input_constraints(
     prog: &mut SosProgram,
     f: &Formulation,
