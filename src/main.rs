@@ -1,7 +1,8 @@
 //! `funnel`: the command-line tool of funnelgen.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
-//! 2 a usage error (from the argument parser); 4 `verify` saw an escape.
+//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p;
+//! 4 `funnel verify` saw an escape.
 
 mod args;
 mod commands;
@@ -20,6 +21,8 @@ struct Cli {
 enum Command {
     /// Print a system's polynomial error dynamics and the bound of every Taylor remainder.
     Model(commands::model::ModelArgs),
+    /// Synthesise a certified funnel generator from a spec's [synthesis] table.
+    Synth(commands::synth::SynthArgs),
     /// Monte Carlo check of a generator on the true system; writes the result into the file.
     Verify(commands::verify::VerifyArgs),
     /// The main job: what the README's first command runs.
@@ -30,6 +33,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model(a) => commands::model::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Synth(a) => commands::synth::run(&a),
         Command::Verify(a) => commands::verify::run(&a)
             .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
         Command::Demo => commands::demo::run().map(|()| ExitCode::SUCCESS),

@@ -2,4 +2,5 @@
 
 pub mod demo;
 pub mod model;
+pub mod synth;
 pub mod verify;
