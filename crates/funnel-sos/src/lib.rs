@@ -65,6 +65,7 @@
 extern crate openblas_src;
 
 pub mod basis;
+mod blas;
 pub mod certificate;
 pub mod error;
 pub mod expr;

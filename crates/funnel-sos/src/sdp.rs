@@ -331,6 +331,7 @@ impl SosSolver {
     /// Compiles `program` (Gram layouts, cone rows, the sparsity pattern of `A`) with the
     /// program's current parameter values.
     pub fn new(program: &SosProgram, settings: SosSettings) -> Result<SosSolver> {
+        crate::blas::single_threaded_unless_configured();
         let compiled = Compiled::new(program)?;
         Ok(SosSolver { theta: program.param_values(), compiled: Arc::new(compiled), settings })
     }
