@@ -345,7 +345,22 @@ impl<'a> TrialPlan<'a> {
             tries.push(self.candidate(rng, &unit, true));
             tries.push(self.candidate(rng, &unit, false));
         }
-        tries.iter().any(|a| self.ref_segment(t, xr, |tt, u| self.fraction_input(tt, a, u), end - t).is_some())
+        let constant = |a: &Vec<f64>| self.ref_segment(t, xr, |tt, u| self.fraction_input(tt, a, u), end - t).is_some();
+        if tries.iter().any(constant) {
+            return true;
+        }
+        // Brake, then reverse: two bang-bang pieces, switching at a random time of the window.
+        (0..8).any(|_| {
+            let (a, b) = (self.candidate(rng, &unit, true), self.candidate(rng, &unit, true));
+            let switch = t + rng.gen_range(0.1..0.9) * (end - t);
+            self.ref_segment(
+                t,
+                xr,
+                |tt, u| self.fraction_input(tt, if tt < switch { &a } else { &b }, u),
+                end - t,
+            )
+            .is_some()
+        })
     }
 
     /// A random admissible reference: initial state and piecewise-constant inputs.
@@ -390,17 +405,29 @@ impl<'a> TrialPlan<'a> {
                 let u = self.candidate(rng, &bx, bang_style && attempt < 12);
                 if let Some(end) = self.ref_segment(t, &xr, |_, v| v.copy_from_slice(&u), dur) {
                     if self.viable(rng, t + dur, &end) {
-                        accepted = Some((u, end));
+                        accepted = Some((dur, u, end));
                         break;
                     }
-                    fallback.get_or_insert((u, end));
+                    fallback.get_or_insert((dur, u, end));
                 }
             }
+            // A viable state near the edge of the viability kernel may need full braking, which
+            // random inputs never hit exactly: try every corner of the input box, on shorter
+            // and shorter segments, before accepting an end state with no witness.
+            let mut short = dur;
+            while accepted.is_none() && short >= self.opts.dt {
+                let Some(bx) = self.input_box(t, t + short) else { break };
+                accepted = corners(&bx).into_iter().find_map(|u| {
+                    let end = self.ref_segment(t, &xr, |_, v| v.copy_from_slice(&u), short)?;
+                    self.viable(rng, t + short, &end).then_some((short, u, end))
+                });
+                short *= 0.5;
+            }
             match accepted.or(fallback) {
-                Some((u, end)) => {
-                    segments.push((dur, u));
+                Some((d, u, end)) => {
+                    segments.push((d, u));
                     xr = end;
-                    t += dur;
+                    t += d;
                 }
                 None => {
                     truncated = true;
@@ -473,6 +500,13 @@ impl<'a> TrialPlan<'a> {
         }
         Ok(out)
     }
+}
+
+/// The corners of a box (`2^m` of them; the boxes here have one or two inputs).
+fn corners(bx: &[(f64, f64)]) -> Vec<Vec<f64>> {
+    (0..1usize << bx.len().min(10))
+        .map(|mask| bx.iter().enumerate().map(|(i, &(lo, hi))| if mask >> i & 1 == 1 { hi } else { lo }).collect())
+        .collect()
 }
 
 /// A standard normal sample (Box–Muller).
@@ -682,6 +716,36 @@ mod tests {
             // Constant on the segment and inside the bounds at its end, where they are tightest.
             assert!(u[0].abs() <= 0.5 * (1.0 - (t + dur)) + 1e-12, "u_r = {} on [{t}, {}]", u[0], t + dur);
             t += dur;
+        }
+    }
+
+    #[test]
+    fn references_are_not_cut_short_in_a_tight_viability_kernel() {
+        // x_r ∈ [−0.5, 0.5], v_r ∈ [−1, 1], |u_r| ≤ 0.566: from full speed the reference cannot
+        // stop inside, so only a lens of states is viable and random inputs alone get trapped.
+        let sys = System::builtin("double_integrator").unwrap();
+        let mut g = lqr_generator(lqr_v(), 0.14);
+        g.region = Region::constant(
+            &NamedBox::new()
+                .with("x_r", -0.5, 0.5)
+                .unwrap()
+                .with("v_r", -1.0, 1.0)
+                .unwrap()
+                .with("u_r", -0.566, 0.566)
+                .unwrap(),
+        );
+        let o = VerifyOptions { duration: 3.0, ..opts(1, 1) };
+        let plan = TrialPlan::new(&g, &sys, &o).unwrap();
+        for trial in 0..100 {
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            rng.set_stream(trial);
+            let (xr0, refs, truncated) = plan.reference(&mut rng).unwrap();
+            assert!(!truncated, "trial {trial} was cut short");
+            let tr = crate::simulate::simulate_reference(&sys, &xr0, &refs, 1e-3).unwrap();
+            for k in 0..tr.len() {
+                let x = tr.ref_state(k)[0];
+                assert!((-0.5 - 1e-9..=0.5 + 1e-9).contains(&x), "trial {trial}: x_r = {x}");
+            }
         }
     }
 
