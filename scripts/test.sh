@@ -15,7 +15,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 echo "== Python package (maturin develop) and pytest"
 # shellcheck disable=SC1091
 source "$root/.venv/bin/activate"
-(cd crates/funnel-py && maturin develop --release -q)
+# The dev profile reuses the optimised dependencies `cargo test` just built (see the profile
+# settings in Cargo.toml) instead of compiling everything again in release mode.
+(cd crates/funnel-py && maturin develop -q)
 set +e
 python -m pytest -q tests/python
 rc=$?
