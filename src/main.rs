@@ -26,7 +26,7 @@ enum Command {
     /// Monte Carlo check of a generator on the true system; writes the result into the file.
     Verify(commands::verify::VerifyArgs),
     /// The main job: what the README's first command runs.
-    Demo,
+    Demo(commands::demo::DemoArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,7 +36,7 @@ fn main() -> ExitCode {
         Command::Synth(a) => commands::synth::run(&a),
         Command::Verify(a) => commands::verify::run(&a)
             .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
-        Command::Demo => commands::demo::run().map(|()| ExitCode::SUCCESS),
+        Command::Demo(a) => commands::demo::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

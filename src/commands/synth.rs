@@ -54,7 +54,8 @@ fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value 
     })
 }
 
-fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
+/// Prints the summary table of a synthesis.
+pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     println!("synthesis summary");
     println!("  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})", fmt_p(r.p_certified), fmt_p(r.p_failed), spec.p_max, spec.bisection_tol);
@@ -93,16 +94,14 @@ fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     }
 }
 
-/// Runs `funnel synth`.
-pub fn run(a: &SynthArgs) -> Result<ExitCode> {
-    let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
-    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
-    let bar = if a.verbose { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
-    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").unwrap());
+/// Synthesises with an indicatif spinner on stderr (or a line per SDP with `verbose`).
+pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: bool) -> Result<SynthesisResult> {
+    let bar = if verbose { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").expect("valid template"));
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let mut best: Option<f64> = None;
     let mut progress = |ev: &ProgressEvent| {
-        if a.verbose {
+        if verbose {
             eprintln!("{ev}");
         }
         match ev {
@@ -117,8 +116,16 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
         }
     };
     let options = SynthesisOptions { name: Some(system.name.clone()), ..Default::default() };
-    let r = synthesize(&system, &spec, &options, &mut progress).context("synthesis")?;
+    let r = synthesize(system, spec, &options, &mut progress).context("synthesis");
     bar.finish_and_clear();
+    r
+}
+
+/// Runs `funnel synth`.
+pub fn run(a: &SynthArgs) -> Result<ExitCode> {
+    let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
+    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    let r = synthesize_with_progress(&system, &spec, a.verbose)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
     } else {

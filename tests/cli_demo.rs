@@ -1,0 +1,41 @@
+//! `funnel demo` and `funnel synth` end to end: the demo writes a certified, verified
+//! generator; a spec without a certificate exits with code 3 and writes nothing.
+
+use std::process::Command;
+
+fn funnel(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("funnel-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn demo_writes_a_certified_verified_generator() {
+    let out = tmp("pendulum.json");
+    let (code, stdout, err) = funnel(&["demo", "--trials", "200", "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(stdout.contains("synthesis summary") && stdout.contains("PASS"), "{stdout}");
+    let g = funnel_core::FunnelGenerator::load(&out).unwrap();
+    assert!(g.certificate.is_certified(), "{:?}", g.certificate);
+    assert!(g.certificate.sos_check_passed && g.certificate.gamma.unwrap() < 0.0);
+    let mc = g.certificate.monte_carlo.as_ref().unwrap();
+    assert_eq!((mc.trials, mc.funnel_escapes, mc.tracking_escapes), (200, 0, 0));
+    // The certified u_r bound is a real region, not the nominal point.
+    let u = g.region.bounds().iter().find(|b| b.name == "u_r").unwrap();
+    assert!(u.upper.eval(0.0) > 0.5, "{:?}", u);
+}
+
+#[test]
+fn synth_without_a_certificate_exits_3_and_writes_nothing() {
+    let out = tmp("none.json");
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/pendulum_unrestricted.toml");
+    let (code, _, err) = funnel(&["synth", spec, "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("no certificate"), "{err}");
+    assert!(!out.exists());
+}
