@@ -25,6 +25,9 @@ enum Command {
     Synth(commands::synth::SynthArgs),
     /// Monte Carlo check of a generator on the true system; writes the result into the file.
     Verify(commands::verify::VerifyArgs),
+    /// Run every synthesis of the paper with its Monte Carlo check and print the table of
+    /// docs/REPRODUCTION.md.
+    Reproduce(commands::reproduce::ReproduceArgs),
     /// The main job: what the README's first command runs.
     Demo(commands::demo::DemoArgs),
 }
@@ -35,6 +38,8 @@ fn main() -> ExitCode {
         Command::Model(a) => commands::model::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Synth(a) => commands::synth::run(&a),
         Command::Verify(a) => commands::verify::run(&a)
+            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
+        Command::Reproduce(a) => commands::reproduce::run(&a)
             .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
         Command::Demo(a) => commands::demo::run(&a).map(|()| ExitCode::SUCCESS),
     };

@@ -2,5 +2,6 @@
 
 pub mod demo;
 pub mod model;
+pub mod reproduce;
 pub mod synth;
 pub mod verify;

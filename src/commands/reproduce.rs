@@ -1,0 +1,107 @@
+//! `funnel reproduce`: every synthesis of the paper (DESIGN §5) from the specs in examples/
+//! (embedded), each followed by the Monte Carlo check, and the table docs/REPRODUCTION.md quotes.
+
+use super::synth::synthesize_with_progress;
+use anyhow::{Context, Result};
+use clap::Args;
+use funnel_core::{verify_and_record, System, VerifyOptions};
+use funnel_sos::synthesis::SynthesisSpec;
+use std::path::PathBuf;
+
+/// One experiment of the paper.
+struct Task {
+    name: &'static str,
+    spec_file: &'static str,
+    spec: &'static str,
+    /// The reference variable whose certified bound is compared with the paper.
+    variable: &'static str,
+    paper: &'static str,
+}
+
+const TASKS: &[Task] = &[
+    Task {
+        name: "pendulum, θ_r ∈ [−0.5, 0.5]",
+        spec_file: "examples/pendulum.toml",
+        spec: include_str!("../../examples/pendulum.toml"),
+        variable: "u_r",
+        paper: "u_r ∈ [−0.7, 0.7]",
+    },
+    Task {
+        name: "pendulum, θ_r ∈ [−0.9, 0.9]",
+        spec_file: "examples/pendulum_theta09.toml",
+        spec: include_str!("../../examples/pendulum_theta09.toml"),
+        variable: "u_r",
+        paper: "u_r ∈ [−0.35, 0.35]",
+    },
+    Task {
+        name: "pendulum, θ_r unrestricted",
+        spec_file: "examples/pendulum_unrestricted.toml",
+        spec: include_str!("../../examples/pendulum_unrestricted.toml"),
+        variable: "u_r",
+        paper: "u_r up to ±0.7 cannot be tracked",
+    },
+];
+
+/// Arguments of `funnel reproduce`.
+#[derive(Args)]
+pub struct ReproduceArgs {
+    /// Monte Carlo runs per certified generator.
+    #[arg(long, default_value_t = 10_000)]
+    pub trials: u64,
+    /// Directory for the generator files.
+    #[arg(long, default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Only the tasks whose name contains this text.
+    #[arg(long)]
+    pub only: Option<String>,
+}
+
+/// Runs every task; returns false if a certified generator failed its check.
+pub fn run(a: &ReproduceArgs) -> Result<bool> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let mut rows = Vec::new();
+    let mut all_passed = true;
+    for task in TASKS.iter().filter(|t| a.only.as_ref().is_none_or(|o| t.name.contains(o.as_str()))) {
+        eprintln!("== {} ({})", task.name, task.spec_file);
+        let system = System::from_toml_str(task.spec).with_context(|| task.spec_file.to_string())?;
+        let spec = SynthesisSpec::from_system(&system).with_context(|| task.spec_file.to_string())?;
+        let r = synthesize_with_progress(&system, &spec, false)?;
+        let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
+        let bracket = format!("[{}, {}]", fmt_p(r.p_certified), fmt_p(r.p_failed));
+        let (ours, check) = match r.generator {
+            Some(mut g) => {
+                let bound = r.region.as_ref().and_then(|b| b.get(task.variable));
+                let ours = bound.map_or_else(|| "certified".into(), |iv| format!("{} ∈ [{:.3}, {:.3}]", task.variable, iv.lo, iv.hi));
+                let rep = verify_and_record(&mut g, &system, &VerifyOptions { trials: a.trials, ..VerifyOptions::default() })?;
+                all_passed &= rep.passed();
+                let file = a.out.join(format!("{}.json", file_stem(task.spec_file)));
+                g.save(&file)?;
+                let check = format!(
+                    "{} runs: {} funnel / {} tracking escapes",
+                    rep.result.trials, rep.result.funnel_escapes, rep.result.tracking_escapes
+                );
+                (ours, check)
+            }
+            None => ("no certificate at any p".into(), "—".into()),
+        };
+        rows.push([
+            task.name.to_string(),
+            task.paper.to_string(),
+            ours,
+            bracket,
+            r.sdps.len().to_string(),
+            format!("{:.1} s", r.total_time.as_secs_f64()),
+            check,
+        ]);
+    }
+    println!("| task | paper | ours | bracket of p | SDPs | synthesis time | verification |");
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    for row in &rows {
+        println!("| {} |", row.join(" | "));
+    }
+    Ok(all_passed)
+}
+
+fn file_stem(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path).trim_end_matches(".toml")
+}
