@@ -1,30 +1,21 @@
-//! `funnel verify` end to end on generator files written here: a hand-certified LQR funnel of
+//! `funnel verify` end to end on generator files: a hand-certified LQR funnel of
 //! the double integrator passes (exit 0, result written into the file), a wrong one fails
 //! (exit 4), a file of another format version is refused (exit 1).
 
 use std::process::Command;
 
-/// The double integrator's LQR funnel (Q = I, R = 1): V = √3 e_x² + 2 e_x e_v + √3 e_v²,
-/// K = u_r − e_x − √3 e_v, β = 0.14 ≤ 0.25/√3 so that |u| ≤ 1 inside the funnel for |u_r| ≤ 0.5.
-fn generator(v_terms: serde_json::Value, beta: f64) -> serde_json::Value {
-    let r3 = 3f64.sqrt();
-    serde_json::json!({
-        "format": "funnelgen.generator/1",
-        "name": "di-lqr",
-        "system": {"name": "double_integrator", "spec": ""},
-        "error": "difference",
-        "state_vars": ["x", "v"], "input_vars": ["u"],
-        "ref_state_vars": ["x_r", "v_r"], "ref_input_vars": ["u_r"],
-        "error_vars": ["e_x", "e_v"],
-        "time_varying": false, "horizon": null,
-        "V": {"vars": ["e_x", "e_v"], "terms": v_terms},
-        "beta": beta,
-        "K": [{"vars": ["u_r", "e_x", "e_v"], "terms": [[[1, 0, 0], 1.0], [[0, 1, 0], -1.0], [[0, 0, 1], -r3]]}],
-        "region": {"bounds": [{"name": "v_r", "lower": [-1.0], "upper": [1.0]},
-                              {"name": "u_r", "lower": [-0.5], "upper": [0.5]}], "horizon": null},
-        "input_bounds": [[-1.0, 1.0]], "disturbance_bounds": [],
-        "tracking_bounds": [[-0.4, 0.4], [-0.4, 0.4]]
-    })
+/// The hand-certified LQR funnel of the double integrator (tests/fixtures/README.md), with
+/// `V`'s terms and `β` replaced when given.
+fn generator(v_terms: Option<serde_json::Value>, beta: Option<f64>) -> serde_json::Value {
+    let text = include_str!("fixtures/double_integrator_lqr.json");
+    let mut g: serde_json::Value = serde_json::from_str(text).unwrap();
+    if let Some(t) = v_terms {
+        g["V"]["terms"] = t;
+    }
+    if let Some(b) = beta {
+        g["beta"] = b.into();
+    }
+    g
 }
 
 fn write(name: &str, v: &serde_json::Value) -> std::path::PathBuf {
@@ -42,8 +33,7 @@ fn funnel(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn a_true_funnel_passes_and_the_result_is_recorded() {
-    let r3 = 3f64.sqrt();
-    let p = write("good.json", &generator(serde_json::json!([[[2, 0], r3], [[1, 1], 2.0], [[0, 2], r3]]), 0.14));
+    let p = write("good.json", &generator(None, None));
     let (code, out, err) = funnel(&["verify", p.to_str().unwrap(), "--trials", "100", "--json"]);
     assert_eq!(code, 0, "{out}{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -58,7 +48,7 @@ fn a_true_funnel_passes_and_the_result_is_recorded() {
 
 #[test]
 fn a_wrong_funnel_fails_with_exit_code_4() {
-    let p = write("bad.json", &generator(serde_json::json!([[[2, 0], 1.0], [[0, 2], 0.1]]), 0.02));
+    let p = write("bad.json", &generator(Some(serde_json::json!([[[2, 0], 1.0], [[0, 2], 0.1]])), Some(0.02)));
     let (code, out, _) = funnel(&["verify", p.to_str().unwrap(), "--trials", "50"]);
     assert_eq!(code, 4, "{out}");
     assert!(out.contains("FAIL") && out.contains("first escape"), "{out}");
@@ -66,7 +56,7 @@ fn a_wrong_funnel_fails_with_exit_code_4() {
 
 #[test]
 fn other_format_versions_are_refused() {
-    let mut g = generator(serde_json::json!([[[2, 0], 1.0]]), 0.1);
+    let mut g = generator(None, None);
     g["format"] = "funnelgen.generator/2".into();
     let p = write("v2.json", &g);
     let (code, _, err) = funnel(&["verify", p.to_str().unwrap(), "--trials", "5"]);

@@ -2,6 +2,7 @@
 
 import json
 import math
+import pathlib
 
 import pytest
 
@@ -42,30 +43,21 @@ def test_bad_spec_is_a_funnel_error():
         funnelgen.System.from_toml("[system\nname = 1")
 
 
-def lqr_generator(v_terms, beta):
-    r3 = math.sqrt(3.0)
-    return {
-        "format": "funnelgen.generator/1",
-        "name": "di-lqr",
-        "system": {"name": "double_integrator", "spec": ""},
-        "error": "difference",
-        "state_vars": ["x", "v"], "input_vars": ["u"],
-        "ref_state_vars": ["x_r", "v_r"], "ref_input_vars": ["u_r"],
-        "error_vars": ["e_x", "e_v"],
-        "time_varying": False, "horizon": None,
-        "V": {"vars": ["e_x", "e_v"], "terms": v_terms},
-        "beta": beta,
-        "K": [{"vars": ["u_r", "e_x", "e_v"], "terms": [[[1, 0, 0], 1.0], [[0, 1, 0], -1.0], [[0, 0, 1], -r3]]}],
-        "region": {"bounds": [{"name": "v_r", "lower": [-1.0], "upper": [1.0]},
-                              {"name": "u_r", "lower": [-0.5], "upper": [0.5]}], "horizon": None},
-        "input_bounds": [[-1.0, 1.0]], "disturbance_bounds": [],
-        "tracking_bounds": [[-0.4, 0.4], [-0.4, 0.4]],
-    }
+FIXTURE = pathlib.Path(__file__).resolve().parent.parent / "fixtures" / "double_integrator_lqr.json"
+
+
+def lqr_generator(v_terms=None, beta=None):
+    """The hand-certified LQR funnel of the double integrator (tests/fixtures/README.md)."""
+    g = json.loads(FIXTURE.read_text())
+    if v_terms is not None:
+        g["V"]["terms"] = v_terms
+    if beta is not None:
+        g["beta"] = beta
+    return g
 
 
 def test_verify_passes_a_true_funnel_and_catches_a_wrong_one():
-    r3 = math.sqrt(3.0)
-    good = funnelgen.FunnelGenerator.from_json(json.dumps(lqr_generator([[[2, 0], r3], [[1, 1], 2.0], [[0, 2], r3]], 0.14)))
+    good = funnelgen.FunnelGenerator.from_json(json.dumps(lqr_generator()))
     r = good.verify(trials=50, seed=2, duration=2.0)
     assert r["funnel_escapes"] == 0 and r["tracking_escapes"] == 0
     assert r["max_level"] == pytest.approx(1.0, abs=1e-3)

@@ -177,22 +177,7 @@ impl AffineExpr {
     }
 
     pub(crate) fn add_term(&mut self, k: Key, c: f64) {
-        if c == 0.0 {
-            return;
-        }
-        match self.terms.entry(k) {
-            std::collections::btree_map::Entry::Vacant(e) => {
-                e.insert(c);
-            }
-            std::collections::btree_map::Entry::Occupied(mut e) => {
-                let s = *e.get() + c;
-                if s == 0.0 {
-                    e.remove();
-                } else {
-                    *e.get_mut() = s;
-                }
-            }
-        }
+        funnel_core::polynomial::accumulate(&mut self.terms, k, c);
     }
 
     /// Largest variable and parameter index used (for validation against a program).

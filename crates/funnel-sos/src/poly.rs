@@ -42,11 +42,7 @@ impl AffinePolynomial {
         vars: Vec<String>,
         terms: impl IntoIterator<Item = (Vec<u32>, AffineExpr)>,
     ) -> Result<Self> {
-        for (i, v) in vars.iter().enumerate() {
-            if vars[..i].contains(v) {
-                return Err(funnel_core::CoreError::DuplicateVariable(v.clone()).into());
-            }
-        }
+        funnel_core::polynomial::check_unique(&vars)?;
         let mut p = Self { vars, terms: BTreeMap::new() };
         for (e, c) in terms {
             if e.len() != p.vars.len() {

@@ -399,22 +399,7 @@ impl Polynomial {
 
     /// Adds `c · z^m` in place (exponents aligned with our variables).
     pub(crate) fn add_term(&mut self, m: Monomial, c: f64) {
-        if c == 0.0 {
-            return;
-        }
-        match self.terms.entry(m) {
-            std::collections::btree_map::Entry::Vacant(v) => {
-                v.insert(c);
-            }
-            std::collections::btree_map::Entry::Occupied(mut o) => {
-                let s = *o.get() + c;
-                if s == 0.0 {
-                    o.remove();
-                } else {
-                    *o.get_mut() = s;
-                }
-            }
-        }
+        accumulate(&mut self.terms, m, c);
     }
 
     /// Aligns two polynomials on the union of their variables (ours first).
@@ -441,7 +426,29 @@ fn single(exps: Vec<u32>, c: f64) -> BTreeMap<Monomial, f64> {
     t
 }
 
-fn check_unique(vars: &[String]) -> Result<()> {
+/// Adds `c` to the entry `key` of a sparse map of non-zero numbers, removing the entry when the
+/// sum is exactly zero (so the map never stores a zero, the invariant of [`Polynomial`]).
+pub fn accumulate<K: Ord>(terms: &mut BTreeMap<K, f64>, key: K, c: f64) {
+    if c == 0.0 {
+        return;
+    }
+    match terms.entry(key) {
+        std::collections::btree_map::Entry::Vacant(v) => {
+            v.insert(c);
+        }
+        std::collections::btree_map::Entry::Occupied(mut o) => {
+            let s = *o.get() + c;
+            if s == 0.0 {
+                o.remove();
+            } else {
+                *o.get_mut() = s;
+            }
+        }
+    }
+}
+
+/// Fails with [`CoreError::DuplicateVariable`] naming the first name that repeats.
+pub fn check_unique(vars: &[String]) -> Result<()> {
     for (i, v) in vars.iter().enumerate() {
         if vars[..i].contains(v) {
             return Err(CoreError::DuplicateVariable(v.clone()));
