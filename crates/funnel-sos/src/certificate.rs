@@ -12,7 +12,8 @@
 //! Why this is a proof: write `r = mᵀRm` with `R` symmetric, putting each `r_α` on one
 //! diagonal entry or one symmetric pair (so `|R_ij| ≤ max|r_α|`). Then `p = mᵀ(Q + R)m` and
 //! `‖R‖₂ ≤ N·max|R_ij|`, so `Q + R ⪰ 0` whenever `λ_min(Q) ≥ N·max|r|`. The reported margin is
-//! `λ_min(Q) − N·max|r|`.
+//! `λ_min(Q) − N·max|r|`. A block-diagonal Gram ([`crate::SosProgram::add_sos_with_blocks`]) is
+//! checked as one matrix: `N` is the total basis size and `λ_min` the smallest over the blocks.
 //!
 //! SOS multipliers (`mᵀQm` by construction, zero residual) pass iff `λ_min(Q) ≥ 0`.
 //! Coefficient-wise equalities and scalar constraints are reported with their residuals and
@@ -160,23 +161,25 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
             p.terms().map(|(m, c)| (m.exponents().to_vec(), c)).collect();
         let scale = p.max_abs_coefficient().max(1.0);
         let mut matched: std::collections::HashSet<Vec<u32>> = Default::default();
-        let (n, lmin) = match s.gram {
-            Some(g) => {
-                let gram = &program.grams[g];
-                let n = gram.order();
-                let q = DMatrix::from_fn(n, n, |i, j| x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
-                for j in 0..n {
-                    for i in 0..=j {
-                        let w = if i == j { 1.0 } else { 2.0 };
-                        let a = gram.basis[i].mul(&gram.basis[j]).into_exponents();
-                        *res.entry(a.clone()).or_insert(0.0) -= w * q[(i, j)];
-                        matched.insert(a);
-                    }
+        // A block-diagonal Gram: N is the total basis size, λ_min the smallest over blocks.
+        let mut n = 0;
+        let mut lmin = f64::INFINITY;
+        for &g in &s.grams {
+            let gram = &program.grams[g];
+            let k = gram.order();
+            let q = DMatrix::from_fn(k, k, |i, j| x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+            for j in 0..k {
+                for i in 0..=j {
+                    let w = if i == j { 1.0 } else { 2.0 };
+                    let a = gram.basis[i].mul(&gram.basis[j]).into_exponents();
+                    *res.entry(a.clone()).or_insert(0.0) -= w * q[(i, j)];
+                    matched.insert(a);
                 }
-                (n, lambda_min(&q))
             }
-            None => (0, f64::INFINITY),
-        };
+            n += k;
+            let l = lambda_min(&q);
+            lmin = if l.is_nan() || lmin.is_nan() { f64::NAN } else { lmin.min(l) };
+        }
         let mut max_r: f64 = 0.0;
         let mut unmatched: f64 = 0.0;
         let mut nan = false;

@@ -97,7 +97,9 @@ pub(crate) struct SosData {
     pub name: String,
     /// Over exactly the Gram's variables.
     pub poly: AffinePolynomial,
-    pub gram: Option<usize>,
+    /// The Gram blocks (`p = Σ_b m_bᵀQ_b m_b`, i.e. one block-diagonal Gram matrix); empty
+    /// for an empty basis.
+    pub grams: Vec<usize>,
     pub stats: BasisStats,
 }
 
@@ -302,7 +304,7 @@ impl SosProgram {
 
     /// The decision variable of entry `Q_ij` of an SOS constraint's Gram matrix.
     pub fn gram_entry(&self, c: SosConstraint, i: usize, j: usize) -> Option<Var> {
-        let g = &self.grams[self.sos.get(c.0)?.gram?];
+        let g = &self.grams[*self.sos.get(c.0)?.grams.first()?];
         (i < g.order() && j < g.order()).then(|| Var(g.var(i, j)))
     }
 
@@ -532,7 +534,7 @@ impl SosProgram {
         }
         let support: Vec<Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
         let (basis, stats) = newton_basis_with_stats(&support);
-        self.push_sos(name, q, used, basis, stats)
+        self.push_sos(name, q, used, vec![basis], stats)
     }
 
     /// Adds `p is SOS` with a user-chosen Gram basis (exponents aligned with `vars`), e.g. one
@@ -552,7 +554,54 @@ impl SosProgram {
         b.sort();
         b.dedup();
         let stats = BasisStats { full: b.len(), candidates: b.len(), basis: b.len(), ..Default::default() };
-        self.push_sos(name, q, names, b, stats)
+        self.push_sos(name, q, names, vec![b], stats)
+    }
+
+    /// Adds `p is SOS` with a block-diagonal Gram matrix: `p = Σ_b m_bᵀ Q_b m_b`, `Q_b ⪰ 0`,
+    /// one block per basis in `blocks` (exponents aligned with `vars`). This is the exact
+    /// reduction for a polynomial invariant under a sign symmetry `z ↦ Sz` when the blocks are
+    /// the parity classes of a Newton basis ([`crate::basis::parity_blocks`]); for any other
+    /// choice it is a restriction, so still a valid certificate when it passes. The check of
+    /// DESIGN §3.4 treats the blocks as one block-diagonal Gram matrix.
+    pub fn add_sos_with_blocks(
+        &mut self,
+        name: &str,
+        p: &AffinePolynomial,
+        vars: &[&str],
+        blocks: &[Vec<Monomial>],
+    ) -> Result<SosConstraint> {
+        self.validate_poly(p, &format!("SOS constraint `{name}`"))?;
+        let names = owned(vars)?;
+        let mut bs = Vec::new();
+        let mut total = 0;
+        for b in blocks {
+            check_basis(&names, b)?;
+            let mut b = b.clone();
+            b.sort();
+            b.dedup();
+            total += b.len();
+            if !b.is_empty() {
+                bs.push(b);
+            }
+        }
+        let q = p.with_vars(&names)?;
+        let stats = BasisStats { full: total, candidates: total, basis: total, ..Default::default() };
+        self.push_sos(name, q, names, bs, stats)
+    }
+
+    /// An SOS polynomial with a block-diagonal Gram matrix, `σ = Σ_b m_bᵀ Q_b m_b` (one
+    /// multiplier Gram per non-empty block).
+    pub fn new_sos_polynomial_with_blocks(
+        &mut self,
+        vars: &[&str],
+        blocks: &[Vec<Monomial>],
+    ) -> Result<AffinePolynomial> {
+        let mut out = AffinePolynomial::zero();
+        for b in blocks.iter().filter(|b| !b.is_empty()) {
+            let s = self.new_sos_polynomial_with_basis(vars, b)?;
+            out = &out + s.polynomial();
+        }
+        Ok(out)
     }
 
     fn push_sos(
@@ -560,16 +609,17 @@ impl SosProgram {
         name: &str,
         q: AffinePolynomial,
         vars: Vec<String>,
-        basis: Vec<Monomial>,
+        blocks: Vec<Vec<Monomial>>,
         stats: BasisStats,
     ) -> Result<SosConstraint> {
         let idx = self.sos.len();
-        let gram = if basis.is_empty() {
-            None
-        } else {
-            Some(self.push_gram(name.to_string(), vars, basis, GramOrigin::Constraint(idx)))
-        };
-        self.sos.push(SosData { name: name.to_string(), poly: q, gram, stats });
+        let nb = blocks.iter().filter(|b| !b.is_empty()).count();
+        let mut grams = Vec::new();
+        for (k, basis) in blocks.into_iter().filter(|b| !b.is_empty()).enumerate() {
+            let gname = if nb > 1 { format!("{name}[{k}]") } else { name.to_string() };
+            grams.push(self.push_gram(gname, vars.clone(), basis, GramOrigin::Constraint(idx)));
+        }
+        self.sos.push(SosData { name: name.to_string(), poly: q, grams, stats });
         Ok(SosConstraint(idx))
     }
 
@@ -712,10 +762,10 @@ impl SosProgram {
         Ok(())
     }
 
-    /// The Gram basis chosen for an SOS constraint (exponents aligned with
+    /// The Gram basis chosen for an SOS constraint (its first block; exponents aligned with
     /// [`Self::sos_constraint_vars`]).
     pub fn sos_constraint_basis(&self, c: SosConstraint) -> &[Monomial] {
-        match self.sos.get(c.0).and_then(|s| s.gram) {
+        match self.sos.get(c.0).and_then(|s| s.grams.first().copied()) {
             Some(g) => &self.grams[g].basis,
             None => &[],
         }

@@ -161,7 +161,7 @@ impl Compiled {
                 });
                 bld.expr(r, e, 1.0);
             }
-            if let Some(g) = s.gram {
+            for &g in &s.grams {
                 let gram = &program.grams[g];
                 let n = gram.order();
                 for j in 0..n {

@@ -291,10 +291,10 @@ impl SosSolution {
         GramMatrix { name: gram.name.clone(), vars: gram.vars.clone(), basis: gram.basis.clone(), matrix }
     }
 
-    /// The Gram matrix of an SOS constraint (`None` for a constraint with an empty basis or a
-    /// handle of another program).
+    /// The Gram matrix of an SOS constraint (its first block for a block-diagonal Gram;
+    /// `None` for a constraint with an empty basis or a handle of another program).
     pub fn gram(&self, c: SosConstraint) -> Option<GramMatrix> {
-        let g = self.compiled.program.sos.get(c.0)?.gram?;
+        let g = *self.compiled.program.sos.get(c.0)?.grams.first()?;
         Some(self.gram_matrix(g))
     }
 

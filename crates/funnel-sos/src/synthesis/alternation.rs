@@ -150,7 +150,7 @@ pub fn attempt(
                         p,
                         certified: Some(CertifiedSolution {
                             v: v.clone(),
-                            k: km.k,
+                            k: f.total_k(&km.k),
                             gamma: km.gamma,
                             status: sol.status().to_string(),
                             margins,

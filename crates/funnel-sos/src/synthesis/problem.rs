@@ -61,6 +61,173 @@ pub struct Formulation {
     pub dynamics: ErrorDynamics,
     /// The LQR quadratic `eᵀPe`, scaled to the tracking box.
     pub lqr_v: Polynomial,
+    /// Per input, the reference input added to the feedback (`K̂_j = u_r,j + feedback`), or
+    /// `None` (the searched polynomial is the total input).
+    pub feedforward: Vec<Option<String>>,
+    /// Variables of the input-limit conditions: `kvars` and the feed-forward reference inputs.
+    pub ivars: Vec<String>,
+    /// A sign symmetry of the dynamics: the variables it flips (among `mvars`), and per input
+    /// whether the input flips. `None` when there is none (or `symmetry = false`).
+    pub symmetry: Option<Symmetry>,
+    /// Remainders replaced by one jointly bounded variable per equation (name, bounds, what).
+    pub lumped: Vec<(String, Interval, String)>,
+}
+
+/// A sign symmetry `z ↦ Sz` (`S` diagonal, entries ±1) of the error dynamics: with the inputs
+/// mapped by `u_j ↦ ±u_j`, `F_i(Sz, Su) = S_ii F_i(z, u)` for every equation, and every box of
+/// a flipped variable is symmetric about 0. The SOS programs are then invariant, and their
+/// symmetric solutions lose nothing (average any solution with its mirror image).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Symmetry {
+    /// Flipped variables (errors, region variables, remainders).
+    pub flipped: Vec<String>,
+    /// Per input, whether it flips.
+    pub input_odd: Vec<bool>,
+}
+
+impl Symmetry {
+    /// Flip flags aligned with `vars`.
+    pub fn flags(&self, vars: &[String]) -> Vec<bool> {
+        vars.iter().map(|v| self.flipped.contains(v)).collect()
+    }
+
+    /// True if the monomial (exponents aligned with `vars`) is odd under the symmetry.
+    pub fn is_odd(&self, vars: &[String], exps: &[u32]) -> bool {
+        vars.iter().zip(exps).filter(|(v, _)| self.flipped.contains(v)).map(|(_, a)| *a).sum::<u32>() % 2 == 1
+    }
+}
+
+/// `p(Sz)` for the sign flips `flip`.
+fn flip_poly(p: &Polynomial, flip: &dyn Fn(&str) -> bool) -> Polynomial {
+    let signs: Vec<bool> = p.vars().iter().map(|v| flip(v)).collect();
+    let terms = p.terms().map(|(m, c)| {
+        let odd = m.exponents().iter().zip(&signs).filter(|(_, s)| **s).map(|(a, _)| *a).sum::<u32>() % 2 == 1;
+        (m.exponents().to_vec(), if odd { -c } else { c })
+    });
+    Polynomial::from_terms(p.vars().to_vec(), terms).expect("same variables")
+}
+
+fn same_poly(a: &Polynomial, b: &Polynomial) -> bool {
+    let d = a - b;
+    let scale = a.max_abs_coefficient().max(b.max_abs_coefficient()).max(1.0);
+    d.max_abs_coefficient() <= 1e-12 * scale
+}
+
+/// `p / (x_r + e)` if it divides exactly (`None` otherwise).
+fn divide_by_state(p: &Polynomial, xr: &str, e: &str) -> Option<Polynomial> {
+    const X: &str = "__scale";
+    let q = p.compose(&[(xr, &Polynomial::var(X) - &Polynomial::var(e))]);
+    let xi = q.var_index(X)?;
+    let scale = q.max_abs_coefficient().max(1e-300);
+    let mut terms = Vec::new();
+    for (m, c) in q.terms() {
+        let mut ex = m.exponents().to_vec();
+        if ex[xi] == 0 {
+            if c.abs() > 1e-12 * scale {
+                return None;
+            }
+            continue;
+        }
+        ex[xi] -= 1;
+        terms.push((ex, c));
+    }
+    let d = Polynomial::from_terms(q.vars().to_vec(), terms).ok()?;
+    Some(d.compose(&[(X, &Polynomial::var(xr) + &Polynomial::var(e))]).prune(0.0))
+}
+
+/// The rigorous bound of `η = rest / (x_r + e)` for the remainders `here` of one equation:
+/// every Taylor remainder's coefficient and every heading-dependent term (its source terms,
+/// bounded over all headings on 256 pieces like [`ErrorDynamics::build`]) must divide exactly;
+/// `None` otherwise.
+fn lump_scaled(
+    rest: &Polynomial,
+    here: &[&str],
+    dynamics: &ErrorDynamics,
+    bx: &NamedBox,
+    xr: &str,
+    e: &str,
+) -> Result<Option<Interval>> {
+    let mut eta = Polynomial::zero();
+    let mut heading: Option<(String, String)> = None;
+    for w in here {
+        let coef = rest.derivative(w);
+        let rem = dynamics.remainders.iter().find(|r| r.name == *w).expect("a remainder");
+        match &rem.source {
+            funnel_core::RemainderSource::HeadingTerms { terms, .. } => {
+                let Some(q) = divide_by_state(&(&coef * terms), xr, e) else { return Ok(None) };
+                eta = &eta + &q;
+                let th = &dynamics.ref_state_vars[2];
+                heading = Some((format!("sin({th})"), format!("cos({th})")));
+            }
+            funnel_core::RemainderSource::Taylor { .. } => {
+                let Some(q) = divide_by_state(&coef, xr, e) else { return Ok(None) };
+                eta = &eta + &(&q * &Polynomial::var(w));
+            }
+        }
+    }
+    let Some((sn, cn)) = heading else { return Ok(Some(funnel_core::poly_range(&eta, bx)?)) };
+    let th = &dynamics.ref_state_vars[2];
+    let phi = match bx.get(th) {
+        Some(iv) if iv.width() < 2.0 * std::f64::consts::PI => iv,
+        _ => Interval::new(-std::f64::consts::PI, std::f64::consts::PI),
+    };
+    let pieces = 256;
+    let mut hull: Option<Interval> = None;
+    for j in 0..pieces {
+        let lo = phi.lo + phi.width() * j as f64 / pieces as f64;
+        let hi = if j + 1 == pieces { phi.hi } else { phi.lo + phi.width() * (j + 1) as f64 / pieces as f64 };
+        let piece = Interval::new(lo, hi).widen_ulp();
+        let mut b = bx.clone();
+        b.set(&sn, piece.sin());
+        b.set(&cn, piece.cos());
+        let r = funnel_core::poly_range(&eta, &b)?;
+        hull = Some(hull.map_or(r, |h| h.hull(&r)));
+    }
+    Ok(hull)
+}
+
+/// Finds a nontrivial sign symmetry (some error flips) by enumeration over the flips of the
+/// variables that occur and of the inputs; the first in enumeration order wins.
+fn detect_symmetry(
+    f0: &[Polynomial],
+    fu: &[Vec<Polynomial>],
+    evars: &[String],
+    region_vars: &[String],
+    unit_vars: &[String],
+    input_bounds: &[Interval],
+    spec: &SynthesisSpec,
+) -> Option<Symmetry> {
+    let mut cands: Vec<String> = evars.to_vec();
+    cands.extend(region_vars.iter().filter(|v| spec.symmetric_about_zero(v)).cloned());
+    cands.extend(unit_vars.iter().cloned());
+    let inputs: Vec<usize> = (0..input_bounds.len()).filter(|&j| input_bounds[j].lo == -input_bounds[j].hi).collect();
+    let n = cands.len() + inputs.len();
+    if n > 20 {
+        return None;
+    }
+    for mask in 1u64..(1u64 << n) {
+        if (0..evars.len()).all(|i| mask & (1 << i) == 0) {
+            continue;
+        }
+        let flipped: Vec<String> = (0..cands.len()).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i].clone()).collect();
+        let mut input_odd = vec![false; input_bounds.len()];
+        for (k, &j) in inputs.iter().enumerate() {
+            input_odd[j] = mask & (1 << (cands.len() + k)) != 0;
+        }
+        let flip = |v: &str| flipped.iter().any(|f| f == v);
+        let ok = (0..evars.len()).all(|i| {
+            let s = if flip(&evars[i]) { -1.0 } else { 1.0 };
+            same_poly(&flip_poly(&f0[i], &flip), &(&f0[i] * s))
+                && (0..input_bounds.len()).all(|j| {
+                    let su = if input_odd[j] { -1.0 } else { 1.0 };
+                    same_poly(&(&flip_poly(&fu[i][j], &flip) * su), &(&fu[i][j] * s))
+                })
+        });
+        if ok {
+            return Some(Symmetry { flipped, input_odd });
+        }
+    }
+    None
 }
 
 fn zero_aware_vars(polys: &[Polynomial], candidates: &[String]) -> Vec<String> {
@@ -85,12 +252,70 @@ impl Formulation {
         domain.merge(&spec.tracking_box());
         let dynamics = ErrorDynamics::build(system, &domain, spec.taylor_degree)?;
         let evars = dynamics.error_vars.clone();
+        // Lump the remainders of each equation with two or more (affine in them, coefficients
+        // free of inputs) into one variable bounded by interval evaluation over the domain:
+        // sound, since for every real state the sum lies in that enclosure.
+        let mut eqs = dynamics.dynamics.clone();
+        let mut lumped = Vec::new();
+        let mut bounded: Vec<(String, Interval)> = Vec::new();
+        let rem_names: Vec<&str> = dynamics.remainders.iter().map(|w| w.name.as_str()).collect();
+        let mut used_rems: Vec<String> = Vec::new();
+        if spec.lump_remainders {
+            let mut bx = dynamics.domain.clone();
+            for w in &dynamics.remainders {
+                bx.set(&w.name, w.bounds);
+            }
+            for (i, fi) in eqs.iter_mut().enumerate() {
+                let here: Vec<&str> = rem_names.iter().copied().filter(|w| fi.depends_on(w)).collect();
+                let input_free = |q: &Polynomial| dynamics.input_vars.iter().all(|u| !q.depends_on(u));
+                if here.len() < 2 || fi.degree_in_set(&here) > 1 {
+                    continue;
+                }
+                let zero: Vec<(&str, Polynomial)> = here.iter().map(|w| (*w, Polynomial::zero())).collect();
+                let base = fi.compose(&zero);
+                let rest = &*fi - &base;
+                if !input_free(&rest) {
+                    continue;
+                }
+                let name = format!("dw_{}", evars[i]);
+                let scaled = match &spec.lump_scale {
+                    Some((xr, e)) => lump_scaled(&rest, &here, &dynamics, &bx, xr, e)?,
+                    None => None,
+                };
+                let (b, term) = match &scaled {
+                    Some(b) => {
+                        let (xr, e) = spec.lump_scale.as_ref().expect("scaled");
+                        let x = &Polynomial::var(xr) + &Polynomial::var(e);
+                        (*b, &x * &Polynomial::var(&name))
+                    }
+                    None => (funnel_core::poly_range(&rest, &bx)?, Polynomial::var(&name)),
+                };
+                // Symmetric about 0 (a widening, so still sound) keeps sign symmetries intact.
+                let m = b.lo.abs().max(b.hi.abs());
+                let b = Interval::new(-m, m);
+                let what = match &spec.lump_scale {
+                    Some((xr, e)) if scaled.is_some() => format!("({} of d/dt {}) / ({xr} + {e})", here.join(" + "), evars[i]),
+                    _ => format!("{} of d/dt {}", here.join(" + "), evars[i]),
+                };
+                lumped.push((name.clone(), b, what));
+                bounded.push((name.clone(), b));
+                *fi = &base + &term;
+            }
+        }
+        for w in &dynamics.remainders {
+            if eqs.iter().any(|f| f.depends_on(&w.name)) {
+                used_rems.push(w.name.clone());
+            }
+        }
         // Normalise remainders and disturbances: z = mid + rad·ẑ, ẑ ∈ [−1, 1] (same name).
         let mut subs: Vec<(String, Polynomial)> = Vec::new();
         let mut unit_candidates = Vec::new();
         let dist_box = system.disturbance_box();
-        let mut bounded: Vec<(String, Interval)> =
-            dynamics.remainders.iter().map(|w| (w.name.clone(), w.bounds)).collect();
+        for w in &dynamics.remainders {
+            if used_rems.contains(&w.name) {
+                bounded.push((w.name.clone(), w.bounds));
+            }
+        }
         for (n, iv) in dist_box.iter() {
             bounded.push((n.to_string(), domain.get(n).unwrap_or(iv)));
         }
@@ -108,7 +333,7 @@ impl Formulation {
         let inputs = &dynamics.input_vars;
         let mut f0 = Vec::new();
         let mut fu = Vec::new();
-        for (i, f) in dynamics.dynamics.iter().enumerate() {
+        for (i, f) in eqs.iter().enumerate() {
             let f = f.compose(&sub_refs);
             let mut row0 = Polynomial::zero();
             let mut row = vec![Polynomial::zero(); inputs.len()];
@@ -133,11 +358,41 @@ impl Formulation {
             f0.push(row0);
             fu.push(row);
         }
+        let feedforward: Vec<Option<String>> = if spec.feedforward {
+            system.reference.inputs.iter().map(|u| Some(u.clone())).collect()
+        } else {
+            vec![None; inputs.len()]
+        };
+        // With feed-forward, F = f0 + Σ fu (u_r + K̂_fb): fold fu·u_r into f0.
+        for (i, row) in fu.iter().enumerate() {
+            for (j, q) in row.iter().enumerate() {
+                if let Some(ur) = &feedforward[j] {
+                    f0[i] = (&f0[i] + &(q * &Polynomial::var(ur))).prune(0.0);
+                }
+            }
+        }
         let all: Vec<Polynomial> = f0.iter().cloned().chain(fu.iter().flatten().cloned()).collect();
         let region_vars = zero_aware_vars(&all, &spec.ref_vars);
+        let region_box = spec.region_at(spec.p_max);
+        if let Some(x) = region_vars.iter().find(|v| region_box.get(v).is_none()) {
+            return Err(SosError::Malformed(format!(
+                "[synthesis].region_max: reference state `{x}` occurs in the error dynamics but has no bound"
+            )));
+        }
         let unit_vars = zero_aware_vars(&all, &unit_candidates);
         let kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
         let mvars: Vec<String> = kvars.iter().chain(&unit_vars).cloned().collect();
+        let mut ivars = kvars.clone();
+        for u in feedforward.iter().flatten() {
+            if !ivars.contains(u) {
+                ivars.push(u.clone());
+            }
+        }
+        let symmetry = if spec.symmetry {
+            detect_symmetry(&f0, &fu, &evars, &region_vars, &unit_vars, &system.input_bounds, spec)
+        } else {
+            None
+        };
         let tracking_radius: Vec<Option<f64>> =
             spec.tracking.iter().map(|t| t.map(|t| (-t.lo).min(t.hi))).collect();
         let mut f = Formulation {
@@ -152,9 +407,55 @@ impl Formulation {
             tracking_radius,
             dynamics,
             lqr_v: Polynomial::zero(),
+            feedforward,
+            ivars,
+            symmetry,
+            lumped,
         };
-        f.lqr_v = f.lqr_quadratic(spec)?;
+        f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?);
         Ok(f)
+    }
+
+    /// Drops the terms of `q` that are odd under the symmetry (an invariant polynomial is
+    /// its own average with its mirror image).
+    pub fn symmetrize(&self, q: &Polynomial) -> Polynomial {
+        match &self.symmetry {
+            None => q.clone(),
+            Some(s) => {
+                let vars = q.vars().to_vec();
+                let terms = q.terms().filter(|(m, _)| !s.is_odd(&vars, m.exponents())).map(|(m, c)| (m.exponents().to_vec(), c));
+                Polynomial::from_terms(vars.clone(), terms).expect("same variables")
+            }
+        }
+    }
+
+    /// `basis` restricted to monomials of the given parity (`odd`) over `vars` (all of it
+    /// without a symmetry).
+    fn with_parity(&self, vars: &[String], basis: Vec<funnel_core::Monomial>, odd: bool) -> Vec<funnel_core::Monomial> {
+        match &self.symmetry {
+            None => basis,
+            Some(s) => basis.into_iter().filter(|m| s.is_odd(vars, m.exponents()) == odd).collect(),
+        }
+    }
+
+    /// Gram blocks for `basis` over `vars`: the parity classes under the symmetry, or one block.
+    fn blocks(&self, vars: &[String], basis: Vec<funnel_core::Monomial>) -> Vec<Vec<funnel_core::Monomial>> {
+        match &self.symmetry {
+            None => vec![basis],
+            Some(s) => crate::basis::parity_blocks(&basis, &s.flags(vars)),
+        }
+    }
+
+    /// The total inputs `u_r,j + feedback_j` (feedback alone without feed-forward).
+    pub fn total_k(&self, feedback: &[Polynomial]) -> Vec<Polynomial> {
+        feedback
+            .iter()
+            .zip(&self.feedforward)
+            .map(|(k, ff)| match ff {
+                Some(u) => k + &Polynomial::var(u),
+                None => k.clone(),
+            })
+            .collect()
     }
 
     fn nominal_point(&self, spec: &SynthesisSpec, u: &[f64]) -> Vec<(String, f64)> {
@@ -262,14 +563,27 @@ impl Formulation {
         v.iter().map(String::as_str).collect()
     }
 
+    fn quadratic_basis(&self) -> Vec<funnel_core::Monomial> {
+        self.with_parity(&self.evars, full_basis(self.evars.len(), 2, 2), false)
+    }
+
+    fn k_basis(&self, degree: u32, j: usize) -> Vec<funnel_core::Monomial> {
+        let odd = self.symmetry.as_ref().is_some_and(|s| s.input_odd[j]);
+        self.with_parity(&self.kvars, full_basis(self.kvars.len(), 0, degree), odd)
+    }
+
+    fn lambda_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
+        self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false)
+    }
+
     fn quadratic_support(&self) -> Polynomial {
-        let basis = full_basis(self.evars.len(), 2, 2);
+        let basis = self.quadratic_basis();
         Polynomial::from_terms(self.evars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
             .expect("unique")
     }
 
-    fn k_support(&self, degree: u32) -> Polynomial {
-        let basis = full_basis(self.kvars.len(), 0, degree);
+    fn k_support(&self, degree: u32, j: usize) -> Polynomial {
+        let basis = self.k_basis(degree, j);
         Polynomial::from_terms(self.kvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
             .expect("unique")
     }
@@ -299,7 +613,10 @@ pub struct RegionParams {
 impl RegionParams {
     fn new(prog: &mut SosProgram, f: &Formulation) -> Result<Self> {
         let mut params = Vec::new();
-        for v in &f.region_vars {
+        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v)) {
+            if params.iter().any(|(n, _, _): &(String, Param, Param)| n == v) {
+                continue;
+            }
             let lo = prog.new_parameter(&format!("{v}.lo"), -1.0)?;
             let hi = prog.new_parameter(&format!("{v}.hi"), 1.0)?;
             params.push((v.clone(), lo, hi));
@@ -336,22 +653,42 @@ impl RegionParams {
     }
 }
 
-/// Adds `p − Σ μ_k g_k` SOS with SOS multipliers of `degree` in `vars`.
+/// Adds `p − Σ μ_k g_k` SOS with SOS multipliers of `degree` in `vars`. With `split` (an
+/// invariant condition under the formulation's symmetry) the multipliers and the Gram matrix of
+/// the condition are block-diagonal over the parity classes of their bases.
+#[allow(clippy::too_many_arguments)]
 fn add_with_boxes(
     prog: &mut SosProgram,
+    f: &Formulation,
     name: &str,
     p: AffinePolynomial,
     g: &[AffinePolynomial],
     vars: &[String],
     degree: u32,
+    split: bool,
 ) -> Result<()> {
+    let split = split && f.symmetry.is_some();
     let mut rest = p;
-    for (k, gk) in g.iter().enumerate() {
-        let mu = prog.new_sos_polynomial(&Formulation::refs(vars), degree)?;
-        let _ = k;
-        rest = &rest - &mu.polynomial().try_mul(gk)?;
+    for gk in g {
+        let mu = if split {
+            prog.new_sos_polynomial_with_blocks(
+                &Formulation::refs(vars),
+                &f.blocks(vars, full_basis(vars.len(), 0, degree / 2)),
+            )?
+        } else {
+            prog.new_sos_polynomial(&Formulation::refs(vars), degree)?.polynomial().clone()
+        };
+        rest = &rest - &mu.try_mul(gk)?;
     }
-    prog.add_sos_named(name, &rest)?;
+    if split {
+        let used = rest.used_vars();
+        let q = rest.with_vars(&used)?;
+        let support: Vec<funnel_core::Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
+        let basis = crate::basis::newton_basis(&support);
+        prog.add_sos_with_blocks(name, &q, &Formulation::refs(&used), &f.blocks(&used, basis))?;
+    } else {
+        prog.add_sos_named(name, &rest)?;
+    }
     Ok(())
 }
 
@@ -374,17 +711,21 @@ fn input_constraints(
     k: &[AffinePolynomial],
     sigma: &[AffinePolynomial],
 ) -> Result<()> {
-    let g = rp.boxes(f, &f.kvars)?;
+    let g = rp.boxes(f, &f.ivars)?;
     let one_minus_v = &AffinePolynomial::from(1.0) - v;
     for (j, kj) in k.iter().enumerate() {
+        let kj = &match &f.feedforward[j] {
+            Some(u) => kj + &AffinePolynomial::from(&Polynomial::var(u)),
+            None => kj.clone(),
+        };
         let b = f.input_bounds[j];
         let rho = 0.5 * b.width();
         let up = &(&AffinePolynomial::from(b.hi) + &(AffinePolynomial::from(gamma) * rho)) - kj;
         let up = &up - &sigma[2 * j].try_mul(&one_minus_v)?;
-        add_with_boxes(prog, &format!("input {j} upper"), up, &g, &f.kvars, spec.degree_multiplier)?;
+        add_with_boxes(prog, f, &format!("input {j} upper"), up, &g, &f.ivars, spec.degree_input_multiplier, false)?;
         let lo = &(kj - &AffinePolynomial::from(b.lo)) + &(AffinePolynomial::from(gamma) * rho);
         let lo = &lo - &sigma[2 * j + 1].try_mul(&one_minus_v)?;
-        add_with_boxes(prog, &format!("input {j} lower"), lo, &g, &f.kvars, spec.degree_multiplier)?;
+        add_with_boxes(prog, f, &format!("input {j} lower"), lo, &g, &f.ivars, spec.degree_input_multiplier, false)?;
     }
     Ok(())
 }
@@ -424,18 +765,19 @@ impl KStep {
         let vp = v.polynomial();
         let kv = Formulation::refs(&f.kvars);
         let mut k = Vec::new();
-        for _ in &f.input_bounds {
-            k.push(prog.new_free_polynomial(&kv, spec.degree_k)?);
+        for j in 0..f.input_bounds.len() {
+            k.push(prog.new_free_polynomial_with_basis(&kv, &f.k_basis(spec.degree_k, j))?);
         }
-        let lambda = prog.new_free_polynomial(&Formulation::refs(&f.mvars), spec.degree_lambda)?;
+        let lambda =
+            prog.new_free_polynomial_with_basis(&Formulation::refs(&f.mvars), &f.lambda_basis(spec.degree_lambda))?;
         let (gamma, floor) = gamma_vars(&mut prog)?;
         let vdot = f.vdot(&vp, &k)?;
         let main = &(&AffinePolynomial::from(gamma) - &vdot) - &lambda.try_mul(&(&vp - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
-        add_with_boxes(&mut prog, "decrease", main, &g, &f.mvars, spec.degree_multiplier)?;
+        add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let mut sigma = Vec::new();
         for _ in 0..2 * f.input_bounds.len() {
-            sigma.push(prog.new_sos_polynomial(&kv, 2)?);
+            sigma.push(prog.new_sos_polynomial(&Formulation::refs(&f.ivars), spec.degree_input_multiplier)?);
         }
         let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial().clone()).collect();
         input_constraints(&mut prog, f, spec, &region, gamma, &vp, &k, &sp)?;
@@ -483,23 +825,22 @@ impl VStep {
         let mut prog = SosProgram::new();
         let region = RegionParams::new(&mut prog, f)?;
         let ev = Formulation::refs(&f.evars);
-        let quad = full_basis(f.evars.len(), 2, 2);
+        let quad = f.quadratic_basis();
         let lin = full_basis(f.evars.len(), 1, 1);
         let v = prog.new_free_polynomial_with_basis(&ev, &quad)?;
-        let ksup = f.k_support(spec.degree_k);
         let mut k = Vec::new();
         for j in 0..f.input_bounds.len() {
-            k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &ksup)?);
+            k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &f.k_support(spec.degree_k, j))?);
         }
         let kp: Vec<AffinePolynomial> = k.iter().map(|k| k.polynomial()).collect();
         let lsup = Polynomial::from_terms(
             f.mvars.clone(),
-            full_basis(f.mvars.len(), 0, spec.degree_lambda).iter().map(|m| (m.exponents().to_vec(), 1.0)),
+            f.lambda_basis(spec.degree_lambda).iter().map(|m| (m.exponents().to_vec(), 1.0)),
         )?;
         let lambda = prog.new_parameter_polynomial_from("lambda", &lsup)?;
         let ssup = Polynomial::from_terms(
-            f.kvars.clone(),
-            full_basis(f.kvars.len(), 0, 2).iter().map(|m| (m.exponents().to_vec(), 1.0)),
+            f.ivars.clone(),
+            full_basis(f.ivars.len(), 0, spec.degree_input_multiplier).iter().map(|m| (m.exponents().to_vec(), 1.0)),
         )?;
         let mut sigma = Vec::new();
         for j in 0..2 * f.input_bounds.len() {
@@ -510,7 +851,7 @@ impl VStep {
         let main = &(&AffinePolynomial::from(gamma) - &vdot)
             - &lambda.polynomial().try_mul(&(&v - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
-        add_with_boxes(&mut prog, "decrease", main, &g, &f.mvars, spec.degree_multiplier)?;
+        add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial()).collect();
         input_constraints(&mut prog, f, spec, &region, gamma, &v, &kp, &sp)?;
         // Tracking containment P − E_ii/c_i² ⪰ 0 (with a 0.1 % back-off, checked exactly later).

@@ -13,16 +13,25 @@
 //! taylor_degree = 3           # Taylor order of sin/cos models
 //! degree_lambda = 2           # degree of the free multiplier of V̂ = 1
 //! degree_multiplier = 2       # degree of the SOS box multipliers
+//! degree_input_multiplier = 2 # degree of the SOS multipliers of the input-limit conditions
 //! bisection_tol = 0.005       # stop when p_failed − p_certified ≤ this
 //! p_max = 1.0                 # default: the smallest p at which every expanded bound saturates
 //! feasibility_tol = 1e-3      # a p is feasible when γ < −feasibility_tol
 //! max_iterations = 6          # alternation rounds (K̂ step + V̂ step) per p
 //! max_condition = 1000.0      # cap on the condition number of P (V̂ = eᵀPe)
+//! feedforward = false         # K̂_j = u_r,j + feedback (inputs paired with reference inputs by position)
+//! symmetry = true             # detect a sign symmetry of the dynamics and block-diagonalise the Grams
+//! lump_remainders = true      # one remainder variable per equation with ≥ 2 (bounded jointly)
+//! lump_scale = "v"            # optional: a state x = x_r + e that factors out of the lumped
+//!                             # remainders (bounded as x·η, η ∈ [−b, b]; e.g. the vehicle's speed)
 //! ```
 //!
 //! The admissible region at scale `p` is `R^s_p = (r* ⊕ p·R^expand) ∩ R^max` (DESIGN §3.3).
-//! A reference variable absent from `region_expand` keeps its `region_max` box at every `p`;
-//! a variable in neither is an error (the certificate needs a bound). Every error names the key.
+//! A reference variable absent from `region_expand` keeps its `region_max` box at every `p`.
+//! A reference *state* in neither is unrestricted (a position, an unconstrained heading): it is
+//! left out of the region, and the formulation rejects it if it occurs in the error dynamics.
+//! A reference *input* in neither is an error (every reference input must be bounded). Every
+//! error names the key.
 
 use crate::error::{Result, SosError};
 use funnel_core::{Interval, NamedBox, System};
@@ -54,6 +63,9 @@ pub struct SynthesisSpec {
     pub degree_lambda: u32,
     /// Degree of the SOS box multipliers.
     pub degree_multiplier: u32,
+    /// Degree of the SOS multipliers (of `1 − V̂` and of the boxes) in the input-limit
+    /// conditions.
+    pub degree_input_multiplier: u32,
     /// Bisection tolerance on `p`.
     pub bisection_tol: f64,
     /// Largest `p` tried.
@@ -64,6 +76,15 @@ pub struct SynthesisSpec {
     pub max_iterations: u32,
     /// Cap on `cond(P)`.
     pub max_condition: f64,
+    /// `K̂_j = u_r,j + feedback` (input `j` paired with reference input `j`).
+    pub feedforward: bool,
+    /// Exploit a sign symmetry of the dynamics (block-diagonal Grams, symmetric supports).
+    pub symmetry: bool,
+    /// Replace the remainders of an equation with two or more by one jointly bounded variable.
+    pub lump_remainders: bool,
+    /// `(reference state, error)` of a state `x = x_r + e` that factors out of the lumped
+    /// remainders.
+    pub lump_scale: Option<(String, String)>,
 }
 
 fn err(key: &str, msg: impl std::fmt::Display) -> SosError {
@@ -131,12 +152,24 @@ const KEYS: &[&str] = &[
     "taylor_degree",
     "degree_lambda",
     "degree_multiplier",
+    "degree_input_multiplier",
     "bisection_tol",
     "p_max",
     "feasibility_tol",
     "max_iterations",
     "max_condition",
+    "feedforward",
+    "symmetry",
+    "lump_remainders",
+    "lump_scale",
 ];
+
+fn boolean(t: &toml::Table, key: &str, default: bool) -> Result<bool> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(v) => v.as_bool().ok_or_else(|| err(key, format!("`{v}` is not a boolean"))),
+    }
+}
 
 impl SynthesisSpec {
     /// Parses the system's `[synthesis]` table (`system.spec.extra["synthesis"]`).
@@ -250,6 +283,10 @@ impl SynthesisSpec {
         if degree_multiplier % 2 == 1 {
             return Err(err("degree_multiplier", "SOS multipliers have even degree"));
         }
+        let degree_input_multiplier = uint(t, "degree_input_multiplier", 2, 0..=4)?;
+        if degree_input_multiplier % 2 == 1 {
+            return Err(err("degree_input_multiplier", "SOS multipliers have even degree"));
+        }
         let bisection_tol = positive(t, "bisection_tol", Some(0.005))?.unwrap();
         let feasibility_tol = positive(t, "feasibility_tol", Some(1e-3))?.unwrap();
         let max_iterations = uint(t, "max_iterations", 6, 1..=100)?;
@@ -270,17 +307,48 @@ impl SynthesisSpec {
             taylor_degree,
             degree_lambda,
             degree_multiplier,
+            degree_input_multiplier,
             bisection_tol,
             p_max: 1.0,
             feasibility_tol,
             max_iterations,
             max_condition,
+            feedforward: boolean(t, "feedforward", false)?,
+            symmetry: boolean(t, "symmetry", true)?,
+            lump_remainders: boolean(t, "lump_remainders", true)?,
+            lump_scale: None,
         };
+        if let Some(v) = t.get("lump_scale") {
+            let name = v.as_str().ok_or_else(|| err("lump_scale", format!("`{v}` is not a state name")))?;
+            let i = system.states.iter().position(|x| x == name).ok_or_else(|| {
+                err("lump_scale", format!("`{name}` is not a state ({})", system.states.join(", ")))
+            })?;
+            let additive = match system.error_map {
+                funnel_core::ErrorMapKind::Difference => true,
+                funnel_core::ErrorMapKind::PlanarVehicle => i >= 3,
+            };
+            if !additive {
+                return Err(err("lump_scale", format!("state `{name}` is not of the form x_r + e under the error map")));
+            }
+            let e = system.error_vars()[i].clone();
+            spec.lump_scale = Some((system.reference.states[i].clone(), e));
+        }
+        if spec.feedforward && system.inputs.len() != system.reference.inputs.len() {
+            return Err(err(
+                "feedforward",
+                format!(
+                    "pairs inputs with reference inputs by position, but there are {} inputs and {} reference inputs",
+                    system.inputs.len(),
+                    system.reference.inputs.len()
+                ),
+            ));
+        }
+        let n_ref_states = system.reference.states.len();
         for (i, name) in spec.ref_vars.iter().enumerate() {
-            if spec.region_max[i].is_none() && spec.region_expand[i].is_none() {
+            if i >= n_ref_states && spec.region_max[i].is_none() && spec.region_expand[i].is_none() {
                 return Err(err(
                     "region_max",
-                    format!("reference variable `{name}` has no bound in region_max or region_expand"),
+                    format!("reference input `{name}` has no bound in region_max or region_expand (every reference input must be bounded)"),
                 ));
             }
         }
@@ -313,7 +381,8 @@ impl SynthesisSpec {
         }
     }
 
-    /// `R^s_p = (r* ⊕ p·R^expand) ∩ R^max`, over the reference variables in order.
+    /// `R^s_p = (r* ⊕ p·R^expand) ∩ R^max`, over the restricted reference variables in order
+    /// (unrestricted reference states are absent).
     pub fn region_at(&self, p: f64) -> NamedBox {
         let mut b = NamedBox::new();
         for (i, name) in self.ref_vars.iter().enumerate() {
@@ -322,7 +391,8 @@ impl SynthesisSpec {
                 (Some(x), Some(m)) => Interval { lo: (r + p * x.lo).max(m.lo), hi: (r + p * x.hi).min(m.hi) },
                 (Some(x), None) => Interval { lo: r + p * x.lo, hi: r + p * x.hi },
                 (None, Some(m)) => m,
-                (None, None) => Interval::point(r),
+                // Unrestricted (a reference state that never enters the error dynamics).
+                (None, None) => continue,
             };
             b.set(name, iv);
         }
@@ -338,5 +408,15 @@ impl SynthesisSpec {
             }
         }
         b
+    }
+}
+
+impl SynthesisSpec {
+    /// True if the box of reference variable `name` is symmetric about 0 at every `p`
+    /// (nominal 0, `region_expand` and `region_max` symmetric or absent).
+    pub fn symmetric_about_zero(&self, name: &str) -> bool {
+        let Some(i) = self.ref_vars.iter().position(|v| v == name) else { return false };
+        let sym = |b: Option<Interval>| b.is_none_or(|b| b.lo == -b.hi);
+        self.nominal[i] == 0.0 && sym(self.region_expand[i]) && sym(self.region_max[i])
     }
 }
