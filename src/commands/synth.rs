@@ -61,13 +61,16 @@ fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
     println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
     for (i, n) in spec.ref_vars.iter().enumerate() {
-        let cert = if r.region.is_some() {
-            let iv = region.get(n).unwrap();
-            format!("[{:.4}, {:.4}]", iv.lo, iv.hi)
-        } else {
-            "—".into()
+        let cert = match region.get(n) {
+            _ if r.region.is_none() => "—".into(),
+            Some(iv) => format!("[{:.4}, {:.4}]", iv.lo, iv.hi),
+            None => "unrestricted".into(),
         };
-        let max = spec.region_max[i].map_or_else(|| "unbounded".to_string(), |m| format!("[{}, {}]", m.lo, m.hi));
+        let max = match (spec.region_max[i], spec.region_expand[i]) {
+            (Some(m), _) => format!("[{}, {}]", m.lo, m.hi),
+            (None, Some(_)) => "unbounded".to_string(),
+            (None, None) => "unrestricted".to_string(),
+        };
         println!("  {n:<12} {cert:>22} {max:>22}");
     }
     let n = r.sdps.len().max(1);
