@@ -1,21 +1,72 @@
-//! Vehicle (bicycle, planar_vehicle) synthesis.
+//! Vehicle (bicycle, `planar_vehicle`) synthesis: the manoeuvring formulation, its sign
+//! symmetry, and the block-diagonal Gram reduction.
 
 use funnel_core::System;
+use funnel_sos::synthesis::alternation::{attempt, Steps};
 use funnel_sos::synthesis::{problem, Formulation, SynthesisSpec};
 use funnel_sos::SosSettings;
 
-#[test]
-#[ignore]
-fn vehicle_sizes() {
+fn bicycle() -> (System, SynthesisSpec) {
     let system = System::builtin("bicycle").unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
+    (system, spec)
+}
+
+#[test]
+fn bicycle_formulation_drops_unrestricted_and_cancelled_variables() {
+    let (system, spec) = bicycle();
     let f = Formulation::new(&system, &spec).unwrap();
-    println!("mvars {:?}\nkvars {:?}\nivars {:?}\nsym {:?}\nlumped {:?}", f.mvars, f.kvars, f.ivars, f.symmetry, f.lumped);
-    for (i, e) in f.evars.iter().enumerate() {
-        println!("d/dt {e} = {} + Σ [{}]", f.f0[i], f.fu[i].iter().map(|q| q.to_string()).collect::<Vec<_>>().join(", "));
+    // x_r, y_r, θ_r never occur; u_r1 cancels with feed-forward; four remainders lump into two.
+    assert_eq!(f.mvars, ["e_along", "e_cross", "e_theta", "e_v", "v_r", "u_r2", "dw_e_along", "dw_e_cross"]);
+    assert_eq!(f.ivars.last().map(String::as_str), Some("u_r1"));
+    let s = f.symmetry.as_ref().expect("the mirror symmetry");
+    assert_eq!(s.flipped, ["e_cross", "e_theta", "u_r2", "dw_e_cross"]);
+    assert_eq!(s.input_odd, [false, true]);
+    // η bounds: slide 0.05 plus the trig remainders over |e_θ| ≤ 0.3 (prototype: 0.0545).
+    for (_, b, _) in &f.lumped {
+        assert!(b.hi > 0.05 && b.hi < 0.061, "{b:?}");
     }
-    let mut k = problem::KStep::new(&f, &spec, &SosSettings::default()).unwrap();
-    k.set(&f.lqr_v, &spec.region_at(0.5), -1e3).unwrap();
-    let (sol, r) = k.solve().unwrap();
-    println!("K-step γ = {} sizes {} time {:?}", r.gamma, sol.info().sizes, sol.info().solve_time);
+}
+
+/// The exact symmetry reduction: the K̂ step with parity-blocked Grams (25 + 20) and symmetric
+/// supports reaches the same γ as the unreduced program (one 45×45 Gram).
+#[test]
+fn symmetry_reduction_gives_the_same_gamma() {
+    let (system, spec) = bicycle();
+    let mut plain = spec.clone();
+    plain.symmetry = false;
+    let region = spec.region_at(0.5);
+    let mut gammas = Vec::new();
+    for s in [&spec, &plain] {
+        let f = Formulation::new(&system, s).unwrap();
+        let mut k = problem::KStep::new(&f, s, &SosSettings::default()).unwrap();
+        k.set(&f.lqr_v, &region, -1e3).unwrap();
+        let (sol, r) = k.solve().unwrap();
+        println!("symmetry {}: γ = {}, {}", s.symmetry, r.gamma, sol.info().sizes);
+        assert!(sol.info().sizes.psd_orders.contains(&if s.symmetry { 25 } else { 45 }));
+        gammas.push(r.gamma);
+    }
+    assert!((gammas[0] - gammas[1]).abs() <= 1e-4 * gammas[1].abs().max(1.0), "{gammas:?}");
+}
+
+/// The manoeuvring synthesis at one region scale, p = 0.5 (u_r2 ∈ [−0.5, 0.5], v_r ∈ [0.5, 2.5],
+/// u_r1 ∈ [−1, 1]): the same code path as `funnel synth examples/bicycle.toml`, which
+/// certifies p = 0.668 by bisection (docs/BENCHMARKS.md); one attempt from the LQR start
+/// certifies at 0.5 in a few SDPs.
+#[test]
+fn bicycle_manoeuvring_certifies_at_half_steering_range() {
+    let (system, spec) = bicycle();
+    let f = Formulation::new(&system, &spec).unwrap();
+    let settings = SosSettings::default();
+    let mut steps = Steps {
+        kstep: problem::KStep::new(&f, &spec, &settings).unwrap(),
+        vstep: problem::VStep::new(&f, &spec, &settings).unwrap(),
+    };
+    let mut records = Vec::new();
+    let out = attempt(&mut steps, &f, &spec, 0.5, &f.lqr_v, &mut records, &mut |ev| println!("{ev}")).unwrap();
+    let c = out.certified.expect("certified at p = 0.5");
+    assert!(c.gamma < 0.0);
+    assert!(c.margins.iter().all(|(_, m)| *m > 0.0));
+    // K̂ is the total input: the feed-forward u_r1 (which the feedback never sees) is in it.
+    assert!((c.k[0].coefficient_of(&[("u_r1", 1)]) - 1.0).abs() < 1e-12, "{}", c.k[0]);
 }
