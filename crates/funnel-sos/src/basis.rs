@@ -258,6 +258,25 @@ fn hull_contains(support: &[Monomial], point: &[u32]) -> bool {
     !matches!(solver.solution.status, SolverStatus::PrimalInfeasible)
 }
 
+/// Splits a basis into the parity classes of a sign symmetry `z_i ↦ −z_i` for the variables
+/// with `flipped[i]` (exponents aligned with `flipped`): monomials even under the symmetry
+/// first, then the odd ones. A polynomial invariant under the symmetry that is `mᵀQm` with
+/// `Q ⪰ 0` is also `m_evenᵀQ_e m_even + m_oddᵀQ_o m_odd` (average `Q` with its image under the
+/// symmetry: the cross blocks cancel), so the block-diagonal Gram loses nothing.
+pub fn parity_blocks(basis: &[Monomial], flipped: &[bool]) -> Vec<Vec<Monomial>> {
+    let mut even = Vec::new();
+    let mut odd = Vec::new();
+    for m in basis {
+        let par: u32 = m.exponents().iter().zip(flipped).filter(|(_, f)| **f).map(|(a, _)| *a).sum();
+        if par.is_multiple_of(2) {
+            even.push(m.clone());
+        } else {
+            odd.push(m.clone());
+        }
+    }
+    vec![even, odd]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -298,21 +317,3 @@ mod tests {
     }
 }
 
-/// Splits a basis into the parity classes of a sign symmetry `z_i ↦ −z_i` for the variables
-/// with `flipped[i]` (exponents aligned with `flipped`): monomials even under the symmetry
-/// first, then the odd ones. A polynomial invariant under the symmetry that is `mᵀQm` with
-/// `Q ⪰ 0` is also `m_evenᵀQ_e m_even + m_oddᵀQ_o m_odd` (average `Q` with its image under the
-/// symmetry: the cross blocks cancel), so the block-diagonal Gram loses nothing.
-pub fn parity_blocks(basis: &[Monomial], flipped: &[bool]) -> Vec<Vec<Monomial>> {
-    let mut even = Vec::new();
-    let mut odd = Vec::new();
-    for m in basis {
-        let par: u32 = m.exponents().iter().zip(flipped).filter(|(_, f)| **f).map(|(a, _)| *a).sum();
-        if par % 2 == 0 {
-            even.push(m.clone());
-        } else {
-            odd.push(m.clone());
-        }
-    }
-    vec![even, odd]
-}
