@@ -96,7 +96,7 @@ fn malformed_synthesis_tables_name_the_key() {
         ("bogus = 1", "bogus"),
         ("degree_v = 4", "degree_v"),
         ("bisection_tol = -1", "bisection_tol"),
-        ("horizon = 1.0", "horizon"),
+        ("horizon = -1.0", "horizon"),
         ("max_iterations = 0", "max_iterations"),
     ] {
         let system = scalar(0.1, extra);

@@ -35,7 +35,7 @@ fn symmetry_reduction_gives_the_same_gamma() {
     let (system, spec) = bicycle();
     let mut plain = spec.clone();
     plain.symmetry = false;
-    let region = spec.region_at(0.5);
+    let region = spec.region_at_t(0.5);
     let mut gammas = Vec::new();
     for s in [&spec, &plain] {
         let f = Formulation::new(&system, s).unwrap();

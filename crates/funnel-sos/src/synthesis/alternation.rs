@@ -86,17 +86,23 @@ fn record_of(step: StepKind, p: f64, iteration: u32, r: &Result<(SosSolution, f6
 }
 
 /// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` (exact `c_i`) and of `P ≻ 0`.
+///
+/// With a horizon `V̂ = eᵀP(t)e` is affine in `t`, so `λ_min` of these matrices is concave in
+/// `t` and its minimum over `[0, T]` is at an end: both ends are checked.
 pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> {
-    let p = f.matrix_of(v);
     let mut out = Vec::new();
-    for (i, c) in f.tracking_radius.iter().enumerate() {
-        if let Some(c) = c {
-            let mut q = p.clone();
-            q[(i, i)] -= 1.0 / (c * c);
-            out.push((format!("tracking {}", f.evars[i]), q.symmetric_eigenvalues().min()));
+    for t in f.check_times() {
+        let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
+        let p = f.matrix_of(&f.v_at(v, t));
+        for (i, c) in f.tracking_radius.iter().enumerate() {
+            if let Some(c) = c {
+                let mut q = p.clone();
+                q[(i, i)] -= 1.0 / (c * c);
+                out.push((format!("tracking {}{at}", f.evars[i]), q.symmetric_eigenvalues().min()));
+            }
         }
+        out.push((format!("P positive definite{at}"), p.symmetric_eigenvalues().min()));
     }
-    out.push(("P positive definite".into(), p.symmetric_eigenvalues().min()));
     out
 }
 
@@ -110,7 +116,7 @@ pub fn attempt(
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
-    let region = spec.region_at(p);
+    let region = spec.region_at_t(p);
     let mut v = v0.clone();
     let mut best = f64::INFINITY;
     let mut push = |rec: SdpRecord, records: &mut Vec<SdpRecord>| {

@@ -214,12 +214,21 @@ pub fn synthesize(
                 ref_input_vars: system.reference.inputs.clone(),
                 error_vars: system.error_vars(),
                 disturbance_vars: system.disturbances.clone(),
-                time_varying: false,
-                horizon: None,
+                time_varying: spec.horizon.is_some(),
+                horizon: spec.horizon,
                 v: c.v.clone(),
                 beta: 1.0,
                 k: c.k.clone(),
-                region: Region::constant(&region),
+                region: match spec.horizon {
+                    None => Region::constant(&region),
+                    Some(h) => Region::new(
+                        spec.region_at_t(*p)
+                            .into_iter()
+                            .map(|(name, lower, upper)| funnel_core::RegionBound { name, lower, upper })
+                            .collect(),
+                        Some(h),
+                    )?,
+                },
                 input_bounds: system.input_bounds.clone(),
                 disturbance_bounds: system.disturbance_bounds.clone(),
                 tracking_bounds: spec.tracking.clone(),

@@ -29,11 +29,11 @@ use crate::basis::full_basis;
 use crate::error::{Result, SosError};
 use crate::expr::{Param, Var};
 use crate::poly::AffinePolynomial;
-use crate::program::{box_polynomial, ParameterPolynomial, SosPolynomial, SosProgram};
+use crate::program::{box_polynomial, ParameterPolynomial, SosProgram};
 use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
 use crate::solution::SosSolution;
-use funnel_core::{ErrorDynamics, Interval, NamedBox, Polynomial, System};
+use funnel_core::{ErrorDynamics, Interval, NamedBox, Polynomial, System, TimePolynomial};
 use nalgebra::DMatrix;
 
 /// Variables and dynamics of the SOS programs, shared by both steps.
@@ -71,7 +71,15 @@ pub struct Formulation {
     pub symmetry: Option<Symmetry>,
     /// Remainders replaced by one jointly bounded variable per equation (name, bounds, what).
     pub lumped: Vec<(String, Interval, String)>,
+    /// The horizon `T` of a time-varying generator (`t` is then a variable of `V̂`, `K̂` and
+    /// every condition, with the box `t(T − t) ≥ 0`).
+    pub horizon: Option<f64>,
+    /// Variables of `V̂`: the errors, and `t` with a horizon (`V̂ = eᵀ(P₀ + tP₁)e`).
+    pub vvars: Vec<String>,
 }
+
+/// The time variable of time-varying generators.
+pub const TIME: &str = "t";
 
 /// A sign symmetry `z ↦ Sz` (`S` diagonal, entries ±1) of the error dynamics: with the inputs
 /// mapped by `u_j ↦ ±u_j`, `F_i(Sz, Su) = S_ii F_i(z, u)` for every equation, and every box of
@@ -380,7 +388,12 @@ impl Formulation {
             )));
         }
         let unit_vars = zero_aware_vars(&all, &unit_candidates);
-        let kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
+        let mut kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
+        let mut vvars = evars.clone();
+        if spec.horizon.is_some() {
+            kvars.push(TIME.to_string());
+            vvars.push(TIME.to_string());
+        }
         let mvars: Vec<String> = kvars.iter().chain(&unit_vars).cloned().collect();
         let mut ivars = kvars.clone();
         for u in feedforward.iter().flatten() {
@@ -411,8 +424,10 @@ impl Formulation {
             ivars,
             symmetry,
             lumped,
+            horizon: spec.horizon,
+            vvars,
         };
-        f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?);
+        f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?).with_vars(&f.vvars)?;
         Ok(f)
     }
 
@@ -563,8 +578,37 @@ impl Formulation {
         v.iter().map(String::as_str).collect()
     }
 
+    /// Monomials of `V̂` over [`Self::vvars`]: `e_i e_j`, and `t e_i e_j` with a horizon.
     fn quadratic_basis(&self) -> Vec<funnel_core::Monomial> {
-        self.with_parity(&self.evars, full_basis(self.evars.len(), 2, 2), false)
+        let q = self.with_parity(&self.evars, full_basis(self.evars.len(), 2, 2), false);
+        let mut out = Vec::new();
+        for m in &q {
+            let mut e = m.exponents().to_vec();
+            if self.horizon.is_some() {
+                e.push(0);
+                out.push(funnel_core::Monomial::new(e.clone()));
+                e[self.evars.len()] = 1;
+            }
+            out.push(funnel_core::Monomial::new(e));
+        }
+        out
+    }
+
+    /// `V̂` at time `t` (itself without a horizon).
+    pub fn v_at(&self, v: &Polynomial, t: f64) -> Polynomial {
+        if self.horizon.is_some() {
+            v.substitute(TIME, &Polynomial::constant(t)).with_vars(&self.evars).unwrap_or_else(|_| v.clone())
+        } else {
+            v.clone()
+        }
+    }
+
+    /// The times at which conditions affine in `t` are imposed and checked: `0` and `T`.
+    pub fn check_times(&self) -> Vec<f64> {
+        match self.horizon {
+            Some(t) => vec![0.0, t],
+            None => vec![0.0],
+        }
     }
 
     fn k_basis(&self, degree: u32, j: usize) -> Vec<funnel_core::Monomial> {
@@ -572,13 +616,44 @@ impl Formulation {
         self.with_parity(&self.kvars, full_basis(self.kvars.len(), 0, degree), odd)
     }
 
+    /// With a horizon, `basis` (over `vars`, which contain `t`) restricted to `t`-degree 0, and
+    /// the same monomials times `t`: multipliers affine in `t`, so that their products with
+    /// `V̂ = eᵀ(P₀ + tP₁)e` keep even Newton-polytope vertices.
+    fn affine_in_t(&self, vars: &[String], basis: Vec<funnel_core::Monomial>) -> Vec<funnel_core::Monomial> {
+        let Some(ti) = vars.iter().position(|v| v == TIME).filter(|_| self.horizon.is_some()) else { return basis };
+        let mut out = Vec::new();
+        for m in basis.iter().filter(|m| m.exponents()[ti] == 0) {
+            out.push(m.clone());
+            let mut e = m.exponents().to_vec();
+            e[ti] = 1;
+            out.push(funnel_core::Monomial::new(e));
+        }
+        out
+    }
+
     fn lambda_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
-        self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false)
+        let b = self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false);
+        self.affine_in_t(&self.mvars, b)
+    }
+
+    /// Support of the input-limit multipliers `σ±` (`σ₀ + tσ₁` with a horizon).
+    fn sigma_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
+        let b = full_basis(self.ivars.len(), 0, degree);
+        let Some(ti) = self.ivars.iter().position(|v| v == TIME).filter(|_| self.horizon.is_some()) else { return b };
+        let mut out = b.clone();
+        for m in &b {
+            let mut e = m.exponents().to_vec();
+            e[ti] += 1;
+            out.push(funnel_core::Monomial::new(e));
+        }
+        out.sort();
+        out.dedup();
+        out
     }
 
     fn quadratic_support(&self) -> Polynomial {
         let basis = self.quadratic_basis();
-        Polynomial::from_terms(self.evars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
+        Polynomial::from_terms(self.vvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
             .expect("unique")
     }
 
@@ -600,6 +675,9 @@ impl Formulation {
             }
             out = &out + &v.derivative(e).try_mul(&fi)?;
         }
+        if self.horizon.is_some() {
+            out = &out + &v.derivative(TIME);
+        }
         Ok(out)
     }
 }
@@ -607,21 +685,35 @@ impl Formulation {
 /// Region-bound parameters shared by the constraints of one program.
 #[derive(Clone, Debug)]
 pub struct RegionParams {
-    params: Vec<(String, Param, Param)>,
+    /// Per variable: the parameters of the coefficients of `lo(t)` and `hi(t)`.
+    params: Vec<(String, Vec<Param>, Vec<Param>)>,
+    horizon: Option<f64>,
 }
 
 impl RegionParams {
-    fn new(prog: &mut SosProgram, f: &Formulation) -> Result<Self> {
+    fn new(prog: &mut SosProgram, f: &Formulation, spec: &SynthesisSpec) -> Result<Self> {
         let mut params = Vec::new();
-        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v)) {
-            if params.iter().any(|(n, _, _): &(String, Param, Param)| n == v) {
+        let shape = spec.region_at_t(spec.p_max);
+        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v) && v.as_str() != TIME) {
+            if params.iter().any(|(n, _, _): &(String, Vec<Param>, Vec<Param>)| n == v) {
                 continue;
             }
-            let lo = prog.new_parameter(&format!("{v}.lo"), -1.0)?;
-            let hi = prog.new_parameter(&format!("{v}.hi"), 1.0)?;
+            let (dl, dh) = shape
+                .iter()
+                .find(|(n, _, _)| n == v)
+                .map_or((1, 1), |(_, lo, hi)| (lo.degree() + 1, hi.degree() + 1));
+            let lo = (0..dl).map(|k| prog.new_parameter(&format!("{v}.lo[{k}]"), -1.0)).collect::<Result<Vec<_>>>()?;
+            let hi = (0..dh).map(|k| prog.new_parameter(&format!("{v}.hi[{k}]"), 1.0)).collect::<Result<Vec<_>>>()?;
             params.push((v.clone(), lo, hi));
         }
-        Ok(RegionParams { params })
+        Ok(RegionParams { params, horizon: f.horizon })
+    }
+
+    fn time_poly(c: &[Param]) -> Result<AffinePolynomial> {
+        AffinePolynomial::from_terms(
+            vec![TIME.to_string()],
+            c.iter().enumerate().map(|(k, p)| (vec![k as u32], crate::expr::AffineExpr::from(*p))),
+        )
     }
 
     /// The box constraints `g_k` for the region and unit variables among `vars`.
@@ -629,8 +721,19 @@ impl RegionParams {
         let mut g = Vec::new();
         for (v, lo, hi) in &self.params {
             if vars.contains(v) {
-                g.push(box_polynomial(v, *lo, *hi)?);
+                if lo.len() == 1 && hi.len() == 1 {
+                    g.push(box_polynomial(v, lo[0], hi[0])?);
+                } else {
+                    // (z − lo(t))(hi(t) − z) ≥ 0.
+                    let z = AffinePolynomial::from(&Polynomial::var(v));
+                    let a = &z - &Self::time_poly(lo)?;
+                    let b = &Self::time_poly(hi)? - &z;
+                    g.push(a.try_mul(&b)?);
+                }
             }
+        }
+        if let (Some(h), true) = (self.horizon, vars.iter().any(|v| v == TIME)) {
+            g.push(box_polynomial(TIME, 0.0, h)?);
         }
         for v in &f.unit_vars {
             if vars.contains(v) {
@@ -640,14 +743,21 @@ impl RegionParams {
         Ok(g)
     }
 
-    /// Sets the bounds to `R^s_p`.
-    pub fn set(&self, solver: &mut SosSolver, region: &NamedBox) -> Result<()> {
+    /// Sets the bounds to `R^s_p(t)` ([`SynthesisSpec::region_at_t`]).
+    pub fn set(&self, solver: &mut SosSolver, region: &[(String, TimePolynomial, TimePolynomial)]) -> Result<()> {
         for (v, lo, hi) in &self.params {
-            let iv = region
-                .get(v)
+            let (_, l, h) = region
+                .iter()
+                .find(|(n, _, _)| n == v)
                 .ok_or_else(|| SosError::Malformed(format!("region has no bound for `{v}`")))?;
-            solver.set_parameter(*lo, iv.lo)?;
-            solver.set_parameter(*hi, iv.hi)?;
+            for (side, params, q) in [("lower", lo, l), ("upper", hi, h)] {
+                if q.degree() + 1 > params.len() {
+                    return Err(SosError::Malformed(format!("the {side} bound of `{v}` has degree {} in t, more than the program's {}", q.degree(), params.len() - 1)));
+                }
+                for (k, p) in params.iter().enumerate() {
+                    solver.set_parameter(*p, q.0.get(k).copied().unwrap_or(0.0))?;
+                }
+            }
         }
         Ok(())
     }
@@ -737,7 +847,7 @@ pub struct KStep {
     v: ParameterPolynomial,
     k: Vec<AffinePolynomial>,
     lambda: AffinePolynomial,
-    sigma: Vec<SosPolynomial>,
+    sigma: Vec<AffinePolynomial>,
     gamma: Var,
     floor: Param,
     region: RegionParams,
@@ -760,7 +870,7 @@ impl KStep {
     /// Builds and compiles the K̂-step program.
     pub fn new(f: &Formulation, spec: &SynthesisSpec, settings: &SosSettings) -> Result<KStep> {
         let mut prog = SosProgram::new();
-        let region = RegionParams::new(&mut prog, f)?;
+        let region = RegionParams::new(&mut prog, f, spec)?;
         let v = prog.new_parameter_polynomial_from("V", &f.quadratic_support())?;
         let vp = v.polynomial();
         let kv = Formulation::refs(&f.kvars);
@@ -776,17 +886,27 @@ impl KStep {
         let g = region.boxes(f, &f.mvars)?;
         add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let mut sigma = Vec::new();
+        let iv = Formulation::refs(&f.ivars);
         for _ in 0..2 * f.input_bounds.len() {
-            sigma.push(prog.new_sos_polynomial(&Formulation::refs(&f.ivars), spec.degree_input_multiplier)?);
+            let s0 = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?.polynomial().clone();
+            // With a horizon σ = σ₀ + tσ₁, nonnegative for t ≥ 0.
+            let s = match f.horizon {
+                Some(_) => {
+                    let s1 = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?;
+                    &s0 + &s1.polynomial().mul_poly(&Polynomial::var(TIME))
+                }
+                None => s0,
+            };
+            sigma.push(s.with_vars(&f.ivars)?);
         }
-        let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial().clone()).collect();
+        let sp: Vec<AffinePolynomial> = sigma.clone();
         input_constraints(&mut prog, f, spec, &region, gamma, &vp, &k, &sp)?;
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(KStep { solver, v, k, lambda, sigma, gamma, floor, region })
     }
 
     /// Sets `V̂`, the region and the `γ` floor for the next solve.
-    pub fn set(&mut self, v: &Polynomial, region: &NamedBox, gamma_floor: f64) -> Result<()> {
+    pub fn set(&mut self, v: &Polynomial, region: &[(String, TimePolynomial, TimePolynomial)], gamma_floor: f64) -> Result<()> {
         self.solver.set_parameter_polynomial(&self.v, v)?;
         self.region.set(&mut self.solver, region)?;
         self.solver.set_parameter(self.floor, gamma_floor)
@@ -799,7 +919,7 @@ impl KStep {
             gamma: sol.value(self.gamma),
             k: self.k.iter().map(|k| sol.polynomial(k)).collect(),
             lambda: sol.polynomial(&self.lambda),
-            sigma: self.sigma.iter().map(|s| sol.polynomial(s.polynomial())).collect(),
+            sigma: self.sigma.iter().map(|s| sol.polynomial(s)).collect(),
         };
         Ok((sol, r))
     }
@@ -823,11 +943,27 @@ impl VStep {
     /// Builds and compiles the V̂-step program.
     pub fn new(f: &Formulation, spec: &SynthesisSpec, settings: &SosSettings) -> Result<VStep> {
         let mut prog = SosProgram::new();
-        let region = RegionParams::new(&mut prog, f)?;
+        let region = RegionParams::new(&mut prog, f, spec)?;
         let ev = Formulation::refs(&f.evars);
         let quad = f.quadratic_basis();
         let lin = full_basis(f.evars.len(), 1, 1);
-        let v = prog.new_free_polynomial_with_basis(&ev, &quad)?;
+        let vv = Formulation::refs(&f.vvars);
+        let v = prog.new_free_polynomial_with_basis(&vv, &quad)?;
+        // V̂ at the check times (V̂ is affine in t, so conditions affine in V̂ hold on [0, T]
+        // when they hold at both ends).
+        let v_ends: Vec<AffinePolynomial> = f
+            .check_times()
+            .iter()
+            .map(|&t| {
+                let mut terms: Vec<(Vec<u32>, crate::expr::AffineExpr)> = Vec::new();
+                for (m, c) in v.terms() {
+                    let mut e = m.exponents().to_vec();
+                    let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
+                    terms.push((e, c.clone() * w));
+                }
+                AffinePolynomial::from_terms(f.evars.clone(), terms)
+            })
+            .collect::<Result<Vec<_>>>()?;
         let mut k = Vec::new();
         for j in 0..f.input_bounds.len() {
             k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &f.k_support(spec.degree_k, j))?);
@@ -840,7 +976,7 @@ impl VStep {
         let lambda = prog.new_parameter_polynomial_from("lambda", &lsup)?;
         let ssup = Polynomial::from_terms(
             f.ivars.clone(),
-            full_basis(f.ivars.len(), 0, spec.degree_input_multiplier).iter().map(|m| (m.exponents().to_vec(), 1.0)),
+            f.sigma_basis(spec.degree_input_multiplier).iter().map(|m| (m.exponents().to_vec(), 1.0)),
         )?;
         let mut sigma = Vec::new();
         for j in 0..2 * f.input_bounds.len() {
@@ -855,27 +991,30 @@ impl VStep {
         let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial()).collect();
         input_constraints(&mut prog, f, spec, &region, gamma, &v, &kp, &sp)?;
         // Tracking containment P − E_ii/c_i² ⪰ 0 (with a 0.1 % back-off, checked exactly later).
-        for (i, c) in f.tracking_radius.iter().enumerate() {
-            if let Some(c) = c {
-                let c = c * (1.0 - 1e-3);
-                let ei = Polynomial::var(&f.evars[i]);
-                let q = &v - &AffinePolynomial::from(&(&(&ei * &ei) * (1.0 / (c * c))));
-                prog.add_sos_with_basis(&format!("tracking {}", f.evars[i]), &q, &ev, &lin)?;
-            }
-        }
-        // Conditioning: νI ⪯ P ⪯ κνI.
         let nu = prog.new_variable("nu");
         let n2 = f.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
-        let lower = &v - &(AffinePolynomial::from(nu).mul_poly(&n2));
-        prog.add_sos_with_basis("P >= nu I", &lower, &ev, &lin)?;
-        let upper = &(AffinePolynomial::from(nu).mul_poly(&n2) * spec.max_condition) - &v;
-        prog.add_sos_with_basis("P <= kappa nu I", &upper, &ev, &lin)?;
+        for (ve, t) in v_ends.iter().zip(f.check_times()) {
+            let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
+            for (i, c) in f.tracking_radius.iter().enumerate() {
+                if let Some(c) = c {
+                    let c = c * (1.0 - 1e-3);
+                    let ei = Polynomial::var(&f.evars[i]);
+                    let q = ve - &AffinePolynomial::from(&(&(&ei * &ei) * (1.0 / (c * c))));
+                    prog.add_sos_with_basis(&format!("tracking {}{at}", f.evars[i]), &q, &ev, &lin)?;
+                }
+            }
+            // Conditioning: νI ⪯ P ⪯ κνI.
+            let lower = ve - &(AffinePolynomial::from(nu).mul_poly(&n2));
+            prog.add_sos_with_basis(&format!("P >= nu I{at}"), &lower, &ev, &lin)?;
+            let upper = &(AffinePolynomial::from(nu).mul_poly(&n2) * spec.max_condition) - ve;
+            prog.add_sos_with_basis(&format!("P <= kappa nu I{at}"), &upper, &ev, &lin)?;
+        }
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(VStep { solver, v, k, lambda, sigma, gamma, floor, region })
     }
 
     /// Sets `K̂`, `λ`, `σ±` (from a K̂ step), the region and the `γ` floor.
-    pub fn set(&mut self, kr: &KStepResult, region: &NamedBox, gamma_floor: f64) -> Result<()> {
+    pub fn set(&mut self, kr: &KStepResult, region: &[(String, TimePolynomial, TimePolynomial)], gamma_floor: f64) -> Result<()> {
         for (pp, q) in self.k.iter().zip(&kr.k) {
             self.solver.set_parameter_polynomial(pp, q)?;
         }

@@ -6,7 +6,9 @@
 //! nominal = { theta_r = 0.0, omega_r = 0.0, u_r = 0.0 }      # r*; default: mid of region_max, else 0
 //! region_max = { theta_r = [-0.5, 0.5], omega_r = [-1, 1], u_r = [-1, 1] }  # absent: unbounded
 //! region_expand = { theta_r = [-10, 10], omega_r = [-10, 10], u_r = [-1, 1] }
-//! horizon = "infinite"        # only "infinite" is supported so far
+//! horizon = "infinite"        # or T in seconds: a time-varying generator on [0, T]; then
+//!                             # nominal and region_max bounds may be polynomials in t given
+//!                             # as strings, e.g. v_r = ["1.0*(1 - t)", "2.0*(1 - t)"]
 //! degree_v = 2                # degree of V̂ in the errors (quadratic only so far)
 //! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
 //! # optional, with their defaults:
@@ -34,7 +36,7 @@
 //! error names the key.
 
 use crate::error::{Result, SosError};
-use funnel_core::{Interval, NamedBox, System};
+use funnel_core::{Interval, NamedBox, System, TimePolynomial};
 
 /// A typed, validated `[synthesis]` table.
 #[derive(Clone, Debug, PartialEq)]
@@ -66,6 +68,10 @@ pub struct SynthesisSpec {
     /// Degree of the SOS multipliers (of `1 − V̂` and of the boxes) in the input-limit
     /// conditions.
     pub degree_input_multiplier: u32,
+    /// With a horizon: `nominal(t)`, per reference variable (constants otherwise).
+    pub nominal_t: Vec<TimePolynomial>,
+    /// With a horizon: `R^max(t)`, per reference variable (constants otherwise).
+    pub region_max_t: Vec<Option<(TimePolynomial, TimePolynomial)>>,
     /// Bisection tolerance on `p`.
     pub bisection_tol: f64,
     /// Largest `p` tried.
@@ -100,6 +106,37 @@ fn num(key: &str, v: &toml::Value) -> Result<f64> {
         return Err(err(key, format!("{x} is not finite")));
     }
     Ok(x)
+}
+
+/// A number, or (with `time`) a string expression in `t` that is a polynomial.
+fn time_poly(key: &str, v: &toml::Value, time: bool) -> Result<TimePolynomial> {
+    if let toml::Value::String(text) = v {
+        if !time {
+            return Err(err(key, format!("`{text}`: bounds in t need a finite horizon")));
+        }
+        let scope = funnel_core::Scope::new(&["t"], &[]);
+        let e = funnel_core::Expr::parse(text, key, &scope).map_err(|e| err(key, e))?;
+        let p = e.to_polynomial().map_err(|e| err(key, format!("`{text}` is not a polynomial in t: {e}")))?;
+        let d = p.degree_in("t");
+        return Ok(TimePolynomial((0..=d).map(|k| p.coefficient_of(&[("t", k)])).collect()));
+    }
+    Ok(TimePolynomial::constant(num(key, v)?))
+}
+
+fn time_interval(key: &str, v: &toml::Value, time: bool) -> Result<(TimePolynomial, TimePolynomial)> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 2)
+        .ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
+    Ok((time_poly(key, &a[0], time)?, time_poly(key, &a[1], time)?))
+}
+
+fn coeff_sum(a: &TimePolynomial, b: &TimePolynomial, wa: f64, wb: f64) -> TimePolynomial {
+    TimePolynomial(
+        (0..a.0.len().max(b.0.len()))
+            .map(|i| wa * a.0.get(i).copied().unwrap_or(0.0) + wb * b.0.get(i).copied().unwrap_or(0.0))
+            .collect(),
+    )
 }
 
 fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
@@ -228,18 +265,63 @@ impl SynthesisSpec {
             }
             Ok(out)
         };
-        let region_max = boxes("region_max")?;
+        let horizon = match t.get("horizon") {
+            None => None,
+            Some(toml::Value::String(s)) if s == "infinite" => None,
+            Some(v) => {
+                let h = num("horizon", v)?;
+                if h <= 0.0 {
+                    return Err(err("horizon", "must be positive or \"infinite\""));
+                }
+                Some(h)
+            }
+        };
+        let time = horizon.is_some();
+        let span = Interval::new(0.0, horizon.unwrap_or(0.0));
+        let mut region_max_t = vec![None; ref_vars.len()];
+        if let Some(tt) = table("region_max")? {
+            for (name, v) in tt {
+                let k = format!("region_max.{name}");
+                let (lo, hi) = time_interval(&k, v, time)?;
+                let gap = coeff_sum(&hi, &lo, 1.0, -1.0);
+                // Sampled check of lo ≤ hi (the generator's Region re-checks rigorously).
+                if (0..=64).any(|i| gap.eval(span.lo + span.width() * i as f64 / 64.0) < 0.0) {
+                    return Err(err(&k, "empty interval (lo > hi) somewhere on [0, T]"));
+                }
+                region_max_t[ref_index(&k, name)?] = Some((lo, hi));
+            }
+        }
+        let region_max: Vec<Option<Interval>> = region_max_t
+            .iter()
+            .map(|b| b.as_ref().map(|(lo, hi)| Interval::new(lo.range(span).lo, hi.range(span).hi)))
+            .collect();
         let region_expand = boxes("region_expand")?;
-        let mut nominal: Vec<f64> =
-            region_max.iter().map(|b| b.map_or(0.0, |b| 0.5 * (b.lo + b.hi))).collect();
+        let mut nominal_t: Vec<TimePolynomial> = region_max_t
+            .iter()
+            .map(|b| match b {
+                Some((lo, hi)) => coeff_sum(lo, hi, 0.5, 0.5),
+                None => TimePolynomial::constant(0.0),
+            })
+            .collect();
         if let Some(tt) = table("nominal")? {
             for (name, v) in tt {
                 let k = format!("nominal.{name}");
-                nominal[ref_index(&k, name)?] = num(&k, v)?;
+                nominal_t[ref_index(&k, name)?] = time_poly(&k, v, time)?;
+            }
+        }
+        let nominal: Vec<f64> = nominal_t.iter().map(|p| p.eval(0.0)).collect();
+        for (i, name) in ref_vars.iter().enumerate() {
+            let tv = !nominal_t[i].is_constant()
+                || region_max_t[i].as_ref().is_some_and(|(a, b)| !a.is_constant() || !b.is_constant());
+            if tv && region_expand[i].is_some() && region_max_t[i].is_some() {
+                return Err(err(
+                    &format!("region_expand.{name}"),
+                    "a variable with time-varying bounds may have region_max or region_expand, not both",
+                ));
             }
         }
         for (i, name) in ref_vars.iter().enumerate() {
-            if let Some(b) = region_max[i] {
+            if let (Some(b), true) = (region_max[i], nominal_t[i].is_constant()) {
                 if !b.contains(nominal[i]) {
                     return Err(err(
                         &format!("nominal.{name}"),
@@ -255,23 +337,6 @@ impl SynthesisSpec {
                     ));
                 }
             }
-        }
-        let horizon = match t.get("horizon") {
-            None => None,
-            Some(toml::Value::String(s)) if s == "infinite" => None,
-            Some(v) => {
-                let h = num("horizon", v)?;
-                if h <= 0.0 {
-                    return Err(err("horizon", "must be positive or \"infinite\""));
-                }
-                Some(h)
-            }
-        };
-        if horizon.is_some() {
-            return Err(err(
-                "horizon",
-                "time-varying synthesis (a finite horizon) is not implemented yet; use \"infinite\"",
-            ));
         }
         let degree_v = uint(t, "degree_v", 2, 2..=2).map_err(|e| {
             SosError::Malformed(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)"))
@@ -308,6 +373,8 @@ impl SynthesisSpec {
             degree_lambda,
             degree_multiplier,
             degree_input_multiplier,
+            nominal_t,
+            region_max_t,
             bisection_tol,
             p_max: 1.0,
             feasibility_tol,
@@ -385,8 +452,22 @@ impl SynthesisSpec {
     /// (unrestricted reference states are absent).
     pub fn region_at(&self, p: f64) -> NamedBox {
         let mut b = NamedBox::new();
+        let span = Interval::new(0.0, self.horizon.unwrap_or(0.0));
         for (i, name) in self.ref_vars.iter().enumerate() {
             let r = self.nominal[i];
+            // Time-varying bounds: the hull over [0, T].
+            if self.horizon.is_some() {
+                let tv_max = self.region_max_t[i].as_ref().filter(|(a, c)| !a.is_constant() || !c.is_constant());
+                if let (None, Some((lo, hi))) = (self.region_expand[i], tv_max) {
+                    b.set(name, Interval::new(lo.range(span).lo, hi.range(span).hi));
+                    continue;
+                }
+                if let (Some(x), false) = (self.region_expand[i], self.nominal_t[i].is_constant()) {
+                    let n = self.nominal_t[i].range(span);
+                    b.set(name, Interval::new(n.lo + p * x.lo, n.hi + p * x.hi));
+                    continue;
+                }
+            }
             let iv = match (self.region_expand[i], self.region_max[i]) {
                 (Some(x), Some(m)) => Interval { lo: (r + p * x.lo).max(m.lo), hi: (r + p * x.hi).min(m.hi) },
                 (Some(x), None) => Interval { lo: r + p * x.lo, hi: r + p * x.hi },
@@ -397,6 +478,32 @@ impl SynthesisSpec {
             b.set(name, iv);
         }
         b
+    }
+
+    /// `R^s_p(t)` as polynomial bounds in `t` over the restricted reference variables (constant
+    /// polynomials for a time-invariant spec): `nominal(t) + p·R^expand`, or `R^max(t)`, or
+    /// their intersection where both are constant.
+    pub fn region_at_t(&self, p: f64) -> Vec<(String, TimePolynomial, TimePolynomial)> {
+        let mut out = Vec::new();
+        let hull = self.region_at(p);
+        for (i, name) in self.ref_vars.iter().enumerate() {
+            let Some(iv) = hull.get(name) else { continue };
+            let tv_max = self.region_max_t[i].as_ref().filter(|(a, b)| !a.is_constant() || !b.is_constant());
+            let (lo, hi) = match (self.region_expand[i], tv_max, self.nominal_t[i].is_constant()) {
+                (None, Some((a, b)), _) => (a.clone(), b.clone()),
+                (Some(x), None, false) => {
+                    let shift = |c: f64| {
+                        let mut q = self.nominal_t[i].0.clone();
+                        q[0] += p * c;
+                        TimePolynomial(q)
+                    };
+                    (shift(x.lo), shift(x.hi))
+                }
+                _ => (TimePolynomial::constant(iv.lo), TimePolynomial::constant(iv.hi)),
+            };
+            out.push((name.clone(), lo, hi));
+        }
+        out
     }
 
     /// The tracking box `E` as a [`NamedBox`] over the error names that have a bound.

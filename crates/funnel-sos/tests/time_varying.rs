@@ -1,0 +1,61 @@
+//! Time-varying synthesis (finite horizon, `t` an SOS variable with `t(T − t) ≥ 0`).
+
+use funnel_core::{verify, System, VerifyOptions};
+use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+
+const SCALAR_TV: &str = r#"
+[system]
+name = "scalar_tv"
+states = ["x"]
+inputs = ["u"]
+disturbances = ["d"]
+error = "difference"
+[system.dynamics]
+x = "u + d"
+[system.bounds]
+u = [-1, 1]
+d = [-0.3, 0.3]
+[reference]
+states = ["x_r"]
+inputs = ["u_r"]
+[reference.dynamics]
+x_r = "u_r"
+[synthesis]
+tracking = { x = [-0.2, 0.2] }
+horizon = 1.0
+region_max = { x_r = [-5, 5], u_r = ["-0.6*(1 - 0.5*t)", "0.6*(1 - 0.5*t)"] }
+degree_k = 1
+"#;
+
+/// `ẋ = u + d`, `|u| ≤ 1`, `|d| ≤ 0.3`, reference `ẋ_r = u_r` with the shrinking region
+/// `|u_r| ≤ 0.6(1 − t/2)` on `[0, 1]`; tracking `|e| ≤ 0.2`. Every bound is inside the
+/// time-invariant analytic limit `|u_r| < 1 − δ = 0.7`, so it must certify.
+#[test]
+fn scalar_time_varying_synthesis_certifies_and_verifies() {
+    let system = System::from_toml_str(SCALAR_TV).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    assert_eq!(spec.horizon, Some(1.0));
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |ev| println!("{ev}")).unwrap();
+    let g = r.generator.expect("certified");
+    assert!(g.time_varying);
+    assert_eq!(g.horizon, Some(1.0));
+    assert!(g.certificate.is_certified());
+    let ur = g.region.bounds().iter().find(|b| b.name == "u_r").unwrap();
+    assert_eq!(ur.upper.0, vec![0.6, -0.3]);
+    let report = verify(&g, &system, &VerifyOptions { trials: 500, ..Default::default() }).unwrap();
+    println!("{report:?}");
+    assert_eq!(report.result.funnel_escapes, 0);
+    assert_eq!(report.result.tracking_escapes, 0);
+}
+
+#[test]
+#[ignore]
+fn debug_tv_certificate() {
+    let system = System::from_toml_str(SCALAR_TV).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let f = funnel_sos::synthesis::Formulation::new(&system, &spec).unwrap();
+    let mut k = funnel_sos::synthesis::problem::KStep::new(&f, &spec, &Default::default()).unwrap();
+    k.set(&f.lqr_v, &spec.region_at_t(1.0), -0.045).unwrap();
+    let (sol, _) = k.solve().unwrap();
+    println!("{}", sol.certificate());
+}
