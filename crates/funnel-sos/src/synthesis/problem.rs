@@ -638,17 +638,7 @@ impl Formulation {
 
     /// Support of the input-limit multipliers `σ±` (`σ₀ + tσ₁` with a horizon).
     fn sigma_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
-        let b = full_basis(self.ivars.len(), 0, degree);
-        let Some(ti) = self.ivars.iter().position(|v| v == TIME).filter(|_| self.horizon.is_some()) else { return b };
-        let mut out = b.clone();
-        for m in &b {
-            let mut e = m.exponents().to_vec();
-            e[ti] += 1;
-            out.push(funnel_core::Monomial::new(e));
-        }
-        out.sort();
-        out.dedup();
-        out
+        self.affine_in_t(&self.ivars, full_basis(self.ivars.len(), 0, degree))
     }
 
     fn quadratic_support(&self) -> Polynomial {
@@ -779,6 +769,8 @@ fn add_with_boxes(
 ) -> Result<()> {
     let split = split && f.symmetry.is_some();
     let mut rest = p;
+    // With a horizon the multipliers do not depend on t.
+    let vars: &[String] = &vars.iter().filter(|v| v.as_str() != TIME).cloned().collect::<Vec<_>>();
     for gk in g {
         let mu = if split {
             prog.new_sos_polynomial_with_blocks(
@@ -886,7 +878,7 @@ impl KStep {
         let g = region.boxes(f, &f.mvars)?;
         add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let mut sigma = Vec::new();
-        let iv = Formulation::refs(&f.ivars);
+        let iv: Vec<&str> = f.ivars.iter().map(String::as_str).filter(|v| *v != TIME).collect();
         for _ in 0..2 * f.input_bounds.len() {
             let s0 = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?.polynomial().clone();
             // With a horizon σ = σ₀ + tσ₁, nonnegative for t ≥ 0.
