@@ -139,6 +139,16 @@ fn coeff_sum(a: &TimePolynomial, b: &TimePolynomial, wa: f64, wb: f64) -> TimePo
     )
 }
 
+/// `min lo(t)` over `span` (exact for constants, else a rigorous enclosure).
+fn lower_over(p: &TimePolynomial, span: Interval) -> f64 {
+    if p.is_constant() { p.0[0] } else { p.range(span).lo }
+}
+
+/// `max hi(t)` over `span` (exact for constants, else a rigorous enclosure).
+fn upper_over(p: &TimePolynomial, span: Interval) -> f64 {
+    if p.is_constant() { p.0[0] } else { p.range(span).hi }
+}
+
 fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
     let a = v
         .as_array()
@@ -293,7 +303,7 @@ impl SynthesisSpec {
         }
         let region_max: Vec<Option<Interval>> = region_max_t
             .iter()
-            .map(|b| b.as_ref().map(|(lo, hi)| Interval::new(lo.range(span).lo, hi.range(span).hi)))
+            .map(|b| b.as_ref().map(|(lo, hi)| Interval::new(lower_over(lo, span), upper_over(hi, span))))
             .collect();
         let region_expand = boxes("region_expand")?;
         let mut nominal_t: Vec<TimePolynomial> = region_max_t
