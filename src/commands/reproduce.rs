@@ -40,6 +40,13 @@ const TASKS: &[Task] = &[
         variable: "u_r",
         paper: "u_r up to ±0.7 cannot be tracked",
     },
+    Task {
+        name: "vehicle, manoeuvring",
+        spec_file: "examples/bicycle.toml",
+        spec: include_str!("../../examples/bicycle.toml"),
+        variable: "u_r2",
+        paper: "u_r2 ∈ [−0.6, 0.6]",
+    },
 ];
 
 /// Arguments of `funnel reproduce`.
