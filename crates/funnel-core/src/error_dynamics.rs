@@ -48,7 +48,7 @@ use crate::interval::{Interval, NamedBox};
 use crate::polynomial::Polynomial;
 use crate::spec::ErrorMapKind;
 use crate::system::System;
-use crate::taylor::{poly_range, TaylorContext, TaylorModel};
+use crate::taylor::{heading_range, TaylorContext, TaylorModel};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -353,21 +353,9 @@ impl ErrorDynamics {
                 if dep.is_zero() {
                     continue;
                 }
-                let pieces = 256;
-                let mut hull: Option<Interval> = None;
-                for j in 0..pieces {
-                    let lo = phi.lo + phi.width() * j as f64 / pieces as f64;
-                    let hi = if j + 1 == pieces { phi.hi } else { phi.lo + phi.width() * (j + 1) as f64 / pieces as f64 };
-                    let piece = Interval::new(lo, hi).widen_ulp();
-                    let mut bx = ctx_domain.clone();
-                    bx.set(s_name, piece.sin());
-                    bx.set(c_name, piece.cos());
-                    let r = poly_range(&dep, &bx).map_err(|err| {
-                        CoreError::Domain(format!("{label}: bounding the heading-dependent terms of ė_{}: {err}", evars[i]))
-                    })?;
-                    hull = Some(hull.map_or(r, |h| h.hull(&r)));
-                }
-                let bounds = hull.expect("at least one piece");
+                let bounds = heading_range(&dep, &ctx_domain, s_name, c_name, phi).map_err(|err| {
+                    CoreError::Domain(format!("{label}: bounding the heading-dependent terms of ė_{}: {err}", evars[i]))
+                })?;
                 let name = format!("w_{}", remainders.len());
                 remainders.push(Remainder {
                     name: name.clone(),

@@ -333,6 +333,35 @@ fn missing_bound(v: &str) -> CoreError {
     ))
 }
 
+/// Pieces the heading interval is cut into by [`heading_range`].
+pub const HEADING_PIECES: usize = 256;
+
+/// A rigorous enclosure of `{ p(z, sin φ, cos φ) : z ∈ domain, φ ∈ heading }` for a
+/// polynomial in the variables of `domain` and two symbols `s_name = sin φ`, `c_name = cos φ`.
+///
+/// The heading interval is cut into [`HEADING_PIECES`] pieces; on each, `s` and `c` are
+/// enclosed by the interval sine and cosine of the piece (which keeps their correlation
+/// through `φ` far better than `s, c ∈ [−1, 1]`) and [`poly_range`] bounds `p`; the result is
+/// the hull over the pieces.
+pub fn heading_range(p: &Polynomial, domain: &NamedBox, s_name: &str, c_name: &str, heading: Interval) -> Result<Interval> {
+    let mut hull: Option<Interval> = None;
+    for j in 0..HEADING_PIECES {
+        let lo = heading.lo + heading.width() * j as f64 / HEADING_PIECES as f64;
+        let hi = if j + 1 == HEADING_PIECES {
+            heading.hi
+        } else {
+            heading.lo + heading.width() * (j + 1) as f64 / HEADING_PIECES as f64
+        };
+        let piece = Interval::new(lo, hi).widen_ulp();
+        let mut bx = domain.clone();
+        bx.set(s_name, piece.sin());
+        bx.set(c_name, piece.cos());
+        let r = poly_range(p, &bx)?;
+        hull = Some(hull.map_or(r, |h| h.hull(&r)));
+    }
+    Ok(hull.expect("HEADING_PIECES > 0"))
+}
+
 /// A rigorous enclosure of the range of `p` over the box `domain`.
 ///
 /// Two enclosures are intersected: term-wise interval evaluation of `p` itself, and term-wise

@@ -179,19 +179,7 @@ fn lump_scaled(
         Some(iv) if iv.width() < 2.0 * std::f64::consts::PI => iv,
         _ => Interval::new(-std::f64::consts::PI, std::f64::consts::PI),
     };
-    let pieces = 256;
-    let mut hull: Option<Interval> = None;
-    for j in 0..pieces {
-        let lo = phi.lo + phi.width() * j as f64 / pieces as f64;
-        let hi = if j + 1 == pieces { phi.hi } else { phi.lo + phi.width() * (j + 1) as f64 / pieces as f64 };
-        let piece = Interval::new(lo, hi).widen_ulp();
-        let mut b = bx.clone();
-        b.set(&sn, piece.sin());
-        b.set(&cn, piece.cos());
-        let r = funnel_core::poly_range(&eta, &b)?;
-        hull = Some(hull.map_or(r, |h| h.hull(&r)));
-    }
-    Ok(hull)
+    Ok(Some(funnel_core::taylor::heading_range(&eta, bx, &sn, &cn, phi)?))
 }
 
 /// Finds a nontrivial sign symmetry (some error flips) by enumeration over the flips of the
