@@ -126,10 +126,7 @@ impl Spec {
 
     /// Reads and parses a spec file.
     pub fn from_file(path: &std::path::Path) -> Result<Spec> {
-        let text = std::fs::read_to_string(path).map_err(|e| CoreError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::error::read_text(path)?;
         Spec::from_toml_str(&text).map_err(|e| match e {
             CoreError::Spec(m) => CoreError::Spec(format!("{}: {m}", path.display())),
             other => other,

@@ -171,10 +171,7 @@ impl FunnelGenerator {
 
     /// Reads a generator file.
     pub fn load(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| CoreError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = crate::error::read_text(path)?;
         Self::from_json(&text).map_err(|e| match e {
             CoreError::Generator(m) => CoreError::Generator(format!("{}: {m}", path.display())),
             other => other,
