@@ -157,38 +157,7 @@ pub fn newton_basis_with_stats(support: &[Monomial]) -> (Vec<Monomial>, BasisSta
     let mut in_hull: HashSet<Vec<u32>> = HashSet::new();
     loop {
         // Diagonal consistency to a fixpoint.
-        loop {
-            let set: HashSet<&[u32]> = basis.iter().map(|m| m.exponents()).collect();
-            let keep: Vec<bool> = basis
-                .iter()
-                .map(|a| {
-                    let two = doubled(a);
-                    if sset.contains(two.as_slice()) {
-                        return true;
-                    }
-                    basis.iter().any(|b| {
-                        if b == a {
-                            return false;
-                        }
-                        let mut g = Vec::with_capacity(n);
-                        for (t, bk) in two.iter().zip(b.exponents()) {
-                            if bk > t {
-                                return false;
-                            }
-                            g.push(t - bk);
-                        }
-                        set.contains(g.as_slice())
-                    })
-                })
-                .collect();
-            let before = basis.len();
-            let mut it = keep.iter();
-            basis.retain(|_| *it.next().expect("same length"));
-            stats.removed_diagonal += before - basis.len();
-            if basis.len() == before {
-                break;
-            }
-        }
+        stats.removed_diagonal += diagonal_consistency(&sset, &mut basis);
         // Exact hull test for the doubtful ones.
         let mut removed = false;
         let mut keep = Vec::with_capacity(basis.len());
@@ -218,6 +187,63 @@ pub fn newton_basis_with_stats(support: &[Monomial]) -> (Vec<Monomial>, BasisSta
     basis.sort();
     stats.basis = basis.len();
     (basis, stats)
+}
+
+/// Stage 2 of [`newton_basis`] on one Gram block, to a fixpoint: drops every `α` with
+/// `2α ∉ S` that is not `β + γ` for two other elements `β ≠ γ` of the block (its diagonal
+/// entry `Q_αα` must then vanish, and with it the whole row). Returns how many were dropped.
+fn diagonal_consistency(support: &HashSet<&[u32]>, basis: &mut Vec<Monomial>) -> usize {
+    let removed_before = basis.len();
+    loop {
+        let set: HashSet<&[u32]> = basis.iter().map(|m| m.exponents()).collect();
+        let keep: Vec<bool> = basis
+            .iter()
+            .map(|a| {
+                let two: Vec<u32> = a.exponents().iter().map(|k| 2 * k).collect();
+                if support.contains(two.as_slice()) {
+                    return true;
+                }
+                basis.iter().any(|b| {
+                    if b == a {
+                        return false;
+                    }
+                    let mut g = Vec::with_capacity(two.len());
+                    for (t, bk) in two.iter().zip(b.exponents()) {
+                        if bk > t {
+                            return false;
+                        }
+                        g.push(t - bk);
+                    }
+                    set.contains(g.as_slice())
+                })
+            })
+            .collect();
+        let before = basis.len();
+        let mut it = keep.iter();
+        basis.retain(|_| *it.next().expect("same length"));
+        if basis.len() == before {
+            return removed_before - basis.len();
+        }
+    }
+}
+
+/// Diagonal consistency ([`newton_basis`], stage 2) for a block-diagonal Gram matrix
+/// `p = Σ_b m_bᵀQ_b m_b`: products only pair monomials of the same block, so a monomial kept
+/// by the whole basis can still be forced to zero inside its block (e.g. `e²t` when `e⁴t²`
+/// is not in the support and the block holds no other pair that multiplies to it). Returns
+/// the pruned blocks and the number of monomials dropped.
+pub fn prune_blocks(support: &[Monomial], blocks: &[Vec<Monomial>]) -> (Vec<Vec<Monomial>>, usize) {
+    let sset: HashSet<&[u32]> = support.iter().map(|m| m.exponents()).collect();
+    let mut removed = 0;
+    let out = blocks
+        .iter()
+        .map(|b| {
+            let mut b = b.clone();
+            removed += diagonal_consistency(&sset, &mut b);
+            b
+        })
+        .collect();
+    (out, removed)
 }
 
 /// Exact-as-possible test `point ∈ conv(support)` by the LP `λ ≥ 0, Σλ = 1, Σ λ_s s = point`.

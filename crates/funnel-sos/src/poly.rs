@@ -215,6 +215,27 @@ impl AffinePolynomial {
         out
     }
 
+    /// The degree in the variable `name` (0 if it does not occur).
+    pub fn degree_in(&self, name: &str) -> u32 {
+        let Some(i) = self.vars.iter().position(|v| v == name) else { return 0 };
+        self.terms.keys().map(|m| m.exponents()[i]).max().unwrap_or(0)
+    }
+
+    /// `p` with the variable `name` fixed to `value` (`p(…, name = value, …)`), over the
+    /// remaining variables; itself if `name` is not a variable.
+    pub fn substitute(&self, name: &str, value: f64) -> AffinePolynomial {
+        let Some(i) = self.vars.iter().position(|v| v == name) else { return self.clone() };
+        let mut vars = self.vars.clone();
+        vars.remove(i);
+        let mut out = Self { vars, terms: BTreeMap::new() };
+        for (m, e) in &self.terms {
+            let mut ex = m.exponents().to_vec();
+            let k = ex.remove(i);
+            out.add_term(Monomial::new(ex), e.scale(value.powi(k as i32)));
+        }
+        out
+    }
+
     /// The fixed polynomial obtained by evaluating every coefficient at decision-variable values
     /// `x` and parameter values `theta` (see [`AffineExpr::eval`]).
     pub fn eval_coefficients(&self, x: &[f64], theta: &[f64]) -> Polynomial {

@@ -249,6 +249,7 @@ pub struct SosProgram {
     pub(crate) equalities: Vec<EqData>,
     pub(crate) scalars: Vec<ScalarData>,
     pub(crate) objective: Option<(Sense, AffineExpr)>,
+    pub(crate) gram_margin: Option<Var>,
 }
 
 fn owned(vars: &[&str]) -> Result<Vec<String>> {
@@ -585,7 +586,15 @@ impl SosProgram {
             }
         }
         let q = p.with_vars(&names)?;
-        let stats = BasisStats { full: total, candidates: total, basis: total, ..Default::default() };
+        let support: Vec<Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
+        let (bs, removed) = crate::basis::prune_blocks(&support, &bs);
+        let stats = BasisStats {
+            full: total,
+            candidates: total,
+            removed_diagonal: removed,
+            basis: total - removed,
+            ..Default::default()
+        };
         self.push_sos(name, q, names, bs, stats)
     }
 
@@ -744,6 +753,23 @@ impl SosProgram {
         b: impl Into<AffineExpr>,
     ) -> Result<ScalarConstraint> {
         self.push_scalar(a.into() - b.into(), ScalarKind::Zero)
+    }
+
+    /// Tightens the Gram matrix `Q` of every SOS constraint from `Q ⪰ 0` to `Q ⪰ m·I`, with `m`
+    /// a decision variable. Multipliers keep `Q ⪰ 0`: one that must vanish (a box the condition
+    /// does not need) would force `m = 0`, and their check needs no margin (`σ = mᵀQm` holds
+    /// exactly by construction).
+    ///
+    /// Bound `m` (e.g. `0 ≤ m ≤ m̄` with a parameter `m̄`): with `m̄ = 0` the program is the
+    /// plain one; maximising `m` gives the solution of largest uniform eigenvalue margin, the
+    /// certificate the check of DESIGN §3.4 accepts most easily (an interior-point minimiser of
+    /// a linear objective sits on the PSD boundary, `λ_min(Q) ≈ 0`).
+    pub fn set_gram_margin(&mut self, m: Var) -> Result<()> {
+        if m.index() >= self.vars.len() {
+            return Err(SosError::Malformed(format!("gram margin: variable {} does not exist", m.index())));
+        }
+        self.gram_margin = Some(m);
+        Ok(())
     }
 
     /// Sets the objective to minimise `e`.

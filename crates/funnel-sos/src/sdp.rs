@@ -25,7 +25,7 @@
 use crate::certificate::{check, Certificate};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param};
-use crate::program::{display_mono, ParameterPolynomial, Sense, ScalarKind, SosProgram};
+use crate::program::{display_mono, GramOrigin, ParameterPolynomial, Sense, ScalarKind, SosProgram};
 use crate::settings::SosSettings;
 use crate::solution::{ProblemSize, SolveInfo, SolveStatus, SosSolution};
 use clarabel::algebra::CscMatrix;
@@ -208,11 +208,15 @@ impl Compiled {
             let r = bld.next();
             bld.expr(r, &s.expr, -1.0);
         }
+        let margin = program.gram_margin.map(|m| m.index() as u32);
         let mut layout = vec![Layout::Empty; program.grams.len()];
         for (g, gram) in program.grams.iter().enumerate() {
             if gram.order() == 1 {
                 let r = bld.next();
                 bld.trip.push((r, gram.var(0, 0), 0, -1.0));
+                if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                    bld.trip.push((r, m, 0, 1.0));
+                }
                 layout[g] = Layout::Nonneg(r);
             }
         }
@@ -229,6 +233,10 @@ impl Compiled {
                 bld.trip.push((r + 1, b, 0, -2.0));
                 bld.trip.push((r + 2, a, 0, -1.0));
                 bld.trip.push((r + 2, c, 0, 1.0));
+                // Q − mI ⪰ 0: (a − m) + (c − m) ≥ ‖(2b, a − c)‖.
+                if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                    bld.trip.push((r, m, 0, 2.0));
+                }
                 layout[g] = Layout::Soc(r);
                 nsoc += 1;
             }
@@ -244,6 +252,9 @@ impl Compiled {
                     for i in 0..=j {
                         let w = if i == j { -1.0 } else { -std::f64::consts::SQRT_2 };
                         bld.trip.push((base + j * (j + 1) / 2 + i, gram.var(i, j), 0, w));
+                    }
+                    if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                        bld.trip.push((base + j * (j + 1) / 2 + j, m, 0, 1.0));
                     }
                 }
                 layout[g] = Layout::Psd(base);
@@ -583,14 +594,17 @@ impl SosSolver {
         let mut x = sol.x.clone();
         let s = &sol.s;
         let shift = num.dropped;
+        // With a Gram margin the slack is Q − mI: add m back on the diagonal.
+        let margin = c.program.gram_margin.map_or(0.0, |m| sol.x[m.index()]);
         for (g, gram) in c.program.grams.iter().enumerate() {
+            let m = if matches!(gram.origin, GramOrigin::Constraint(_)) { margin } else { 0.0 };
             match c.layout[g] {
                 Layout::Empty => {}
-                Layout::Nonneg(r) => x[gram.var(0, 0) as usize] = s[r - shift],
+                Layout::Nonneg(r) => x[gram.var(0, 0) as usize] = s[r - shift] + m,
                 Layout::Soc(r) => {
                     let (s0, s1, s2) = (s[r - shift], s[r + 1 - shift], s[r + 2 - shift]);
-                    x[gram.var(0, 0) as usize] = 0.5 * (s0 + s2);
-                    x[gram.var(1, 1) as usize] = 0.5 * (s0 - s2);
+                    x[gram.var(0, 0) as usize] = 0.5 * (s0 + s2) + m;
+                    x[gram.var(1, 1) as usize] = 0.5 * (s0 - s2) + m;
                     x[gram.var(0, 1) as usize] = 0.5 * s1;
                 }
                 Layout::Psd(base) => {
@@ -599,7 +613,7 @@ impl SosSolver {
                         for i in 0..=j {
                             let v = s[base - shift + j * (j + 1) / 2 + i];
                             x[gram.var(i, j) as usize] =
-                                if i == j { v } else { v * std::f64::consts::FRAC_1_SQRT_2 };
+                                if i == j { v + m } else { v * std::f64::consts::FRAC_1_SQRT_2 };
                         }
                     }
                 }

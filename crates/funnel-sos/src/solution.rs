@@ -298,6 +298,13 @@ impl SosSolution {
         Some(self.gram_matrix(g))
     }
 
+    /// Every Gram block of the program (constraints, then multipliers, in creation order), for
+    /// inspection: which monomials a near-singular certificate cannot use, what a multiplier
+    /// came out as.
+    pub fn grams(&self) -> Vec<GramMatrix> {
+        (0..self.compiled.program.grams.len()).map(|g| self.gram_matrix(g)).collect()
+    }
+
     /// The Gram matrix of an SOS polynomial (multiplier).
     pub fn multiplier_gram(&self, s: &SosPolynomial) -> Option<GramMatrix> {
         (s.gram < self.compiled.program.grams.len()).then(|| self.gram_matrix(s.gram))

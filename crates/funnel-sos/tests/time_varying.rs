@@ -31,7 +31,6 @@ degree_k = 1
 /// `|u_r| ≤ 0.6(1 − t/2)` on `[0, 1]`; tracking `|e| ≤ 0.2`. Every bound is inside the
 /// time-invariant analytic limit `|u_r| < 1 − δ = 0.7`, so it must certify.
 #[test]
-#[ignore = "WIP: γ < 0 is reached but the margin re-solve's Gram matrices stay singular (λ_min ~1e-8), so the check rejects it"]
 fn scalar_time_varying_synthesis_certifies_and_verifies() {
     let system = System::from_toml_str(SCALAR_TV).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
@@ -47,16 +46,4 @@ fn scalar_time_varying_synthesis_certifies_and_verifies() {
     println!("{report:?}");
     assert_eq!(report.result.funnel_escapes, 0);
     assert_eq!(report.result.tracking_escapes, 0);
-}
-
-#[test]
-#[ignore]
-fn debug_tv_certificate() {
-    let system = System::from_toml_str(SCALAR_TV).unwrap();
-    let spec = SynthesisSpec::from_system(&system).unwrap();
-    let f = funnel_sos::synthesis::Formulation::new(&system, &spec).unwrap();
-    let mut k = funnel_sos::synthesis::problem::KStep::new(&f, &spec, &Default::default()).unwrap();
-    k.set(&f.lqr_v, &spec.region_at_t(1.0), -0.045).unwrap();
-    let (sol, _) = k.solve().unwrap();
-    println!("{}", sol.certificate());
 }

@@ -17,6 +17,10 @@ use crate::solution::{SolveInfo, SosSolution};
 use funnel_core::Polynomial;
 use std::time::Duration;
 
+/// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
+/// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
+const MARGIN_CAP: f64 = 1.0;
+
 /// A certified solution at one `p`.
 #[derive(Clone, Debug)]
 pub struct CertifiedSolution {
@@ -140,7 +144,8 @@ pub fn attempt(
         best = best.min(kr.gamma);
         if kr.gamma < -spec.feasibility_tol {
             // Margin re-solve at γ*/2.
-            steps.kstep.set(&v, &region, 0.5 * kr.gamma)?;
+            steps.kstep.set(&v, &region, -1e3)?;
+            steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
             let m = steps.kstep.solve();
             let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
             push(record_of(StepKind::Margin, p, it, &mr), records);

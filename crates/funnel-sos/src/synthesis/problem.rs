@@ -376,10 +376,11 @@ impl Formulation {
             )));
         }
         let unit_vars = zero_aware_vars(&all, &unit_candidates);
-        let mut kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
+        let kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
         let mut vvars = evars.clone();
+        // With a horizon only V̂ depends on t: K̂, λ and every multiplier do not, so that every
+        // condition is affine in t (see `add_with_boxes`).
         if spec.horizon.is_some() {
-            kvars.push(TIME.to_string());
             vvars.push(TIME.to_string());
         }
         let mvars: Vec<String> = kvars.iter().chain(&unit_vars).cloned().collect();
@@ -604,29 +605,13 @@ impl Formulation {
         self.with_parity(&self.kvars, full_basis(self.kvars.len(), 0, degree), odd)
     }
 
-    /// With a horizon, `basis` (over `vars`, which contain `t`) restricted to `t`-degree 0, and
-    /// the same monomials times `t`: multipliers affine in `t`, so that their products with
-    /// `V̂ = eᵀ(P₀ + tP₁)e` keep even Newton-polytope vertices.
-    fn affine_in_t(&self, vars: &[String], basis: Vec<funnel_core::Monomial>) -> Vec<funnel_core::Monomial> {
-        let Some(ti) = vars.iter().position(|v| v == TIME).filter(|_| self.horizon.is_some()) else { return basis };
-        let mut out = Vec::new();
-        for m in basis.iter().filter(|m| m.exponents()[ti] == 0) {
-            out.push(m.clone());
-            let mut e = m.exponents().to_vec();
-            e[ti] = 1;
-            out.push(funnel_core::Monomial::new(e));
-        }
-        out
-    }
-
     fn lambda_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
-        let b = self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false);
-        self.affine_in_t(&self.mvars, b)
+        self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false)
     }
 
-    /// Support of the input-limit multipliers `σ±` (`σ₀ + tσ₁` with a horizon).
+    /// Support of the input-limit multipliers `σ±`.
     fn sigma_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
-        self.affine_in_t(&self.ivars, full_basis(self.ivars.len(), 0, degree))
+        full_basis(self.ivars.len(), 0, degree)
     }
 
     fn quadratic_support(&self) -> Polynomial {
@@ -661,16 +646,24 @@ impl Formulation {
 }
 
 /// Region-bound parameters shared by the constraints of one program.
+///
+/// A bound that varies with time must be affine, `lo(t) = lo₀ + lo₁t`. Its box is then
+/// imposed as the two products `(z − lo(t))(H − z) ≥ 0` and `(z − L)(hi(t) − z) ≥ 0`, with
+/// `L = min_{[0,T]} lo`, `H = max_{[0,T]} hi` (parameters as well): both are valid on the
+/// region and affine in `t`, where the product `(z − lo(t))(hi(t) − z)` would be quadratic.
 #[derive(Clone, Debug)]
 pub struct RegionParams {
     /// Per variable: the parameters of the coefficients of `lo(t)` and `hi(t)`.
     params: Vec<(String, Vec<Param>, Vec<Param>)>,
+    /// Per time-varying variable (same order, `None` for constant bounds): `L` and `H`.
+    hull: Vec<Option<(Param, Param)>>,
     horizon: Option<f64>,
 }
 
 impl RegionParams {
     fn new(prog: &mut SosProgram, f: &Formulation, spec: &SynthesisSpec) -> Result<Self> {
         let mut params = Vec::new();
+        let mut hull = Vec::new();
         let shape = spec.region_at_t(spec.p_max);
         for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v) && v.as_str() != TIME) {
             if params.iter().any(|(n, _, _): &(String, Vec<Param>, Vec<Param>)| n == v) {
@@ -680,11 +673,23 @@ impl RegionParams {
                 .iter()
                 .find(|(n, _, _)| n == v)
                 .map_or((1, 1), |(_, lo, hi)| (lo.degree() + 1, hi.degree() + 1));
+            if dl > 2 || dh > 2 {
+                return Err(SosError::Malformed(format!(
+                    "[synthesis] region bound of `{v}`: a time-varying bound must be affine in t \
+                     (e.g. \"2.0*(1 - t)\"), this one has degree {}",
+                    dl.max(dh) - 1
+                )));
+            }
             let lo = (0..dl).map(|k| prog.new_parameter(&format!("{v}.lo[{k}]"), -1.0)).collect::<Result<Vec<_>>>()?;
             let hi = (0..dh).map(|k| prog.new_parameter(&format!("{v}.hi[{k}]"), 1.0)).collect::<Result<Vec<_>>>()?;
+            hull.push(if dl > 1 || dh > 1 {
+                Some((prog.new_parameter(&format!("{v}.min"), -1.0)?, prog.new_parameter(&format!("{v}.max"), 1.0)?))
+            } else {
+                None
+            });
             params.push((v.clone(), lo, hi));
         }
-        Ok(RegionParams { params, horizon: f.horizon })
+        Ok(RegionParams { params, hull, horizon: f.horizon })
     }
 
     fn time_poly(c: &[Param]) -> Result<AffinePolynomial> {
@@ -697,21 +702,21 @@ impl RegionParams {
     /// The box constraints `g_k` for the region and unit variables among `vars`.
     fn boxes(&self, f: &Formulation, vars: &[String]) -> Result<Vec<AffinePolynomial>> {
         let mut g = Vec::new();
-        for (v, lo, hi) in &self.params {
+        for ((v, lo, hi), hull) in self.params.iter().zip(&self.hull) {
             if vars.contains(v) {
-                if lo.len() == 1 && hi.len() == 1 {
-                    g.push(box_polynomial(v, lo[0], hi[0])?);
-                } else {
-                    // (z − lo(t))(hi(t) − z) ≥ 0.
-                    let z = AffinePolynomial::from(&Polynomial::var(v));
-                    let a = &z - &Self::time_poly(lo)?;
-                    let b = &Self::time_poly(hi)? - &z;
-                    g.push(a.try_mul(&b)?);
+                match hull {
+                    None => g.push(box_polynomial(v, lo[0], hi[0])?),
+                    Some((l, h)) => {
+                        let z = AffinePolynomial::from(&Polynomial::var(v));
+                        let above_lo = &z - &Self::time_poly(lo)?;
+                        let below_hi = &Self::time_poly(hi)? - &z;
+                        let above_min = &z - &AffinePolynomial::constant(*l);
+                        let below_max = &AffinePolynomial::constant(*h) - &z;
+                        g.push(above_lo.try_mul(&below_max)?);
+                        g.push(above_min.try_mul(&below_hi)?);
+                    }
                 }
             }
-        }
-        if let (Some(h), true) = (self.horizon, vars.iter().any(|v| v == TIME)) {
-            g.push(box_polynomial(TIME, 0.0, h)?);
         }
         for v in &f.unit_vars {
             if vars.contains(v) {
@@ -723,7 +728,7 @@ impl RegionParams {
 
     /// Sets the bounds to `R^s_p(t)` ([`SynthesisSpec::region_at_t`]).
     pub fn set(&self, solver: &mut SosSolver, region: &[(String, TimePolynomial, TimePolynomial)]) -> Result<()> {
-        for (v, lo, hi) in &self.params {
+        for ((v, lo, hi), hull) in self.params.iter().zip(&self.hull) {
             let (_, l, h) = region
                 .iter()
                 .find(|(n, _, _)| n == v)
@@ -735,6 +740,12 @@ impl RegionParams {
                 for (k, p) in params.iter().enumerate() {
                     solver.set_parameter(*p, q.0.get(k).copied().unwrap_or(0.0))?;
                 }
+            }
+            if let Some((pl, ph)) = hull {
+                // Affine bounds: the extremes over [0, T] are at the ends.
+                let t_end = self.horizon.unwrap_or(0.0);
+                solver.set_parameter(*pl, l.eval(0.0).min(l.eval(t_end)))?;
+                solver.set_parameter(*ph, h.eval(0.0).max(h.eval(t_end)))?;
             }
         }
         Ok(())
@@ -757,8 +768,6 @@ fn add_with_boxes(
 ) -> Result<()> {
     let split = split && f.symmetry.is_some();
     let mut rest = p;
-    // With a horizon the multipliers do not depend on t.
-    let vars: &[String] = &vars.iter().filter(|v| v.as_str() != TIME).cloned().collect::<Vec<_>>();
     for gk in g {
         let mu = if split {
             prog.new_sos_polynomial_with_blocks(
@@ -770,24 +779,78 @@ fn add_with_boxes(
         };
         rest = &rest - &mu.try_mul(gk)?;
     }
-    if split {
-        let used = rest.used_vars();
-        let q = rest.with_vars(&used)?;
-        let support: Vec<funnel_core::Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
-        let basis = crate::basis::newton_basis(&support);
-        prog.add_sos_with_blocks(name, &q, &Formulation::refs(&used), &f.blocks(&used, basis))?;
-    } else {
-        prog.add_sos_named(name, &rest)?;
+    // With a horizon only V̂ depends on t, affinely, so `rest = A(z) + t·B(z)`: it is
+    // nonnegative for every t ∈ [0, T] iff it is at t = 0 and t = T. Two SOS constraints in z
+    // replace one in (z, t) — no t in any Gram basis, and no multiplier of t(T − t).
+    let ends: Vec<(String, AffinePolynomial)> = match f.horizon {
+        Some(_) if rest.degree_in(TIME) > 0 => {
+            if rest.degree_in(TIME) > 1 {
+                return Err(SosError::Malformed(format!(
+                    "condition `{name}` has degree {} in t: the time-varying formulation needs it affine",
+                    rest.degree_in(TIME)
+                )));
+            }
+            f.check_times().into_iter().map(|t| (format!("{name} (t = {t})"), rest.substitute(TIME, t))).collect()
+        }
+        _ => vec![(name.to_string(), rest)],
+    };
+    for (name, rest) in &ends {
+        if split {
+            let used = rest.used_vars();
+            let q = rest.with_vars(&used)?;
+            let support: Vec<funnel_core::Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
+            let basis = crate::basis::newton_basis(&support);
+            prog.add_sos_with_blocks(name, &q, &Formulation::refs(&used), &f.blocks(&used, basis))?;
+        } else {
+            prog.add_sos_named(name, rest)?;
+        }
     }
     Ok(())
 }
 
-fn gamma_vars(prog: &mut SosProgram) -> Result<(Var, Param)> {
-    let gamma = prog.new_variable("gamma");
-    let floor = prog.new_parameter("gamma_floor", -1e3)?;
-    prog.add_le(floor, gamma)?;
-    prog.minimize(gamma)?;
-    Ok((gamma, floor))
+/// The objective variables of both steps: `γ` with a floor and a ceiling, and the Gram margin
+/// `m ∈ [0, m̄]` (every Gram `Q ⪰ mI`); minimise `γ − m`.
+///
+/// Ordinary solves set `m̄ = 0` (minimise `γ`). The certificate solve fixes `γ` (floor =
+/// ceiling = `γ*/2`) and sets `m̄ > 0`: it maximises the smallest Gram eigenvalue, so the
+/// check of DESIGN §3.4 sees a strictly feasible certificate instead of a boundary point.
+#[derive(Clone, Copy, Debug)]
+struct Objective {
+    gamma: Var,
+    floor: Param,
+    ceiling: Param,
+    margin_cap: Param,
+}
+
+impl Objective {
+    fn new(prog: &mut SosProgram) -> Result<Objective> {
+        let gamma = prog.new_variable("gamma");
+        let floor = prog.new_parameter("gamma_floor", -1e3)?;
+        let ceiling = prog.new_parameter("gamma_ceiling", 1e3)?;
+        let margin = prog.new_variable("gram_margin");
+        let margin_cap = prog.new_parameter("gram_margin_cap", 0.0)?;
+        prog.add_le(floor, gamma)?;
+        prog.add_le(gamma, ceiling)?;
+        prog.add_nonneg(margin)?;
+        prog.add_le(margin, margin_cap)?;
+        prog.set_gram_margin(margin)?;
+        prog.minimize(crate::expr::AffineExpr::from(gamma) - crate::expr::AffineExpr::from(margin))?;
+        Ok(Objective { gamma, floor, ceiling, margin_cap })
+    }
+
+    /// Minimise `γ ≥ floor`.
+    fn set_minimize(&self, solver: &mut SosSolver, floor: f64) -> Result<()> {
+        solver.set_parameter(self.floor, floor)?;
+        solver.set_parameter(self.ceiling, 1e3)?;
+        solver.set_parameter(self.margin_cap, 0.0)
+    }
+
+    /// Fix `γ` and maximise the Gram margin (at most `cap`).
+    fn set_certificate(&self, solver: &mut SosSolver, gamma: f64, cap: f64) -> Result<()> {
+        solver.set_parameter(self.floor, gamma)?;
+        solver.set_parameter(self.ceiling, gamma)?;
+        solver.set_parameter(self.margin_cap, cap)
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -828,8 +891,7 @@ pub struct KStep {
     k: Vec<AffinePolynomial>,
     lambda: AffinePolynomial,
     sigma: Vec<AffinePolynomial>,
-    gamma: Var,
-    floor: Param,
+    objective: Objective,
     region: RegionParams,
 }
 
@@ -860,7 +922,8 @@ impl KStep {
         }
         let lambda =
             prog.new_free_polynomial_with_basis(&Formulation::refs(&f.mvars), &f.lambda_basis(spec.degree_lambda))?;
-        let (gamma, floor) = gamma_vars(&mut prog)?;
+        let objective = Objective::new(&mut prog)?;
+        let gamma = objective.gamma;
         let vdot = f.vdot(&vp, &k)?;
         let main = &(&AffinePolynomial::from(gamma) - &vdot) - &lambda.try_mul(&(&vp - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
@@ -868,35 +931,33 @@ impl KStep {
         let mut sigma = Vec::new();
         let iv: Vec<&str> = f.ivars.iter().map(String::as_str).filter(|v| *v != TIME).collect();
         for _ in 0..2 * f.input_bounds.len() {
-            let s0 = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?.polynomial().clone();
-            // With a horizon σ = σ₀ + tσ₁, nonnegative for t ≥ 0.
-            let s = match f.horizon {
-                Some(_) => {
-                    let s1 = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?;
-                    &s0 + &s1.polynomial().mul_poly(&Polynomial::var(TIME))
-                }
-                None => s0,
-            };
+            let s = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?.polynomial().clone();
             sigma.push(s.with_vars(&f.ivars)?);
         }
         let sp: Vec<AffinePolynomial> = sigma.clone();
         input_constraints(&mut prog, f, spec, &region, gamma, &vp, &k, &sp)?;
         let solver = SosSolver::new(&prog, settings.clone())?;
-        Ok(KStep { solver, v, k, lambda, sigma, gamma, floor, region })
+        Ok(KStep { solver, v, k, lambda, sigma, objective, region })
     }
 
-    /// Sets `V̂`, the region and the `γ` floor for the next solve.
+    /// Sets `V̂`, the region and the `γ` floor for the next solve (which minimises `γ`).
     pub fn set(&mut self, v: &Polynomial, region: &[(String, TimePolynomial, TimePolynomial)], gamma_floor: f64) -> Result<()> {
         self.solver.set_parameter_polynomial(&self.v, v)?;
         self.region.set(&mut self.solver, region)?;
-        self.solver.set_parameter(self.floor, gamma_floor)
+        self.objective.set_minimize(&mut self.solver, gamma_floor)
+    }
+
+    /// Turns the next solve into the certificate solve: `γ` fixed at `gamma`, the smallest
+    /// eigenvalue of every Gram matrix maximised (up to `margin_cap`). Call after [`Self::set`].
+    pub fn set_certificate(&mut self, gamma: f64, margin_cap: f64) -> Result<()> {
+        self.objective.set_certificate(&mut self.solver, gamma, margin_cap)
     }
 
     /// Solves.
     pub fn solve(&self) -> Result<(SosSolution, KStepResult)> {
         let sol = self.solver.solve()?;
         let r = KStepResult {
-            gamma: sol.value(self.gamma),
+            gamma: sol.value(self.objective.gamma),
             k: self.k.iter().map(|k| sol.polynomial(k)).collect(),
             lambda: sol.polynomial(&self.lambda),
             sigma: self.sigma.iter().map(|s| sol.polynomial(s)).collect(),
@@ -914,8 +975,7 @@ pub struct VStep {
     k: Vec<ParameterPolynomial>,
     lambda: ParameterPolynomial,
     sigma: Vec<ParameterPolynomial>,
-    gamma: Var,
-    floor: Param,
+    objective: Objective,
     region: RegionParams,
 }
 
@@ -962,7 +1022,8 @@ impl VStep {
         for j in 0..2 * f.input_bounds.len() {
             sigma.push(prog.new_parameter_polynomial_from(&format!("sigma{j}"), &ssup)?);
         }
-        let (gamma, floor) = gamma_vars(&mut prog)?;
+        let objective = Objective::new(&mut prog)?;
+        let gamma = objective.gamma;
         let vdot = f.vdot(&v, &kp)?;
         let main = &(&AffinePolynomial::from(gamma) - &vdot)
             - &lambda.polynomial().try_mul(&(&v - &AffinePolynomial::from(1.0)))?;
@@ -990,7 +1051,7 @@ impl VStep {
             prog.add_sos_with_basis(&format!("P <= kappa nu I{at}"), &upper, &ev, &lin)?;
         }
         let solver = SosSolver::new(&prog, settings.clone())?;
-        Ok(VStep { solver, v, k, lambda, sigma, gamma, floor, region })
+        Ok(VStep { solver, v, k, lambda, sigma, objective, region })
     }
 
     /// Sets `K̂`, `λ`, `σ±` (from a K̂ step), the region and the `γ` floor.
@@ -1003,13 +1064,13 @@ impl VStep {
             self.solver.set_parameter_polynomial(pp, q)?;
         }
         self.region.set(&mut self.solver, region)?;
-        self.solver.set_parameter(self.floor, gamma_floor)
+        self.objective.set_minimize(&mut self.solver, gamma_floor)
     }
 
     /// Solves; returns `(γ, V̂)`.
     pub fn solve(&self) -> Result<(SosSolution, f64, Polynomial)> {
         let sol = self.solver.solve()?;
-        let g = sol.value(self.gamma);
+        let g = sol.value(self.objective.gamma);
         let v = sol.polynomial(&self.v);
         Ok((sol, g, v))
     }
