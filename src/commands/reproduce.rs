@@ -47,6 +47,20 @@ const TASKS: &[Task] = &[
         variable: "u_r2",
         paper: "u_r2 ∈ [−0.6, 0.6]",
     },
+    Task {
+        name: "vehicle, stopping (T = 1)",
+        spec_file: "examples/bicycle_stopping.toml",
+        spec: include_str!("../../examples/bicycle_stopping.toml"),
+        variable: "",
+        paper: "certified (v_r ∈ [1, 2](1 − t), u_r1 ∈ [−2, −1], u_r2 ∈ [−0.5, 0.5](1 − t))",
+    },
+    Task {
+        name: "vehicle, accelerating (T = 1)",
+        spec_file: "examples/bicycle_accelerating.toml",
+        spec: include_str!("../../examples/bicycle_accelerating.toml"),
+        variable: "",
+        paper: "\"the analogous task\" (no numbers given)",
+    },
 ];
 
 /// Arguments of `funnel reproduce`.
@@ -78,7 +92,12 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         let (ours, check) = match r.generator {
             Some(mut g) => {
                 let bound = r.region.as_ref().and_then(|b| b.get(task.variable));
-                let ours = bound.map_or_else(|| "certified".into(), |iv| format!("{} ∈ [{:.3}, {:.3}]", task.variable, iv.lo, iv.hi));
+                let ours = match (bound, r.p_certified) {
+                    (Some(iv), _) => format!("{} ∈ [{:.3}, {:.3}]", task.variable, iv.lo, iv.hi),
+                    (None, Some(p)) if p >= spec.p_max => "certified on the whole region".into(),
+                    (None, Some(p)) => format!("certified at p = {p:.4}"),
+                    (None, None) => "certified".into(),
+                };
                 let rep = verify_and_record(&mut g, &system, &VerifyOptions { trials: a.trials, ..VerifyOptions::default() })?;
                 all_passed &= rep.passed();
                 let file = a.out.join(format!("{}.json", file_stem(task.spec_file)));

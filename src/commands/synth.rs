@@ -54,23 +54,41 @@ fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value 
     })
 }
 
+/// A bound for the summary table: at most 4 decimals, no trailing zeros, no `-0`.
+fn num(x: f64) -> String {
+    let s = format!("{:.4}", x);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
 /// Prints the summary table of a synthesis.
 pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     println!("synthesis summary");
     println!("  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})", fmt_p(r.p_certified), fmt_p(r.p_failed), spec.p_max, spec.bisection_tol);
     let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
+    // Time-varying bounds print as their values at t = 0 and t = T.
+    let timed = r.p_certified.map(|p| spec.region_at_t(p)).unwrap_or_default();
+    let horizon = spec.horizon.unwrap_or(0.0);
+    let ends = |lo: &funnel_core::TimePolynomial, hi: &funnel_core::TimePolynomial| {
+        format!("[{}, {}] → [{}, {}]", num(lo.eval(0.0)), num(hi.eval(0.0)), num(lo.eval(horizon)), num(hi.eval(horizon)))
+    };
     println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
+    if let Some(t) = spec.horizon {
+        println!("  {:<12} (a time-varying bound reads [at t = 0] → [at t = T = {}])", "", num(t));
+    }
     for (i, n) in spec.ref_vars.iter().enumerate() {
-        let cert = match region.get(n) {
+        let cert = match (region.get(n), timed.iter().find(|(v, _, _)| v == n)) {
             _ if r.region.is_none() => "—".into(),
-            Some(iv) => format!("[{:.4}, {:.4}]", iv.lo, iv.hi),
-            None => "unrestricted".into(),
+            (Some(_), Some((_, lo, hi))) if !lo.is_constant() || !hi.is_constant() => ends(lo, hi),
+            (Some(iv), _) => format!("[{:.4}, {:.4}]", iv.lo, iv.hi),
+            (None, _) => "unrestricted".into(),
         };
-        let max = match (spec.region_max[i], spec.region_expand[i]) {
-            (Some(m), _) => format!("[{}, {}]", m.lo, m.hi),
-            (None, Some(_)) => "unbounded".to_string(),
-            (None, None) => "unrestricted".to_string(),
+        let max = match (&spec.region_max_t[i], spec.region_max[i], spec.region_expand[i]) {
+            (Some((lo, hi)), _, _) if !lo.is_constant() || !hi.is_constant() => ends(lo, hi),
+            (_, Some(m), _) => format!("[{}, {}]", num(m.lo), num(m.hi)),
+            (_, None, Some(_)) => "unbounded".to_string(),
+            (_, None, None) => "unrestricted".to_string(),
         };
         println!("  {n:<12} {cert:>22} {max:>22}");
     }

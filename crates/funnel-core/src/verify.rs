@@ -244,13 +244,92 @@ impl<'a> TrialPlan<'a> {
         })
     }
 
+    /// True if the reference state is inside the region's state bounds at `t`, up to rounding
+    /// (`1e-9` relative): a bound that pinches to a point (a stopping task's `v_r(T) = 0`) is
+    /// met by the steered continuation to rounding, never exactly.
     fn state_ok(&self, t: f64, xr: &[f64]) -> bool {
         self.state_bound.iter().zip(xr).all(|(b, &x)| {
             b.is_none_or(|k| {
                 let (lo, hi) = self.region.bounds_at(k, t);
-                lo <= x && x <= hi
+                let tol = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+                lo - tol <= x && x <= hi + tol
             })
         })
+    }
+
+    /// One RK4 step of the reference model with a constant input.
+    fn ref_step(&self, y: &mut [f64], u: &[f64], h: f64) {
+        let n = y.len();
+        let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        self.system.f_ref(y, u, &mut k1);
+        for i in 0..n {
+            tmp[i] = y[i] + 0.5 * h * k1[i];
+        }
+        self.system.f_ref(&tmp, u, &mut k2);
+        for i in 0..n {
+            tmp[i] = y[i] + 0.5 * h * k2[i];
+        }
+        self.system.f_ref(&tmp, u, &mut k3);
+        for i in 0..n {
+            tmp[i] = y[i] + h * k3[i];
+        }
+        self.system.f_ref(&tmp, u, &mut k4);
+        for i in 0..n {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+
+    /// The reference steered towards the input `target`: at every step the input starts at
+    /// `target` (clipped to the step's input box) and, for each bounded state whose one-step
+    /// prediction would leave its bound, the input that drives that state most is moved just
+    /// enough to land on the bound (still clipped). Returns the per-step inputs and the end
+    /// state if the reference stays inside.
+    ///
+    /// Constant inputs cannot follow a region that pinches (`v_r ∈ [1, 2](1 − t)` with
+    /// `v̇_r = u_r1`: only `u_r1 = −v_r(0)` exactly stays inside); this feedback does, since the
+    /// one-step reachable set of such a chain always meets the next step's bounds.
+    fn steered_segment(&self, t0: f64, xr: &[f64], target: &[f64], dur: f64) -> Option<(Vec<(f64, Vec<f64>)>, Vec<f64>)> {
+        let (n, m) = (xr.len(), target.len());
+        let steps = (dur / self.opts.dt).ceil().max(1.0) as usize;
+        let h = dur / steps as f64;
+        let mut y = xr.to_vec();
+        let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+        let mut out = Vec::with_capacity(steps);
+        for s in 0..steps {
+            let t = t0 + s as f64 * h;
+            let bx = self.input_box(t, t + h)?;
+            let mut u: Vec<f64> = target.iter().zip(&bx).map(|(v, (lo, hi))| v.clamp(*lo, *hi)).collect();
+            for (i, b) in self.state_bound.iter().enumerate() {
+                let Some(k) = *b else { continue };
+                self.system.f_ref(&y, &u, &mut f0);
+                let (lo, hi) = self.region.bounds_at(k, t + h);
+                let pred = y[i] + h * f0[i];
+                if lo <= pred && pred <= hi {
+                    continue;
+                }
+                // The input with the largest effect on ẋ_i (the reference models are affine
+                // in their inputs, so one difference quotient is exact).
+                let mut best = None;
+                for j in 0..m {
+                    let mut up = u.clone();
+                    up[j] += 1.0;
+                    self.system.f_ref(&y, &up, &mut f1);
+                    let sens = f1[i] - f0[i];
+                    if sens.abs() > 1e-12 && best.is_none_or(|(_, s): (usize, f64)| sens.abs() > s.abs()) {
+                        best = Some((j, sens));
+                    }
+                }
+                let Some((j, sens)) = best else { continue };
+                let goal = if pred < lo { lo } else { hi };
+                u[j] = (u[j] + (goal - pred) / (h * sens)).clamp(bx[j].0, bx[j].1);
+            }
+            self.ref_step(&mut y, &u, h);
+            if !self.state_ok(t + h, &y) {
+                return None;
+            }
+            out.push((h, u));
+        }
+        Some((out, y))
     }
 
     /// The box of admissible constant reference inputs over `[t0, t1]`: the intersection of
@@ -349,6 +428,13 @@ impl<'a> TrialPlan<'a> {
         if tries.iter().any(constant) {
             return true;
         }
+        // Steered towards the middle of the input box (a pinching region).
+        if let Some(bx) = self.input_box(t, end) {
+            let mid: Vec<f64> = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect();
+            if self.steered_segment(t, xr, &mid, end - t).is_some() {
+                return true;
+            }
+        }
         // Brake, then reverse: two bang-bang pieces, switching at a random time of the window.
         (0..8).any(|_| {
             let (a, b) = (self.candidate(rng, &unit, true), self.candidate(rng, &unit, true));
@@ -423,7 +509,21 @@ impl<'a> TrialPlan<'a> {
                 });
                 short *= 0.5;
             }
-            match accepted.or(fallback) {
+            if let Some((d, u, end)) = accepted {
+                segments.push((d, u));
+                xr = end;
+                t += d;
+                continue;
+            }
+            // Steer towards a random target input (a pinching region admits no constant one).
+            let target = self.candidate(rng, &bx, bang_style);
+            if let Some((steps, end)) = self.steered_segment(t, &xr, &target, dur).filter(|(_, e)| self.viable(rng, t + dur, e)) {
+                segments.extend(steps);
+                xr = end;
+                t += dur;
+                continue;
+            }
+            match fallback {
                 Some((d, u, end)) => {
                     segments.push((d, u));
                     xr = end;

@@ -464,8 +464,11 @@ impl Formulation {
 
     fn nominal_point(&self, spec: &SynthesisSpec, u: &[f64]) -> Vec<(String, f64)> {
         let mut pt: Vec<(String, f64)> = self.evars.iter().map(|e| (e.clone(), 0.0)).collect();
-        for (n, v) in spec.ref_vars.iter().zip(&spec.nominal) {
-            pt.push((n.clone(), *v));
+        // With a horizon, the nominal reference at mid-horizon: at an end it may stand still
+        // (an accelerating task starts at v_r = 0, where the steering is not stabilisable).
+        let t_mid = 0.5 * self.horizon.unwrap_or(0.0);
+        for (n, v) in spec.ref_vars.iter().zip(&spec.nominal_t) {
+            pt.push((n.clone(), v.eval(t_mid)));
         }
         for n in &self.unit_vars {
             pt.push((n.clone(), 0.0));
@@ -481,7 +484,7 @@ impl Formulation {
         Ok(p.eval_named(&refs)?)
     }
 
-    /// LQR on the linearisation at `e = 0`, `r = r*`, `w = mid`, with the input that keeps
+    /// LQR on the linearisation at `e = 0`, `r = r*` (at `T/2` with a horizon), `w = mid`, with the input that keeps
     /// `e = 0` (least squares), Bryson weights; scaled so `{V̂ ≤ 1}` fits the tracking box.
     fn lqr_quadratic(&self, spec: &SynthesisSpec) -> Result<Polynomial> {
         let (n, m) = (self.evars.len(), self.input_bounds.len());
