@@ -288,7 +288,7 @@ impl<'a> TrialPlan<'a> {
     /// Constant inputs cannot follow a region that pinches (`v_r ∈ [1, 2](1 − t)` with
     /// `v̇_r = u_r1`: only `u_r1 = −v_r(0)` exactly stays inside); this feedback does, since the
     /// one-step reachable set of such a chain always meets the next step's bounds.
-    fn steered_segment(&self, t0: f64, xr: &[f64], target: &[f64], dur: f64) -> Option<(Vec<(f64, Vec<f64>)>, Vec<f64>)> {
+    fn steered_segment(&self, t0: f64, xr: &[f64], target: &[f64], dur: f64) -> Option<(Vec<InputPiece>, Vec<f64>)> {
         let (n, m) = (xr.len(), target.len());
         let steps = (dur / self.opts.dt).ceil().max(1.0) as usize;
         let h = dur / steps as f64;
@@ -601,6 +601,9 @@ impl<'a> TrialPlan<'a> {
         Ok(out)
     }
 }
+
+/// A piece of a piecewise-constant reference input: `(duration, u_r)`.
+type InputPiece = (f64, Vec<f64>);
 
 /// The corners of a box (`2^m` of them; the boxes here have one or two inputs).
 fn corners(bx: &[(f64, f64)]) -> Vec<Vec<f64>> {

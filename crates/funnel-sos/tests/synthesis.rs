@@ -159,10 +159,11 @@ fn pendulum_theta_05_certifies_and_decreases_along_the_true_dynamics() {
     let r = run(&system, &spec);
     let g = r.generator.clone().expect("certified");
     println!("region {:?}\nV = {}\nK = {}\nmargins {:?}", r.region, g.v, g.k[0], r.margins);
-    // What this formulation reaches (examples/pendulum.toml, docs/BENCHMARKS.md): 0.566. The
-    // paper reports 0.7, the prototype's plain alternation 0.651; see the report for why.
+    // The paper reports u_r ∈ [−0.7, 0.7]. The alternation alone stalls at 0.566 (the V̂ step
+    // barely moves V̂); the search over V̂'s shape reaches 0.738 (docs/REPRODUCTION.md).
     let p = r.p_certified.unwrap();
-    assert!(p >= 0.55, "certified u_r bound {p}");
+    assert!(p >= 0.7, "certified u_r bound {p}: below the paper's 0.7");
+    assert!(r.attempts.iter().any(|a| a.reason.contains("shape search")), "the shape search never ran");
     assert!(g.certificate.is_certified() && g.certificate.sos_check_passed);
     assert!(g.certificate.gamma.unwrap() < 0.0);
     let (worst, umax) = sampled_decrease(&system, &g, &g.v, 20_000);

@@ -47,3 +47,27 @@ fn scalar_time_varying_synthesis_certifies_and_verifies() {
     assert_eq!(report.result.funnel_escapes, 0);
     assert_eq!(report.result.tracking_escapes, 0);
 }
+
+/// The paper's stopping task (DESIGN §5, `examples/bicycle_stopping.toml`): horizon T = 1,
+/// `v_r ∈ [1, 2](1 − t)`, `u_r1 ∈ [−2, −1]`, `u_r2 ∈ [−0.5, 0.5](1 − t)`: certified on the whole
+/// region, with both ends of the horizon checked, and no escape in the true closed loop.
+#[test]
+fn vehicle_stopping_certifies_on_the_whole_region_and_verifies() {
+    let path = format!("{}/../../examples/bicycle_stopping.toml", env!("CARGO_MANIFEST_DIR"));
+    let system = System::load(&path).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |ev| println!("{ev}")).unwrap();
+    let g = r.generator.expect("certified");
+    assert_eq!(r.p_certified, Some(spec.p_max));
+    assert!(g.time_varying && g.certificate.is_certified());
+    // V̂ really depends on t (the funnel changes over the horizon), and both ends were checked.
+    assert!(g.v.vars().iter().any(|v| v == "t") && g.v.depends_on("t"), "V = {}", g.v);
+    for end in ["(t = 0)", "(t = 1)"] {
+        assert!(r.margins.iter().any(|(n, m)| n.starts_with("decrease") && n.ends_with(end) && *m > 0.0), "{end}");
+    }
+    let report = verify(&g, &system, &VerifyOptions { trials: 400, ..Default::default() }).unwrap();
+    println!("{report:?}");
+    assert_eq!(report.truncated_references, 0, "references must run the whole horizon");
+    assert_eq!(report.result.funnel_escapes, 0);
+    assert_eq!(report.result.tracking_escapes, 0);
+}

@@ -110,13 +110,118 @@ pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> 
     out
 }
 
-/// Runs the alternation at `p` from `v0`, recording every SDP.
+/// Runs the alternation at `p` from `v0`, recording every SDP; when it ends without a
+/// certificate but close to one (`γ < shape_search_gap`), searches `V̂`'s shape
+/// ([`super::shape`]) and, if a shape reaches `γ < 0`, alternates once more from it.
 pub fn attempt(
     steps: &mut Steps,
     f: &Formulation,
     spec: &SynthesisSpec,
     p: f64,
     v0: &Polynomial,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<AttemptOutcome> {
+    let mut last = v0.clone();
+    let out = alternate(steps, f, spec, p, v0, &mut last, records, progress)?;
+    if out.certified.is_some()
+        || spec.shape_search == 0
+        || f.horizon.is_some()
+        || out.best_gamma.is_nan()
+        || out.best_gamma >= spec.shape_search_gap
+    {
+        return Ok(out);
+    }
+    let Some((v, g)) = search_shape(steps, f, spec, p, &last, records, progress)? else { return Ok(out) };
+    if g >= -spec.feasibility_tol {
+        return Ok(AttemptOutcome {
+            best_gamma: out.best_gamma.min(g),
+            reason: format!("{}; shape search reached γ = {g:.4e}", out.reason),
+            ..out
+        });
+    }
+    let mut again = alternate(steps, f, spec, p, &v, &mut last, records, progress)?;
+    again.best_gamma = again.best_gamma.min(out.best_gamma).min(g);
+    if again.certified.is_some() {
+        again.reason = "certified after the shape search".into();
+    }
+    Ok(again)
+}
+
+/// The shape search at `p` from the quadratic `v`: the best `(V̂, γ)` it found (`None` if
+/// there is no shape to search).
+fn search_shape(
+    steps: &mut Steps,
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    p: f64,
+    v: &Polynomial,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<Option<(Polynomial, f64)>> {
+    let Some(space) = super::shape::ShapeSpace::new(f, v, spec.max_condition) else { return Ok(None) };
+    let region = spec.region_at_t(p);
+    // Scoring a shape needs γ to ~1e-5, not a certificate (the alternation that follows
+    // re-solves at full accuracy): coarser gaps save interior-point iterations.
+    let full = steps.kstep.solver.settings().clone();
+    let mut coarse = full.clone();
+    coarse.tol_gap_abs = coarse.tol_gap_abs.max(1e-6);
+    coarse.tol_gap_rel = coarse.tol_gap_rel.max(1e-6);
+    coarse.tol_feas = coarse.tol_feas.max(1e-7);
+    steps.kstep.solver.set_settings(coarse);
+    let mut iteration = 0;
+    let mut failure: Option<crate::error::SosError> = None;
+    let mut best: Option<(Polynomial, f64)> = None;
+    let mut cost = |theta: &[f64]| -> f64 {
+        let Some(pm) = space.matrix(theta) else { return f64::INFINITY };
+        let Ok(vq) = f.symmetrize(&f.quadratic(&pm)).with_vars(&f.vvars) else { return f64::INFINITY };
+        if let Err(e) = steps.kstep.set(&vq, &region, -1e3) {
+            failure.get_or_insert(e);
+            return f64::INFINITY;
+        }
+        let r = steps.kstep.solve();
+        let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+        let rec = record_of(StepKind::Shape, p, iteration, &rr);
+        iteration += 1;
+        progress(&ProgressEvent::Sdp(rec.clone()));
+        records.push(rec);
+        match r {
+            Ok((_, k)) => {
+                if best.as_ref().is_none_or(|(_, g)| k.gamma < *g) {
+                    best = Some((vq, k.gamma));
+                }
+                k.gamma
+            }
+            Err(e) if e.info().is_some() => f64::INFINITY,
+            Err(e) => {
+                failure.get_or_insert(e);
+                f64::INFINITY
+            }
+        }
+    };
+    let x0 = vec![0.0; space.dim()];
+    nelder_mead_budgeted(&x0, spec, &mut cost);
+    steps.kstep.solver.set_settings(full);
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    Ok(best)
+}
+
+fn nelder_mead_budgeted(x0: &[f64], spec: &SynthesisSpec, cost: &mut dyn FnMut(&[f64]) -> f64) {
+    // Steps of 0.3 in log-eigenvalue / rotation units: a 35 % change of the axis lengths.
+    super::shape::nelder_mead(x0, 0.3, spec.shape_search, -spec.feasibility_tol, cost);
+}
+
+/// The alternation proper (see the module docs); `last` ends as the last `V̂` it used.
+#[allow(clippy::too_many_arguments)]
+fn alternate(
+    steps: &mut Steps,
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    p: f64,
+    v0: &Polynomial,
+    last: &mut Polynomial,
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
@@ -188,6 +293,7 @@ pub fn attempt(
                 let gain = kr.gamma - g;
                 best = best.min(g);
                 v = vn;
+                *last = v.clone();
                 // A V̂ step that barely moved cannot give the next K̂ step room: stop here
                 // rather than spend one more SDP to confirm the stall.
                 if g >= -spec.feasibility_tol && gain < stall {

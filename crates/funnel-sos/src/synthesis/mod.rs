@@ -4,6 +4,7 @@
 //! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
 //! * [`problem`]: the SOS programs of the K̂ step and the V̂ step;
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
+//! * [`shape`]: the search over `V̂`'s shape where the alternation stalls;
 //! * [`bisection`]: bisection over `p`.
 //!
 //! ```no_run
@@ -26,6 +27,7 @@
 pub mod alternation;
 pub mod bisection;
 pub mod problem;
+pub mod shape;
 pub mod spec;
 
 pub use alternation::{AttemptOutcome, CertifiedSolution};
@@ -48,6 +50,8 @@ pub enum StepKind {
     Lyapunov,
     /// The margin re-solve at `γ*/2` whose solution is the certificate.
     Margin,
+    /// A K̂ step scoring a candidate shape of `V̂` ([`shape`]).
+    Shape,
 }
 
 impl fmt::Display for StepKind {
@@ -56,6 +60,7 @@ impl fmt::Display for StepKind {
             StepKind::Controller => "K-step",
             StepKind::Lyapunov => "V-step",
             StepKind::Margin => "margin",
+            StepKind::Shape => "shape",
         })
     }
 }

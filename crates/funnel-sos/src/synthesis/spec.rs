@@ -21,6 +21,8 @@
 //! feasibility_tol = 1e-3      # a p is feasible when γ < −feasibility_tol
 //! max_iterations = 6          # alternation rounds (K̂ step + V̂ step) per p
 //! max_condition = 1000.0      # cap on the condition number of P (V̂ = eᵀPe)
+//! shape_search = 20           # K̂-step solves per p for the search over V̂'s shape (0: off)
+//! shape_search_gap = 0.05     # search only where the alternation ended with γ below this
 //! feedforward = false         # K̂_j = u_r,j + feedback (inputs paired with reference inputs by position)
 //! symmetry = true             # detect a sign symmetry of the dynamics and block-diagonalise the Grams
 //! lump_remainders = true      # one remainder variable per equation with ≥ 2 (bounded jointly)
@@ -82,6 +84,11 @@ pub struct SynthesisSpec {
     pub max_iterations: u32,
     /// Cap on `cond(P)`.
     pub max_condition: f64,
+    /// K̂-step solves the search over `V̂`'s shape may spend at one `p` (0: no search).
+    pub shape_search: u32,
+    /// The shape search runs only at a `p` whose alternation ended with `γ` below this (far
+    /// above 0 no shape will certify, and the budget would be spent for nothing).
+    pub shape_search_gap: f64,
     /// `K̂_j = u_r,j + feedback` (input `j` paired with reference input `j`).
     pub feedforward: bool,
     /// Exploit a sign symmetry of the dynamics (block-diagonal Grams, symmetric supports).
@@ -205,6 +212,8 @@ const KEYS: &[&str] = &[
     "feasibility_tol",
     "max_iterations",
     "max_condition",
+    "shape_search",
+    "shape_search_gap",
     "feedforward",
     "symmetry",
     "lump_remainders",
@@ -369,6 +378,8 @@ impl SynthesisSpec {
         if max_condition < 1.0 {
             return Err(err("max_condition", "a condition number is at least 1"));
         }
+        let shape_search = uint(t, "shape_search", 20, 0..=10_000)?;
+        let shape_search_gap = positive(t, "shape_search_gap", Some(0.05))?.unwrap();
         let mut spec = SynthesisSpec {
             tracking,
             nominal,
@@ -390,6 +401,8 @@ impl SynthesisSpec {
             feasibility_tol,
             max_iterations,
             max_condition,
+            shape_search,
+            shape_search_gap,
             feedforward: boolean(t, "feedforward", false)?,
             symmetry: boolean(t, "symmetry", true)?,
             lump_remainders: boolean(t, "lump_remainders", true)?,
