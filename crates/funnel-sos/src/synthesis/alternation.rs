@@ -9,7 +9,7 @@
 //! Gram matrix is strictly positive definite, and the certificate check of DESIGN §3.4 decides)
 //! or when an iteration improves `γ` by less than the stall tolerance.
 
-use super::problem::{Formulation, KStep, VStep};
+use super::problem::{Formulation, KStep, KStepResult, VStep};
 use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::error::Result;
@@ -48,6 +48,9 @@ pub struct AttemptOutcome {
     pub best_gamma: f64,
     /// Why the attempt ended.
     pub reason: String,
+    /// The `V̂` whose K̂ step reached the lowest `γ` in this attempt (alternation or shape
+    /// search): a start for the next `p` of the bisection.
+    pub best_v: Option<Polynomial>,
 }
 
 /// The compiled programs of one synthesis.
@@ -113,38 +116,73 @@ pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> 
 /// Runs the alternation at `p` from `v0`, recording every SDP; when it ends without a
 /// certificate but close to one (`γ < shape_search_gap`), searches `V̂`'s shape
 /// ([`super::shape`]) and, if a shape reaches `γ < 0`, alternates once more from it.
+///
+/// `starts` are candidate first `V̂`s (e.g. the certified `V̂` of a smaller `p` and the best
+/// `V̂` of a failed larger one); the alternation starts from the first, or from another whose
+/// K̂ step reaches a lower `γ` (one extra SDP per extra candidate).
 pub fn attempt(
     steps: &mut Steps,
     f: &Formulation,
     spec: &SynthesisSpec,
     p: f64,
-    v0: &Polynomial,
+    starts: &[Polynomial],
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
+    let Some(first) = starts.first() else {
+        return Err(crate::error::SosError::Malformed("attempt: no starting V̂".into()));
+    };
+    let mut v0 = first.clone();
+    let mut pre = None;
+    if starts.len() > 1 {
+        let region = spec.region_at_t(p);
+        let mut best = f64::INFINITY;
+        for v in starts {
+            steps.kstep.set(v, &region, -1e3)?;
+            let r = steps.kstep.solve();
+            let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+            let rec = record_of(StepKind::Controller, p, 0, &rr);
+            progress(&ProgressEvent::Sdp(rec.clone()));
+            records.push(rec);
+            let g = r.as_ref().map_or(f64::INFINITY, |(_, k)| k.gamma);
+            if pre.is_none() || g < best {
+                best = g;
+                v0 = v.clone();
+                pre = Some(r);
+            }
+        }
+    }
     let mut last = v0.clone();
-    let out = alternate(steps, f, spec, p, v0, &mut last, records, progress)?;
+    let mut best_v: Option<(Polynomial, f64)> = None;
+    let mut out = alternate(steps, f, spec, p, &v0, &mut last, &mut best_v, pre, records, progress)?;
     if out.certified.is_some()
         || spec.shape_search == 0
         || f.horizon.is_some()
         || out.best_gamma.is_nan()
         || out.best_gamma >= spec.shape_search_gap
     {
+        out.best_v = best_v.map(|(v, _)| v);
         return Ok(out);
     }
-    let Some((v, g)) = search_shape(steps, f, spec, p, &last, records, progress)? else { return Ok(out) };
+    let Some((v, g)) = search_shape(steps, f, spec, p, &last, records, progress)? else {
+        out.best_v = best_v.map(|(v, _)| v);
+        return Ok(out);
+    };
     if g >= -spec.feasibility_tol {
+        let keep = best_v.filter(|(_, bg)| *bg <= g).map_or(v, |(bv, _)| bv);
         return Ok(AttemptOutcome {
             best_gamma: out.best_gamma.min(g),
             reason: format!("{}; shape search reached γ = {g:.4e}", out.reason),
+            best_v: Some(keep),
             ..out
         });
     }
-    let mut again = alternate(steps, f, spec, p, &v, &mut last, records, progress)?;
+    let mut again = alternate(steps, f, spec, p, &v, &mut last, &mut best_v, None, records, progress)?;
     again.best_gamma = again.best_gamma.min(out.best_gamma).min(g);
     if again.certified.is_some() {
         again.reason = "certified after the shape search".into();
     }
+    again.best_v = best_v.map(|(v, _)| v);
     Ok(again)
 }
 
@@ -209,8 +247,11 @@ fn search_shape(
 }
 
 fn nelder_mead_budgeted(x0: &[f64], spec: &SynthesisSpec, cost: &mut dyn FnMut(&[f64]) -> f64) {
-    // Steps of 0.3 in log-eigenvalue / rotation units: a 35 % change of the axis lengths.
-    super::shape::nelder_mead(x0, 0.3, spec.shape_search, -spec.feasibility_tol, cost);
+    // Initial simplex steps of 1 in X (a factor e on a squared axis length, or a rotation of
+    // about 0.5 rad): large steps find a certifying shape in fewer SDPs. Measured on the
+    // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
+    // the same bound 0.738 every time.
+    super::shape::nelder_mead(x0, 1.0, spec.shape_search, -spec.feasibility_tol, cost);
 }
 
 /// The alternation proper (see the module docs); `last` ends as the last `V̂` it used.
@@ -222,6 +263,8 @@ fn alternate(
     p: f64,
     v0: &Polynomial,
     last: &mut Polynomial,
+    best_v: &mut Option<(Polynomial, f64)>,
+    mut first: Option<Result<(SosSolution, KStepResult)>>,
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
@@ -232,21 +275,42 @@ fn alternate(
         progress(&ProgressEvent::Sdp(rec.clone()));
         records.push(rec);
     };
-    let stall = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
+    let stall_abs = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
+    // Near a certificate with the shape search available, hand over as soon as a round closes
+    // less than a quarter of the remaining gap to γ = −feasibility_tol: the shape search needs
+    // ~5–15 SDPs, a slow alternation many more.
+    let handover = spec.shape_search > 0 && f.horizon.is_none();
+    let stall = |g: f64| {
+        if handover && g < spec.shape_search_gap {
+            stall_abs.max(0.25 * (g + spec.feasibility_tol))
+        } else {
+            stall_abs
+        }
+    };
     for it in 0..spec.max_iterations {
-        steps.kstep.set(&v, &region, -1e3)?;
-        let r = steps.kstep.solve();
-        let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-        push(record_of(StepKind::Controller, p, it, &rr), records);
+        let r = match first.take() {
+            // The caller already solved (and recorded) this K̂ step.
+            Some(r) => r,
+            None => {
+                steps.kstep.set(&v, &region, -1e3)?;
+                let r = steps.kstep.solve();
+                let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+                push(record_of(StepKind::Controller, p, it, &rr), records);
+                r
+            }
+        };
         let (_, kr) = match r {
             Ok(x) => x,
             Err(e) if e.info().is_some() => {
-                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("K̂ step failed: {e}") })
+                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("K̂ step failed: {e}"), best_v: None })
             }
             Err(e) => return Err(e),
         };
         let improvement = best - kr.gamma;
         best = best.min(kr.gamma);
+        if best_v.as_ref().is_none_or(|(_, g)| kr.gamma < *g) {
+            *best_v = Some((v.clone(), kr.gamma));
+        }
         if kr.gamma < -spec.feasibility_tol {
             // Margin re-solve at γ*/2.
             steps.kstep.set(&v, &region, -1e3)?;
@@ -273,15 +337,17 @@ fn alternate(
                         }),
                         best_gamma: best,
                         reason: "certified".into(),
+                        best_v: None,
                     });
                 }
             }
-        } else if it > 0 && improvement < stall {
+        } else if it > 0 && improvement < stall(kr.gamma) {
             return Ok(AttemptOutcome {
                 p,
                 certified: None,
                 best_gamma: best,
                 reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
+                best_v: None,
             });
         }
         steps.vstep.set(&kr, &region, -1e3)?;
@@ -296,17 +362,18 @@ fn alternate(
                 *last = v.clone();
                 // A V̂ step that barely moved cannot give the next K̂ step room: stop here
                 // rather than spend one more SDP to confirm the stall.
-                if g >= -spec.feasibility_tol && gain < stall {
+                if g >= -spec.feasibility_tol && gain < stall(g) {
                     return Ok(AttemptOutcome {
                         p,
                         certified: None,
                         best_gamma: best,
                         reason: format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
+                        best_v: None,
                     });
                 }
             }
             Err(e) if e.info().is_some() => {
-                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("V̂ step failed: {e}") })
+                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("V̂ step failed: {e}"), best_v: None })
             }
             Err(e) => return Err(e),
         }
@@ -316,5 +383,6 @@ fn alternate(
         certified: None,
         best_gamma: best,
         reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
+        best_v: None,
     })
 }

@@ -34,10 +34,17 @@ pub fn bisect(
     let mut p_failed: Option<f64> = None;
     let mut attempts = Vec::new();
     let mut p = spec.p_max;
+    let mut failed_best: Option<funnel_core::Polynomial> = None;
     loop {
-        let v0 = best.as_ref().map_or_else(|| f.lqr_v.clone(), |(_, c)| c.v.clone());
+        // Start from the certified V̂ of the largest certified p (the LQR quadratic before
+        // the first), or from the best V̂ of the smallest failed p if its K̂ step does better
+        // here: it nearly certified a larger region, so it often certifies this one at once.
+        let mut starts = vec![best.as_ref().map_or_else(|| f.lqr_v.clone(), |(_, c)| c.v.clone())];
+        if let Some(v) = failed_best.as_ref() {
+            starts.push(v.clone());
+        }
         progress(&ProgressEvent::AttemptStarted { p });
-        let out = attempt(steps, f, spec, p, &v0, records, progress)?;
+        let out = attempt(steps, f, spec, p, &starts, records, progress)?;
         progress(&ProgressEvent::AttemptFinished {
             p,
             certified: out.certified.is_some(),
@@ -46,7 +53,11 @@ pub fn bisect(
         });
         match &out.certified {
             Some(c) => best = Some((p, c.clone())),
-            None => p_failed = Some(p),
+            None => {
+                p_failed = Some(p);
+                // Only a near miss is worth an extra K̂ step at the next p.
+                failed_best = out.best_v.clone().filter(|_| out.best_gamma < spec.shape_search_gap);
+            }
         }
         attempts.push(out);
         let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
