@@ -5,9 +5,10 @@
 //! **V̂ step** (minimise `γ` over `V̂` and the box multipliers with `K̂`, `λ`, `σ±` fixed, under
 //! the tracking LMIs and the conditioning cap). Both are monotone: each step's optimum is
 //! feasible for the next. Stop when `γ < −feasibility_tol` (then the **margin re-solve**: the
-//! K̂ step again with `γ` held at `γ*/2`, whose interior-point solution is central, so every
-//! Gram matrix is strictly positive definite, and the certificate check of DESIGN §3.4 decides)
-//! or when an iteration improves `γ` by less than the stall tolerance.
+//! K̂ step again with `γ` fixed at `γ*/2` and the smallest eigenvalue of every constraint Gram
+//! matrix maximised, and the certificate check of DESIGN §3.4 decides) or when an iteration
+//! improves `γ` by less than the stall tolerance. Where it stalls close to a certificate
+//! (`γ < shape_search_gap`), the **shape search** ([`super::shape`]) looks for a better `V̂`.
 
 use super::problem::{Formulation, KStep, KStepResult, VStep};
 use super::spec::SynthesisSpec;

@@ -23,6 +23,13 @@
 //!
 //! Variables that occur in no dynamics equation (for the pendulum `ω_r`) are left out of
 //! every polynomial and multiplier.
+//!
+//! **Time-varying generators** (a horizon `T`): only `V̂ = eᵀ(P₀ + tP₁)e` depends on `t`, and
+//! `∂V̂/∂t = eᵀP₁e` joins `V̂̇`. `K̂`, `λ` and every multiplier are independent of `t`, and an
+//! affine time-varying region bound enters as `(z − lo(t))(H − z) ≥ 0`, `(z − L)(hi(t) − z) ≥ 0`
+//! ([`RegionParams`]). Every condition is then affine in `t`, so it holds for all
+//! `t ∈ [0, T]` iff it holds at `t = 0` and `t = T`: each condition becomes two SOS
+//! constraints without `t` (exact, and no Gram basis contains `t`).
 
 use super::spec::SynthesisSpec;
 use crate::basis::full_basis;
@@ -71,8 +78,8 @@ pub struct Formulation {
     pub symmetry: Option<Symmetry>,
     /// Remainders replaced by one jointly bounded variable per equation (name, bounds, what).
     pub lumped: Vec<(String, Interval, String)>,
-    /// The horizon `T` of a time-varying generator (`t` is then a variable of `V̂`, `K̂` and
-    /// every condition, with the box `t(T − t) ≥ 0`).
+    /// The horizon `T` of a time-varying generator (`t` is then a variable of `V̂` only; every
+    /// condition is imposed at `t = 0` and `t = T`).
     pub horizon: Option<f64>,
     /// Variables of `V̂`: the errors, and `t` with a horizon (`V̂ = eᵀ(P₀ + tP₁)e`).
     pub vvars: Vec<String>,
