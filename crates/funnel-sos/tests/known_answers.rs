@@ -206,3 +206,62 @@ fn newton_basis_smaller_on_sparse_example() {
     let sol = prog.solve(&SosSettings::default()).unwrap();
     assert!(sol.certified(), "{}", sol.certificate());
 }
+
+/// `x⁴ + 2x² + 1 = mᵀQm` with `m = (1, x, x²)`: `Q = [[1, 0, a], [0, 2 − 2a, 0], [a, 0, 1]]`,
+/// eigenvalues `1 ± a` and `2 − 2a`. The largest uniform margin `Q ⪰ mI` is `m = 1` (at
+/// `a = 0`); maximising the Gram margin must find it, and the Gram read back must be `Q`,
+/// not the slack `Q − mI`.
+#[test]
+fn gram_margin_is_maximised_and_read_back() {
+    let x = x();
+    let p = &(&x.pow(4) + &(&x.pow(2) * 2.0)) + 1.0;
+    let mut prog = SosProgram::new();
+    let c = prog.add_sos(&AffinePolynomial::from(&p)).unwrap();
+    let m = prog.new_variable("margin");
+    prog.add_nonneg(m).unwrap();
+    prog.add_le(m, 10.0).unwrap();
+    prog.set_gram_margin(m).unwrap();
+    prog.maximize(m).unwrap();
+    let sol = prog.solve(&SosSettings::default()).unwrap();
+    assert!(sol.certified(), "{}", sol.certificate());
+    assert!((sol.value(m) - 1.0).abs() < 1e-6, "margin {}", sol.value(m));
+    let g = sol.gram(c).unwrap();
+    assert!((g.lambda_min() - 1.0).abs() < 1e-6, "λ_min {}", g.lambda_min());
+    assert!(g.polynomial().approx_eq(&p, 1e-7));
+    // Without the margin the same program is the plain one (any PSD Gram).
+    let mut plain = SosProgram::new();
+    plain.add_sos(&AffinePolynomial::from(&p)).unwrap();
+    assert!(plain.solve(&SosSettings::default()).unwrap().certified());
+}
+
+/// Diagonal consistency inside the blocks of a block-diagonal Gram: `x` alone in its block
+/// cannot produce `x²` when the support lacks it.
+#[test]
+fn block_diagonal_consistency_drops_unreachable_monomials() {
+    let mono = |e: &[u32]| Monomial::new(e.to_vec());
+    // Support {1, x⁴}: blocks [1, x²] and [x]; x² (2·(2) = 4 ∈ S) stays, x (2 ∉ S) goes.
+    let support = [mono(&[0]), mono(&[4])];
+    let blocks = vec![vec![mono(&[0]), mono(&[2])], vec![mono(&[1])]];
+    let (kept, removed) = funnel_sos::basis::prune_blocks(&support, &blocks);
+    assert_eq!(removed, 1);
+    assert_eq!(kept, vec![vec![mono(&[0]), mono(&[2])], vec![]]);
+    // In one block x stays: the product 1·x² also produces x², so Q_xx need not vanish.
+    let (kept, removed) = funnel_sos::basis::prune_blocks(&support, &[vec![mono(&[0]), mono(&[1]), mono(&[2])]]);
+    assert_eq!(removed, 0);
+    assert_eq!(kept[0].len(), 3);
+}
+
+#[test]
+fn substitute_and_degree_in() {
+    let t = Polynomial::var("t");
+    let p = &(&x() + &(&t * &y())) + &(&t * &t);
+    let ap = AffinePolynomial::from(&p);
+    assert_eq!(ap.degree_in("t"), 2);
+    assert_eq!(ap.degree_in("z"), 0);
+    let at2 = ap.substitute("t", 2.0);
+    assert_eq!(at2.degree_in("t"), 0);
+    assert!(!at2.vars().iter().any(|v| v == "t"));
+    let expect = &(&x() + &(&y() * 2.0)) + 4.0;
+    let got = at2.eval_coefficients(&[], &[]);
+    assert!(got.approx_eq(&expect, 1e-15), "{got}");
+}

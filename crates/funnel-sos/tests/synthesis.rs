@@ -175,6 +175,15 @@ fn pendulum_theta_05_certifies_and_decreases_along_the_true_dynamics() {
     let (worst_bad, _) = sampled_decrease(&system, &g, &bad, 20_000);
     println!("perturbed V: max dV/dt on its boundary {worst_bad:.4e}");
     assert!(worst_bad > 0.0, "the sampled check missed a perturbed V̂");
+    // … and the Monte Carlo check of DESIGN §3.4 catches it too, while passing the real one.
+    let opts = funnel_core::VerifyOptions { trials: 300, ..Default::default() };
+    let good = funnel_core::verify(&g, &system, &opts).unwrap();
+    assert!(good.passed(), "{good:?}");
+    let mut perturbed = g.clone();
+    perturbed.v = bad;
+    let caught = funnel_core::verify(&perturbed, &system, &opts).unwrap();
+    println!("perturbed V: {:?}", caught.result);
+    assert!(caught.result.funnel_escapes > 0, "verify missed a perturbed V̂: {:?}", caught.result);
     // The file round-trips.
     let back = FunnelGenerator::from_json(&g.to_json()).unwrap();
     assert_eq!(back, g);

@@ -71,3 +71,15 @@ fn vehicle_stopping_certifies_on_the_whole_region_and_verifies() {
     assert_eq!(report.result.funnel_escapes, 0);
     assert_eq!(report.result.tracking_escapes, 0);
 }
+
+/// A time-varying bound that is not affine in t has no exact end-point formulation: it is
+/// refused with a message naming the variable, not solved wrongly.
+#[test]
+fn a_bound_quadratic_in_t_is_refused() {
+    let spec = SCALAR_TV.replace(r#"u_r = ["-0.6*(1 - 0.5*t)", "0.6*(1 - 0.5*t)"]"#, r#"u_r = ["-0.6*(1 - t^2)", "0.6*(1 - t^2)"]"#);
+    assert_ne!(spec, SCALAR_TV);
+    let system = System::from_toml_str(&spec).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let e = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("u_r") && e.contains("affine in t"), "{e}");
+}
