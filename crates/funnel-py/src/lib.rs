@@ -1,7 +1,8 @@
 //! PyO3 bindings: the `funnelgen` Python package.
 //!
-//! Every fallible call maps [`funnel_core::CoreError`] to `funnelgen.FunnelError` (a
-//! `ValueError`) with the same message; nothing panics across the boundary.
+//! Every fallible call maps [`funnel_core::CoreError`] and [`funnel_sos::SosError`] to
+//! `funnelgen.FunnelError` (a `ValueError`) with the same message; nothing panics across the
+//! boundary.
 
 use funnel_core::{
     CoreError, ErrorDynamics, FunnelEvaluator, FunnelGenerator as CoreGenerator, Interval, NamedBox,
@@ -15,6 +16,10 @@ use std::collections::HashMap;
 create_exception!(_funnelgen, FunnelError, PyValueError, "An error reported by funnelgen's core.");
 
 fn err(e: CoreError) -> PyErr {
+    FunnelError::new_err(e.to_string())
+}
+
+fn sos_err(e: funnel_sos::SosError) -> PyErr {
     FunnelError::new_err(e.to_string())
 }
 
@@ -319,6 +324,46 @@ impl FunnelGenerator {
     }
 }
 
+/// Synthesises a funnel generator from a system whose spec has a `[synthesis]` table
+/// (DESIGN §3.3): bisection over the region scale `p`, alternation, shape search, the
+/// certificate check. Runs without holding the GIL.
+///
+/// Returns a dict: `generator` (a certified [`FunnelGenerator`], or `None` when no `p`
+/// certified), `p_certified`, `p_failed` (the bracket; `None` where absent), `region`
+/// (`{name: (lo, hi)}` of the certified region, empty without a certificate), `gamma`,
+/// `margins` (`{check: margin}`), `sdps` (number solved) and `seconds`.
+#[pyfunction]
+fn synthesize(py: Python<'_>, system: &System) -> PyResult<PyObject> {
+    use pyo3::types::PyDict;
+    let sys = &system.0;
+    let spec = funnel_sos::synthesis::SynthesisSpec::from_system(sys).map_err(sos_err)?;
+    let opts = funnel_sos::synthesis::SynthesisOptions::default();
+    let r = py
+        .allow_threads(|| funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut |_| {}))
+        .map_err(sos_err)?;
+    let out = PyDict::new(py);
+    let gamma = r.generator.as_ref().and_then(|g| g.certificate.gamma);
+    let generator = match r.generator {
+        Some(g) => Some(Py::new(py, FunnelGenerator::wrap(g)?)?),
+        None => None,
+    };
+    out.set_item("generator", generator)?;
+    out.set_item("p_certified", r.p_certified)?;
+    out.set_item("p_failed", r.p_failed)?;
+    let region: HashMap<String, (f64, f64)> = r
+        .region
+        .as_ref()
+        .map(|b| b.iter().map(|(n, iv)| (n.to_string(), (iv.lo, iv.hi))).collect())
+        .unwrap_or_default();
+    out.set_item("region", region)?;
+    out.set_item("gamma", gamma)?;
+    let margins: HashMap<String, f64> = r.margins.iter().cloned().collect();
+    out.set_item("margins", margins)?;
+    out.set_item("sdps", r.sdps.len())?;
+    out.set_item("seconds", r.total_time.as_secs_f64())?;
+    Ok(out.into_any().unbind())
+}
+
 /// The compiled module `funnelgen._funnelgen`.
 #[pymodule]
 fn _funnelgen(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -327,5 +372,6 @@ fn _funnelgen(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Polynomial>()?;
     m.add_class::<FunnelGenerator>()?;
     m.add_class::<System>()?;
+    m.add_function(wrap_pyfunction!(synthesize, m)?)?;
     Ok(())
 }

@@ -10,6 +10,7 @@ from ._funnelgen import (  # noqa: F401
     Polynomial,
     System,
     __version__,
+    synthesize,
 )
 
-__all__ = ["FunnelError", "FunnelGenerator", "Polynomial", "System", "__version__"]
+__all__ = ["FunnelError", "FunnelGenerator", "Polynomial", "System", "__version__", "synthesize"]
