@@ -22,7 +22,7 @@
 use crate::error::{CoreError, Result};
 use crate::generator::{FunnelEvaluator, FunnelGenerator, MonteCarloResult};
 use crate::region::Region;
-use crate::simulate::{simulate_closed_loop, Integrator, ReferenceInputs};
+use crate::simulate::{rk4_step, simulate_closed_loop, Integrator, OdeSystem, ReferenceInputs, Workspace};
 use crate::system::System;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -257,28 +257,6 @@ impl<'a> TrialPlan<'a> {
         })
     }
 
-    /// One RK4 step of the reference model with a constant input.
-    fn ref_step(&self, y: &mut [f64], u: &[f64], h: f64) {
-        let n = y.len();
-        let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        self.system.f_ref(y, u, &mut k1);
-        for i in 0..n {
-            tmp[i] = y[i] + 0.5 * h * k1[i];
-        }
-        self.system.f_ref(&tmp, u, &mut k2);
-        for i in 0..n {
-            tmp[i] = y[i] + 0.5 * h * k2[i];
-        }
-        self.system.f_ref(&tmp, u, &mut k3);
-        for i in 0..n {
-            tmp[i] = y[i] + h * k3[i];
-        }
-        self.system.f_ref(&tmp, u, &mut k4);
-        for i in 0..n {
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-    }
-
     /// The reference steered towards the input `target`: at every step the input starts at
     /// `target` (clipped to the step's input box) and, for each bounded state whose one-step
     /// prediction would leave its bound, the input that drives that state most is moved just
@@ -294,6 +272,9 @@ impl<'a> TrialPlan<'a> {
         let h = dur / steps as f64;
         let mut y = xr.to_vec();
         let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+        let mut ws = Workspace::new(n);
+        // A constant input per step: the signal leaves `model.u` as set.
+        let mut model = RefModel { system: self.system, input: |_: f64, _: &mut [f64]| {}, u: vec![0.0; m] };
         let mut out = Vec::with_capacity(steps);
         for s in 0..steps {
             let t = t0 + s as f64 * h;
@@ -323,7 +304,8 @@ impl<'a> TrialPlan<'a> {
                 let goal = if pred < lo { lo } else { hi };
                 u[j] = (u[j] + (goal - pred) / (h * sens)).clamp(bx[j].0, bx[j].1);
             }
-            self.ref_step(&mut y, &u, h);
+            model.u.copy_from_slice(&u);
+            rk4_step(&mut model, t, &mut y, h, &mut ws);
             if !self.state_ok(t + h, &y) {
                 return None;
             }
@@ -367,33 +349,14 @@ impl<'a> TrialPlan<'a> {
     /// Integrates the reference model from `(t0, xr)` for `dur` under the input `input(t, u)`,
     /// returning the end state if it stays in the region throughout.
     fn ref_segment(&self, t0: f64, xr: &[f64], input: impl Fn(f64, &mut [f64]), dur: f64) -> Option<Vec<f64>> {
-        let n = xr.len();
         let steps = (dur / self.opts.dt).ceil().max(1.0) as usize;
         let h = dur / steps as f64;
         let mut y = xr.to_vec();
-        let mut u = vec![0.0; self.input_bound.len()];
-        let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut ws = Workspace::new(y.len());
+        let mut model = RefModel { system: self.system, input, u: vec![0.0; self.input_bound.len()] };
         for s in 0..steps {
             let t = t0 + s as f64 * h;
-            input(t, &mut u);
-            self.system.f_ref(&y, &u, &mut k1);
-            for i in 0..n {
-                tmp[i] = y[i] + 0.5 * h * k1[i];
-            }
-            input(t + 0.5 * h, &mut u);
-            self.system.f_ref(&tmp, &u, &mut k2);
-            for i in 0..n {
-                tmp[i] = y[i] + 0.5 * h * k2[i];
-            }
-            self.system.f_ref(&tmp, &u, &mut k3);
-            for i in 0..n {
-                tmp[i] = y[i] + h * k3[i];
-            }
-            input(t + h, &mut u);
-            self.system.f_ref(&tmp, &u, &mut k4);
-            for i in 0..n {
-                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            rk4_step(&mut model, t, &mut y, h, &mut ws);
             if !self.state_ok(t + h, &y) {
                 return None;
             }
@@ -599,6 +562,23 @@ impl<'a> TrialPlan<'a> {
             }
         }
         Ok(out)
+    }
+}
+
+/// The reference model under an input signal `input(t, u_r)`, as an ODE for the integrators.
+struct RefModel<'a, F: Fn(f64, &mut [f64])> {
+    system: &'a System,
+    input: F,
+    u: Vec<f64>,
+}
+
+impl<F: Fn(f64, &mut [f64])> OdeSystem for RefModel<'_, F> {
+    fn dim(&self) -> usize {
+        self.system.n_states()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        (self.input)(t, &mut self.u);
+        self.system.f_ref(y, &self.u, dy);
     }
 }
 

@@ -15,7 +15,7 @@ use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::error::Result;
 use crate::solution::{SolveInfo, SosSolution};
-use funnel_core::Polynomial;
+use funnel_core::{Polynomial, TimePolynomial};
 use std::time::Duration;
 
 /// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
@@ -93,6 +93,32 @@ fn record_of(step: StepKind, p: f64, iteration: u32, r: &Result<(SosSolution, f6
     }
 }
 
+/// Reports one SDP to the progress callback and keeps its record.
+fn report(rec: SdpRecord, records: &mut Vec<SdpRecord>, progress: &mut dyn FnMut(&ProgressEvent)) {
+    progress(&ProgressEvent::Sdp(rec.clone()));
+    records.push(rec);
+}
+
+/// One K̂-step SDP minimising `γ` with `V̂ = v`, recorded as `kind`. The outer error is a
+/// malformed parameter; the inner one the solve's own outcome.
+#[allow(clippy::too_many_arguments)]
+fn kstep_at(
+    steps: &mut Steps,
+    v: &Polynomial,
+    region: &[(String, TimePolynomial, TimePolynomial)],
+    kind: StepKind,
+    p: f64,
+    iteration: u32,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<Result<(SosSolution, KStepResult)>> {
+    steps.kstep.set(v, region, -1e3)?;
+    let r = steps.kstep.solve();
+    let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+    report(record_of(kind, p, iteration, &rr), records, progress);
+    Ok(r)
+}
+
 /// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` (exact `c_i`) and of `P ≻ 0`.
 ///
 /// With a horizon `V̂ = eᵀP(t)e` is affine in `t`, so `λ_min` of these matrices is concave in
@@ -139,12 +165,7 @@ pub fn attempt(
         let region = spec.region_at_t(p);
         let mut best = f64::INFINITY;
         for v in starts {
-            steps.kstep.set(v, &region, -1e3)?;
-            let r = steps.kstep.solve();
-            let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-            let rec = record_of(StepKind::Controller, p, 0, &rr);
-            progress(&ProgressEvent::Sdp(rec.clone()));
-            records.push(rec);
+            let r = kstep_at(steps, v, &region, StepKind::Controller, p, 0, records, progress)?;
             let g = r.as_ref().map_or(f64::INFINITY, |(_, k)| k.gamma);
             if pre.is_none() || g < best {
                 best = g;
@@ -214,16 +235,14 @@ fn search_shape(
     let mut cost = |theta: &[f64]| -> f64 {
         let Some(pm) = space.matrix(theta) else { return f64::INFINITY };
         let Ok(vq) = f.symmetrize(&f.quadratic(&pm)).with_vars(&f.vvars) else { return f64::INFINITY };
-        if let Err(e) = steps.kstep.set(&vq, &region, -1e3) {
-            failure.get_or_insert(e);
-            return f64::INFINITY;
-        }
-        let r = steps.kstep.solve();
-        let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-        let rec = record_of(StepKind::Shape, p, iteration, &rr);
+        let r = match kstep_at(steps, &vq, &region, StepKind::Shape, p, iteration, records, progress) {
+            Ok(r) => r,
+            Err(e) => {
+                failure.get_or_insert(e);
+                return f64::INFINITY;
+            }
+        };
         iteration += 1;
-        progress(&ProgressEvent::Sdp(rec.clone()));
-        records.push(rec);
         match r {
             Ok((_, k)) => {
                 if best.as_ref().is_none_or(|(_, g)| k.gamma < *g) {
@@ -272,10 +291,6 @@ fn alternate(
     let region = spec.region_at_t(p);
     let mut v = v0.clone();
     let mut best = f64::INFINITY;
-    let mut push = |rec: SdpRecord, records: &mut Vec<SdpRecord>| {
-        progress(&ProgressEvent::Sdp(rec.clone()));
-        records.push(rec);
-    };
     let stall_abs = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
     // Near a certificate with the shape search available, hand over as soon as a round closes
     // less than a quarter of the remaining gap to γ = −feasibility_tol: the shape search needs
@@ -292,13 +307,7 @@ fn alternate(
         let r = match first.take() {
             // The caller already solved (and recorded) this K̂ step.
             Some(r) => r,
-            None => {
-                steps.kstep.set(&v, &region, -1e3)?;
-                let r = steps.kstep.solve();
-                let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-                push(record_of(StepKind::Controller, p, it, &rr), records);
-                r
-            }
+            None => kstep_at(steps, &v, &region, StepKind::Controller, p, it, records, progress)?,
         };
         let (_, kr) = match r {
             Ok(x) => x,
@@ -318,7 +327,7 @@ fn alternate(
             steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
             let m = steps.kstep.solve();
             let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-            push(record_of(StepKind::Margin, p, it, &mr), records);
+            report(record_of(StepKind::Margin, p, it, &mr), records, progress);
             if let Ok((sol, km)) = m {
                 let mut margins: Vec<(String, f64)> =
                     sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
@@ -354,7 +363,7 @@ fn alternate(
         steps.vstep.set(&kr, &region, -1e3)?;
         let r = steps.vstep.solve();
         let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
-        push(record_of(StepKind::Lyapunov, p, it, &rr), records);
+        report(record_of(StepKind::Lyapunov, p, it, &rr), records, progress);
         match r {
             Ok((_, g, vn)) => {
                 let gain = kr.gamma - g;
