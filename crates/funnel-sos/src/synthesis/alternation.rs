@@ -257,21 +257,17 @@ fn search_shape(
             }
         }
     };
+    // Initial simplex steps of 1 in X (a factor e on a squared axis length, or a rotation of
+    // about 0.5 rad): large steps find a certifying shape in fewer SDPs. Measured on the
+    // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
+    // the same bound 0.738 every time.
     let x0 = vec![0.0; space.dim()];
-    nelder_mead_budgeted(&x0, spec, &mut cost);
+    super::shape::nelder_mead(&x0, 1.0, spec.shape_search, -spec.feasibility_tol, &mut cost);
     steps.kstep.solver.set_settings(full);
     if let Some(e) = failure {
         return Err(e);
     }
     Ok(best)
-}
-
-fn nelder_mead_budgeted(x0: &[f64], spec: &SynthesisSpec, cost: &mut dyn FnMut(&[f64]) -> f64) {
-    // Initial simplex steps of 1 in X (a factor e on a squared axis length, or a rotation of
-    // about 0.5 rad): large steps find a certifying shape in fewer SDPs. Measured on the
-    // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
-    // the same bound 0.738 every time.
-    super::shape::nelder_mead(x0, 1.0, spec.shape_search, -spec.feasibility_tol, cost);
 }
 
 /// The alternation proper (see the module docs); `last` ends as the last `V̂` it used.

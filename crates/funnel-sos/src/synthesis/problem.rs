@@ -675,7 +675,7 @@ impl RegionParams {
         let mut params = Vec::new();
         let mut hull = Vec::new();
         let shape = spec.region_at_t(spec.p_max);
-        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v) && v.as_str() != TIME) {
+        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v)) {
             if params.iter().any(|(n, _, _): &(String, Vec<Param>, Vec<Param>)| n == v) {
                 continue;
             }
@@ -939,7 +939,7 @@ impl KStep {
         let g = region.boxes(f, &f.mvars)?;
         add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let mut sigma = Vec::new();
-        let iv: Vec<&str> = f.ivars.iter().map(String::as_str).filter(|v| *v != TIME).collect();
+        let iv = Formulation::refs(&f.ivars);
         for _ in 0..2 * f.input_bounds.len() {
             let s = prog.new_sos_polynomial(&iv, spec.degree_input_multiplier)?.polynomial().clone();
             sigma.push(s.with_vars(&f.ivars)?);
