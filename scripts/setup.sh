@@ -22,8 +22,8 @@ if [ "${FUNNELGEN_SKIP_VENV:-0}" != "1" ]; then
     echo "setup: creating Python venv in .venv"
     python3 -m venv "$root/.venv"
   fi
-  if ! "$root/.venv/bin/python" -c "import maturin, pytest" 2>/dev/null; then
-    echo "setup: installing maturin, pytest, numpy into .venv"
-    "$root/.venv/bin/pip" install -q --disable-pip-version-check "maturin>=1.5,<2" pytest numpy
+  if ! "$root/.venv/bin/python" -c "import maturin, pytest, numpy, mcap, mcap_protobuf" 2>/dev/null; then
+    echo "setup: installing maturin, pytest, numpy, mcap (with protobuf decoding) into .venv"
+    "$root/.venv/bin/pip" install -q --disable-pip-version-check "maturin>=1.5,<2" pytest numpy mcap mcap-protobuf-support
   fi
 fi

@@ -1,11 +1,19 @@
 //! # funnel-rrt
 //!
-//! Planning with funnel generators (DESIGN §3.6). This crate starts with the scene format of
-//! DESIGN §4.3 — workspace bounds, obstacles, start state and goal region — as plain data with
-//! validation; the collision queries, the funnel-tree RRT, the waypoint planner and trajectory
-//! optimisation build on it.
+//! Planning with funnel generators: scenes, the collision layer (funnel cross-sections against
+//! obstacles), the funnel-tree RRT, plan files and their export to SVG and MCAP.
+//!
+//! The planner follows OMPL's separation of roles: a reference space samples admissible
+//! references, a propagator integrates the reference model, a validity checker tests funnels
+//! against the scene, a goal tests the final funnel, and the planner and the problem definition
+//! tie them together. See docs/ARCHITECTURE.md.
 #![warn(missing_docs)]
 
+pub mod collision;
+pub mod export;
+pub mod plan;
 pub mod scene;
 
+pub use collision::Ellipse;
+pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
 pub use scene::{Obstacle, Scene, SceneError, Shape};

@@ -1,0 +1,223 @@
+//! The plan file, `funnelgen.plan/1`: a self-contained, re-checkable plan.
+//!
+//! ```json
+//! {"format": "funnelgen.plan/1",
+//!  "system": "bicycle",
+//!  "scene": {"workspace": [-5, -8, 5, 8], "...": "the scene as read"},
+//!  "generators": [{"format": "funnelgen.generator/1", "...": "each generator used, whole"}],
+//!  "start": [0, -6, 0, 1],
+//!  "segments": [
+//!    {"generator": 0, "t0": 0.0, "clock0": 0.0, "dt": 0.05,
+//!     "states": [[0, -6, 0, 1], [0.0, -5.95, 0.0, 1.0]],
+//!     "inputs": [[0.0, 0.0]]}],
+//!  "duration": 14.2,
+//!  "stats": {"seed": 1, "planning_ms": 2.1, "nodes": 180, "collision_checks": 5400}}
+//! ```
+//!
+//! * `segments` are in time order; `generator` indexes `generators`; `t0` is plan time at the
+//!   segment's start and `clock0` the generator's own clock there (0 for a time-invariant
+//!   generator; a time-varying one needs `clock0 + n·dt ≤ horizon`); `dt` is the step.
+//! * `states` holds `n + 1` reference states (in the generator's reference-state order) and
+//!   `inputs` the `n` reference inputs, each held over its step: `states[k+1]` is the reference
+//!   model's solution from `states[k]` under `inputs[k]` over `dt`.
+//! * Consecutive segments join: the first state of one is the last of the one before and its
+//!   `t0` the previous end time; where the generator changes, the switching test holds.
+//! * Every state and input lies in its generator's region; the funnel's position cross-section
+//!   stays in the workspace and off every obstacle active at the time, at every sample and in
+//!   between; the final cross-section lies in the goal; the true start state is in the first
+//!   funnel. [`crate::check`] re-checks all of it from the file alone.
+//!
+//! Fields may be added; none of the above changes meaning within `/1`. Writing is
+//! deterministic: the same plan gives the same bytes, so plans from the same inputs and seed
+//! differ only in their timing field (`stats.planning_ms`).
+
+use crate::scene::Scene;
+use funnel_core::FunnelGenerator;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// The format tag of plan files this version reads and writes.
+pub const PLAN_FORMAT: &str = "funnelgen.plan/1";
+
+/// A plan file that cannot be read, with what is wrong.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("invalid plan: {0}")]
+pub struct PlanError(pub String);
+
+/// One stretch of the plan under one generator, sampled at a fixed step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    /// Index into [`Plan::generators`].
+    pub generator: usize,
+    /// Plan time at the segment's start, seconds.
+    pub t0: f64,
+    /// The generator's own clock at the segment's start (0 for a time-invariant generator).
+    pub clock0: f64,
+    /// The step, seconds.
+    pub dt: f64,
+    /// `n + 1` reference states.
+    pub states: Vec<Vec<f64>>,
+    /// `n` reference inputs, each held over its step.
+    pub inputs: Vec<Vec<f64>>,
+}
+
+impl Segment {
+    /// Number of steps `n`.
+    pub fn steps(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// Plan time at the segment's end.
+    pub fn t_end(&self) -> f64 {
+        self.t0 + self.dt * self.steps() as f64
+    }
+}
+
+/// How the plan was found.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PlanStats {
+    /// The planner's seed.
+    pub seed: u64,
+    /// Wall-clock planning time in milliseconds (the only field that varies between runs).
+    pub planning_ms: f64,
+    /// Nodes of the funnel tree.
+    pub nodes: usize,
+    /// Funnel-versus-obstacle narrow-phase tests.
+    pub collision_checks: u64,
+    /// RRT iterations (samples drawn).
+    pub iterations: usize,
+    /// The plan's duration before shortcutting, seconds.
+    pub duration_before_shortcut: f64,
+    /// The planner that made the plan (`rrt`).
+    pub planner: String,
+}
+
+/// A plan: the scene, the generators, and the reference in segments.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Always [`PLAN_FORMAT`].
+    pub format: String,
+    /// The system's name.
+    pub system: String,
+    /// The scene, as read.
+    pub scene: Scene,
+    /// Every generator used, whole.
+    pub generators: Vec<FunnelGenerator>,
+    /// The true start state.
+    pub start: Vec<f64>,
+    /// The reference, in time order.
+    pub segments: Vec<Segment>,
+    /// Plan duration, seconds.
+    pub duration: f64,
+    /// How it was found.
+    pub stats: PlanStats,
+}
+
+impl Plan {
+    /// Reads a plan from JSON: the format tag first, then the fields, then the structure
+    /// (indices, lengths, joints, finite numbers). Whether the plan is *safe* is
+    /// [`crate::check::check_plan`]'s question.
+    pub fn from_json(text: &str) -> Result<Self, PlanError> {
+        let raw: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| PlanError(format!("not valid JSON: {e}")))?;
+        match raw.get("format").and_then(|f| f.as_str()) {
+            Some(PLAN_FORMAT) => {}
+            Some(other) => return Err(PlanError(format!("file has format `{other}`, this version reads `{PLAN_FORMAT}`"))),
+            None => return Err(PlanError(format!("no `format` field; expected `{PLAN_FORMAT}`"))),
+        }
+        let p: Plan = serde_json::from_value(raw).map_err(|e| PlanError(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The plan as pretty-printed JSON (deterministic).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a plan serialises")
+    }
+
+    /// Reads a plan file.
+    pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
+        let text = std::fs::read_to_string(path).map_err(|e| PlanError(format!("{}: {e}", path.display())))?;
+        Self::from_json(&text).map_err(|e| PlanError(format!("{}: {}", path.display(), e.0)))
+    }
+
+    /// Structural consistency: format, generator indices, state and input lengths, finite
+    /// numbers, positive steps, segments that join in time and state.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |m: String| Err(PlanError(m));
+        if self.format != PLAN_FORMAT {
+            return bad(format!("format `{}` is not `{PLAN_FORMAT}`", self.format));
+        }
+        self.scene.validate().map_err(|e| PlanError(e.to_string()))?;
+        if self.generators.is_empty() {
+            return bad("the plan embeds no generator".into());
+        }
+        for (i, g) in self.generators.iter().enumerate() {
+            g.validate().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+        }
+        if self.segments.is_empty() {
+            return bad("the plan has no segment".into());
+        }
+        if self.start.iter().any(|x| !x.is_finite()) {
+            return bad(format!("start {:?} is not finite", self.start));
+        }
+        let mut t = 0.0;
+        let mut last: Option<&Vec<f64>> = None;
+        for (k, s) in self.segments.iter().enumerate() {
+            let Some(g) = self.generators.get(s.generator) else {
+                return bad(format!("segment {k} names generator {}, the plan has {}", s.generator, self.generators.len()));
+            };
+            let (n, m) = (g.ref_state_vars.len(), g.ref_input_vars.len());
+            if !(s.dt > 0.0 && s.dt.is_finite()) {
+                return bad(format!("segment {k}: step dt = {} must be positive and finite", s.dt));
+            }
+            if !(s.t0.is_finite() && s.clock0.is_finite() && s.clock0 >= 0.0) {
+                return bad(format!("segment {k}: t0 = {} and clock0 = {} must be finite, clock0 ≥ 0", s.t0, s.clock0));
+            }
+            if s.inputs.is_empty() || s.states.len() != s.inputs.len() + 1 {
+                return bad(format!(
+                    "segment {k} has {} states and {} inputs; it needs n ≥ 1 inputs and n + 1 states",
+                    s.states.len(),
+                    s.inputs.len()
+                ));
+            }
+            if let Some((j, x)) = s.states.iter().enumerate().find(|(_, x)| x.len() != n || x.iter().any(|v| !v.is_finite())) {
+                return bad(format!("segment {k}, state {j}: {x:?} is not {n} finite numbers"));
+            }
+            if let Some((j, u)) = s.inputs.iter().enumerate().find(|(_, u)| u.len() != m || u.iter().any(|v| !v.is_finite())) {
+                return bad(format!("segment {k}, input {j}: {u:?} is not {m} finite numbers"));
+            }
+            if (s.t0 - t).abs() > 1e-9 * (1.0 + t.abs()) {
+                return bad(format!("segment {k} starts at t0 = {}, the previous one ends at {t}", s.t0));
+            }
+            if let Some(prev) = last {
+                if prev.len() != s.states[0].len() || prev.iter().zip(&s.states[0]).any(|(a, b)| (a - b).abs() > 1e-9) {
+                    return bad(format!("segment {k} starts at {:?}, the previous one ends at {prev:?}", s.states[0]));
+                }
+            }
+            if let Some(h) = g.horizon {
+                let end = s.clock0 + s.dt * s.steps() as f64;
+                if end > h * (1.0 + 1e-12) {
+                    return bad(format!("segment {k} runs generator {} to clock {end}, past its horizon {h}", s.generator));
+                }
+            }
+            t = s.t_end();
+            last = s.states.last();
+        }
+        if (self.duration - t).abs() > 1e-9 * (1.0 + t.abs()) {
+            return bad(format!("duration {} differs from the end of the last segment, {t}", self.duration));
+        }
+        Ok(())
+    }
+
+    /// Every reference sample in time order as `(plan time, segment index, step index)`; the
+    /// joint between two segments appears once, as the first sample of the later one.
+    pub fn samples(&self) -> impl Iterator<Item = (f64, usize, usize)> + '_ {
+        let last = self.segments.len() - 1;
+        self.segments.iter().enumerate().flat_map(move |(k, s)| {
+            let n = if k == last { s.states.len() } else { s.states.len() - 1 };
+            (0..n).map(move |j| (s.t0 + s.dt * j as f64, k, j))
+        })
+    }
+}
