@@ -30,15 +30,9 @@ pub struct VerifyArgs {
     pub no_write: bool,
 }
 
-/// The system a generator was computed for: from its embedded spec, or the built-in by name.
+/// The system a generator was computed for.
 pub fn system_of(g: &FunnelGenerator) -> Result<System> {
-    if g.system.spec.trim().is_empty() {
-        System::builtin(&g.system.name).with_context(|| {
-            format!("the generator embeds no spec and `{}` is not a built-in system", g.system.name)
-        })
-    } else {
-        System::from_toml_str(&g.system.spec).context("the generator's embedded system spec")
-    }
+    g.system().context("the generator's system")
 }
 
 /// Runs the check on a loaded generator and prints the summary; returns the report.

@@ -5,6 +5,7 @@
 //! generators, and simulation. It contains no solver; `funnel-sos` builds on it.
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod error;
 pub mod error_dynamics;
 pub mod expr;
@@ -33,4 +34,6 @@ pub use simulate::{
 pub use spec::{ErrorMapKind, Spec};
 pub use system::System;
 pub use taylor::{poly_range, TaylorContext, TaylorModel};
-pub use verify::{verify, verify_and_record, Escape, VerifyOptions, VerifyReport};
+pub use verify::{
+    boundary_point, gaussian, verify, verify_and_record, DisturbanceSchedule, Escape, VerifyOptions, VerifyReport,
+};

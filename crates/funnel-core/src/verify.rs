@@ -593,7 +593,7 @@ fn corners(bx: &[(f64, f64)]) -> Vec<Vec<f64>> {
 }
 
 /// A standard normal sample (Box–Muller).
-fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
     let u2: f64 = rng.gen_range(0.0..1.0);
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -603,7 +603,7 @@ fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
 /// The funnel is star-shaped about `e = 0` along the ray in the cases that matter; if `V̂`
 /// exceeds `β` already at `e = 0` (condition 1 violated) the trial starts at `e = 0`, which
 /// then counts as an escape.
-fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], dir: &[f64]) -> Result<Vec<f64>> {
+pub fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], dir: &[f64]) -> Result<Vec<f64>> {
     let beta = ev.beta();
     let at = |s: f64| -> Result<f64> {
         let e: Vec<f64> = dir.iter().map(|d| s * d).collect();
@@ -633,13 +633,16 @@ fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], dir: &[f64]) -> Result<Vec<f
 
 /// A disturbance signal chosen per trial: constant at a vertex of `D`, bang-bang between
 /// vertices, or random piecewise-constant inside `D`.
-struct DisturbanceSchedule {
+#[derive(Clone, Debug)]
+pub struct DisturbanceSchedule {
     /// `(start time, value)` in increasing time.
     pieces: Vec<(f64, Vec<f64>)>,
 }
 
 impl DisturbanceSchedule {
-    fn random(rng: &mut ChaCha8Rng, bounds: &[crate::interval::Interval], duration: f64, seg: (f64, f64)) -> Self {
+    /// A schedule over `[0, duration]` with pieces of random length in `seg` (one of the three
+    /// kinds, chosen at random).
+    pub fn random(rng: &mut ChaCha8Rng, bounds: &[crate::interval::Interval], duration: f64, seg: (f64, f64)) -> Self {
         let vertex = |rng: &mut ChaCha8Rng| -> Vec<f64> {
             bounds.iter().map(|b| if rng.gen_bool(0.5) { b.hi } else { b.lo }).collect()
         };
@@ -656,7 +659,8 @@ impl DisturbanceSchedule {
         Self { pieces }
     }
 
-    fn at(&self, t: f64, d: &mut [f64]) {
+    /// The disturbance `d(t)`.
+    pub fn at(&self, t: f64, d: &mut [f64]) {
         let k = self.pieces.partition_point(|(s, _)| *s <= t).saturating_sub(1);
         d.copy_from_slice(&self.pieces[k].1);
     }

@@ -302,12 +302,7 @@ impl FunnelGenerator {
     /// Runs without holding the GIL.
     #[pyo3(signature = (trials = 1000, seed = 1, duration = 3.0))]
     fn verify(&self, py: Python<'_>, trials: u64, seed: u64, duration: f64) -> PyResult<HashMap<String, f64>> {
-        let system = if self.data.system.spec.trim().is_empty() {
-            CoreSystem::builtin(&self.data.system.name)
-        } else {
-            CoreSystem::from_toml_str(&self.data.system.spec)
-        }
-        .map_err(err)?;
+        let system = self.data.system().map_err(err)?;
         let opts = VerifyOptions { trials, seed, duration, ..VerifyOptions::default() };
         let r = py.allow_threads(|| funnel_core::verify(&self.data, &system, &opts)).map_err(err)?;
         Ok(HashMap::from([

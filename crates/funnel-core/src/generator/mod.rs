@@ -178,12 +178,24 @@ impl FunnelGenerator {
         })
     }
 
-    /// Writes a generator file.
+    /// Writes a generator file, atomically: on any failure an existing file is left intact.
     pub fn save(&self, path: &std::path::Path) -> Result<()> {
-        std::fs::write(path, self.to_json()).map_err(|e| CoreError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        crate::atomic::write_atomic(path, self.to_json().as_bytes())
+    }
+
+    /// The system the generator was computed for: from its embedded spec, or the built-in of
+    /// that name when the file embeds none.
+    pub fn system(&self) -> Result<System> {
+        if self.system.spec.trim().is_empty() {
+            System::builtin(&self.system.name).map_err(|_| {
+                CoreError::Generator(format!(
+                    "the generator embeds no spec and `{}` is not a built-in system",
+                    self.system.name
+                ))
+            })
+        } else {
+            System::from_toml_str(&self.system.spec)
+        }
     }
 
     /// The variables of `V̂`, in evaluation order: `t`, errors, reference states.
