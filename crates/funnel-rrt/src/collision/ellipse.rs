@@ -34,6 +34,10 @@ impl Ellipse {
         }
         let l11 = r.sqrt();
         let whiten = [1.0 / l00, -l10 / (l00 * l11), 1.0 / l11];
+        // A nearly singular Σ can overflow `L⁻¹`; every query relies on finite coefficients.
+        if !whiten.iter().all(|w| w.is_finite()) {
+            return None;
+        }
         Some(Self { center, shape: [[s00, s01], [s01, s11]], whiten })
     }
 
@@ -57,6 +61,36 @@ impl Ellipse {
     pub fn whiten(&self, y: [f64; 2]) -> [f64; 2] {
         let (dx, dy) = (y[0] - self.center[0], y[1] - self.center[1]);
         [self.whiten[0] * dx, self.whiten[1] * dx + self.whiten[2] * dy]
+    }
+
+    /// The coefficients `[w₀₀, w₁₀, w₁₁]` of the lower-triangular whitening matrix
+    /// `L⁻¹ = [[w₀₀, 0], [w₁₀, w₁₁]]`; `w₀₀ = 1/√Σ₀₀` and both diagonal entries are positive, so
+    /// the map preserves orientation.
+    #[inline]
+    pub(crate) fn whitening(&self) -> [f64; 3] {
+        self.whiten
+    }
+
+    /// The principal axes `(a, b, u)`: semi-axes `a ≥ b > 0` and the unit direction `u` of the
+    /// major axis (the minor axis is `u` turned by +90°), from the eigen-decomposition of `Σ`.
+    ///
+    /// `b² = det Σ / a²` rather than the smaller root of the characteristic polynomial, which
+    /// loses all precision on thin ellipses; the eigenvector is taken from the column of
+    /// `Σ − b² I` that involves no cancellation.
+    pub fn principal_axes(&self) -> (f64, f64, [f64; 2]) {
+        let [[s00, s01], [_, s11]] = self.shape;
+        let half_gap = 0.5 * (s00 - s11);
+        let h = half_gap.hypot(s01);
+        let a2 = 0.5 * (s00 + s11) + h;
+        // det Σ = (l₀₀ l₁₁)² = 1 / (w₀₀ w₁₁)², positive by construction.
+        let det = 1.0 / (self.whiten[0] * self.whiten[2]).powi(2);
+        let b2 = (det / a2).min(a2);
+        // (Σ − a² I) u = 0: u ∝ (a² − s₁₁, s₀₁) = (half_gap + h, s₀₁) when s₀₀ ≥ s₁₁, else
+        // u ∝ (s₀₁, a² − s₀₀) = (s₀₁, h − half_gap); both first terms are sums of non-negatives.
+        let u = if half_gap >= 0.0 { [half_gap + h, s01] } else { [s01, h - half_gap] };
+        let norm = u[0].hypot(u[1]);
+        let u = if norm > 0.0 && norm.is_finite() { [u[0] / norm, u[1] / norm] } else { [1.0, 0.0] };
+        (a2.sqrt(), b2.sqrt(), u)
     }
 
     /// `(y − c)ᵀ Σ⁻¹ (y − c)`: ≤ 1 exactly on the ellipse.
