@@ -1,0 +1,178 @@
+"""The plan's MCAP file decodes with the standard Python readers (`mcap`, `mcap-protobuf-support`).
+
+The file comes from `$FUNNELGEN_MCAP_SAMPLE` if set, else from the `funnel plan` command of a
+built `funnel` binary (`target/debug/funnel` or `target/release/funnel`); without either the
+test is skipped. A sample file for the first way is written by
+
+    cargo test -p funnel-rrt -- --ignored write_sample_mcap
+
+(to `funnelgen-sample.mcap` in the system's temporary folder, or to `$FUNNELGEN_MCAP_SAMPLE`).
+"""
+
+import json
+import os
+import shlex
+import subprocess
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCENE_TOPICS = ["/scene/obstacles", "/plan/reference", "/plan/funnel", "/plan/runs"]
+STATS_TOPIC = "/plan/stats"
+FRAME = "world"
+
+# Arguments of `funnel plan` before `--mcap <file>`: a scene and a generator from the repository;
+# `$FUNNELGEN_PLAN_ARGS` (split like a shell) overrides them.
+PLAN_ARGS = ["examples/scenes/reach_avoid.json", "-g", "tests/fixtures/bicycle.json", "--seed", "1"]
+
+
+def metadata(entity):
+    return {kv.key: kv.value for kv in entity.metadata}
+
+
+def check_mcap(path):
+    """Decodes every message of the MCAP file at `path` and checks what the exporter promises.
+
+    Returns a summary dict (topic -> message count, plus the stats message) for further checks.
+    """
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None, "the file has a summary section"
+        channels = {c.topic: c for c in summary.channels.values()}
+        topics = set(channels)
+        required = {"/scene/obstacles", "/plan/reference", "/plan/funnel", STATS_TOPIC}
+        assert required <= topics <= required | {"/plan/runs"}, topics
+        for topic, c in channels.items():
+            schema = summary.schemas[c.schema_id]
+            if topic == STATS_TOPIC:
+                assert (schema.name, schema.encoding, c.message_encoding) == (
+                    "funnelgen.PlanStats",
+                    "jsonschema",
+                    "json",
+                )
+                json.loads(schema.data)  # the schema itself is JSON
+            else:
+                assert (schema.name, schema.encoding, c.message_encoding) == (
+                    "foxglove.SceneUpdate",
+                    "protobuf",
+                    "protobuf",
+                )
+
+        # The JSON topic: read raw and parse.
+        stats = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=[STATS_TOPIC])]
+        assert len(stats) == 1
+        stats = stats[0]
+        for key in ("system", "duration", "segments", "sections", "generators", "seed", "planning_ms",
+                    "nodes", "collision_checks", "iterations", "duration_before_shortcut", "planner"):
+            assert key in stats, key
+        assert isinstance(stats["generators"], list)
+
+        # The protobuf topics: every message decodes.
+        decoded = {}
+        for schema, channel, message, msg in reader.iter_decoded_messages(
+            topics=[t for t in SCENE_TOPICS if t in topics]
+        ):
+            assert type(msg).DESCRIPTOR.full_name == "foxglove.SceneUpdate"
+            decoded.setdefault(channel.topic, []).append((message.log_time, msg))
+            for e in msg.entities:
+                assert e.frame_id == FRAME
+                assert e.id
+                stamp = e.timestamp.seconds * 1_000_000_000 + e.timestamp.nanos
+                assert stamp == message.log_time, (channel.topic, e.id)
+
+    counts = {t: len(v) for t, v in decoded.items()}
+    total = sum(counts.values()) + 1
+    assert total == sum(summary.statistics.channel_message_counts.values()), "every message decoded"
+
+    # Obstacles: the static scene first, then windowed obstacles added and deleted.
+    obstacles = decoded["/scene/obstacles"]
+    first_time, first = obstacles[0]
+    assert first_time == 0
+    ids = [e.id for e in first.entities]
+    assert "goal" in ids
+    assert len(ids) == len(set(ids))
+    added = {}
+    for t, msg in obstacles[1:]:
+        for e in msg.entities:
+            assert e.id.startswith("obstacle/")
+            assert "time_window" in metadata(e)
+            added[e.id] = t
+        for d in msg.deletions:
+            assert d.id in added and t > added[d.id], "deleted after it was added"
+    for _, msg in obstacles:
+        for e in msg.entities:
+            kind = metadata(e).get("kind")
+            if kind == "box":
+                assert len(e.cubes) == 1 and all(v > 0 for v in (e.cubes[0].size.x, e.cubes[0].size.y))
+            elif kind == "disc":
+                assert len(e.cylinders) == 1 and e.cylinders[0].size.x > 0
+            elif kind == "polygon":
+                assert len(e.triangles) == 1 and len(e.triangles[0].points) % 3 == 0
+
+    # The reference: one line strip at 0.
+    (t, ref), = decoded["/plan/reference"]
+    assert t == 0 and ref.entities[0].id == "reference"
+    assert sum(len(line.points) for line in ref.entities[0].lines) >= 2
+
+    # The funnel: one message per cross-section, in time order, each replacing entity `funnel`.
+    funnel = decoded["/plan/funnel"]
+    assert len(funnel) == stats["sections"]
+    times = [t for t, _ in funnel]
+    assert times == sorted(times)
+    for _, msg in funnel:
+        (e,) = msg.entities
+        assert e.id == "funnel"
+        ellipse, marker = e.spheres
+        assert ellipse.size.x > 0 and ellipse.size.y > 0 and ellipse.size.z > 0
+        assert ellipse.size.x >= ellipse.size.y, "x is the major axis"
+        q = ellipse.pose.orientation
+        assert q.x == 0 and q.y == 0 and abs(q.z * q.z + q.w * q.w - 1) < 1e-9, "a turn about z"
+        assert marker.size.x > 0
+
+    if "/plan/runs" in decoded:
+        (t, runs), = decoded["/plan/runs"]
+        assert t == 0 and all(e.id.startswith("run/") for e in runs.entities)
+
+    return {"counts": counts, "stats": stats}
+
+
+def funnel_binary():
+    for profile in ("debug", "release"):
+        exe = ROOT / "target" / profile / "funnel"
+        if exe.is_file() and os.access(exe, os.X_OK):
+            return exe
+    return None
+
+
+def sample_file(tmp_path):
+    """The MCAP file to check, or a skip saying why there is none."""
+    env = os.environ.get("FUNNELGEN_MCAP_SAMPLE")
+    if env:
+        if not Path(env).is_file():
+            pytest.fail(f"FUNNELGEN_MCAP_SAMPLE={env} names no file")
+        return Path(env)
+    exe = funnel_binary()
+    if exe is None:
+        pytest.skip("no MCAP sample: set FUNNELGEN_MCAP_SAMPLE or build the `funnel` binary")
+    help_run = subprocess.run([str(exe), "plan", "--help"], capture_output=True, text=True, timeout=60)
+    if help_run.returncode != 0:
+        pytest.skip(f"{exe} has no `plan` subcommand yet; set FUNNELGEN_MCAP_SAMPLE")
+    args = shlex.split(os.environ["FUNNELGEN_PLAN_ARGS"]) if "FUNNELGEN_PLAN_ARGS" in os.environ else PLAN_ARGS
+    if not args:
+        pytest.skip("`funnel plan` exists but PLAN_ARGS (or $FUNNELGEN_PLAN_ARGS) is not set")
+    out = tmp_path / "plan.mcap"
+    run = subprocess.run(
+        [str(exe), "plan", *args, "--mcap", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
+    assert run.returncode == 0, f"`funnel plan` failed:\n{run.stderr[-2000:]}"
+    return out
+
+
+def test_mcap_decodes_with_the_standard_readers(tmp_path):
+    result = check_mcap(sample_file(tmp_path))
+    assert result["counts"]["/plan/funnel"] == result["stats"]["sections"]
