@@ -1,1 +1,37 @@
-fn main() {}
+//! Planning with the funnel-tree RRT on the example scenes, with the vehicle generator of
+//! tests/fixtures/bicycle.json (the output of `funnel synth examples/bicycle.toml`).
+//!
+//! `reach_avoid/100_seeds`: one iteration plans the reach-avoid scene for the seeds 1..=100
+//! (time per plan = the figure / 100). `forest/10_seeds`: the 1200-obstacle scene, seeds 1..=10.
+//! Run: `cargo bench --bench planning`. Numbers: docs/BENCHMARKS.md.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use funnel_core::FunnelGenerator;
+use funnel_rrt::{plan, PlannerOptions, Problem, ProblemOptions, Scene};
+use std::path::Path;
+
+fn problem(scene: &str) -> Problem {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let g = FunnelGenerator::load(&root.join("tests/fixtures/bicycle.json")).expect("the vehicle fixture");
+    let text = std::fs::read_to_string(root.join(scene)).expect("the scene");
+    Problem::new(Scene::from_json(&text).expect("a valid scene"), vec![g], ProblemOptions::default()).expect("a valid problem")
+}
+
+fn plan_seeds(p: &Problem, seeds: std::ops::RangeInclusive<u64>) -> usize {
+    seeds
+        .filter(|&seed| plan(p, &PlannerOptions { seed, ..PlannerOptions::default() }).expect("options are valid").plan.is_some())
+        .count()
+}
+
+fn bench(c: &mut Criterion) {
+    let reach = problem("examples/scenes/reach_avoid.json");
+    let forest = problem("examples/scenes/forest.json");
+    let mut g = c.benchmark_group("planning");
+    g.sample_size(10);
+    g.bench_function("reach_avoid/100_seeds", |b| b.iter(|| assert_eq!(plan_seeds(&reach, 1..=100), 100)));
+    g.bench_function("forest/10_seeds", |b| b.iter(|| plan_seeds(&forest, 1..=10)));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -2,7 +2,8 @@
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
 //! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p;
-//! 4 `funnel verify` saw an escape.
+//! 4 `funnel verify` saw an escape, or `funnel check-plan` a failure; 5 `funnel plan` found no
+//! plan within its limits; 130 interrupted.
 
 mod args;
 mod commands;
@@ -28,6 +29,10 @@ enum Command {
     /// Run every synthesis of the paper with its Monte Carlo check and print the table of
     /// docs/REPRODUCTION.md.
     Reproduce(commands::reproduce::ReproduceArgs),
+    /// Plan a path through a scene with the funnel-tree RRT and one or more generators.
+    Plan(commands::plan::PlanArgs),
+    /// Re-check a plan file on its own and simulate the true system along it.
+    CheckPlan(commands::check_plan::CheckPlanArgs),
     /// The main job: what the README's first command runs.
     Demo(commands::demo::DemoArgs),
 }
@@ -40,6 +45,9 @@ fn main() -> ExitCode {
         Command::Verify(a) => commands::verify::run(&a)
             .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
         Command::Reproduce(a) => commands::reproduce::run(&a)
+            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
+        Command::Plan(a) => commands::plan::run(&a),
+        Command::CheckPlan(a) => commands::check_plan::run(&a)
             .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
         Command::Demo(a) => commands::demo::run(&a).map(|()| ExitCode::SUCCESS),
     };

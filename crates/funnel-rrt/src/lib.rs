@@ -9,11 +9,22 @@
 //! tie them together. See docs/ARCHITECTURE.md.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod collision;
 pub mod export;
+pub mod goal;
+pub mod model;
 pub mod plan;
+pub mod planner;
+pub mod problem;
 pub mod scene;
+pub mod section;
+pub mod switching;
+pub mod validity;
 
+pub use check::{check_plan, CheckOptions, CheckReport};
 pub use collision::Ellipse;
 pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
+pub use planner::{plan, PlanOutcome, PlannerOptions};
+pub use problem::{PlanningError, Problem, ProblemOptions};
 pub use scene::{Obstacle, Scene, SceneError, Shape};

@@ -136,6 +136,11 @@ impl Plan {
         serde_json::to_string_pretty(self).expect("a plan serialises")
     }
 
+    /// Writes the plan file atomically (an existing file survives any failure).
+    pub fn save(&self, path: &std::path::Path) -> Result<(), PlanError> {
+        funnel_core::atomic::write_atomic(path, self.to_json().as_bytes()).map_err(|e| PlanError(e.to_string()))
+    }
+
     /// Reads a plan file.
     pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
         let text = std::fs::read_to_string(path).map_err(|e| PlanError(format!("{}: {e}", path.display())))?;

@@ -1,0 +1,428 @@
+//! Re-checking a plan from its file alone, and simulating the true system along it.
+//!
+//! [`check_plan`] trusts nothing the planner computed. From the plan file it re-derives:
+//!
+//! * **the reference**: every step re-integrated from `states[k]` under `inputs[k]` with fine
+//!   RK4 of the reference model (16 sub-steps), within [`REFERENCE_TOLERANCE`] of
+//!   `states[k+1]`;
+//! * **admissibility**: every state and input, at every sub-step, inside its generator's region
+//!   at its clock (and the clock inside a time-varying generator's horizon);
+//! * **the funnel against the scene** at four sub-samples per step, each cross-section grown by
+//!   its own swept margin (see [`crate::validity`]) and tested against the workspace and the
+//!   obstacles present within half a sub-step;
+//! * **switching** at every joint where the generator changes;
+//! * **the goal**: the final cross-section inside the goal region; **the start**: the true
+//!   start inside the first funnel.
+//!
+//! Then it simulates the **true** system (exact dynamics, inputs clipped to their limits) in
+//! closed loop with each segment's `K̂`, from the true start and from states on and inside the
+//! first funnel's boundary, under worst-case (constant vertex), bang-bang and random
+//! disturbances, and counts runs that leave a funnel, whose true position meets an obstacle
+//! present at the time or leaves the workspace, or that end outside the goal.
+
+use crate::collision::Ellipse;
+use crate::goal::GoalRegion;
+use crate::model::CarModel;
+use crate::plan::{Plan, PlanError};
+use crate::scene::Shape;
+use crate::section::FunnelSection;
+use crate::switching::can_switch;
+use crate::validity::{swept_margin, Validity, ValidityChecker};
+use funnel_core::simulate::{rk4_step, OdeSystem, Workspace};
+use funnel_core::{
+    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelGenerator, Integrator, ReferenceInputs, System,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Largest difference allowed between a stored reference state and the re-integrated one.
+pub const REFERENCE_TOLERANCE: f64 = 1e-6;
+
+/// Options of [`check_plan`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckOptions {
+    /// Closed-loop runs of the true system (0: none).
+    pub trials: u64,
+    /// Seed of the runs' initial states and disturbances.
+    pub seed: u64,
+    /// RK4 step of the closed-loop simulation, seconds.
+    pub dt: f64,
+    /// Keep the runs' positions for pictures (at most this many runs).
+    pub keep_runs: usize,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+}
+
+impl Default for CheckOptions {
+    fn default() -> Self {
+        Self { trials: 200, seed: 1, dt: 2e-3, keep_runs: 0, threads: 0 }
+    }
+}
+
+/// What [`check_plan`] found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CheckReport {
+    /// Largest difference between a stored and a re-integrated reference state.
+    pub reference_error: f64,
+    /// Every problem found in the plan itself (empty: the plan is consistent and safe).
+    pub problems: Vec<String>,
+    /// Sub-samples whose funnel was tested against the scene.
+    pub scene_samples: u64,
+    /// Closed-loop runs.
+    pub trials: u64,
+    /// Runs that left the funnel.
+    pub funnel_escapes: u64,
+    /// Runs whose true position met an obstacle or left the workspace.
+    pub collisions: u64,
+    /// Runs that did not end in the goal.
+    pub goal_misses: u64,
+    /// Largest `V̂/β` over all runs and samples.
+    pub max_level: f64,
+    /// Positions of the kept runs, `(plan time, [x, y])`.
+    pub runs: Vec<Vec<(f64, [f64; 2])>>,
+    /// Wall-clock time, seconds.
+    pub seconds: f64,
+}
+
+impl CheckReport {
+    /// True if the plan is consistent and safe and no run failed.
+    pub fn passed(&self) -> bool {
+        self.problems.is_empty() && self.funnel_escapes == 0 && self.collisions == 0 && self.goal_misses == 0
+    }
+}
+
+/// Everything derived once from the plan's generators.
+struct Derived {
+    system: System,
+    sections: Vec<FunnelSection>,
+    car: Option<CarModel>,
+    validity: ValidityChecker,
+    goal: GoalRegion,
+    /// Plan time at each segment's start (for looking segments up by time).
+    starts: Vec<f64>,
+}
+
+/// Re-checks `plan` and simulates the true system along it.
+pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+    let start = std::time::Instant::now();
+    plan.validate()?;
+    if !(opts.dt > 0.0 && opts.dt.is_finite()) {
+        return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
+    }
+    let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
+    for (i, g) in plan.generators.iter().enumerate() {
+        let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+        if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
+            return Err(PlanError(format!("generator {i} is for the system `{}`, generator 0 for `{}`", s.name, system.name)));
+        }
+    }
+    if plan.start.len() != system.n_states() {
+        return Err(PlanError(format!("start has {} entries, the system `{}` {} states", plan.start.len(), system.name, system.n_states())));
+    }
+    let sections = plan
+        .generators
+        .iter()
+        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let d = Derived {
+        car: CarModel::detect(&system),
+        validity: ValidityChecker::new(&plan.scene),
+        goal: GoalRegion::new(plan.scene.goal.clone()),
+        starts: plan.segments.iter().map(|s| s.t0).collect(),
+        system,
+        sections,
+    };
+    let mut report = CheckReport::default();
+    check_reference(plan, &d, &mut report);
+    check_endpoints(plan, &d, &mut report);
+    if opts.trials > 0 {
+        simulate(plan, &d, opts, &mut report)?;
+    }
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Values of the region's variables, aligned with its bounds, from a reference state and input.
+fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    for b in g.region.bounds() {
+        let v = g
+            .ref_state_vars
+            .iter()
+            .position(|n| *n == b.name)
+            .map(|k| xr[k])
+            .or_else(|| g.ref_input_vars.iter().position(|n| *n == b.name).map(|k| ur[k]))
+            .unwrap_or(f64::NAN);
+        out.push(v);
+    }
+}
+
+/// The reference model under a held input, for RK4.
+struct Held<'a> {
+    system: &'a System,
+    u: &'a [f64],
+}
+
+impl OdeSystem for Held<'_> {
+    fn dim(&self) -> usize {
+        self.system.n_states()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        self.system.f_ref(y, self.u, dy);
+    }
+}
+
+/// Reference consistency, admissibility and the funnel against the scene, at sub-steps.
+fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
+    const SUB: usize = 16;
+    const SCENE_SUB: usize = 4;
+    let n = d.system.n_states();
+    let mut ws = Workspace::new(n);
+    let mut pt = Vec::new();
+    let mut checks = 0u64;
+    let mut f0 = vec![0.0; n];
+    let mut f1 = vec![0.0; n];
+    for (k, seg) in plan.segments.iter().enumerate() {
+        let g = &plan.generators[seg.generator];
+        let section = &d.sections[seg.generator];
+        let reach = section.reach();
+        for (j, u) in seg.inputs.iter().enumerate() {
+            let h = seg.dt / SUB as f64;
+            let mut y = seg.states[j].clone();
+            let clock0 = seg.clock0 + seg.dt * j as f64;
+            let t0 = seg.t0 + seg.dt * j as f64;
+            let mut held = Held { system: &d.system, u };
+            for s in 0..=SUB {
+                let clock = clock0 + h * s as f64;
+                region_point(g, &y, u, &mut pt);
+                let tol = 1e-9 * (1.0 + pt.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                if !g.region.contains(clock.min(g.horizon.unwrap_or(f64::INFINITY)), &pt, tol) {
+                    report.problems.push(format!(
+                        "segment {k}, step {j}: the reference {y:?} with input {u:?} leaves generator `{}`'s region at clock {clock}",
+                        g.name
+                    ));
+                    return;
+                }
+                if s % (SUB / SCENE_SUB) == 0 && s < SUB {
+                    // The funnel over this quarter step: the cross-section at its start, grown
+                    // by the motion over the quarter (bounded by the car model where known,
+                    // else by the rates at both ends).
+                    let hq = seg.dt / SCENE_SUB as f64;
+                    let mut yq = y.clone();
+                    rk4_step(&mut held, 0.0, &mut yq, hq, &mut ws);
+                    let (speed, turn) = match d.car {
+                        Some(car) => car.motion_bound(&y, u, hq),
+                        None => {
+                            d.system.f_ref(&y, u, &mut f0);
+                            d.system.f_ref(&yq, u, &mut f1);
+                            let sp = f0[0].hypot(f0[1]).max(f1[0].hypot(f1[1]));
+                            let tr = if n > 2 { f0[2].abs().max(f1[2].abs()) } else { 0.0 };
+                            (sp, tr)
+                        }
+                    };
+                    let t = t0 + h * s as f64;
+                    let margin = swept_margin(hq, speed, reach.unwrap_or(0.0), turn);
+                    for (tt, yy, clk) in [(t, &y, clock), (t + hq, &yq, clock + hq)] {
+                        report.scene_samples += 1;
+                        let e = section.at(clk, yy).and_then(|e| e.grown(margin));
+                        let v = match e {
+                            Some(e) => d.validity.check(&e, [tt - 0.5 * hq, tt + 0.5 * hq], &mut checks),
+                            None => Validity::OutsideWorkspace,
+                        };
+                        if v != Validity::Free {
+                            let what = match v {
+                                Validity::Obstacle(i) => format!("meets obstacle {i}"),
+                                _ => "is not inside the workspace".into(),
+                            };
+                            report.problems.push(format!("segment {k}, step {j}: the funnel at t = {tt:.4} {what}"));
+                            return;
+                        }
+                    }
+                }
+                if s < SUB {
+                    rk4_step(&mut held, 0.0, &mut y, h, &mut ws);
+                }
+            }
+            let err = y.iter().zip(&seg.states[j + 1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            report.reference_error = report.reference_error.max(err);
+            if err > REFERENCE_TOLERANCE {
+                report.problems.push(format!(
+                    "segment {k}, step {j}: states[{}] differs from the reference model's solution by {err:.3e} (tolerance {REFERENCE_TOLERANCE:e})",
+                    j + 1
+                ));
+                return;
+            }
+        }
+    }
+}
+
+/// Switching at joints, the goal, the start.
+fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
+    let mut pt = Vec::new();
+    for (k, w) in plan.segments.windows(2).enumerate() {
+        let (a, b) = (&w[0], &w[1]);
+        if a.generator == b.generator {
+            continue;
+        }
+        let (ga, gb) = (&plan.generators[a.generator], &plan.generators[b.generator]);
+        let xr = &b.states[0];
+        let clock_a = a.clock0 + a.dt * a.steps() as f64;
+        region_point(gb, xr, &b.inputs[0], &mut pt);
+        if !gb.region.contains(b.clock0, &pt, 1e-9) {
+            report.problems.push(format!("joint {}: the reference is not admissible for generator `{}`", k + 1, gb.name));
+        }
+        match can_switch(d.sections[a.generator].evaluator(), clock_a, d.sections[b.generator].evaluator(), b.clock0, xr) {
+            Ok(true) => {}
+            Ok(false) => report.problems.push(format!("joint {}: `{}`'s funnel is not inside `{}`'s", k + 1, ga.name, gb.name)),
+            Err(e) => report.problems.push(format!("joint {}: switching test failed: {e}", k + 1)),
+        }
+    }
+    let last = plan.segments.last().expect("validated: non-empty");
+    let xr = last.states.last().expect("validated");
+    let clock = last.clock0 + last.dt * last.steps() as f64;
+    if !d.sections[last.generator].at(clock, xr).is_some_and(|e| d.goal.reached(&e)) {
+        report.problems.push("the final funnel is not inside the goal region".into());
+    }
+    let first = &plan.segments[0];
+    let inside = d.sections[first.generator]
+        .evaluator()
+        .contains_state(&d.system, first.clock0, &plan.start, &first.states[0])
+        .unwrap_or(false);
+    if !inside {
+        report.problems.push("the true start is not inside the first funnel".into());
+    }
+}
+
+/// `(segment, clock)` in force at plan time `t`: the segment with the largest start ≤ `t`.
+fn segment_at(d: &Derived, plan: &Plan, t: f64) -> (usize, f64) {
+    let k = d.starts.partition_point(|&s| s <= t).saturating_sub(1);
+    let s = &plan.segments[k];
+    (k, s.clock0 + (t - s.t0).max(0.0))
+}
+
+/// True if the true position `p` is off every obstacle present at `t` and inside the workspace.
+fn position_free(plan: &Plan, p: [f64; 2], t: f64) -> bool {
+    Shape::Box(plan.scene.workspace).contains(p) && !plan.scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
+}
+
+struct RunOutcome {
+    escaped: bool,
+    collided: bool,
+    missed_goal: bool,
+    max_level: f64,
+    positions: Option<Vec<(f64, [f64; 2])>>,
+}
+
+fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckReport) -> Result<(), PlanError> {
+    let pieces: Vec<(f64, Vec<f64>)> = plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
+    let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
+    let evaluators: Vec<_> = d.sections.iter().map(|s| s.evaluator().clone()).collect();
+    let xr0 = plan.segments[0].states[0].clone();
+    let first = &evaluators[plan.segments[0].generator];
+    let threads = match opts.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .max(1);
+    let run = |trial: u64| -> Result<RunOutcome, PlanError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+        rng.set_stream(trial);
+        let sys = &d.system;
+        let n = sys.n_states();
+        // Trial 0 starts at the true start; the others on the first funnel's boundary or
+        // inside it, along a random direction.
+        let x0 = if trial == 0 {
+            plan.start.clone()
+        } else {
+            let dir: Vec<f64> = (0..first.num_errors()).map(|_| gaussian(&mut rng)).collect();
+            let mut e0 = boundary_point(first, &xr0, &dir).map_err(|e| PlanError(e.to_string()))?;
+            if trial.is_multiple_of(2) {
+                let s: f64 = rng.gen_range(0.0..1.0);
+                e0.iter_mut().for_each(|e| *e *= s);
+            }
+            let mut x = vec![0.0; n];
+            sys.state_from_error(&e0, &xr0, &mut x);
+            x
+        };
+        let dist = DisturbanceSchedule::random(&mut rng, &sys.disturbance_bounds, plan.duration, (0.1, 0.6));
+        let mut e = vec![0.0; n];
+        let mut feedback = |t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
+            let (k, clock) = segment_at(d, plan, t);
+            sys.error(x, xr, &mut e);
+            // Dimensions were validated with the generators.
+            let _ = evaluators[plan.segments[k].generator].feedback(clock, &e, xr, ur, u);
+        };
+        let mut disturbance = |t: f64, _x: &[f64], dd: &mut [f64]| dist.at(t, dd);
+        let traj = simulate_closed_loop(sys, &x0, &xr0, &reference, &mut feedback, &mut disturbance, Integrator::Rk4 { dt: opts.dt })
+            .map_err(|e| PlanError(e.to_string()))?;
+        let mut out = RunOutcome {
+            escaped: false,
+            collided: false,
+            missed_goal: false,
+            max_level: 0.0,
+            positions: (trial < opts.keep_runs as u64).then(Vec::new),
+        };
+        let mut e = vec![0.0; n];
+        for k in 0..traj.len() {
+            let t = traj.times[k];
+            let (x, xr) = (traj.state(k), traj.ref_state(k));
+            let (seg, clock) = segment_at(d, plan, t);
+            let ev = &evaluators[plan.segments[seg].generator];
+            sys.error(x, xr, &mut e);
+            let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            out.max_level = out.max_level.max(level);
+            out.escaped |= level > 1.0 + 1e-6;
+            out.collided |= !position_free(plan, [x[0], x[1]], t);
+            if let Some(p) = out.positions.as_mut() {
+                if k % 10 == 0 || k + 1 == traj.len() {
+                    p.push((t, [x[0], x[1]]));
+                }
+            }
+        }
+        let last = traj.state(traj.len() - 1);
+        out.missed_goal = !plan.scene.goal.contains([last[0], last[1]]);
+        Ok(out)
+    };
+    let outcomes: Vec<Result<Vec<(u64, RunOutcome)>, PlanError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads as u64)
+            .map(|w| {
+                let run = &run;
+                s.spawn(move || (w..opts.trials).step_by(threads).map(|i| run(i).map(|o| (i, o))).collect::<Result<Vec<_>, _>>())
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into())))).collect()
+    });
+    let mut all = Vec::new();
+    for o in outcomes {
+        all.extend(o?);
+    }
+    all.sort_by_key(|(i, _)| *i);
+    report.trials = opts.trials;
+    for (_, o) in all {
+        report.funnel_escapes += o.escaped as u64;
+        report.collisions += o.collided as u64;
+        report.goal_misses += o.missed_goal as u64;
+        report.max_level = report.max_level.max(o.max_level);
+        if let Some(p) = o.positions {
+            report.runs.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`.
+pub fn plan_sections(plan: &Plan) -> Result<Vec<(f64, Ellipse)>, PlanError> {
+    let system = plan.generators[0].system().map_err(|e| PlanError(e.to_string()))?;
+    let sections = plan
+        .generators
+        .iter()
+        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(plan
+        .samples()
+        .filter_map(|(t, k, j)| {
+            let s = &plan.segments[k];
+            sections[s.generator].at(s.clock0 + s.dt * j as f64, &s.states[j]).map(|e| (t, e))
+        })
+        .collect())
+}

@@ -1,0 +1,336 @@
+//! The kinematic car reference model, `ẋ_r = v_r sin θ_r`, `ẏ_r = v_r cos θ_r`,
+//! `θ̇_r = (v_r / l) u_steer`, `v̇_r = u_accel` (heading from the +y axis, positive clockwise).
+//!
+//! Its path geometry does not depend on the speed: the curvature is `κ = u_steer / l`. So a
+//! reference is a curvature-bounded path, `|κ| ≤ κ_max = p / l` for a region `|u_steer| ≤ p`,
+//! traversed with any speed profile the region allows (`v_r ∈ [v_lo, v_hi]`,
+//! `u_accel ∈ [a_lo, a_hi]`). The steering is therefore exact and closed form: the shortest
+//! curvature-bounded path (Dubins: three pieces of curvature `−κ_max`, `0` or `κ_max`) with
+//! a speed ramp at the acceleration bound, cut into phases of constant inputs.
+//!
+//! Under a held input `(a, u)` over `h` the arc length is `σ = v h + a h²/2` and the motion is
+//! an arc of curvature `κ = u / l`: with `φ = κσ`,
+//! `Δx = σ sin(θ + φ/2) sinc(φ/2)`, `Δy = σ cos(θ + φ/2) sinc(φ/2)`, `Δθ = φ`, `Δv = a h`
+//! (exact; `sinc(z) = sin z / z`).
+
+use dubins_paths::f64::{DubinsPath, PosRot};
+use dubins_paths::SegmentType;
+use funnel_core::{Region, System};
+
+/// Where the car's variables sit in the system's reference states and inputs, and its length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarModel {
+    /// Indices of `x_r, y_r, θ_r, v_r` among the reference states.
+    pub state: [usize; 4],
+    /// Indices of the acceleration and the steering input among the reference inputs.
+    pub input: [usize; 2],
+    /// Number of reference inputs.
+    pub n_inputs: usize,
+    /// The wheelbase `l` in `θ̇_r = (v_r / l) u_steer`.
+    pub length: f64,
+}
+
+impl CarModel {
+    /// Recognises the kinematic car in a system's reference model: four reference states in
+    /// the order `(x, y, θ, v)` and two inputs, whose dynamics agree with the car's to 1e-12 at
+    /// a spread of test points (the model is defined by what it computes, not by its text).
+    pub fn detect(system: &System) -> Option<Self> {
+        let (n, m) = (system.reference.states.len(), system.reference.inputs.len());
+        if n != 4 || m != 2 {
+            return None;
+        }
+        let mut f = [0.0; 4];
+        // θ̇_r at v = 1 for each input alone tells which input steers and gives 1/l.
+        let probe = |u: [f64; 2], f: &mut [f64; 4]| {
+            system.f_ref(&[0.0, 0.0, 0.3, 1.0], &u, f);
+            *f
+        };
+        let d0 = probe([1.0, 0.0], &mut f);
+        let d1 = probe([0.0, 1.0], &mut f);
+        let (steer, accel, inv_l) = if d0[2].abs() > 1e-12 { (0, 1, d0[2]) } else { (1, 0, d1[2]) };
+        if !(inv_l.is_finite() && inv_l > 0.0) {
+            return None;
+        }
+        let car = Self { state: [0, 1, 2, 3], input: [accel, steer], n_inputs: 2, length: 1.0 / inv_l };
+        let pts = [
+            ([0.0, 0.0, 0.0, 1.0], [0.0, 0.0]),
+            ([1.0, -2.0, 0.7, 2.0], [0.5, -0.3]),
+            ([-3.0, 4.0, -2.1, 0.6], [-1.0, 0.9]),
+            ([0.2, 0.1, 3.0, 2.4], [0.3, 0.2]),
+        ];
+        for (x, uu) in pts {
+            system.f_ref(&x, &uu, &mut f);
+            let (a, u) = (uu[accel], uu[steer]);
+            let want = [x[3] * x[2].sin(), x[3] * x[2].cos(), x[3] * u / car.length, a];
+            if f.iter().zip(&want).any(|(g, w)| (g - w).abs() > 1e-12 * (1.0 + w.abs())) {
+                return None;
+            }
+        }
+        Some(car)
+    }
+
+    /// The reference input vector for acceleration `a` and curvature `κ`.
+    pub fn inputs(&self, a: f64, kappa: f64) -> [f64; 2] {
+        let mut u = [0.0; 2];
+        u[self.input[0]] = a;
+        u[self.input[1]] = kappa * self.length;
+        u
+    }
+
+    /// The exact solution from `x` under the held input `u` over `h` (see the module doc),
+    /// in place.
+    #[inline]
+    pub fn step(&self, x: &mut [f64], u: &[f64], h: f64) {
+        let [ix, iy, it, iv] = self.state;
+        let (a, kappa) = (u[self.input[0]], u[self.input[1]] / self.length);
+        let v = x[iv];
+        let sigma = v * h + 0.5 * a * h * h;
+        let phi = kappa * sigma;
+        let half = 0.5 * phi;
+        let sinc = if half.abs() < 1e-4 { 1.0 - half * half / 6.0 } else { half.sin() / half };
+        let (s, c) = (x[it] + half).sin_cos();
+        x[ix] += sigma * s * sinc;
+        x[iy] += sigma * c * sinc;
+        x[it] += phi;
+        x[iv] = v + a * h;
+    }
+
+    /// Bounds on the reference's speed `|ṗ_r|` and turn rate `|θ̇_r|` over a held-input step
+    /// from `x`: the speed is affine in time, so its largest magnitude is at an end.
+    #[inline]
+    pub fn motion_bound(&self, x: &[f64], u: &[f64], h: f64) -> (f64, f64) {
+        let v0 = x[self.state[3]];
+        let v1 = v0 + u[self.input[0]] * h;
+        let vmax = v0.abs().max(v1.abs());
+        (vmax, vmax * (u[self.input[1]] / self.length).abs())
+    }
+}
+
+/// What a generator's region allows the car: curvature, speed and acceleration bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CarLimits {
+    /// Largest curvature magnitude, `min(−lo, hi) / l` of the steering input's bounds.
+    pub kappa_max: f64,
+    /// Speed bounds `[v_lo, v_hi]` (the region's `v_r` bounds).
+    pub speed: [f64; 2],
+    /// Acceleration bounds `[a_lo, a_hi]`.
+    pub accel: [f64; 2],
+}
+
+/// Why the car cannot plan in a generator's region.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct LimitsError(pub String);
+
+impl CarLimits {
+    /// The limits of a time-invariant region.
+    pub fn from_region(car: &CarModel, system: &System, region: &Region) -> Result<Self, LimitsError> {
+        if region.horizon().is_some() {
+            return Err(LimitsError("the region is time-varying; the RRT plans with time-invariant generators".into()));
+        }
+        let hull = region.hull();
+        let name = |k: usize, of_inputs: bool| -> &str {
+            if of_inputs {
+                &system.reference.inputs[k]
+            } else {
+                &system.reference.states[k]
+            }
+        };
+        let steer = name(car.input[1], true);
+        let accel = name(car.input[0], true);
+        let speed = name(car.state[3], false);
+        let s = hull.get(steer).ok_or_else(|| LimitsError(format!("the region does not bound the steering input `{steer}`")))?;
+        let a = hull.get(accel).ok_or_else(|| LimitsError(format!("the region does not bound the acceleration `{accel}`")))?;
+        let v = hull.get(speed).ok_or_else(|| {
+            LimitsError(format!("the region does not bound the speed `{speed}`; the car's funnel needs a bounded speed"))
+        })?;
+        let kappa_max = (-s.lo).min(s.hi) / car.length;
+        if kappa_max.is_nan() || kappa_max <= 0.0 {
+            return Err(LimitsError(format!(
+                "the steering input `{steer}` ∈ [{}, {}] does not allow turning both ways",
+                s.lo, s.hi
+            )));
+        }
+        if v.lo.is_nan() || v.lo <= 0.0 {
+            return Err(LimitsError(format!(
+                "the speed `{speed}` ∈ [{}, {}] must stay positive: the planner drives forwards",
+                v.lo, v.hi
+            )));
+        }
+        Ok(Self { kappa_max, speed: [v.lo, v.hi], accel: [a.lo, a.hi] })
+    }
+}
+
+/// A stretch of constant reference inputs: `steps` steps of `dt` under `input`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phase {
+    /// The held reference input.
+    pub input: [f64; 2],
+    /// The step.
+    pub dt: f64,
+    /// The number of steps.
+    pub steps: usize,
+}
+
+impl Phase {
+    /// Duration `steps · dt`.
+    pub fn duration(&self) -> f64 {
+        self.dt * self.steps as f64
+    }
+}
+
+/// The planner's heading `θ` (from +y, clockwise) as the Dubins library's (from +x,
+/// counter-clockwise).
+fn to_dubins(x: f64, y: f64, theta: f64) -> PosRot {
+    PosRot::from_floats(x, y, std::f64::consts::FRAC_PI_2 - theta)
+}
+
+/// The curvature-bounded path from pose `from` to pose `to` (`[x, y, θ]`), as `(κ, length)`
+/// pieces: a Dubins left turn is a counter-clockwise turn, which decreases our `θ`, so it is
+/// `κ = −κ_max`.
+pub fn dubins_pieces(from: [f64; 3], to: [f64; 3], kappa_max: f64) -> Option<[(f64, f64); 3]> {
+    let path = DubinsPath::shortest_from(to_dubins(from[0], from[1], from[2]), to_dubins(to[0], to[1], to[2]), 1.0 / kappa_max).ok()?;
+    let types = path.path_type.to_segment_types();
+    let mut out = [(0.0, 0.0); 3];
+    for (i, t) in types.iter().enumerate() {
+        let k = match t {
+            SegmentType::L => -kappa_max,
+            SegmentType::R => kappa_max,
+            SegmentType::S => 0.0,
+        };
+        out[i] = (k, path.segment_length(i));
+    }
+    out.iter().all(|(_, l)| l.is_finite() && *l >= 0.0).then_some(out)
+}
+
+/// The phases that drive the car from speed `v0` along the pieces `(κ, length)` (cut at arc
+/// length `max_len`), ramping the speed towards `v_target` at the acceleration bound and then
+/// holding it. Each phase's duration is split into equal steps of at most `max_dt`.
+pub fn phases_along(
+    car: &CarModel,
+    limits: &CarLimits,
+    pieces: &[(f64, f64)],
+    v0: f64,
+    v_target: f64,
+    max_len: f64,
+    max_dt: f64,
+) -> Vec<Phase> {
+    let v_target = v_target.clamp(limits.speed[0], limits.speed[1]);
+    let a = if v_target > v0 { limits.accel[1].max(0.0) } else { limits.accel[0].min(0.0) };
+    // Arc length of the ramp (infinite if the speed cannot change: no ramp ends).
+    let ramp = if a == 0.0 || v_target == v0 { 0.0 } else { (v_target * v_target - v0 * v0) / (2.0 * a) };
+    let v_cruise = if a == 0.0 { v0 } else { v_target };
+    let time_at = |s: f64| -> f64 {
+        if s <= ramp {
+            ((v0 * v0 + 2.0 * a * s).max(0.0).sqrt() - v0) / a
+        } else {
+            let t_ramp = if ramp > 0.0 { (v_cruise - v0) / a } else { 0.0 };
+            t_ramp + (s - ramp) / v_cruise
+        }
+    };
+    let mut phases = Vec::new();
+    let mut s0 = 0.0;
+    for &(kappa, len) in pieces {
+        let end = (s0 + len).min(max_len);
+        // The ramp's end may fall inside this piece: cut there.
+        let mut cuts = vec![s0];
+        if ramp > s0 && ramp < end {
+            cuts.push(ramp);
+        }
+        cuts.push(end);
+        for w in cuts.windows(2) {
+            let (sa, sb) = (w[0], w[1]);
+            if sb - sa <= 1e-12 {
+                continue;
+            }
+            let accel = if sb <= ramp + 1e-12 { a } else { 0.0 };
+            let dur = time_at(sb) - time_at(sa);
+            if !(dur > 0.0 && dur.is_finite()) {
+                continue;
+            }
+            let steps = (dur / max_dt).ceil().max(1.0) as usize;
+            phases.push(Phase { input: car.inputs(accel, kappa), dt: dur / steps as f64, steps });
+        }
+        s0 = end;
+        if s0 >= max_len {
+            break;
+        }
+    }
+    phases
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bicycle() -> System {
+        System::builtin("bicycle").unwrap()
+    }
+
+    #[test]
+    fn the_bicycle_is_recognised_and_the_pendulum_is_not() {
+        let car = CarModel::detect(&bicycle()).unwrap();
+        assert_eq!(car.input, [0, 1]);
+        assert!((car.length - 0.3).abs() < 1e-12);
+        assert!(CarModel::detect(&System::builtin("pendulum").unwrap()).is_none());
+    }
+
+    #[test]
+    fn the_exact_step_matches_fine_rk4_of_the_reference_model() {
+        let sys = bicycle();
+        let car = CarModel::detect(&sys).unwrap();
+        for (x0, u, h) in [
+            ([0.0, -6.0, 0.0, 1.0], [1.0, 0.6], 0.4),
+            ([1.0, 2.0, -2.0, 2.5], [-1.0, -0.676], 0.7),
+            ([0.0, 0.0, 0.5, 1.5], [0.0, 0.0], 1.0),
+            ([0.0, 0.0, 0.5, 1.5], [0.0, 1e-9], 1.0),
+        ] {
+            let mut exact = x0;
+            car.step(&mut exact, &u, h);
+            let mut y = x0.to_vec();
+            let n = 4000;
+            let dt = h / n as f64;
+            let mut f = [[0.0; 4]; 4];
+            for _ in 0..n {
+                let mut tmp = [0.0; 4];
+                sys.f_ref(&y, &u, &mut f[0]);
+                for i in 0..4 { tmp[i] = y[i] + 0.5 * dt * f[0][i]; }
+                sys.f_ref(&tmp, &u, &mut f[1]);
+                for i in 0..4 { tmp[i] = y[i] + 0.5 * dt * f[1][i]; }
+                sys.f_ref(&tmp, &u, &mut f[2]);
+                for i in 0..4 { tmp[i] = y[i] + dt * f[2][i]; }
+                sys.f_ref(&tmp, &u, &mut f[3]);
+                for i in 0..4 { y[i] += dt / 6.0 * (f[0][i] + 2.0 * f[1][i] + 2.0 * f[2][i] + f[3][i]); }
+            }
+            for i in 0..4 {
+                assert!((exact[i] - y[i]).abs() < 1e-10, "{x0:?} {u:?}: {exact:?} vs {y:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn phases_follow_the_dubins_path_to_its_end_pose() {
+        let sys = bicycle();
+        let car = CarModel::detect(&sys).unwrap();
+        let limits = CarLimits { kappa_max: 0.676 / 0.3, speed: [0.5, 2.5], accel: [-1.0, 1.0] };
+        for (from, to) in [
+            ([0.0, -6.0, 0.0], [2.0, -3.0, 1.5]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, std::f64::consts::PI]),
+            ([1.0, 1.0, 2.0], [-3.0, 4.0, -1.0]),
+        ] {
+            let pieces = dubins_pieces(from, to, limits.kappa_max).unwrap();
+            let phases = phases_along(&car, &limits, &pieces, 1.0, 2.5, f64::INFINITY, 0.05);
+            let mut x = [from[0], from[1], from[2], 1.0];
+            for p in &phases {
+                assert!(p.dt <= 0.05 + 1e-12);
+                assert!(p.input[1].abs() <= 0.676 + 1e-12 && p.input[0].abs() <= 1.0);
+                for _ in 0..p.steps {
+                    car.step(&mut x, &p.input, p.dt);
+                    assert!(x[3] >= 1.0 - 1e-9 && x[3] <= 2.5 + 1e-9, "speed {}", x[3]);
+                }
+            }
+            let dth = funnel_core::system::wrap_angle(x[2] - to[2]);
+            assert!((x[0] - to[0]).abs() < 1e-8 && (x[1] - to[1]).abs() < 1e-8 && dth.abs() < 1e-8, "{x:?} vs {to:?}");
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! Planners: the funnel-tree RRT, the shortcutter that straightens its path, and the assembly
+//! of a path into a plan file.
+//!
+//! Every planner works on reference *edges*: from a reference state, phases of held inputs
+//! under one generator ([`crate::model::Phase`]). [`walk`] propagates an edge exactly and checks
+//! the funnel of every sample against the scene, conservatively in between (see
+//! [`crate::validity`]); it is the one place where "this reference is safe" is decided while
+//! planning. [`crate::check`] re-decides it from the plan file alone.
+
+pub mod assemble;
+pub mod rrt;
+pub mod shortcut;
+
+use crate::model::Phase;
+use crate::problem::{PlanningError, Problem};
+use crate::section::FunnelSection;
+use crate::validity::{swept_margin, Validity};
+
+pub use rrt::{plan, PlanOutcome, PlannerOptions};
+
+/// How one generator's samples are checked: the largest step, the margin that covers the
+/// motion within half a step of a sample, and the cross-section grown by it.
+#[derive(Clone, Debug)]
+pub struct SampleRule {
+    /// Largest step of an edge, seconds: the sample spacing over the top speed.
+    pub max_dt: f64,
+    /// `δ = (h/2)(v̄ + r ω̄)` at `h = max_dt`, the top speed and the top turn rate.
+    pub delta: f64,
+    /// The generator's cross-section grown to contain `E ⊕ B(δ)`.
+    pub swept: FunnelSection,
+}
+
+impl SampleRule {
+    /// The rule of generator `g` for samples `spacing` metres apart at the top speed.
+    pub fn new(problem: &Problem, g: usize, spacing: f64) -> Result<Self, PlanningError> {
+        let lim = &problem.limits[g];
+        let vmax = lim.speed[0].abs().max(lim.speed[1].abs());
+        let max_dt = spacing / vmax;
+        let reach = problem.sections[g].reach().unwrap_or(0.0);
+        let delta = swept_margin(max_dt, vmax, reach, vmax * lim.kappa_max);
+        let swept = problem.sections[g].grown(delta).ok_or_else(|| PlanningError::Generator {
+            index: g,
+            name: problem.generators[g].name.clone(),
+            message: format!("its cross-section cannot be grown by the swept margin {delta}"),
+        })?;
+        Ok(Self { max_dt, delta, swept })
+    }
+}
+
+/// The result of walking an edge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkResult {
+    /// Steps whose end sample is valid, from the start (a prefix of the edge).
+    pub valid_steps: usize,
+    /// The state after the valid steps.
+    pub end: [f64; 4],
+    /// Plan time after the valid steps.
+    pub end_time: f64,
+    /// True if the walk stopped because the funnel at its end lies in the goal.
+    pub reached_goal: bool,
+    /// Why it stopped early, if it hit something.
+    pub blocked: Option<Validity>,
+}
+
+/// What [`walk`] needs besides the edge.
+#[derive(Clone, Copy, Debug)]
+pub struct WalkSpec<'a> {
+    /// The generator of the edge.
+    pub generator: usize,
+    /// Its sample rule.
+    pub rule: &'a SampleRule,
+    /// The start state and plan time.
+    pub start: ([f64; 4], f64),
+    /// The edge's phases.
+    pub phases: &'a [Phase],
+    /// Check the start sample too (a change of generator happens there).
+    pub check_start: bool,
+    /// Stop as soon as a sample's funnel lies in the goal.
+    pub stop_at_goal: bool,
+}
+
+/// Propagates an edge exactly and checks every sample: each sample's cross-section grown by
+/// the rule's margin must be free of the workspace boundary and of every obstacle present
+/// within half a step of it. Stops at the first invalid sample (the valid prefix is returned)
+/// or, if asked, at the first sample whose funnel lies in the goal. No heap allocation.
+pub fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> WalkResult {
+    let g = spec.generator;
+    let section = &problem.sections[g];
+    let hw = 0.5 * spec.rule.max_dt;
+    let (mut x, mut t) = spec.start;
+    let sample = |x: &[f64; 4], t: f64, checks: &mut u64| -> Validity {
+        match spec.rule.swept.at(0.0, x) {
+            Some(e) => problem.validity.check(&e, [t - hw, t + hw], checks),
+            None => Validity::OutsideWorkspace,
+        }
+    };
+    let mut out = WalkResult { valid_steps: 0, end: x, end_time: t, reached_goal: false, blocked: None };
+    if spec.check_start {
+        let v = sample(&x, t, checks);
+        if v != Validity::Free {
+            out.blocked = Some(v);
+            return out;
+        }
+    }
+    for p in spec.phases {
+        for _ in 0..p.steps {
+            problem.car.step(&mut x, &p.input, p.dt);
+            t += p.dt;
+            let v = sample(&x, t, checks);
+            if v != Validity::Free {
+                out.blocked = Some(v);
+                return out;
+            }
+            out.valid_steps += 1;
+            out.end = x;
+            out.end_time = t;
+            if spec.stop_at_goal && section.at(0.0, &x).is_some_and(|e| problem.goal.reached(&e)) {
+                out.reached_goal = true;
+                return out;
+            }
+        }
+    }
+    out
+}
+
+/// The first `steps` steps of `phases`.
+pub fn truncate(phases: &[Phase], mut steps: usize) -> Vec<Phase> {
+    let mut out = Vec::new();
+    for p in phases {
+        if steps == 0 {
+            break;
+        }
+        let k = p.steps.min(steps);
+        out.push(Phase { input: p.input, dt: p.dt, steps: k });
+        steps -= k;
+    }
+    out
+}
+
+/// Checks the planner's numeric options.
+pub(crate) fn positive(name: &'static str, v: f64) -> Result<(), PlanningError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(PlanningError::Option { name, message: format!("must be positive and finite, got {v}") })
+    }
+}

@@ -1,0 +1,282 @@
+//! The funnel-tree RRT.
+//!
+//! Nodes are reference states with their plan time and generator; an edge is a reference
+//! segment generated inside the generator's region — the exact curvature-bounded path towards
+//! a sampled pose, cut at a maximum length, with a speed ramp to the cruise speed — and is kept
+//! (its valid prefix) only when the funnel of every sample is free ([`super::walk`]). Under one
+//! time-invariant generator, edges concatenate with no further check: the funnel is an
+//! invariant tube while the reference stays in the region. A child edge may change generator
+//! at its node only where the switching test holds ([`crate::switching::can_switch`]) and the
+//! node's reference is admissible for the new generator.
+//!
+//! Samples are poses drawn uniformly in the workspace or, with probability `goal_bias`, a
+//! point of the goal region approached from the nearest node. Nearest neighbours come from a
+//! k-d tree over `(x, y, w cos θ, w sin θ)`, a cheap proxy for the curvature-bounded path
+//! length (`w` is `heading_weight` turning radii). The search stops at the first node whose
+//! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
+//! options and seed give the same plan.
+
+use super::{positive, truncate, walk, SampleRule, WalkSpec};
+use crate::model::car::{dubins_pieces, phases_along};
+use crate::model::Phase;
+use crate::plan::{Plan, PlanStats};
+use crate::problem::{PlanningError, Problem};
+use crate::switching::can_switch;
+use kiddo::{MutableKdTree, SquaredEuclidean};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// Options of the funnel-tree RRT.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerOptions {
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Wall-clock limit, seconds.
+    pub time_limit: f64,
+    /// Largest number of samples.
+    pub max_iterations: usize,
+    /// Probability of sampling the goal.
+    pub goal_bias: f64,
+    /// Longest edge, metres of path.
+    pub max_edge_length: f64,
+    /// Distance between checked samples at the top speed, metres.
+    pub sample_spacing: f64,
+    /// Weight of the heading in the nearest-neighbour metric, in turning radii.
+    pub heading_weight: f64,
+    /// Cruise speed of the reference; `None`: the region's top speed.
+    pub cruise_speed: Option<f64>,
+    /// Probability of trying a change of generator at a node (when several are given).
+    pub switch_bias: f64,
+    /// Straighten the found path.
+    pub shortcut: bool,
+    /// Keep the tree's edges as polylines for pictures.
+    pub record_tree: bool,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            time_limit: 10.0,
+            max_iterations: 200_000,
+            goal_bias: 0.1,
+            max_edge_length: 2.5,
+            sample_spacing: 0.05,
+            heading_weight: 4.0,
+            cruise_speed: None,
+            switch_bias: 0.3,
+            shortcut: true,
+            record_tree: false,
+        }
+    }
+}
+
+impl PlannerOptions {
+    fn validate(&self) -> Result<(), PlanningError> {
+        positive("time_limit", self.time_limit)?;
+        positive("max_edge_length", self.max_edge_length)?;
+        positive("sample_spacing", self.sample_spacing)?;
+        positive("heading_weight", self.heading_weight)?;
+        if let Some(v) = self.cruise_speed {
+            positive("cruise_speed", v)?;
+        }
+        for (name, p) in [("goal_bias", self.goal_bias), ("switch_bias", self.switch_bias)] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(PlanningError::Option { name, message: format!("is a probability, got {p}") });
+            }
+        }
+        if self.max_iterations == 0 {
+            return Err(PlanningError::Option { name: "max_iterations", message: "must be at least 1".into() });
+        }
+        Ok(())
+    }
+}
+
+/// A node of the funnel tree.
+#[derive(Clone, Debug)]
+pub(crate) struct Node {
+    pub state: [f64; 4],
+    pub time: f64,
+    pub parent: Option<usize>,
+    pub generator: usize,
+    /// The edge from the parent.
+    pub phases: Vec<Phase>,
+}
+
+/// What a planning run produced.
+#[derive(Clone, Debug)]
+pub struct PlanOutcome {
+    /// The plan, if one was found.
+    pub plan: Option<Plan>,
+    /// Counts and timings (also inside the plan).
+    pub stats: PlanStats,
+    /// The tree's edges as polylines, if `record_tree` was set.
+    pub tree: Vec<Vec<[f64; 2]>>,
+    /// Why no plan was found, if none was.
+    pub failure: Option<String>,
+}
+
+/// The nearest-neighbour index: a k-d tree, with a linear scan as the fallback should the tree
+/// refuse a point (it bounds how many equal coordinates a leaf holds).
+struct Neighbours {
+    kd: MutableKdTree<f64, 4>,
+    keys: Vec<[f64; 4]>,
+    kd_ok: bool,
+    w: f64,
+}
+
+impl Neighbours {
+    fn new(w: f64) -> Self {
+        Self { kd: MutableKdTree::default(), keys: Vec::new(), kd_ok: true, w }
+    }
+
+    fn key(&self, x: &[f64; 4]) -> [f64; 4] {
+        let (s, c) = x[2].sin_cos();
+        // Heading from +y: the direction is (sin θ, cos θ).
+        [x[0], x[1], self.w * s, self.w * c]
+    }
+
+    fn add(&mut self, x: &[f64; 4]) {
+        let k = self.key(x);
+        if self.kd_ok && self.kd.add(&k, self.keys.len() as u32).is_err() {
+            self.kd_ok = false;
+        }
+        self.keys.push(k);
+    }
+
+    fn nearest(&self, x: &[f64; 4]) -> usize {
+        let q = self.key(x);
+        if self.kd_ok {
+            return self.kd.query(&q).nearest_one::<SquaredEuclidean<f64>>().execute().item as usize;
+        }
+        let d = |k: &[f64; 4]| k.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+        (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
+    }
+
+    /// The node nearest in position alone (heading ignored).
+    fn nearest_position(&self, p: [f64; 2]) -> usize {
+        let d = |k: &[f64; 4]| (k[0] - p[0]).powi(2) + (k[1] - p[1]).powi(2);
+        (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
+    }
+}
+
+/// Plans a path from the problem's start to its goal with the funnel-tree RRT.
+pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, PlanningError> {
+    opts.validate()?;
+    let started = Instant::now();
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let ng = problem.generators.len();
+    let rules = (0..ng).map(|g| SampleRule::new(problem, g, opts.sample_spacing)).collect::<Result<Vec<_>, _>>()?;
+    let cruise = |g: usize| {
+        let s = problem.limits[g].speed;
+        opts.cruise_speed.unwrap_or(s[1]).clamp(s[0], s[1])
+    };
+    let sr = &problem.start_reference;
+    let root = [sr[0], sr[1], sr[2], sr[3]];
+    let turning_radius = problem.limits.iter().map(|l| 1.0 / l.kappa_max).fold(0.0, f64::max);
+    let mut nn = Neighbours::new(opts.heading_weight * turning_radius);
+    let mut nodes = vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
+    nn.add(&root);
+    let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
+    let ws = problem.scene.workspace;
+    let mut goal_node = None;
+    let mut failure = None;
+    // The root itself may already be in the goal.
+    if problem.section(problem.start_generator, &root).is_some_and(|e| problem.goal.reached(&e)) {
+        goal_node = Some(0);
+    }
+    let mut iter = 0;
+    while goal_node.is_none() {
+        if iter >= opts.max_iterations {
+            failure = Some(format!("no plan within {} samples", opts.max_iterations));
+            break;
+        }
+        if iter % 32 == 0 && started.elapsed().as_secs_f64() > opts.time_limit {
+            failure = Some(format!("no plan within the time limit of {} s", opts.time_limit));
+            break;
+        }
+        iter += 1;
+        let (from, target) = if rng.gen_bool(opts.goal_bias) {
+            let p = problem.goal.sample(&mut rng);
+            let i = nn.nearest_position(p);
+            let s = nodes[i].state;
+            let bearing = (p[0] - s[0]).atan2(p[1] - s[1]);
+            (i, [p[0], p[1], bearing + 0.3 * (rng.gen::<f64>() - 0.5)])
+        } else {
+            let q = [rng.gen_range(ws[0]..=ws[2]), rng.gen_range(ws[1]..=ws[3]), rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI), 0.0];
+            (nn.nearest(&q), [q[0], q[1], q[2]])
+        };
+        let node = &nodes[from];
+        // A change of generator, where the switching test allows it.
+        let mut g = node.generator;
+        let mut check_start = false;
+        if ng > 1 && rng.gen_bool(opts.switch_bias) {
+            let h = (g + 1 + rng.gen_range(0..ng - 1)) % ng;
+            let lim = &problem.limits[h];
+            let admissible = node.state[3] >= lim.speed[0] && node.state[3] <= lim.speed[1];
+            let ok = admissible
+                && can_switch(problem.sections[g].evaluator(), 0.0, problem.sections[h].evaluator(), 0.0, &node.state).unwrap_or(false);
+            if ok {
+                g = h;
+                check_start = true;
+            }
+        }
+        let lim = &problem.limits[g];
+        let s = node.state;
+        let Some(pieces) = dubins_pieces([s[0], s[1], s[2]], target, lim.kappa_max) else { continue };
+        let phases = phases_along(&problem.car, lim, &pieces, s[3], cruise(g), opts.max_edge_length, rules[g].max_dt);
+        let spec = WalkSpec { generator: g, rule: &rules[g], start: (s, node.time), phases: &phases, check_start, stop_at_goal: true };
+        let w = walk(problem, &spec, &mut stats.collision_checks);
+        // Keep edges that make some progress: at least a few samples.
+        if w.valid_steps < 3 && !w.reached_goal {
+            continue;
+        }
+        let kept = truncate(&phases, w.valid_steps);
+        nodes.push(Node { state: w.end, time: w.end_time, parent: Some(from), generator: g, phases: kept });
+        nn.add(&w.end);
+        if w.reached_goal {
+            goal_node = Some(nodes.len() - 1);
+        }
+    }
+    stats.iterations = iter;
+    stats.nodes = nodes.len();
+    let tree = if opts.record_tree { tree_polylines(problem, &nodes) } else { Vec::new() };
+    let Some(goal) = goal_node else {
+        stats.planning_ms = started.elapsed().as_secs_f64() * 1e3;
+        return Ok(PlanOutcome { plan: None, stats, tree, failure });
+    };
+    let mut path = Vec::new();
+    let mut k = Some(goal);
+    while let Some(i) = k {
+        path.push(nodes[i].clone());
+        k = nodes[i].parent;
+    }
+    path.reverse();
+    stats.duration_before_shortcut = path.last().map_or(0.0, |n| n.time);
+    if opts.shortcut {
+        path = super::shortcut::shortcut(problem, path, &rules, &mut stats.collision_checks);
+    }
+    stats.planning_ms = started.elapsed().as_secs_f64() * 1e3;
+    let plan = super::assemble::assemble(problem, &path, stats.clone());
+    Ok(PlanOutcome { plan: Some(plan), stats, tree, failure: None })
+}
+
+/// Every tree edge as a polyline of reference positions.
+fn tree_polylines(problem: &Problem, nodes: &[Node]) -> Vec<Vec<[f64; 2]>> {
+    nodes
+        .iter()
+        .filter_map(|n| {
+            let p = n.parent?;
+            let mut x = nodes[p].state;
+            let mut line = vec![[x[0], x[1]]];
+            for ph in &n.phases {
+                for _ in 0..ph.steps {
+                    problem.car.step(&mut x, &ph.input, ph.dt);
+                    line.push([x[0], x[1]]);
+                }
+            }
+            Some(line)
+        })
+        .collect()
+}

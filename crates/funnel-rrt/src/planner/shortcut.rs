@@ -1,0 +1,140 @@
+//! Shortcutting: replace a stretch of the path between two of its nodes by the direct
+//! curvature-bounded path, when that is faster and every constraint still holds.
+//!
+//! A shortcut from node `i` to node `j` drives the exact path between their poses with a speed
+//! ramp that ends at node `j`'s speed, under the generator the path already uses there, so the
+//! rest of the path is unchanged — except in time: it now starts earlier, so where obstacles
+//! have time windows the rest is walked again at its new times before the shortcut is kept.
+//! The path's edges are first split every [`SPLIT_STEPS`] steps, so that corners can be cut
+//! anywhere, not only at tree nodes. Then one greedy pass from the start, trying the farthest
+//! nodes first: deterministic, and bounded by `n²/2` walks for a path of `n` nodes.
+
+use super::rrt::Node;
+use super::{walk, SampleRule, WalkSpec};
+use crate::model::car::{dubins_pieces, phases_along};
+use crate::model::Phase;
+use crate::problem::Problem;
+
+/// Steps between the join points an edge is split into (about a metre at the top speed).
+pub const SPLIT_STEPS: usize = 20;
+
+/// The path with every edge split into pieces of at most `every` steps.
+fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
+    let mut out: Vec<Node> = Vec::with_capacity(path.len());
+    let mut it = path.into_iter();
+    let Some(first) = it.next() else { return out };
+    out.push(first);
+    for node in it {
+        let prev = out.last().expect("non-empty");
+        let (mut x, mut t) = (prev.state, prev.time);
+        let mut piece: Vec<Phase> = Vec::new();
+        let mut count = 0;
+        for p in &node.phases {
+            for _ in 0..p.steps {
+                problem.car.step(&mut x, &p.input, p.dt);
+                t += p.dt;
+                match piece.last_mut() {
+                    Some(last) if last.input == p.input && last.dt == p.dt => last.steps += 1,
+                    _ => piece.push(Phase { input: p.input, dt: p.dt, steps: 1 }),
+                }
+                count += 1;
+                if count == every {
+                    out.push(Node { state: x, time: t, parent: None, generator: node.generator, phases: std::mem::take(&mut piece) });
+                    count = 0;
+                }
+            }
+        }
+        if !piece.is_empty() {
+            out.push(Node { state: x, time: t, parent: None, generator: node.generator, phases: piece });
+        }
+        // The split end is the node itself up to rounding; keep the node's own state.
+        if let Some(last) = out.last_mut() {
+            last.state = node.state;
+            last.time = node.time;
+        }
+    }
+    out
+}
+
+/// The path straightened by one greedy pass.
+pub(crate) fn shortcut(problem: &Problem, path: Vec<Node>, rules: &[SampleRule], checks: &mut u64) -> Vec<Node> {
+    let mut path = split(problem, path, SPLIT_STEPS);
+    let timed = problem.scene.obstacles.iter().any(|o| o.time_window.is_some());
+    let mut i = 0;
+    while i + 2 < path.len() {
+        for j in (i + 2..path.len()).rev() {
+            if let Some(joined) = try_join(problem, &path, i, j, rules, timed, checks) {
+                path = joined;
+                break;
+            }
+        }
+        i += 1;
+    }
+    path
+}
+
+/// The path with nodes `i + 1 .. j` replaced by a direct edge from `i` to `j`, if it is valid,
+/// faster, and leaves every later edge valid.
+fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[SampleRule], timed: bool, checks: &mut u64) -> Option<Vec<Node>> {
+    let (a, b) = (&path[i], &path[j]);
+    // One generator over the stretch, the one already in force after node i: then no
+    // switching condition changes.
+    let g = path[i + 1].generator;
+    if path[i + 1..=j].iter().any(|n| n.generator != g) {
+        return None;
+    }
+    let lim = &problem.limits[g];
+    let pieces = dubins_pieces([a.state[0], a.state[1], a.state[2]], [b.state[0], b.state[1], b.state[2]], lim.kappa_max)?;
+    let phases = phases_along(&problem.car, lim, &pieces, a.state[3], b.state[3], f64::INFINITY, rules[g].max_dt);
+    let duration: f64 = phases.iter().map(|p| p.duration()).sum();
+    if duration >= b.time - a.time - 1e-9 {
+        return None;
+    }
+    let check_start = a.generator != g;
+    let last = j + 1 == path.len();
+    let spec = WalkSpec { generator: g, rule: &rules[g], start: (a.state, a.time), phases: &phases, check_start, stop_at_goal: last };
+    let w = walk(problem, &spec, checks);
+    let steps: usize = phases.iter().map(|p| p.steps).sum();
+    if w.blocked.is_some() || (w.valid_steps < steps && !w.reached_goal) {
+        return None;
+    }
+    if last {
+        if !w.reached_goal {
+            return None;
+        }
+    } else {
+        // The join must land on node j exactly (pose and speed) for the rest to stay as it is;
+        // headings are equal modulo a full turn (a loop removed is a turn of 2π less).
+        let dth = funnel_core::system::wrap_angle(w.end[2] - b.state[2]).abs();
+        let d = [w.end[0] - b.state[0], w.end[1] - b.state[1], w.end[3] - b.state[3]].iter().fold(dth, |m, v| m.max(v.abs()));
+        if d > 1e-6 {
+            return None;
+        }
+    }
+    let kept = super::truncate(&phases, w.valid_steps);
+    let mut out: Vec<Node> = path[..=i].to_vec();
+    out.push(Node { state: w.end, time: w.end_time, parent: None, generator: g, phases: kept });
+    if !last {
+        let shift = w.end_time - b.time;
+        for n in &path[j + 1..] {
+            let prev = out.last().expect("non-empty");
+            let node = Node { state: n.state, time: n.time + shift, parent: None, generator: n.generator, phases: n.phases.clone() };
+            if timed {
+                let spec = WalkSpec {
+                    generator: node.generator,
+                    rule: &rules[node.generator],
+                    start: (prev.state, prev.time),
+                    phases: &node.phases,
+                    check_start: prev.generator != node.generator,
+                    stop_at_goal: false,
+                };
+                let w = walk(problem, &spec, checks);
+                if w.blocked.is_some() {
+                    return None;
+                }
+            }
+            out.push(node);
+        }
+    }
+    Some(out)
+}

@@ -1,0 +1,233 @@
+//! The problem definition: a scene, the generators a plan may use, and what follows from them
+//! (the system, each generator's cross-section and limits, the start reference).
+//!
+//! Building a [`Problem`] is where bad input is refused, each with what is wrong: a generator
+//! that is not certified (unless allowed), generators of different systems, a start of another
+//! dimension than the system's, a start outside the first funnel or whose funnel meets an
+//! obstacle, a goal smaller than every funnel.
+
+use crate::collision::Ellipse;
+use crate::goal::GoalRegion;
+use crate::model::{CarLimits, CarModel};
+use crate::scene::{Scene, SceneError};
+use crate::section::FunnelSection;
+use crate::validity::{Validity, ValidityChecker};
+use funnel_core::{FunnelGenerator, System};
+use thiserror::Error;
+
+/// Why a problem cannot be planned, or a plan was not found.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanningError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A generator cannot be used.
+    #[error("generator {index} (`{name}`): {message}")]
+    Generator {
+        /// Its position in the list given.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The start cannot begin a plan.
+    #[error("start {start:?}: {message}")]
+    Start {
+        /// The true start state.
+        start: Vec<f64>,
+        /// What is wrong.
+        message: String,
+    },
+    /// The goal region cannot hold any funnel.
+    #[error("goal: {0}")]
+    Goal(String),
+    /// The planner has no steering for this system's reference model.
+    #[error("{0}")]
+    Unsupported(String),
+    /// An option is out of range.
+    #[error("option `{name}`: {message}")]
+    Option {
+        /// The option.
+        name: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Options of [`Problem::new`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProblemOptions {
+    /// Accept generators whose certificate did not pass (for experiments; plans made with them
+    /// are never reported as certified).
+    pub allow_uncertified: bool,
+}
+
+/// A planning problem, checked.
+#[derive(Debug)]
+pub struct Problem {
+    /// The scene.
+    pub scene: Scene,
+    /// The generators, in the order given.
+    pub generators: Vec<FunnelGenerator>,
+    /// The system they were computed for.
+    pub system: System,
+    /// Each generator's position cross-section.
+    pub sections: Vec<FunnelSection>,
+    /// The car model of the system's reference.
+    pub car: CarModel,
+    /// Each generator's limits for the car.
+    pub limits: Vec<CarLimits>,
+    /// The validity checker of the scene.
+    pub validity: ValidityChecker,
+    /// The goal.
+    pub goal: GoalRegion,
+    /// The start reference: the true start with restricted states clamped into the region.
+    pub start_reference: Vec<f64>,
+    /// The generator whose funnel contains the true start.
+    pub start_generator: usize,
+    /// True if every generator is certified.
+    pub certified: bool,
+}
+
+impl Problem {
+    /// Checks the scene and the generators and builds the problem.
+    pub fn new(scene: Scene, generators: Vec<FunnelGenerator>, opts: ProblemOptions) -> Result<Self, PlanningError> {
+        scene.validate()?;
+        if generators.is_empty() {
+            return Err(PlanningError::Unsupported("a plan needs at least one generator".into()));
+        }
+        let gen_err = |i: usize, g: &FunnelGenerator, m: String| PlanningError::Generator { index: i, name: g.name.clone(), message: m };
+        let mut system: Option<System> = None;
+        let mut certified = true;
+        for (i, g) in generators.iter().enumerate() {
+            g.validate().map_err(|e| gen_err(i, g, e.to_string()))?;
+            if !g.certificate.is_certified() {
+                certified = false;
+                if !opts.allow_uncertified {
+                    return Err(gen_err(i, g, "is not certified (its SOS check or its simulation check did not pass); pass --allow-uncertified to plan with it anyway".into()));
+                }
+            }
+            let sys = g.system().map_err(|e| gen_err(i, g, e.to_string()))?;
+            if sys.states != g.state_vars || sys.reference.states != g.ref_state_vars || sys.reference.inputs != g.ref_input_vars {
+                return Err(gen_err(i, g, format!("its variables do not match its system `{}`", sys.name)));
+            }
+            match &system {
+                None => system = Some(sys),
+                Some(s0) => {
+                    if s0.name != sys.name || s0.states != sys.states || s0.reference.states != sys.reference.states {
+                        return Err(gen_err(i, g, format!("is for the system `{}`, generator 0 for `{}`", sys.name, s0.name)));
+                    }
+                }
+            }
+        }
+        let system = system.expect("at least one generator");
+        if scene.start.len() != system.n_states() {
+            return Err(PlanningError::Start {
+                start: scene.start.clone(),
+                message: format!(
+                    "has {} entries; the system `{}` has the {} states {:?}",
+                    scene.start.len(),
+                    system.name,
+                    system.n_states(),
+                    system.states
+                ),
+            });
+        }
+        let car = CarModel::detect(&system).ok_or_else(|| {
+            PlanningError::Unsupported(format!(
+                "the RRT steers the kinematic car reference model (ẋ = v sin θ, ẏ = v cos θ, θ̇ = v u/l, v̇ = a); the system `{}` has another reference model",
+                system.name
+            ))
+        })?;
+        let mut sections = Vec::new();
+        let mut limits = Vec::new();
+        for (i, g) in generators.iter().enumerate() {
+            let s = FunnelSection::new(g, &system).map_err(|e| gen_err(i, g, e.message))?;
+            if !s.is_fixed() {
+                return Err(gen_err(i, g, "V̂ depends on the reference or on time; the planner's swept check between samples needs a cross-section of fixed shape".into()));
+            }
+            sections.push(s);
+            limits.push(CarLimits::from_region(&car, &system, &g.region).map_err(|e| gen_err(i, g, e.0))?);
+        }
+        let validity = ValidityChecker::new(&scene);
+        let goal = GoalRegion::new(scene.goal.clone());
+        // The goal must hold some funnel at some heading.
+        let headings = (0..72).map(|k| -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0);
+        let mut probe = scene.start.clone();
+        let fits = sections.iter().any(|s| {
+            goal.can_hold(headings.clone().filter_map(|th| {
+                probe[2] = th;
+                s.at(0.0, &probe)
+            }))
+        });
+        if !fits {
+            return Err(PlanningError::Goal(format!(
+                "the goal region {:?} is smaller than every funnel's cross-section at every heading; no plan can end with the funnel inside it",
+                scene.goal
+            )));
+        }
+        // The start reference: the true start, with restricted reference states clamped into
+        // the region; the true start must then lie in that funnel.
+        let mut start_generator = None;
+        let mut start_reference = scene.start.clone();
+        let mut why = String::new();
+        for (i, g) in generators.iter().enumerate() {
+            let mut xr = scene.start.clone();
+            for b in g.region.bounds() {
+                if let Some(k) = g.ref_state_vars.iter().position(|v| *v == b.name) {
+                    xr[k] = xr[k].clamp(b.lower.eval(0.0), b.upper.eval(0.0));
+                }
+            }
+            let inside = sections[i].evaluator().contains_state(&system, 0.0, &scene.start, &xr).unwrap_or(false);
+            if inside {
+                start_generator = Some(i);
+                start_reference = xr;
+                break;
+            }
+            why = format!("the nearest admissible reference {xr:?} of generator `{}` has the start outside its funnel", g.name);
+        }
+        let start_generator = start_generator.ok_or_else(|| PlanningError::Start {
+            start: scene.start.clone(),
+            message: format!("lies in no generator's funnel around an admissible reference: {why}"),
+        })?;
+        let e = sections[start_generator].at(0.0, &start_reference).ok_or_else(|| PlanningError::Start {
+            start: scene.start.clone(),
+            message: "the first funnel has no cross-section".into(),
+        })?;
+        let mut checks = 0;
+        match validity.check(&e, [0.0, 0.0], &mut checks) {
+            Validity::Free => {}
+            Validity::OutsideWorkspace => {
+                return Err(PlanningError::Start {
+                    start: scene.start.clone(),
+                    message: "the first funnel's cross-section is not inside the workspace".into(),
+                })
+            }
+            Validity::Obstacle(i) => {
+                return Err(PlanningError::Start {
+                    start: scene.start.clone(),
+                    message: format!("the first funnel's cross-section meets obstacle {i}"),
+                })
+            }
+        }
+        Ok(Self {
+            scene,
+            generators,
+            system,
+            sections,
+            car,
+            limits,
+            validity,
+            goal,
+            start_reference,
+            start_generator,
+            certified,
+        })
+    }
+
+    /// The cross-section of generator `g` at reference `x_r` (time-invariant generators).
+    pub fn section(&self, g: usize, xr: &[f64]) -> Option<Ellipse> {
+        self.sections[g].at(0.0, xr)
+    }
+}

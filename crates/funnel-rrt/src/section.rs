@@ -1,0 +1,160 @@
+//! A generator's funnel cross-section on the scene's plane, ready for the planner's inner loop.
+//!
+//! The scene lives in the plane of the system's first two states (the position). For a
+//! `planar_vehicle` error map the position errors live in the reference frame,
+//! `(e_along, e_cross) = M (Δx, Δy)` with the symmetric orthogonal
+//! `M(θ_r) = [[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]`, so the world cross-section at a
+//! reference `x_r` is the ellipse with centre `p_r + M c` and shape `M Σ M`, where `(c, Σ)` is
+//! the projection of `{e : V̂(e, x_r) ≤ β}` onto the position errors. For a `difference` map it
+//! is `p_r + c` with shape `Σ`.
+//!
+//! When `V̂` depends on neither `t` nor `x_r` (every generator synthesis makes today), `(c, Σ)`
+//! is computed once and every query is a 2×2 rotation: no allocation, no factorisation but the
+//! 2×2 Cholesky of [`Ellipse::new`]. Otherwise each query projects `V̂` afresh.
+
+use crate::collision::Ellipse;
+use funnel_core::{ErrorMapKind, FunnelEvaluator, FunnelGenerator, System};
+
+/// The position cross-section of one generator's funnel.
+#[derive(Clone, Debug)]
+pub struct FunnelSection {
+    evaluator: FunnelEvaluator,
+    map: ErrorMapKind,
+    /// `(c, Σ)` in error coordinates when `V̂` is independent of `t` and `x_r`.
+    fixed: Option<([f64; 2], [[f64; 2]; 2])>,
+    /// The largest distance from the reference position to a point of the cross-section, when
+    /// fixed: `|c| + a` with `a` the largest semi-axis.
+    reach: Option<f64>,
+}
+
+/// Why a generator has no usable position cross-section.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("generator `{name}`: {message}")]
+pub struct SectionError {
+    /// The generator's name.
+    pub name: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl FunnelSection {
+    /// The cross-section of `g`'s funnel for `system` (the system it was computed for).
+    pub fn new(g: &FunnelGenerator, system: &System) -> Result<Self, SectionError> {
+        let err = |m: String| SectionError { name: g.name.clone(), message: m };
+        if system.n_states() < 2 {
+            return Err(err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name)));
+        }
+        let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
+        let depends = g.v.depends_on(funnel_core::generator::TIME_VAR)
+            || g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
+        let (fixed, reach) = if depends {
+            (None, None)
+        } else {
+            let zeros = vec![0.0; g.ref_state_vars.len()];
+            let el = evaluator.project(0.0, &zeros, &[0, 1]).map_err(|e| err(e.to_string()))?;
+            let c = [el.center[0], el.center[1]];
+            let s = [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]];
+            let probe = Ellipse::new(c, s).ok_or_else(|| err("the funnel's position cross-section is degenerate".into()))?;
+            let a = probe.semi_axes().0;
+            (Some((c, s)), Some(c[0].hypot(c[1]) + a))
+        };
+        Ok(Self { evaluator, map: system.error_map, fixed, reach })
+    }
+
+    /// The same section grown to contain `E ⊕ B(δ)` at every reference (for a fixed section):
+    /// the disc is rotation-invariant and [`Ellipse::grown`] depends only on the shape's
+    /// semi-axes, so growing in the reference frame once equals growing every world ellipse.
+    /// `None` if the section is not fixed or `δ` is not a valid margin.
+    pub fn grown(&self, delta: f64) -> Option<Self> {
+        let (c, s) = self.fixed?;
+        let g = Ellipse::new(c, s)?.grown(delta)?;
+        let a = g.semi_axes().0;
+        Some(Self { evaluator: self.evaluator.clone(), map: self.map, fixed: Some((c, g.shape())), reach: Some(c[0].hypot(c[1]) + a) })
+    }
+
+    /// The compiled generator.
+    pub fn evaluator(&self) -> &FunnelEvaluator {
+        &self.evaluator
+    }
+
+    /// True if the cross-section's shape in the reference frame is the same everywhere (`V̂`
+    /// independent of `t` and `x_r`), which the swept-volume bound between samples needs.
+    pub fn is_fixed(&self) -> bool {
+        self.fixed.is_some()
+    }
+
+    /// The largest distance from the reference position to a point of the cross-section, for a
+    /// fixed cross-section.
+    pub fn reach(&self) -> Option<f64> {
+        self.reach
+    }
+
+    /// The world cross-section at clock `t` and reference state `x_r`; `None` if `x_r` is not
+    /// finite or the funnel has no ellipse there.
+    pub fn at(&self, t: f64, xr: &[f64]) -> Option<Ellipse> {
+        if xr.len() < 2 || !xr.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        let (c, s) = match self.fixed {
+            Some(cs) => cs,
+            None => {
+                let el = self.evaluator.project(t, xr, &[0, 1]).ok()?;
+                (
+                    [el.center[0], el.center[1]],
+                    [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]],
+                )
+            }
+        };
+        match self.map {
+            ErrorMapKind::Difference => Ellipse::new([xr[0] + c[0], xr[1] + c[1]], s),
+            ErrorMapKind::PlanarVehicle => {
+                let (sn, cs) = xr.get(2)?.sin_cos();
+                // M = [[sn, cs], [cs, −sn]]: centre p_r + M c, and M Σ M in double angles,
+                // with Σ = [[a, b], [b, d]], C = cos 2θ = cs² − sn², S = sin 2θ = 2 sn cs:
+                // M Σ M = [[m + h C + b S, h' S + b C], [·, m − h C − b S]], m = (a + d)/2,
+                // h = (d − a)/2, h' = (a − d)/2.
+                let center = [xr[0] + sn * c[0] + cs * c[1], xr[1] + cs * c[0] - sn * c[1]];
+                let (c2, s2) = (cs * cs - sn * sn, 2.0 * sn * cs);
+                let (a, b, d) = (s[0][0], s[0][1], s[1][1]);
+                let (m, h) = (0.5 * (a + d), 0.5 * (d - a));
+                let off = -h * s2 + b * c2;
+                Ellipse::new(center, [[m + h * c2 + b * s2, off], [off, m - h * c2 - b * s2]])
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closed_form_rotation_agrees_with_the_general_projection() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/bicycle.json");
+        let g = FunnelGenerator::load(std::path::Path::new(path)).unwrap();
+        let sys = g.system().unwrap();
+        let sec = FunnelSection::new(&g, &sys).unwrap();
+        assert!(sec.is_fixed());
+        let ev = g.evaluator().unwrap();
+        for k in 0..50 {
+            let th = -4.0 + 0.16 * k as f64;
+            let xr = [1.5 - 0.1 * k as f64, -2.0, th, 1.5];
+            let fast = sec.at(0.0, &xr).unwrap();
+            let slow = ev.world_ellipse(&sys, 0.0, &xr, &[0, 1]).unwrap();
+            for i in 0..2 {
+                assert!((fast.center()[i] - slow.center[i]).abs() < 1e-12);
+                for j in 0..2 {
+                    assert!((fast.shape()[i][j] - slow.shape[(i, j)]).abs() < 1e-12, "θ = {th}");
+                }
+            }
+            // Growing once in the reference frame equals growing the world ellipse.
+            let grown = sec.grown(0.05).unwrap().at(0.0, &xr).unwrap();
+            let direct = fast.grown(0.05).unwrap();
+            for i in 0..2 {
+                for j in 0..2 {
+                    assert!((grown.shape()[i][j] - direct.shape()[i][j]).abs() < 1e-12);
+                }
+            }
+        }
+    }
+}

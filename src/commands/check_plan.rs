@@ -1,0 +1,89 @@
+//! `funnel check-plan`: re-checks a plan file on its own and simulates the true system along it.
+//!
+//! Exit codes: 0 everything holds; 4 a check failed or a closed-loop run failed; 1 bad input.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use funnel_rrt::check::plan_sections;
+use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
+use funnel_rrt::{check_plan, CheckOptions, CheckReport, Plan};
+use std::path::PathBuf;
+
+/// Arguments of `funnel check-plan`.
+#[derive(Args)]
+pub struct CheckPlanArgs {
+    /// The plan file (funnelgen.plan/1).
+    pub plan: PathBuf,
+    /// Closed-loop runs of the true system.
+    #[arg(long, default_value_t = 200)]
+    pub trials: u64,
+    /// Seed of the runs.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write an SVG of the plan with closed-loop runs.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Write an MCAP log of the plan with closed-loop runs.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The picture of a plan: its cross-sections and reference positions.
+pub fn view_of(p: &Plan) -> Result<PlanView<'_>> {
+    let sections = plan_sections(p)?;
+    let reference = p.samples().map(|(t, k, j)| (t, [p.segments[k].states[j][0], p.segments[k].states[j][1]])).collect();
+    Ok(PlanView { plan: p, sections, reference, tree: Vec::new(), runs: Vec::new() })
+}
+
+/// The report as JSON.
+pub fn report_json(r: &CheckReport) -> serde_json::Value {
+    serde_json::json!({
+        "passed": r.passed(), "problems": r.problems, "reference_error": r.reference_error,
+        "scene_samples": r.scene_samples, "trials": r.trials, "funnel_escapes": r.funnel_escapes,
+        "collisions": r.collisions, "goal_misses": r.goal_misses, "max_level": r.max_level, "seconds": r.seconds,
+    })
+}
+
+/// Prints the report for a person.
+pub fn print_check(r: &CheckReport) {
+    println!("check-plan: the plan re-checked from its file, then {} closed-loop runs of the true system ({:.1} s)", r.trials, r.seconds);
+    println!("  reference error   {:.2e} (re-integrated, tolerance {:e})", r.reference_error, funnel_rrt::check::REFERENCE_TOLERANCE);
+    println!("  scene samples     {} funnels tested against the scene", r.scene_samples);
+    if r.problems.is_empty() {
+        println!("  plan              consistent: admissible, collision-free, switching and goal hold");
+    }
+    for p in &r.problems {
+        println!("  PROBLEM           {p}");
+    }
+    println!("  funnel escapes    {}", r.funnel_escapes);
+    println!("  collisions        {}", r.collisions);
+    println!("  goal misses       {}", r.goal_misses);
+    println!("  max V/beta        {:.6}", r.max_level);
+    println!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
+}
+
+/// Runs `funnel check-plan`; `Ok(false)` when a check failed.
+pub fn run(a: &CheckPlanArgs) -> Result<bool> {
+    let p = Plan::load(&a.plan)?;
+    let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
+    let r = check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report_json(&r))?);
+    } else {
+        print_check(&r);
+    }
+    if keep > 0 {
+        let mut view = view_of(&p)?;
+        view.runs = r.runs.clone();
+        if let Some(svg) = &a.svg {
+            write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+        }
+        if let Some(m) = &a.mcap {
+            write_mcap(&view, m)?;
+        }
+    }
+    Ok(r.passed())
+}
