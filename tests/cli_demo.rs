@@ -15,9 +15,12 @@ fn tmp(name: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn demo_writes_a_certified_verified_generator() {
+fn demo_writes_a_certified_verified_generator_and_a_checked_plan() {
     let out = tmp("pendulum.json");
-    let (code, stdout, err) = funnel(&["demo", "--trials", "200", "-o", out.to_str().unwrap()]);
+    // The vehicle generator of the fixtures was made from the built-in spec: the demo reuses it
+    // instead of synthesising for half a minute (and synthesises if the spec has changed).
+    std::fs::copy(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/bicycle.json"), tmp("bicycle.json")).unwrap();
+    let (code, stdout, err) = funnel(&["demo", "--trials", "200", "--plan-trials", "20", "-o", out.to_str().unwrap()]);
     assert_eq!(code, 0, "{stdout}{err}");
     assert!(stdout.contains("synthesis summary") && stdout.contains("PASS"), "{stdout}");
     let g = funnel_core::FunnelGenerator::load(&out).unwrap();
@@ -28,6 +31,14 @@ fn demo_writes_a_certified_verified_generator() {
     // The certified u_r bound is a real region, not the nominal point.
     let u = g.region.bounds().iter().find(|b| b.name == "u_r").unwrap();
     assert!(u.upper.eval(0.0) > 0.5, "{:?}", u);
+    // The vehicle part: a plan that passed its check, with its pictures.
+    assert!(stdout.contains("reusing") || stdout.contains("wrote"), "{stdout}");
+    let plan = funnel_rrt::Plan::load(&tmp("reach_avoid.plan.json")).unwrap();
+    assert_eq!(plan.system, "bicycle");
+    for f in ["reach_avoid.svg", "reach_avoid.mcap"] {
+        assert!(std::fs::metadata(tmp(f)).unwrap().len() > 1000, "{f}");
+    }
+    assert!(stdout.matches("PASS").count() >= 2, "{stdout}");
 }
 
 #[test]

@@ -1,44 +1,110 @@
-//! `funnel demo`: the main job of the README's first command. Synthesises the pendulum funnel
-//! generator from the built-in spec (examples/pendulum.toml, embedded), prints the summary,
-//! checks it by simulation and writes the generator file.
+//! `funnel demo`: the main job of the README's first command.
+//!
+//! 1. Synthesises the pendulum funnel generator from the built-in spec (examples/pendulum.toml),
+//!    prints the summary, checks it by simulation and writes it.
+//! 2. Synthesises the vehicle manoeuvring generator (examples/bicycle.toml) — or reuses the one
+//!    in the output folder when it was made from the same spec and is certified — and checks it.
+//! 3. Plans the reach-avoid scene (examples/scenes/reach_avoid.json) with the funnel-tree RRT,
+//!    re-checks the plan with closed-loop runs of the true vehicle, and writes the plan, its SVG
+//!    and its MCAP.
 
+use super::check_plan::{print_check, view_of};
 use super::synth::{print_summary, synthesize_with_progress};
 use super::verify::check;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
-use funnel_core::{System, VerifyOptions};
+use funnel_core::{FunnelGenerator, System, VerifyOptions};
+use funnel_rrt::export::{mcap::write_mcap, svg::write_svg};
+use funnel_rrt::{check_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
 use funnel_sos::synthesis::SynthesisSpec;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The reach-avoid scene, embedded so that the demo runs from any folder.
+const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
 
 /// Arguments of `funnel demo`.
 #[derive(Args)]
 pub struct DemoArgs {
-    /// Where to write the generator.
+    /// Where to write the pendulum generator; the vehicle generator, the plan and its pictures
+    /// go to the same folder.
     #[arg(short, long, default_value = "out/pendulum.json")]
     pub output: PathBuf,
-    /// Monte Carlo runs of the check.
+    /// Monte Carlo runs of each generator's check.
     #[arg(long, default_value_t = 2000)]
     pub trials: u64,
+    /// Closed-loop runs of the plan's check.
+    #[arg(long, default_value_t = 200)]
+    pub plan_trials: u64,
 }
 
-/// Runs the demo.
-pub fn run(a: &DemoArgs) -> Result<()> {
-    let system = System::builtin("pendulum")?;
-    println!("funnelgen demo: a certified funnel generator for the inverted pendulum (DESIGN §5)");
-    println!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
-    println!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
+/// Synthesises the built-in system's generator, checks it and writes it to `path`.
+fn synthesise(name: &str, path: &Path, trials: u64) -> Result<FunnelGenerator> {
+    let system = System::builtin(name)?;
     let spec = SynthesisSpec::from_system(&system)?;
     let r = synthesize_with_progress(&system, &spec, false)?;
     print_summary(&r, &spec);
     let Some(mut g) = r.generator else {
-        bail!("no certificate was found; nothing written");
+        bail!("no certificate was found for `{name}`; nothing written");
     };
     println!();
-    check(&mut g, &VerifyOptions { trials: a.trials, ..VerifyOptions::default() }, false)?;
-    if let Some(dir) = a.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    check(&mut g, &VerifyOptions { trials, ..VerifyOptions::default() }, false)?;
+    g.save(path)?;
+    println!("\nwrote {} (certified: {})", path.display(), g.certificate.is_certified());
+    Ok(g)
+}
+
+/// The vehicle generator: the one at `path` if it was made from today's built-in spec and is
+/// certified and verified, else a new synthesis.
+fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
+    let spec = System::builtin("bicycle")?.spec.source;
+    if let Ok(g) = FunnelGenerator::load(path) {
+        if g.system.spec == spec && g.certificate.is_certified() && g.certificate.monte_carlo.is_some() {
+            println!("reusing {} (made from the same spec, certified and verified)", path.display());
+            return Ok(g);
+        }
     }
-    g.save(&a.output)?;
-    println!("\nwrote {} (certified: {})", a.output.display(), g.certificate.is_certified());
+    synthesise("bicycle", path, trials)
+}
+
+/// Runs the demo.
+pub fn run(a: &DemoArgs) -> Result<()> {
+    let dir = a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    println!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
+    println!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
+    println!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
+    synthesise("pendulum", &a.output, a.trials)?;
+
+    println!("\nfunnelgen demo 2/3: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)");
+    println!("  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n");
+    let g = vehicle(&dir.join("bicycle.json"), a.trials)?;
+
+    println!("\nfunnelgen demo 3/3: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");
+    let scene = Scene::from_json(REACH_AVOID)?;
+    let problem = Problem::new(scene, vec![g], ProblemOptions::default())?;
+    let o = plan(&problem, &PlannerOptions { record_tree: true, ..PlannerOptions::default() })?;
+    let Some(p) = o.plan else {
+        bail!("no plan was found: {}", o.failure.unwrap_or_default());
+    };
+    println!(
+        "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
+        o.stats.planning_ms, o.stats.nodes, o.stats.collision_checks, p.duration, o.stats.duration_before_shortcut
+    );
+    let r = check_plan(&p, &CheckOptions { trials: a.plan_trials, keep_runs: 40, ..CheckOptions::default() })?;
+    print_check(&r);
+    if !r.passed() {
+        bail!("the plan failed its check; nothing written");
+    }
+    let plan_path = dir.join("reach_avoid.plan.json");
+    let svg = dir.join("reach_avoid.svg");
+    let mcap = dir.join("reach_avoid.mcap");
+    p.save(&plan_path)?;
+    let mut view = view_of(&p)?;
+    view.tree = o.tree;
+    view.runs = r.runs;
+    write_svg(&view, &svg)?;
+    write_mcap(&view, &mcap)?;
+    println!("\nwrote {} (funnelgen.plan/1; re-check it with `funnel check-plan`)", plan_path.display());
+    println!("wrote {} (open it in a browser)", svg.display());
+    println!("wrote {} (open it in Foxglove)", mcap.display());
     Ok(())
 }

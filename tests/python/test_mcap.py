@@ -2,7 +2,7 @@
 
 The file comes from `$FUNNELGEN_MCAP_SAMPLE` if set, else from the `funnel plan` command of a
 built `funnel` binary (`target/debug/funnel` or `target/release/funnel`); without either the
-test is skipped. A sample file for the first way is written by
+test fails. A sample file for the first way is written by
 
     cargo test -p funnel-rrt -- --ignored write_sample_mcap
 
@@ -27,7 +27,7 @@ FRAME = "world"
 
 # Arguments of `funnel plan` before `--mcap <file>`: a scene and a generator from the repository;
 # `$FUNNELGEN_PLAN_ARGS` (split like a shell) overrides them.
-PLAN_ARGS = ["examples/scenes/reach_avoid.json", "-g", "tests/fixtures/bicycle.json", "--seed", "1"]
+PLAN_ARGS = ["examples/scenes/reach_avoid.json", "-g", "tests/fixtures/bicycle.json", "--seed", "1", "--check-trials", "20"]
 
 
 def metadata(entity):
@@ -158,13 +158,8 @@ def sample_file(tmp_path):
         return Path(env)
     exe = funnel_binary()
     if exe is None:
-        pytest.skip("no MCAP sample: set FUNNELGEN_MCAP_SAMPLE or build the `funnel` binary")
-    help_run = subprocess.run([str(exe), "plan", "--help"], capture_output=True, text=True, timeout=60)
-    if help_run.returncode != 0:
-        pytest.skip(f"{exe} has no `plan` subcommand yet; set FUNNELGEN_MCAP_SAMPLE")
+        pytest.fail("no `funnel` binary in target/debug or target/release: build it (scripts/test.sh does) or set FUNNELGEN_MCAP_SAMPLE")
     args = shlex.split(os.environ["FUNNELGEN_PLAN_ARGS"]) if "FUNNELGEN_PLAN_ARGS" in os.environ else PLAN_ARGS
-    if not args:
-        pytest.skip("`funnel plan` exists but PLAN_ARGS (or $FUNNELGEN_PLAN_ARGS) is not set")
     out = tmp_path / "plan.mcap"
     run = subprocess.run(
         [str(exe), "plan", *args, "--mcap", str(out)], capture_output=True, text=True, cwd=ROOT, timeout=600
@@ -176,3 +171,6 @@ def sample_file(tmp_path):
 def test_mcap_decodes_with_the_standard_readers(tmp_path):
     result = check_mcap(sample_file(tmp_path))
     assert result["counts"]["/plan/funnel"] == result["stats"]["sections"]
+    if "FUNNELGEN_MCAP_SAMPLE" not in os.environ:
+        # The plan of PLAN_ARGS, with its closed-loop runs.
+        assert result["counts"]["/plan/runs"] == 1
