@@ -148,7 +148,10 @@ fn bench(c: &mut Criterion) {
     g.bench_function("first_contact", |b| {
         b.iter(|| {
             let mut checks = 0u64;
-            queries.iter().filter(|(e, w)| index.first_contact(black_box(e), *w, &mut checks).is_some()).count()
+            queries
+                .iter()
+                .filter(|(e, w)| index.first_contact(black_box(e), *w, &mut checks).is_some())
+                .count()
         })
     });
     g.finish();

@@ -25,7 +25,37 @@ use funnel_rrt::{Obstacle, Shape};
 use rand::Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
+
+/// The system allocator, counting the allocations of each thread (the test threads run in
+/// parallel; each counts its own).
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; the counter is a
+// const-initialised thread-local `Cell` without destructor, which does not allocate.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|n| n.get())
+}
 
 /// Random pairs per shape (three shapes: just over a million in all).
 const PAIRS_PER_SHAPE: usize = 340_000;
@@ -550,6 +580,20 @@ fn the_obstacle_index_agrees_with_the_brute_force_loop() {
             contacts += 1;
         }
     }
+    // The same kind of queries again, counting heap allocations: there must be none.
+    let queries: Vec<(Sample, [f64; 2])> = (0..2000)
+        .map(|_| (Sample::random(&mut rng), [rng.gen_range(0.0..10.0), rng.gen_range(10.0..11.0)]))
+        .collect();
+    let shapes: Vec<Shape> = obstacles.iter().take(300).map(|o| o.shape.clone()).collect();
+    let (before, mut answers, mut more_checks) = (allocations(), 0usize, 0u64);
+    for (s, window) in &queries {
+        answers += usize::from(index.first_contact(&s.e, *window, &mut more_checks).is_some());
+        for shape in &shapes {
+            answers += usize::from(intersects_shape(&s.e, shape)) + usize::from(inside_shape(&s.e, shape));
+        }
+    }
+    let allocated = allocations() - before;
+    assert_eq!(allocated, 0, "{allocated} heap allocations in {} queries ({answers} answers)", queries.len());
     println!(
         "obstacle index: 10000 queries on 1000 obstacles, {contacts} with a contact; \
          {checks} narrow-phase tests against {brute_checks} for the brute-force loop"

@@ -32,9 +32,11 @@ pub struct ObstacleIndex {
     windows: Vec<[f64; 2]>,
     /// The widened AABB `[xmin, ymin, xmax, ymax]` per obstacle (for the linear fallback).
     aabbs: Vec<[f64; 4]>,
-    /// The BVH over the obstacles with finite AABBs, its leaves keyed by obstacle index;
+    /// The BVH over the obstacles with finite AABBs (leaf `k` is obstacle `leaf_obstacle[k]`);
     /// `None` when there are none, or when it is too deep to walk without allocating.
     bvh: Option<Bvh>,
+    /// The obstacle index of each BVH leaf.
+    leaf_obstacle: Vec<usize>,
     /// Obstacles without a finite AABB (non-finite coordinates, an empty polygon): always
     /// handed to the narrow phase, which answers them conservatively.
     unbounded: Vec<usize>,
@@ -60,15 +62,20 @@ impl ObstacleIndex {
                 }
             }
         }
-        let leaves = aabbs
+        // Dense leaf ids (parry 0.31's `Bvh::from_iter` assumes ids `0..n` for one or two
+        // leaves), mapped back to obstacle indices by `leaf_obstacle`.
+        let leaf_obstacle: Vec<usize> = (0..aabbs.len()).filter(|&i| !aabbs[i][0].is_nan()).collect();
+        let leaves: Vec<Aabb> = leaf_obstacle
             .iter()
-            .enumerate()
-            .filter(|(_, b)| b[0].is_finite())
-            .map(|(i, b)| (i, Aabb::new(Vector::new(b[0], b[1]), Vector::new(b[2], b[3]))));
-        let bvh = (aabbs.len() > unbounded.len())
-            .then(|| Bvh::from_iter(BvhBuildStrategy::Binned, leaves))
+            .map(|&i| {
+                let b = aabbs[i];
+                Aabb::new(Vector::new(b[0], b[1]), Vector::new(b[2], b[3]))
+            })
+            .collect();
+        let bvh = (!leaves.is_empty())
+            .then(|| Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves))
             .filter(|bvh| bvh.subtree_depth(0) <= INLINE_TRAVERSAL_DEPTH);
-        Self { obstacles: obstacles.to_vec(), windows, aabbs, bvh, unbounded }
+        Self { obstacles: obstacles.to_vec(), windows, aabbs, bvh, leaf_obstacle, unbounded }
     }
 
     /// The number of obstacles.
@@ -134,8 +141,9 @@ impl ObstacleIndex {
                 return TraversalAction::Prune;
             }
             if let Some(leaf) = node.leaf_data() {
-                if narrow(leaf as usize) {
-                    contact = Some(leaf as usize);
+                let i = self.leaf_obstacle[leaf as usize];
+                if narrow(i) {
+                    contact = Some(i);
                     return TraversalAction::EarlyExit;
                 }
             }
@@ -242,6 +250,13 @@ mod tests {
         assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(0), "NaN box: a contact");
         let index = ObstacleIndex::new(&obstacles[1..]);
         assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), None, "empty polygon: none");
+        // Mixed with bounded obstacles, whose BVH leaves keep their obstacle indices.
+        let mixed =
+            [obstacles[1].clone(), boxed([49.0, 49.0, 49.8, 49.8], None), boxed([0.0, 0.0, 1.0, 1.0], None)];
+        let index = ObstacleIndex::new(&mixed);
+        assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(1));
+        let e = Ellipse::disc([1.5, 0.5], 0.6).unwrap();
+        assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(2));
     }
 
     #[test]

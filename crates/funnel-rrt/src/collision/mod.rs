@@ -36,9 +36,11 @@ pub use shape::intersects_shape;
 /// The relative slack of every decision: a contact is accepted when it holds up to a factor
 /// `1 + CONTACT_SLACK` (containment is refused unless it holds with that margin).
 ///
-/// Rounding in the whitening map and in the dot products is of the order of `1e-13` relative
-/// for the coordinates and aspect ratios a scene has (up to `1e3`), so `1e-9` leaves rounding
-/// room to spare: rounding can only turn a near miss into a reported contact, never the reverse.
+/// The whitening map comes from a Cholesky factor of `Σ`, accurate to about `ε κ(Σ)` relative
+/// (`2e-10` for an axis ratio of `1e3`, `κ = 1e6`); the dot products add `ε` times the ratio of
+/// the coordinates to the ellipse's size. For the sizes and aspect ratios of a scene `1e-9`
+/// covers both, so rounding can only turn a near miss into a reported contact, never the
+/// reverse; beyond an axis ratio of about `3e3` the margin thins out.
 pub const CONTACT_SLACK: f64 = 1e-9;
 
 /// `value ≤ limit`, also when the comparison is undecidable (a NaN from non-finite input or an
