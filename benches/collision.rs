@@ -18,8 +18,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use funnel_rrt::collision::{
-    intersects_box, intersects_box_gjk, intersects_box_gjk_support_map, intersects_disc, intersects_polygon,
-    Ellipse, ObstacleIndex,
+    intersects_box, intersects_box_gjk, intersects_box_gjk_support_map, intersects_disc, intersects_polygon, Ellipse,
+    ObstacleIndex,
 };
 use funnel_rrt::{Obstacle, Shape};
 use rand::Rng;
@@ -105,9 +105,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| pairs.iter().filter(|(e, bx)| intersects_box_gjk(black_box(e), black_box(bx))).count())
     });
     g.bench_function("parry_gjk_support_map", |b| {
-        b.iter(|| {
-            pairs.iter().filter(|(e, bx)| intersects_box_gjk_support_map(black_box(e), black_box(bx))).count()
-        })
+        b.iter(|| pairs.iter().filter(|(e, bx)| intersects_box_gjk_support_map(black_box(e), black_box(bx))).count())
     });
     g.finish();
 
@@ -148,10 +146,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("first_contact", |b| {
         b.iter(|| {
             let mut checks = 0u64;
-            queries
-                .iter()
-                .filter(|(e, w)| index.first_contact(black_box(e), *w, &mut checks).is_some())
-                .count()
+            queries.iter().filter(|(e, w)| index.first_contact(black_box(e), *w, &mut checks).is_some()).count()
         })
     });
     g.finish();

@@ -14,12 +14,15 @@ fn problem(scene: &str) -> Problem {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let g = FunnelGenerator::load(&root.join("tests/fixtures/bicycle.json")).expect("the vehicle fixture");
     let text = std::fs::read_to_string(root.join(scene)).expect("the scene");
-    Problem::new(Scene::from_json(&text).expect("a valid scene"), vec![g], ProblemOptions::default()).expect("a valid problem")
+    Problem::new(Scene::from_json(&text).expect("a valid scene"), vec![g], ProblemOptions::default())
+        .expect("a valid problem")
 }
 
 fn plan_seeds(p: &Problem, seeds: std::ops::RangeInclusive<u64>) -> usize {
     seeds
-        .filter(|&seed| plan(p, &PlannerOptions { seed, ..PlannerOptions::default() }).expect("options are valid").plan.is_some())
+        .filter(|&seed| {
+            plan(p, &PlannerOptions { seed, ..PlannerOptions::default() }).expect("options are valid").plan.is_some()
+        })
         .count()
 }
 

@@ -34,12 +34,8 @@ fn bench(c: &mut Criterion) {
     let compiled = CompiledPolynomial::from_polynomial(&p);
     let x: Vec<f64> = (0..7).map(|_| rng.gen_range(-1.0..1.0)).collect();
     println!("polynomial: {} terms, degree {} in {} variables", p.num_terms(), p.degree(), p.vars().len());
-    c.bench_function("compiled eval, degree 4 in 7 vars (330 terms)", |b| {
-        b.iter(|| compiled.eval(black_box(&x)))
-    });
-    c.bench_function("uncompiled eval, degree 4 in 7 vars (330 terms)", |b| {
-        b.iter(|| p.eval(black_box(&x)).unwrap())
-    });
+    c.bench_function("compiled eval, degree 4 in 7 vars (330 terms)", |b| b.iter(|| compiled.eval(black_box(&x))));
+    c.bench_function("uncompiled eval, degree 4 in 7 vars (330 terms)", |b| b.iter(|| p.eval(black_box(&x)).unwrap()));
     let q = dense(7, 2, &mut rng);
     let cq = CompiledPolynomial::from_polynomial(&q);
     c.bench_function("compiled eval, degree 2 in 7 vars (36 terms)", |b| b.iter(|| cq.eval(black_box(&x))));

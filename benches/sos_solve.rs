@@ -92,9 +92,7 @@ fn bench(c: &mut Criterion) {
             SosSolver::new(&prog, SosSettings::default()).expect("compiles")
         })
     });
-    g.bench_function("solve (assembly + Clarabel + check)", |b| {
-        b.iter(|| solver.solve().expect("solves"))
-    });
+    g.bench_function("solve (assembly + Clarabel + check)", |b| b.iter(|| solver.solve().expect("solves")));
     g.finish();
 }
 

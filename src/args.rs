@@ -5,12 +5,10 @@ use funnel_core::{Interval, NamedBox};
 
 /// Parses `VAR=LO:HI` into a name and a checked interval.
 pub fn parse_bound(text: &str) -> Result<(String, Interval)> {
-    let (name, range) = text
-        .split_once('=')
-        .ok_or_else(|| anyhow!("`{text}`: expected VAR=LO:HI, e.g. theta_r=-0.5:0.5"))?;
-    let (lo, hi) = range
-        .split_once(':')
-        .ok_or_else(|| anyhow!("`{text}`: expected VAR=LO:HI with a `:` between the bounds"))?;
+    let (name, range) =
+        text.split_once('=').ok_or_else(|| anyhow!("`{text}`: expected VAR=LO:HI, e.g. theta_r=-0.5:0.5"))?;
+    let (lo, hi) =
+        range.split_once(':').ok_or_else(|| anyhow!("`{text}`: expected VAR=LO:HI with a `:` between the bounds"))?;
     let num = |s: &str, which: &str| -> Result<f64> {
         s.trim().parse::<f64>().map_err(|_| anyhow!("`{text}`: {which} bound `{s}` is not a number"))
     };

@@ -42,13 +42,28 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model(a) => commands::model::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Synth(a) => commands::synth::run(&a),
-        Command::Verify(a) => commands::verify::run(&a)
-            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
-        Command::Reproduce(a) => commands::reproduce::run(&a)
-            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
+        Command::Verify(a) => commands::verify::run(&a).map(|passed| {
+            if passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(commands::verify::EXIT_ESCAPES)
+            }
+        }),
+        Command::Reproduce(a) => commands::reproduce::run(&a).map(|passed| {
+            if passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(commands::verify::EXIT_ESCAPES)
+            }
+        }),
         Command::Plan(a) => commands::plan::run(&a),
-        Command::CheckPlan(a) => commands::check_plan::run(&a)
-            .map(|passed| if passed { ExitCode::SUCCESS } else { ExitCode::from(commands::verify::EXIT_ESCAPES) }),
+        Command::CheckPlan(a) => commands::check_plan::run(&a).map(|passed| {
+            if passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(commands::verify::EXIT_ESCAPES)
+            }
+        }),
         Command::Demo(a) => commands::demo::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {

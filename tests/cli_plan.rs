@@ -6,8 +6,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -26,7 +31,8 @@ fn s(p: &Path) -> &str {
 #[test]
 fn a_plan_is_written_and_passes_its_check() {
     let (plan, svg, mcap) = (tmp("ra.json"), tmp("ra.svg"), tmp("ra.mcap"));
-    let (code, out, err) = funnel(&["plan", SCENE, "-g", GEN, "-o", s(&plan), "--svg", s(&svg), "--mcap", s(&mcap), "--seed", "2"]);
+    let (code, out, err) =
+        funnel(&["plan", SCENE, "-g", GEN, "-o", s(&plan), "--svg", s(&svg), "--mcap", s(&mcap), "--seed", "2"]);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("found") && out.contains("collision checks"), "{out}");
     let text = std::fs::read_to_string(&plan).unwrap();

@@ -34,7 +34,8 @@ pub struct CheckPlanArgs {
 /// The picture of a plan: its cross-sections and reference positions.
 pub fn view_of(p: &Plan) -> Result<PlanView<'_>> {
     let sections = plan_sections(p)?;
-    let reference = p.samples().map(|(t, k, j)| (t, [p.segments[k].states[j][0], p.segments[k].states[j][1]])).collect();
+    let reference =
+        p.samples().map(|(t, k, j)| (t, [p.segments[k].states[j][0], p.segments[k].states[j][1]])).collect();
     Ok(PlanView { plan: p, sections, reference, tree: Vec::new(), runs: Vec::new() })
 }
 
@@ -49,8 +50,15 @@ pub fn report_json(r: &CheckReport) -> serde_json::Value {
 
 /// Prints the report for a person.
 pub fn print_check(r: &CheckReport) {
-    println!("check-plan: the plan re-checked from its file, then {} closed-loop runs of the true system ({:.1} s)", r.trials, r.seconds);
-    println!("  reference error   {:.2e} (re-integrated, tolerance {:e})", r.reference_error, funnel_rrt::check::REFERENCE_TOLERANCE);
+    println!(
+        "check-plan: the plan re-checked from its file, then {} closed-loop runs of the true system ({:.1} s)",
+        r.trials, r.seconds
+    );
+    println!(
+        "  reference error   {:.2e} (re-integrated, tolerance {:e})",
+        r.reference_error,
+        funnel_rrt::check::REFERENCE_TOLERANCE
+    );
     println!("  scene samples     {} funnels tested against the scene", r.scene_samples);
     if r.problems.is_empty() {
         println!("  plan              consistent: admissible, collision-free, switching and goal hold");
@@ -69,7 +77,8 @@ pub fn print_check(r: &CheckReport) {
 pub fn run(a: &CheckPlanArgs) -> Result<bool> {
     let p = Plan::load(&a.plan)?;
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
-    let r = check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;
+    let r =
+        check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report_json(&r))?);
     } else {

@@ -68,14 +68,19 @@ fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
 
 /// Runs the demo.
 pub fn run(a: &DemoArgs) -> Result<()> {
-    let dir = a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let dir =
+        a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     println!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
     println!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
     println!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
     synthesise("pendulum", &a.output, a.trials)?;
 
-    println!("\nfunnelgen demo 2/3: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)");
-    println!("  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n");
+    println!(
+        "\nfunnelgen demo 2/3: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)"
+    );
+    println!(
+        "  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n"
+    );
     let g = vehicle(&dir.join("bicycle.json"), a.trials)?;
 
     println!("\nfunnelgen demo 3/3: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");

@@ -63,7 +63,13 @@ fn problem(a: &PlanArgs) -> Result<Problem> {
 }
 
 fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOptions {
-    PlannerOptions { seed, time_limit: a.time_limit, shortcut: !a.no_shortcut, record_tree, ..PlannerOptions::default() }
+    PlannerOptions {
+        seed,
+        time_limit: a.time_limit,
+        shortcut: !a.no_shortcut,
+        record_tree,
+        ..PlannerOptions::default()
+    }
 }
 
 /// Runs `funnel plan`.
@@ -105,7 +111,10 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
         println!("  nodes             {} ({} samples)", o.stats.nodes, o.stats.iterations);
         println!("  collision checks  {}", o.stats.collision_checks);
         if let Some(p) = &o.plan {
-            println!("  duration          {:.2} s (the RRT's path: {:.2} s)", p.duration, o.stats.duration_before_shortcut);
+            println!(
+                "  duration          {:.2} s (the RRT's path: {:.2} s)",
+                p.duration, o.stats.duration_before_shortcut
+            );
             println!("  segments          {}", p.segments.len());
             if !problem.certified {
                 println!("  certified         NO: a generator is not certified (--allow-uncertified)");
@@ -124,7 +133,10 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     let mut passed = true;
     let mut runs = Vec::new();
     if a.check_trials > 0 {
-        let r = check_plan(p, &CheckOptions { trials: a.check_trials, seed: a.seed, keep_runs: 40, ..CheckOptions::default() })?;
+        let r = check_plan(
+            p,
+            &CheckOptions { trials: a.check_trials, seed: a.seed, keep_runs: 40, ..CheckOptions::default() },
+        )?;
         passed = r.passed();
         if !a.json {
             println!();
@@ -222,10 +234,23 @@ fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCode> {
     } else {
         println!("plan `{}`: {} runs (seeds 1..={n})", a.scene.display(), n);
         println!("  success            {successes}/{n}");
-        println!("  planning time      median {:.2} ms, p90 {:.2} ms, max {:.2} ms", quantile(&ms, 0.5), quantile(&ms, 0.9), ms.last().copied().unwrap_or(f64::NAN));
-        println!("  plan duration      median {:.2} s, max {:.2} s", quantile(&dur, 0.5), dur.last().copied().unwrap_or(f64::NAN));
+        println!(
+            "  planning time      median {:.2} ms, p90 {:.2} ms, max {:.2} ms",
+            quantile(&ms, 0.5),
+            quantile(&ms, 0.9),
+            ms.last().copied().unwrap_or(f64::NAN)
+        );
+        println!(
+            "  plan duration      median {:.2} s, max {:.2} s",
+            quantile(&dur, 0.5),
+            dur.last().copied().unwrap_or(f64::NAN)
+        );
         if a.check_trials > 0 {
-            println!("  check-plan         {checked} plans × {} closed-loop runs: {}", a.check_trials, if all_passed { "all PASS" } else { "FAILURES" });
+            println!(
+                "  check-plan         {checked} plans × {} closed-loop runs: {}",
+                a.check_trials,
+                if all_passed { "all PASS" } else { "FAILURES" }
+            );
         }
     }
     Ok(if !all_passed {

@@ -98,7 +98,11 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
                     (None, Some(p)) => format!("certified at p = {p:.4}"),
                     (None, None) => "certified".into(),
                 };
-                let rep = verify_and_record(&mut g, &system, &VerifyOptions { trials: a.trials, ..VerifyOptions::default() })?;
+                let rep = verify_and_record(
+                    &mut g,
+                    &system,
+                    &VerifyOptions { trials: a.trials, ..VerifyOptions::default() },
+                )?;
                 all_passed &= rep.passed();
                 let file = a.out.join(format!("{}.json", file_stem(task.spec_file)));
                 g.save(&file)?;

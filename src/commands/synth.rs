@@ -58,20 +58,36 @@ fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value 
 fn num(x: f64) -> String {
     let s = format!("{:.4}", x);
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 /// Prints the summary table of a synthesis.
 pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     println!("synthesis summary");
-    println!("  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})", fmt_p(r.p_certified), fmt_p(r.p_failed), spec.p_max, spec.bisection_tol);
+    println!(
+        "  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})",
+        fmt_p(r.p_certified),
+        fmt_p(r.p_failed),
+        spec.p_max,
+        spec.bisection_tol
+    );
     let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
     // Time-varying bounds print as their values at t = 0 and t = T.
     let timed = r.p_certified.map(|p| spec.region_at_t(p)).unwrap_or_default();
     let horizon = spec.horizon.unwrap_or(0.0);
     let ends = |lo: &funnel_core::TimePolynomial, hi: &funnel_core::TimePolynomial| {
-        format!("[{}, {}] → [{}, {}]", num(lo.eval(0.0)), num(hi.eval(0.0)), num(lo.eval(horizon)), num(hi.eval(horizon)))
+        format!(
+            "[{}, {}] → [{}, {}]",
+            num(lo.eval(0.0)),
+            num(hi.eval(0.0)),
+            num(lo.eval(horizon)),
+            num(hi.eval(horizon))
+        )
     };
     println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
     if let Some(t) = spec.horizon {
@@ -118,7 +134,9 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
 /// Synthesises with an indicatif spinner on stderr (or a line per SDP with `verbose`).
 pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: bool) -> Result<SynthesisResult> {
     let bar = if verbose { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
-    bar.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").expect("valid template"));
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").expect("valid template"),
+    );
     bar.enable_steady_tick(std::time::Duration::from_millis(120));
     let mut best: Option<f64> = None;
     let mut progress = |ev: &ProgressEvent| {
@@ -130,7 +148,12 @@ pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: 
                 bar.inc(1);
                 let g = rec.gamma.map_or_else(|| "—".into(), |g| format!("{g:+.3e}"));
                 let b = best.map_or_else(|| "none".into(), |p| format!("{p:.4}"));
-                bar.set_message(format!("p = {:.4} {} γ = {g} ({:.0} ms) | certified so far: {b}", rec.p, rec.step, rec.time.as_secs_f64() * 1e3));
+                bar.set_message(format!(
+                    "p = {:.4} {} γ = {g} ({:.0} ms) | certified so far: {b}",
+                    rec.p,
+                    rec.step,
+                    rec.time.as_secs_f64() * 1e3
+                ));
             }
             ProgressEvent::AttemptFinished { p, certified: true, .. } => best = Some(*p),
             _ => {}

@@ -55,7 +55,10 @@ pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Resul
             }))?
         );
     } else {
-        println!("verify `{}`: {} runs of the true closed loop (seed {}), {:.1} s", g.name, r.result.trials, r.result.seed, r.seconds);
+        println!(
+            "verify `{}`: {} runs of the true closed loop (seed {}), {:.1} s",
+            g.name, r.result.trials, r.result.seed, r.seconds
+        );
         println!("  funnel escapes    {}", r.result.funnel_escapes);
         println!("  tracking escapes  {}", r.result.tracking_escapes);
         println!("  max V/beta        {:.6}", r.result.max_level);

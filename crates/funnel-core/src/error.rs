@@ -79,5 +79,6 @@ pub fn ensure_finite(what: impl Into<String>, value: f64) -> Result<f64> {
 
 /// Reads a text file, naming the path in the error.
 pub fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| CoreError::Io { path: path.display().to_string(), message: e.to_string() })
+    std::fs::read_to_string(path)
+        .map_err(|e| CoreError::Io { path: path.display().to_string(), message: e.to_string() })
 }

@@ -211,8 +211,7 @@ fn split_heading_terms(p: &Polynomial, s: &str, c: &str) -> (Polynomial, Polynom
     for (m, coef) in p.terms() {
         let a = si.map_or(0, |i| m.exponents()[i]);
         let b = ci.map_or(0, |i| m.exponents()[i]);
-        let term = Polynomial::from_terms(p.vars().to_vec(), [(m.exponents().to_vec(), coef)])
-            .expect("same variables");
+        let term = Polynomial::from_terms(p.vars().to_vec(), [(m.exponents().to_vec(), coef)]).expect("same variables");
         if a == 0 && b == 0 {
             free += &term;
             continue;
@@ -248,7 +247,14 @@ impl ErrorDynamics {
             Interval::checked(name, iv.lo, iv.hi)?;
             if let Some(i) = system.error_var_index(name) {
                 dom.set(&evars[i], iv);
-            } else if r.states.iter().chain(&r.inputs).chain(&system.inputs).chain(&system.disturbances).any(|v| v == name) {
+            } else if r
+                .states
+                .iter()
+                .chain(&r.inputs)
+                .chain(&system.inputs)
+                .chain(&system.disturbances)
+                .any(|v| v == name)
+            {
                 dom.set(name, iv);
             } else {
                 return Err(CoreError::Domain(format!(
@@ -260,7 +266,8 @@ impl ErrorDynamics {
             }
         }
         let label = format!("error dynamics of `{}`", system.name);
-        let mut b = Builder { ctx: TaylorContext::new(dom.clone(), degree), remainders: vec![], cache: vec![], label: &label };
+        let mut b =
+            Builder { ctx: TaylorContext::new(dom.clone(), degree), remainders: vec![], cache: vec![], label: &label };
         let exact_ctx = TaylorContext::new(NamedBox::new(), degree);
         let n = system.n_states();
         let tm = |p: Polynomial| TaylorModel::exact(p);
@@ -270,7 +277,9 @@ impl ErrorDynamics {
         match system.error_map {
             ErrorMapKind::Difference => {
                 let subs: Vec<(&str, TaylorModel)> = (0..n)
-                    .map(|i| (system.states[i].as_str(), tm(Polynomial::var(&r.states[i]) + Polynomial::var(&evars[i]))))
+                    .map(|i| {
+                        (system.states[i].as_str(), tm(Polynomial::var(&r.states[i]) + Polynomial::var(&evars[i])))
+                    })
                     .collect();
                 eqs = Vec::with_capacity(n);
                 for i in 0..n {
@@ -508,8 +517,7 @@ impl fmt::Display for ErrorDynamics {
             self.error_map.as_str(),
             self.taylor_degree
         )?;
-        let dom: Vec<String> =
-            self.domain.iter().map(|(n, i)| format!("{n} ∈ [{}, {}]", i.lo, i.hi)).collect();
+        let dom: Vec<String> = self.domain.iter().map(|(n, i)| format!("{n} ∈ [{}, {}]", i.lo, i.hi)).collect();
         writeln!(f, "domain: {}", dom.join(", "))?;
         for (v, p) in self.error_vars.iter().zip(&self.dynamics) {
             let p = p.prune(1e-14);

@@ -33,10 +33,7 @@ pub struct Scope {
 impl Scope {
     /// A scope with the given variables and constants.
     pub fn new<S: AsRef<str>>(variables: &[S], constants: &[(String, f64)]) -> Self {
-        Self {
-            variables: variables.iter().map(|s| s.as_ref().to_string()).collect(),
-            constants: constants.to_vec(),
-        }
+        Self { variables: variables.iter().map(|s| s.as_ref().to_string()).collect(), constants: constants.to_vec() }
     }
 
     fn constant(&self, name: &str) -> Option<f64> {
@@ -174,9 +171,10 @@ impl Expr {
         Ok(match self {
             Expr::Num(x) | Expr::Const(_, x) => Node::Num(*x),
             Expr::Var(v) => {
-                let found = slots.iter().enumerate().find_map(|(i, names)| {
-                    names.iter().position(|n| n.as_ref() == v).map(|j| (i as u32, j as u32))
-                });
+                let found = slots
+                    .iter()
+                    .enumerate()
+                    .find_map(|(i, names)| names.iter().position(|n| n.as_ref() == v).map(|j| (i as u32, j as u32)));
                 let (slot, idx) = found.ok_or_else(|| CoreError::MissingVariable(v.clone()))?;
                 Node::Var(slot, idx)
             }
@@ -239,12 +237,8 @@ impl Expr {
                 None => TaylorModel::var(v),
             },
             Expr::Neg(a) => a.to_taylor_with(ctx, subs, trig)?.neg(),
-            Expr::Add(x, y) => {
-                x.to_taylor_with(ctx, subs, trig)?.add(&y.to_taylor_with(ctx, subs, trig)?)
-            }
-            Expr::Sub(x, y) => {
-                x.to_taylor_with(ctx, subs, trig)?.sub(&y.to_taylor_with(ctx, subs, trig)?)
-            }
+            Expr::Add(x, y) => x.to_taylor_with(ctx, subs, trig)?.add(&y.to_taylor_with(ctx, subs, trig)?),
+            Expr::Sub(x, y) => x.to_taylor_with(ctx, subs, trig)?.sub(&y.to_taylor_with(ctx, subs, trig)?),
             Expr::Mul(x, y) => {
                 let a = x.to_taylor_with(ctx, subs, trig)?;
                 let b = y.to_taylor_with(ctx, subs, trig)?;
@@ -365,12 +359,7 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn err(&self, position: usize, message: String) -> CoreError {
-        CoreError::Parse {
-            context: self.context.to_string(),
-            text: self.text.to_string(),
-            position,
-            message,
-        }
+        CoreError::Parse { context: self.context.to_string(), text: self.text.to_string(), position, message }
     }
 
     fn bytes(&self) -> &[u8] {
@@ -439,10 +428,9 @@ impl Parser<'_> {
                 }
                 let d = rhs.eval(&|_| None)?;
                 if d == 0.0 || !d.is_finite() {
-                    return Err(self.err(
-                        at,
-                        format!("division by `{}`, which is {d}", self.text[start..self.pos].trim()),
-                    ));
+                    return Err(
+                        self.err(at, format!("division by `{}`, which is {d}", self.text[start..self.pos].trim()))
+                    );
                 }
                 lhs = Expr::Div(Box::new(lhs), Box::new(rhs));
             }
@@ -478,11 +466,9 @@ impl Parser<'_> {
             let tok = if at < self.text.len() { self.token_text(at) } else { "end of expression".into() };
             return Err(self.err(at, format!("exponent must be a non-negative integer, found `{tok}`")));
         }
-        let k: u32 = self.text[at..at + digits]
-            .parse()
-            .ok()
-            .filter(|k| *k <= 64)
-            .ok_or_else(|| self.err(at, format!("exponent `{}` is too large (at most 64)", &self.text[at..at + digits])))?;
+        let k: u32 = self.text[at..at + digits].parse().ok().filter(|k| *k <= 64).ok_or_else(|| {
+            self.err(at, format!("exponent `{}` is too large (at most 64)", &self.text[at..at + digits]))
+        })?;
         self.pos = at + digits;
         if self.peek() == Some(b'^') {
             return Err(self.err(self.pos, "chained `^`; use parentheses, e.g. (x^2)^3".into()));
@@ -508,10 +494,7 @@ impl Parser<'_> {
             return self.number();
         }
         if c.is_ascii_alphabetic() || c == b'_' {
-            let len = self.bytes()[start..]
-                .iter()
-                .take_while(|b| b.is_ascii_alphanumeric() || **b == b'_')
-                .count();
+            let len = self.bytes()[start..].iter().take_while(|b| b.is_ascii_alphanumeric() || **b == b'_').count();
             let name = &self.text[start..start + len];
             self.pos = start + len;
             if self.peek() == Some(b'(') {
@@ -519,10 +502,9 @@ impl Parser<'_> {
                     "sin" => Trig::Sin,
                     "cos" => Trig::Cos,
                     _ => {
-                        return Err(self.err(
-                            start,
-                            format!("unknown function `{name}` (only sin and cos are supported)"),
-                        ))
+                        return Err(
+                            self.err(start, format!("unknown function `{name}` (only sin and cos are supported)"))
+                        )
                     }
                 };
                 let open = self.pos;
@@ -571,9 +553,8 @@ impl Parser<'_> {
             }
         }
         let text = &self.text[start..i];
-        let x: f64 = text
-            .parse()
-            .map_err(|_| self.err(start, format!("malformed number `{}`", self.token_text(start))))?;
+        let x: f64 =
+            text.parse().map_err(|_| self.err(start, format!("malformed number `{}`", self.token_text(start))))?;
         if !x.is_finite() {
             return Err(self.err(start, format!("number `{text}` is not finite")));
         }
@@ -647,7 +628,9 @@ mod tests {
     fn polynomials_and_taylor_models() {
         let e = parse("(theta + 2*omega)^2/4 - l*u").unwrap();
         let p = e.to_polynomial().unwrap();
-        assert!((p.eval_named(&[("theta", 0.3), ("omega", 0.7), ("u", 0.5)]).unwrap() - at(&e, 0.3, 0.7)).abs() < 1e-12);
+        assert!(
+            (p.eval_named(&[("theta", 0.3), ("omega", 0.7), ("u", 0.5)]).unwrap() - at(&e, 0.3, 0.7)).abs() < 1e-12
+        );
         let trig = parse("sin(theta)*omega").unwrap();
         assert!(trig.to_polynomial().is_err());
         let dom = NamedBox::new().with("theta", -0.5, 0.5).unwrap().with("omega", -1.0, 1.0).unwrap();
@@ -703,8 +686,27 @@ mod tests {
     #[test]
     fn garbage_never_panics() {
         let garbage = [
-            "((((", "))))", "*", "^", "sin(", "cos()", "1..2", "1e", "e1", "θ + 1", "x@y", "--", "+-+-1",
-            "sin(sin(sin(", "\u{0}", "1/", "1/(", "é", "omega*", "(omega))", "9999999999999999999999^2",
+            "((((",
+            "))))",
+            "*",
+            "^",
+            "sin(",
+            "cos()",
+            "1..2",
+            "1e",
+            "e1",
+            "θ + 1",
+            "x@y",
+            "--",
+            "+-+-1",
+            "sin(sin(sin(",
+            "\u{0}",
+            "1/",
+            "1/(",
+            "é",
+            "omega*",
+            "(omega))",
+            "9999999999999999999999^2",
             "theta^99999999999",
         ];
         for g in garbage {

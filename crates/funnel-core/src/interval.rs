@@ -151,8 +151,7 @@ impl Interval {
 
     /// A rigorous enclosure of `{sin x : x ∈ X}`, as `cos(X − π/2)` with `π/2` enclosed.
     pub fn sin(self) -> Interval {
-        let half_pi =
-            Interval { lo: std::f64::consts::FRAC_PI_2, hi: std::f64::consts::FRAC_PI_2 }.widen_ulp();
+        let half_pi = Interval { lo: std::f64::consts::FRAC_PI_2, hi: std::f64::consts::FRAC_PI_2 }.widen_ulp();
         (self - half_pi).cos()
     }
 

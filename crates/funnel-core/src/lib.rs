@@ -28,8 +28,8 @@ pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use region::{Region, RegionBound, TimePolynomial};
 pub use simulate::{
-    integrate, simulate_closed_loop, simulate_reference, Disturbance, Feedback, Integrator, NoDisturbance,
-    OdeSystem, ReferenceInputs, Trajectory,
+    integrate, simulate_closed_loop, simulate_reference, Disturbance, Feedback, Integrator, NoDisturbance, OdeSystem,
+    ReferenceInputs, Trajectory,
 };
 pub use spec::{ErrorMapKind, Spec};
 pub use system::System;

@@ -44,11 +44,8 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     if a.iter().chain(b.iter()).chain(q.iter()).chain(r.iter()).any(|x| !x.is_finite()) {
         return Err(CoreError::Domain("LQR data contains a non-finite number".into()));
     }
-    let rinv = r
-        .clone()
-        .cholesky()
-        .ok_or_else(|| CoreError::Domain("LQR: R is not positive definite".into()))?
-        .inverse();
+    let rinv =
+        r.clone().cholesky().ok_or_else(|| CoreError::Domain("LQR: R is not positive definite".into()))?.inverse();
     let g = b * &rinv * b.transpose();
     let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);
@@ -60,7 +57,9 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     let mut converged = false;
     for _ in 0..100 {
         let zinv = z.clone().try_inverse().ok_or_else(|| {
-            CoreError::Domain("LQR: the Hamiltonian has eigenvalues on the imaginary axis; (A, B) may not be stabilisable".into())
+            CoreError::Domain(
+                "LQR: the Hamiltonian has eigenvalues on the imaginary axis; (A, B) may not be stabilisable".into(),
+            )
         })?;
         // Determinant scaling speeds up convergence: c = |det Z|^(1/2n).
         let det = z.determinant().abs();

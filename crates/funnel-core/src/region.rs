@@ -27,10 +27,7 @@ impl TimePolynomial {
 
     /// An enclosure of `{ p(t) : t ∈ T }` by interval Horner evaluation (rigorous).
     pub fn range(&self, t: Interval) -> Interval {
-        self.0
-            .iter()
-            .rev()
-            .fold(Interval::point(0.0), |acc, c| acc * t + Interval::point(*c))
+        self.0.iter().rev().fold(Interval::point(0.0), |acc, c| acc * t + Interval::point(*c))
     }
 
     /// True if the polynomial does not depend on `t`.
@@ -111,9 +108,7 @@ impl Region {
     pub fn validate(&self) -> Result<()> {
         if let Some(t) = self.horizon {
             if !(t.is_finite() && t > 0.0) {
-                return Err(CoreError::Spec(format!(
-                    "region horizon must be a positive number of seconds, got {t}"
-                )));
+                return Err(CoreError::Spec(format!("region horizon must be a positive number of seconds, got {t}")));
             }
         }
         for (k, b) in self.bounds.iter().enumerate() {
@@ -126,10 +121,7 @@ impl Region {
                 }
                 for &c in &p.0 {
                     if !c.is_finite() {
-                        return Err(CoreError::NotFinite {
-                            what: format!("{side} bound of `{}`", b.name),
-                            value: c,
-                        });
+                        return Err(CoreError::NotFinite { what: format!("{side} bound of `{}`", b.name), value: c });
                     }
                 }
                 if self.horizon.is_none() && !p.is_constant() {
@@ -203,17 +195,12 @@ impl Region {
         if r.len() != self.bounds.len() || t < 0.0 || self.horizon.is_some_and(|h| t > h) {
             return false;
         }
-        self.bounds
-            .iter()
-            .zip(r)
-            .all(|(b, &x)| b.lower.eval(t) - tol <= x && x <= b.upper.eval(t) + tol)
+        self.bounds.iter().zip(r).all(|(b, &x)| b.lower.eval(t) - tol <= x && x <= b.upper.eval(t) + tol)
     }
 }
 
 fn sub_coeffs(a: &[f64], b: &[f64]) -> Vec<f64> {
-    (0..a.len().max(b.len()))
-        .map(|k| a.get(k).copied().unwrap_or(0.0) - b.get(k).copied().unwrap_or(0.0))
-        .collect()
+    (0..a.len().max(b.len())).map(|k| a.get(k).copied().unwrap_or(0.0) - b.get(k).copied().unwrap_or(0.0)).collect()
 }
 
 /// A time in `span` where `p < 0`, if there is one. Interval evaluation proves `p ≥ 0` on

@@ -220,15 +220,8 @@ fn dopri_step(
         [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
         [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
     ];
-    const E: [f64; 7] = [
-        71.0 / 57600.0,
-        0.0,
-        -71.0 / 16695.0,
-        71.0 / 1920.0,
-        -17253.0 / 339200.0,
-        22.0 / 525.0,
-        -1.0 / 40.0,
-    ];
+    const E: [f64; 7] =
+        [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
     let n = y.len();
     if !fsal {
         sys.rhs(t, y, &mut ws.k[0]);
@@ -270,10 +263,15 @@ impl ReferenceInputs {
         let m = segments.first().map_or(0, |s| s.1.len());
         for (k, (dur, u)) in segments.iter().enumerate() {
             if !(*dur > 0.0 && dur.is_finite()) {
-                return Err(CoreError::Domain(format!("reference segment {k}: duration {dur} must be positive and finite")));
+                return Err(CoreError::Domain(format!(
+                    "reference segment {k}: duration {dur} must be positive and finite"
+                )));
             }
             if u.len() != m {
-                return Err(CoreError::Domain(format!("reference segment {k} has {} inputs, segment 0 has {m}", u.len())));
+                return Err(CoreError::Domain(format!(
+                    "reference segment {k} has {} inputs, segment 0 has {m}",
+                    u.len()
+                )));
             }
             for v in u {
                 crate::error::ensure_finite(format!("reference input of segment {k}"), *v)?;
@@ -448,10 +446,7 @@ pub fn simulate_closed_loop<K: Feedback, D: Disturbance>(
         u: vec![0.0; system.n_inputs()],
         d: vec![0.0; system.n_disturbances()],
     };
-    let mut traj = Trajectory {
-        dims: (n, system.n_inputs(), mr, system.n_disturbances()),
-        ..Default::default()
-    };
+    let mut traj = Trajectory { dims: (n, system.n_inputs(), mr, system.n_disturbances()), ..Default::default() };
     let mut y = [x0, x_r0].concat();
     let mut ws = Workspace::new(2 * n);
     let record = |cl: &mut ClosedLoop<K, D>, traj: &mut Trajectory, t: f64, y: &[f64]| {

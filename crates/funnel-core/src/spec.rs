@@ -107,17 +107,11 @@ impl Spec {
     /// Parses a spec from TOML text. Errors are [`CoreError::Spec`] with the TOML parser's
     /// line and column, or naming the missing/unknown key.
     pub fn from_toml_str(text: &str) -> Result<Spec> {
-        let mut table: toml::Table =
-            toml::from_str(text).map_err(|e| CoreError::Spec(format!("TOML syntax: {e}")))?;
-        let system = table
-            .remove("system")
-            .ok_or_else(|| CoreError::Spec("missing table [system]".into()))?;
-        let reference = table
-            .remove("reference")
-            .ok_or_else(|| CoreError::Spec("missing table [reference]".into()))?;
-        let system: SystemSection = system
-            .try_into()
-            .map_err(|e: toml::de::Error| CoreError::Spec(format!("[system]: {}", e.message())))?;
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| CoreError::Spec(format!("TOML syntax: {e}")))?;
+        let system = table.remove("system").ok_or_else(|| CoreError::Spec("missing table [system]".into()))?;
+        let reference = table.remove("reference").ok_or_else(|| CoreError::Spec("missing table [reference]".into()))?;
+        let system: SystemSection =
+            system.try_into().map_err(|e: toml::de::Error| CoreError::Spec(format!("[system]: {}", e.message())))?;
         let reference: ReferenceSection = reference
             .try_into()
             .map_err(|e: toml::de::Error| CoreError::Spec(format!("[reference]: {}", e.message())))?;
@@ -163,13 +157,12 @@ impl Spec {
         let mut b = NamedBox::new();
         for key in ["tracking", "region_max"] {
             let Some(t) = syn.get(key) else { continue };
-            let t = t
-                .as_table()
-                .ok_or_else(|| CoreError::Spec(format!("[synthesis].{key} must be a table")))?;
+            let t = t.as_table().ok_or_else(|| CoreError::Spec(format!("[synthesis].{key} must be a table")))?;
             for (name, v) in t {
-                let pair = v.as_array().filter(|a| a.len() == 2).ok_or_else(|| {
-                    CoreError::Spec(format!("[synthesis].{key}.{name} must be [lo, hi]"))
-                })?;
+                let pair = v
+                    .as_array()
+                    .filter(|a| a.len() == 2)
+                    .ok_or_else(|| CoreError::Spec(format!("[synthesis].{key}.{name} must be [lo, hi]")))?;
                 let num = |x: &toml::Value| {
                     x.as_float().or_else(|| x.as_integer().map(|i| i as f64)).ok_or_else(|| {
                         CoreError::Spec(format!(

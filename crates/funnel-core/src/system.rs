@@ -82,10 +82,7 @@ impl System {
     /// A built-in system: `"pendulum"`, `"bicycle"` or `"double_integrator"` (DESIGN §5).
     pub fn builtin(name: &str) -> Result<System> {
         let (_, text) = BUILTIN_SPECS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            spec_err(format!(
-                "no built-in system `{name}` (built-ins: {})",
-                Self::builtin_names().join(", ")
-            ))
+            spec_err(format!("no built-in system `{name}` (built-ins: {})", Self::builtin_names().join(", ")))
         })?;
         System::from_toml_str(text)
     }
@@ -142,9 +139,7 @@ impl System {
             )));
         }
         if s.error == ErrorMapKind::PlanarVehicle && s.states.len() < 3 {
-            return Err(spec_err(
-                "error = \"planar_vehicle\" needs states (x, y, heading, …): at least three".into(),
-            ));
+            return Err(spec_err("error = \"planar_vehicle\" needs states (x, y, heading, …): at least three".into()));
         }
         let constants: Vec<(String, f64)> = s.constants.iter().map(|(k, v)| (k.clone(), *v)).collect();
         let mut true_vars = s.states.clone();
@@ -172,8 +167,7 @@ impl System {
             Interval::checked(n, b[0], b[1])
         };
         let input_bounds = s.inputs.iter().map(|n| bound(n, "input")).collect::<Result<Vec<_>>>()?;
-        let disturbance_bounds =
-            s.disturbances.iter().map(|n| bound(n, "disturbance")).collect::<Result<Vec<_>>>()?;
+        let disturbance_bounds = s.disturbances.iter().map(|n| bound(n, "disturbance")).collect::<Result<Vec<_>>>()?;
         if s.error == ErrorMapKind::PlanarVehicle {
             for (i, e) in dynamics.iter().enumerate() {
                 for p in &s.states[..2] {
@@ -222,11 +216,7 @@ impl System {
             input_bounds,
             disturbance_bounds,
             error_map: s.error,
-            reference: ReferenceModel {
-                states: r.states.clone(),
-                inputs: r.inputs.clone(),
-                dynamics: ref_dynamics,
-            },
+            reference: ReferenceModel { states: r.states.clone(), inputs: r.inputs.clone(), dynamics: ref_dynamics },
             compiled,
             compiled_ref,
             spec: spec.clone(),

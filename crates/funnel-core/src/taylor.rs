@@ -69,10 +69,7 @@ impl TaylorModel {
 
     /// `self − other`.
     pub fn sub(&self, other: &TaylorModel) -> TaylorModel {
-        TaylorModel {
-            poly: &self.poly - &other.poly,
-            remainder: add_rem(self.remainder, -other.remainder),
-        }
+        TaylorModel { poly: &self.poly - &other.poly, remainder: add_rem(self.remainder, -other.remainder) }
     }
 
     /// `−self`.
@@ -288,8 +285,7 @@ impl TaylorContext {
         let d2 = deriv_iv(n + 2, Interval::point(c) + hh);
         let t2 = (d2 * hh.powi(n + 2)).scale(1.0 / (fact * f1 * f2));
         out.remainder = add_rem(out.remainder, t1 + t2);
-        out.remainder =
-            add_rem(out.remainder, Interval::symmetric(self.rounding_slack(&out.poly)?));
+        out.remainder = add_rem(out.remainder, Interval::symmetric(self.rounding_slack(&out.poly)?));
         if !out.remainder.lo.is_finite() || !out.remainder.hi.is_finite() || out.remainder.width() >= 2.0 {
             return Ok(fallback);
         }
@@ -343,7 +339,13 @@ pub const HEADING_PIECES: usize = 256;
 /// enclosed by the interval sine and cosine of the piece (which keeps their correlation
 /// through `φ` far better than `s, c ∈ [−1, 1]`) and [`poly_range`] bounds `p`; the result is
 /// the hull over the pieces.
-pub fn heading_range(p: &Polynomial, domain: &NamedBox, s_name: &str, c_name: &str, heading: Interval) -> Result<Interval> {
+pub fn heading_range(
+    p: &Polynomial,
+    domain: &NamedBox,
+    s_name: &str,
+    c_name: &str,
+    heading: Interval,
+) -> Result<Interval> {
     let mut hull: Option<Interval> = None;
     for j in 0..HEADING_PIECES {
         let lo = heading.lo + heading.width() * j as f64 / HEADING_PIECES as f64;

@@ -119,9 +119,7 @@ pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions
         let handles: Vec<_> = (0..threads as u64)
             .map(|w| {
                 let (plan, ev) = (&plan, &ev);
-                s.spawn(move || {
-                    (w..opts.trials).step_by(threads).map(|i| plan.run(ev, i)).collect::<Result<Vec<_>>>()
-                })
+                s.spawn(move || (w..opts.trials).step_by(threads).map(|i| plan.run(ev, i)).collect::<Result<Vec<_>>>())
             })
             .collect();
         handles
@@ -161,7 +159,11 @@ pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions
 }
 
 /// [`verify`], then writes the result into the generator's certificate.
-pub fn verify_and_record(generator: &mut FunnelGenerator, system: &System, opts: &VerifyOptions) -> Result<VerifyReport> {
+pub fn verify_and_record(
+    generator: &mut FunnelGenerator,
+    system: &System,
+    opts: &VerifyOptions,
+) -> Result<VerifyReport> {
     let report = verify(generator, system, opts)?;
     generator.certificate.monte_carlo = Some(report.result.clone());
     Ok(report)
@@ -192,7 +194,8 @@ struct TrialPlan<'a> {
 
 impl<'a> TrialPlan<'a> {
     fn new(g: &'a FunnelGenerator, system: &'a System, opts: &'a VerifyOptions) -> Result<Self> {
-        if system.states != g.state_vars || system.inputs != g.input_vars || system.reference.states != g.ref_state_vars {
+        if system.states != g.state_vars || system.inputs != g.input_vars || system.reference.states != g.ref_state_vars
+        {
             return Err(CoreError::Generator(format!(
                 "the generator is for states {:?}, inputs {:?}, reference states {:?}; the system `{}` has {:?}, {:?}, {:?}",
                 g.state_vars, g.input_vars, g.ref_state_vars, system.name, system.states, system.inputs, system.reference.states
@@ -366,7 +369,17 @@ impl<'a> TrialPlan<'a> {
 
     fn candidate(&self, rng: &mut ChaCha8Rng, bx: &[(f64, f64)], bang: bool) -> Vec<f64> {
         bx.iter()
-            .map(|&(lo, hi)| if bang { if rng.gen_bool(0.5) { hi } else { lo } } else { rng.gen_range(lo..=hi) })
+            .map(|&(lo, hi)| {
+                if bang {
+                    if rng.gen_bool(0.5) {
+                        hi
+                    } else {
+                        lo
+                    }
+                } else {
+                    rng.gen_range(lo..=hi)
+                }
+            })
             .collect()
     }
 
@@ -402,13 +415,8 @@ impl<'a> TrialPlan<'a> {
         (0..8).any(|_| {
             let (a, b) = (self.candidate(rng, &unit, true), self.candidate(rng, &unit, true));
             let switch = t + rng.gen_range(0.1..0.9) * (end - t);
-            self.ref_segment(
-                t,
-                xr,
-                |tt, u| self.fraction_input(tt, if tt < switch { &a } else { &b }, u),
-                end - t,
-            )
-            .is_some()
+            self.ref_segment(t, xr, |tt, u| self.fraction_input(tt, if tt < switch { &a } else { &b }, u), end - t)
+                .is_some()
         })
     }
 
@@ -480,7 +488,9 @@ impl<'a> TrialPlan<'a> {
             }
             // Steer towards a random target input (a pinching region admits no constant one).
             let target = self.candidate(rng, &bx, bang_style);
-            if let Some((steps, end)) = self.steered_segment(t, &xr, &target, dur).filter(|(_, e)| self.viable(rng, t + dur, e)) {
+            if let Some((steps, end)) =
+                self.steered_segment(t, &xr, &target, dur).filter(|(_, e)| self.viable(rng, t + dur, e))
+            {
                 segments.extend(steps);
                 xr = end;
                 t += dur;
@@ -535,7 +545,14 @@ impl<'a> TrialPlan<'a> {
             &mut disturbance,
             Integrator::Rk4 { dt: self.opts.dt },
         )?;
-        let mut out = TrialOutcome { max_level: 0.0, truncated, clipped: 0, left_funnel: false, left_tracking: false, escape: None };
+        let mut out = TrialOutcome {
+            max_level: 0.0,
+            truncated,
+            clipped: 0,
+            left_funnel: false,
+            left_tracking: false,
+            escape: None,
+        };
         let mut e = vec![0.0; ne];
         let mut u_raw = vec![0.0; sys.n_inputs()];
         let beta = ev.beta();
@@ -550,11 +567,8 @@ impl<'a> TrialPlan<'a> {
                 out.clipped += 1;
             }
             let left_funnel = level > 1.0 + self.opts.level_tol;
-            let left_tracking = self
-                .tracking
-                .iter()
-                .zip(&e)
-                .any(|(b, &ei)| b.is_some_and(|(lo, hi)| ei < lo - 1e-9 || ei > hi + 1e-9));
+            let left_tracking =
+                self.tracking.iter().zip(&e).any(|(b, &ei)| b.is_some_and(|(lo, hi)| ei < lo - 1e-9 || ei > hi + 1e-9));
             out.left_funnel |= left_funnel;
             out.left_tracking |= left_tracking;
             if (left_funnel || left_tracking) && out.escape.is_none() {
@@ -616,7 +630,9 @@ pub fn boundary_point(ev: &FunnelEvaluator, xr: &[f64], dir: &[f64]) -> Result<V
     while at(hi)? <= beta {
         hi *= 2.0;
         if hi > 1e6 {
-            return Err(CoreError::Generator("the funnel is unbounded along a direction; V̂ is not radially unbounded".into()));
+            return Err(CoreError::Generator(
+                "the funnel is unbounded along a direction; V̂ is not radially unbounded".into(),
+            ));
         }
     }
     let mut lo = 0.0;
@@ -652,7 +668,8 @@ impl DisturbanceSchedule {
             let mut t = 0.0;
             while t < duration {
                 t += rng.gen_range(seg.0..=seg.1);
-                let v = if mode == 1 { vertex(rng) } else { bounds.iter().map(|b| rng.gen_range(b.lo..=b.hi)).collect() };
+                let v =
+                    if mode == 1 { vertex(rng) } else { bounds.iter().map(|b| rng.gen_range(b.lo..=b.hi)).collect() };
                 pieces.push((t, v));
             }
         }
@@ -680,7 +697,6 @@ mod tests {
     /// `max_{V ≤ β} |Ke| = √(β·KP⁻¹Kᵀ) = √(√3 β) ≤ 0.5`, i.e. `β ≤ 0.1443`. A certificate by
     /// hand, so the check must see no escape.
     fn lqr_generator(v: Polynomial, beta: f64) -> FunnelGenerator {
-
         let (e0, e1) = (Polynomial::var("e_x"), Polynomial::var("e_v"));
         let k = &(&Polynomial::var("u_r") - &e0) - &(3f64.sqrt() * &e1);
         FunnelGenerator {

@@ -173,7 +173,12 @@ impl System {
     /// errors), as the dict `{"error_vars", "dynamics", "remainders", ...}`; polynomials are
     /// given in their JSON form.
     #[pyo3(signature = (domain, taylor_degree = 3))]
-    fn error_dynamics(&self, py: Python<'_>, domain: HashMap<String, (f64, f64)>, taylor_degree: u32) -> PyResult<PyObject> {
+    fn error_dynamics(
+        &self,
+        py: Python<'_>,
+        domain: HashMap<String, (f64, f64)>,
+        taylor_degree: u32,
+    ) -> PyResult<PyObject> {
         let mut b = NamedBox::new();
         let mut names: Vec<&String> = domain.keys().collect();
         names.sort();
@@ -333,9 +338,7 @@ fn synthesize(py: Python<'_>, system: &System) -> PyResult<PyObject> {
     let sys = &system.0;
     let spec = funnel_sos::synthesis::SynthesisSpec::from_system(sys).map_err(sos_err)?;
     let opts = funnel_sos::synthesis::SynthesisOptions::default();
-    let r = py
-        .allow_threads(|| funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut |_| {}))
-        .map_err(sos_err)?;
+    let r = py.allow_threads(|| funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut |_| {})).map_err(sos_err)?;
     let out = PyDict::new(py);
     let gamma = r.generator.as_ref().and_then(|g| g.certificate.gamma);
     let generator = match r.generator {

@@ -30,7 +30,8 @@ use crate::switching::can_switch;
 use crate::validity::{swept_margin, Validity, ValidityChecker};
 use funnel_core::simulate::{rk4_step, OdeSystem, Workspace};
 use funnel_core::{
-    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelGenerator, Integrator, ReferenceInputs, System,
+    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelGenerator, Integrator, ReferenceInputs,
+    System,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -113,11 +114,19 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     for (i, g) in plan.generators.iter().enumerate() {
         let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
         if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
-            return Err(PlanError(format!("generator {i} is for the system `{}`, generator 0 for `{}`", s.name, system.name)));
+            return Err(PlanError(format!(
+                "generator {i} is for the system `{}`, generator 0 for `{}`",
+                s.name, system.name
+            )));
         }
     }
     if plan.start.len() != system.n_states() {
-        return Err(PlanError(format!("start has {} entries, the system `{}` {} states", plan.start.len(), system.name, system.n_states())));
+        return Err(PlanError(format!(
+            "start has {} entries, the system `{}` {} states",
+            plan.start.len(),
+            system.name,
+            system.n_states()
+        )));
     }
     let sections = plan
         .generators
@@ -269,11 +278,23 @@ fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
         let clock_a = a.clock0 + a.dt * a.steps() as f64;
         region_point(gb, xr, &b.inputs[0], &mut pt);
         if !gb.region.contains(b.clock0, &pt, 1e-9) {
-            report.problems.push(format!("joint {}: the reference is not admissible for generator `{}`", k + 1, gb.name));
+            report.problems.push(format!(
+                "joint {}: the reference is not admissible for generator `{}`",
+                k + 1,
+                gb.name
+            ));
         }
-        match can_switch(d.sections[a.generator].evaluator(), clock_a, d.sections[b.generator].evaluator(), b.clock0, xr) {
+        match can_switch(
+            d.sections[a.generator].evaluator(),
+            clock_a,
+            d.sections[b.generator].evaluator(),
+            b.clock0,
+            xr,
+        ) {
             Ok(true) => {}
-            Ok(false) => report.problems.push(format!("joint {}: `{}`'s funnel is not inside `{}`'s", k + 1, ga.name, gb.name)),
+            Ok(false) => {
+                report.problems.push(format!("joint {}: `{}`'s funnel is not inside `{}`'s", k + 1, ga.name, gb.name))
+            }
             Err(e) => report.problems.push(format!("joint {}: switching test failed: {e}", k + 1)),
         }
     }
@@ -302,7 +323,8 @@ fn segment_at(d: &Derived, plan: &Plan, t: f64) -> (usize, f64) {
 
 /// True if the true position `p` is off every obstacle present at `t` and inside the workspace.
 fn position_free(plan: &Plan, p: [f64; 2], t: f64) -> bool {
-    Shape::Box(plan.scene.workspace).contains(p) && !plan.scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
+    Shape::Box(plan.scene.workspace).contains(p)
+        && !plan.scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
 }
 
 struct RunOutcome {
@@ -314,7 +336,8 @@ struct RunOutcome {
 }
 
 fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckReport) -> Result<(), PlanError> {
-    let pieces: Vec<(f64, Vec<f64>)> = plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
+    let pieces: Vec<(f64, Vec<f64>)> =
+        plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
     let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
     let evaluators: Vec<_> = d.sections.iter().map(|s| s.evaluator().clone()).collect();
     let xr0 = plan.segments[0].states[0].clone();
@@ -353,8 +376,16 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
             let _ = evaluators[plan.segments[k].generator].feedback(clock, &e, xr, ur, u);
         };
         let mut disturbance = |t: f64, _x: &[f64], dd: &mut [f64]| dist.at(t, dd);
-        let traj = simulate_closed_loop(sys, &x0, &xr0, &reference, &mut feedback, &mut disturbance, Integrator::Rk4 { dt: opts.dt })
-            .map_err(|e| PlanError(e.to_string()))?;
+        let traj = simulate_closed_loop(
+            sys,
+            &x0,
+            &xr0,
+            &reference,
+            &mut feedback,
+            &mut disturbance,
+            Integrator::Rk4 { dt: opts.dt },
+        )
+        .map_err(|e| PlanError(e.to_string()))?;
         let mut out = RunOutcome {
             escaped: false,
             collided: false,
@@ -387,10 +418,15 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
         let handles: Vec<_> = (0..threads as u64)
             .map(|w| {
                 let run = &run;
-                s.spawn(move || (w..opts.trials).step_by(threads).map(|i| run(i).map(|o| (i, o))).collect::<Result<Vec<_>, _>>())
+                s.spawn(move || {
+                    (w..opts.trials).step_by(threads).map(|i| run(i).map(|o| (i, o))).collect::<Result<Vec<_>, _>>()
+                })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into())))).collect()
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into()))))
+            .collect()
     });
     let mut all = Vec::new();
     for o in outcomes {

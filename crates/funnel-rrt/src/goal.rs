@@ -17,10 +17,14 @@ impl GoalRegion {
     pub fn new(shape: Shape) -> Self {
         let bounds = match &shape {
             Shape::Box(b) => *b,
-            Shape::Polygon(v) => v.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |b, p| {
-                [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])]
-            }),
-            Shape::Disc { center, radius } => [center[0] - radius, center[1] - radius, center[0] + radius, center[1] + radius],
+            Shape::Polygon(v) => {
+                v.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |b, p| {
+                    [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])]
+                })
+            }
+            Shape::Disc { center, radius } => {
+                [center[0] - radius, center[1] - radius, center[0] + radius, center[1] + radius]
+            }
         };
         Self { shape, bounds }
     }

@@ -123,7 +123,9 @@ impl Plan {
             serde_json::from_str(text).map_err(|e| PlanError(format!("not valid JSON: {e}")))?;
         match raw.get("format").and_then(|f| f.as_str()) {
             Some(PLAN_FORMAT) => {}
-            Some(other) => return Err(PlanError(format!("file has format `{other}`, this version reads `{PLAN_FORMAT}`"))),
+            Some(other) => {
+                return Err(PlanError(format!("file has format `{other}`, this version reads `{PLAN_FORMAT}`")))
+            }
             None => return Err(PlanError(format!("no `format` field; expected `{PLAN_FORMAT}`"))),
         }
         let p: Plan = serde_json::from_value(raw).map_err(|e| PlanError(e.to_string()))?;
@@ -171,7 +173,11 @@ impl Plan {
         let mut last: Option<&Vec<f64>> = None;
         for (k, s) in self.segments.iter().enumerate() {
             let Some(g) = self.generators.get(s.generator) else {
-                return bad(format!("segment {k} names generator {}, the plan has {}", s.generator, self.generators.len()));
+                return bad(format!(
+                    "segment {k} names generator {}, the plan has {}",
+                    s.generator,
+                    self.generators.len()
+                ));
             };
             let (n, m) = (g.ref_state_vars.len(), g.ref_input_vars.len());
             if !(s.dt > 0.0 && s.dt.is_finite()) {
@@ -187,10 +193,14 @@ impl Plan {
                     s.inputs.len()
                 ));
             }
-            if let Some((j, x)) = s.states.iter().enumerate().find(|(_, x)| x.len() != n || x.iter().any(|v| !v.is_finite())) {
+            if let Some((j, x)) =
+                s.states.iter().enumerate().find(|(_, x)| x.len() != n || x.iter().any(|v| !v.is_finite()))
+            {
                 return bad(format!("segment {k}, state {j}: {x:?} is not {n} finite numbers"));
             }
-            if let Some((j, u)) = s.inputs.iter().enumerate().find(|(_, u)| u.len() != m || u.iter().any(|v| !v.is_finite())) {
+            if let Some((j, u)) =
+                s.inputs.iter().enumerate().find(|(_, u)| u.len() != m || u.iter().any(|v| !v.is_finite()))
+            {
                 return bad(format!("segment {k}, input {j}: {u:?} is not {m} finite numbers"));
             }
             if (s.t0 - t).abs() > 1e-9 * (1.0 + t.abs()) {
@@ -204,7 +214,10 @@ impl Plan {
             if let Some(h) = g.horizon {
                 let end = s.clock0 + s.dt * s.steps() as f64;
                 if end > h * (1.0 + 1e-12) {
-                    return bad(format!("segment {k} runs generator {} to clock {end}, past its horizon {h}", s.generator));
+                    return bad(format!(
+                        "segment {k} runs generator {} to clock {end}, past its horizon {h}",
+                        s.generator
+                    ));
                 }
             }
             t = s.t_end();

@@ -97,7 +97,11 @@ impl Problem {
         if generators.is_empty() {
             return Err(PlanningError::Unsupported("a plan needs at least one generator".into()));
         }
-        let gen_err = |i: usize, g: &FunnelGenerator, m: String| PlanningError::Generator { index: i, name: g.name.clone(), message: m };
+        let gen_err = |i: usize, g: &FunnelGenerator, m: String| PlanningError::Generator {
+            index: i,
+            name: g.name.clone(),
+            message: m,
+        };
         let mut system: Option<System> = None;
         let mut certified = true;
         for (i, g) in generators.iter().enumerate() {
@@ -109,14 +113,21 @@ impl Problem {
                 }
             }
             let sys = g.system().map_err(|e| gen_err(i, g, e.to_string()))?;
-            if sys.states != g.state_vars || sys.reference.states != g.ref_state_vars || sys.reference.inputs != g.ref_input_vars {
+            if sys.states != g.state_vars
+                || sys.reference.states != g.ref_state_vars
+                || sys.reference.inputs != g.ref_input_vars
+            {
                 return Err(gen_err(i, g, format!("its variables do not match its system `{}`", sys.name)));
             }
             match &system {
                 None => system = Some(sys),
                 Some(s0) => {
                     if s0.name != sys.name || s0.states != sys.states || s0.reference.states != sys.reference.states {
-                        return Err(gen_err(i, g, format!("is for the system `{}`, generator 0 for `{}`", sys.name, s0.name)));
+                        return Err(gen_err(
+                            i,
+                            g,
+                            format!("is for the system `{}`, generator 0 for `{}`", sys.name, s0.name),
+                        ));
                     }
                 }
             }
@@ -185,7 +196,10 @@ impl Problem {
                 start_reference = xr;
                 break;
             }
-            why = format!("the nearest admissible reference {xr:?} of generator `{}` has the start outside its funnel", g.name);
+            why = format!(
+                "the nearest admissible reference {xr:?} of generator `{}` has the start outside its funnel",
+                g.name
+            );
         }
         let start_generator = start_generator.ok_or_else(|| PlanningError::Start {
             start: scene.start.clone(),

@@ -42,11 +42,14 @@ impl FunnelSection {
     pub fn new(g: &FunnelGenerator, system: &System) -> Result<Self, SectionError> {
         let err = |m: String| SectionError { name: g.name.clone(), message: m };
         if system.n_states() < 2 {
-            return Err(err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name)));
+            return Err(err(format!(
+                "the system `{}` has fewer than two states; there is no plane to plan in",
+                system.name
+            )));
         }
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
-        let depends = g.v.depends_on(funnel_core::generator::TIME_VAR)
-            || g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
+        let depends =
+            g.v.depends_on(funnel_core::generator::TIME_VAR) || g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
         let (fixed, reach) = if depends {
             (None, None)
         } else {
@@ -54,7 +57,8 @@ impl FunnelSection {
             let el = evaluator.project(0.0, &zeros, &[0, 1]).map_err(|e| err(e.to_string()))?;
             let c = [el.center[0], el.center[1]];
             let s = [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]];
-            let probe = Ellipse::new(c, s).ok_or_else(|| err("the funnel's position cross-section is degenerate".into()))?;
+            let probe =
+                Ellipse::new(c, s).ok_or_else(|| err("the funnel's position cross-section is degenerate".into()))?;
             let a = probe.semi_axes().0;
             (Some((c, s)), Some(c[0].hypot(c[1]) + a))
         };
@@ -69,7 +73,12 @@ impl FunnelSection {
         let (c, s) = self.fixed?;
         let g = Ellipse::new(c, s)?.grown(delta)?;
         let a = g.semi_axes().0;
-        Some(Self { evaluator: self.evaluator.clone(), map: self.map, fixed: Some((c, g.shape())), reach: Some(c[0].hypot(c[1]) + a) })
+        Some(Self {
+            evaluator: self.evaluator.clone(),
+            map: self.map,
+            fixed: Some((c, g.shape())),
+            reach: Some(c[0].hypot(c[1]) + a),
+        })
     }
 
     /// The compiled generator.

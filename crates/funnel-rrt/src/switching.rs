@@ -25,7 +25,13 @@ pub const SWITCH_MARGIN: f64 = 1e-9;
 
 /// How far A's funnel is inside B's: `|c'| + √λ_max(S)` (≤ 1 means inside; see the module
 /// doc). Both evaluators must have the same error variables.
-pub fn inclusion_ratio(a: &FunnelEvaluator, t_a: f64, b: &FunnelEvaluator, t_b: f64, xr: &[f64]) -> Result<f64, CoreError> {
+pub fn inclusion_ratio(
+    a: &FunnelEvaluator,
+    t_a: f64,
+    b: &FunnelEvaluator,
+    t_b: f64,
+    xr: &[f64],
+) -> Result<f64, CoreError> {
     let n = a.num_errors();
     if b.num_errors() != n {
         return Err(CoreError::Generator(format!(
@@ -42,9 +48,7 @@ pub fn inclusion_ratio(a: &FunnelEvaluator, t_a: f64, b: &FunnelEvaluator, t_b: 
         .cholesky()
         .ok_or_else(|| CoreError::Generator("funnel B's shape is not positive definite".into()))?
         .l();
-    let lb_inv = lb
-        .try_inverse()
-        .ok_or_else(|| CoreError::Generator("funnel B's shape is singular".into()))?;
+    let lb_inv = lb.try_inverse().ok_or_else(|| CoreError::Generator("funnel B's shape is singular".into()))?;
     let c = &lb_inv * (&ea.center - &eb.center);
     let s = &lb_inv * &ea.shape * lb_inv.transpose();
     let s = 0.5 * (&s + s.transpose());

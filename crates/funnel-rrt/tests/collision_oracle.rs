@@ -18,8 +18,8 @@
 //! false positives must both be zero.
 
 use funnel_rrt::collision::{
-    inside_shape, intersects_box, intersects_box_gjk, intersects_disc, intersects_polygon, intersects_shape,
-    Ellipse, ObstacleIndex,
+    inside_shape, intersects_box, intersects_box_gjk, intersects_disc, intersects_polygon, intersects_shape, Ellipse,
+    ObstacleIndex,
 };
 use funnel_rrt::{Obstacle, Shape};
 use rand::Rng;
@@ -327,8 +327,7 @@ fn random_polygon(rng: &mut ChaCha8Rng, size: f64) -> Vec<[f64; 2]> {
     } else {
         loop {
             let n = rng.gen_range(3..16);
-            let pts: Vec<[f64; 2]> =
-                (0..n).map(|_| [rng.gen_range(-size..size), rng.gen_range(-size..size)]).collect();
+            let pts: Vec<[f64; 2]> = (0..n).map(|_| [rng.gen_range(-size..size), rng.gen_range(-size..size)]).collect();
             let hull = convex_hull(pts);
             if hull.len() >= 3 {
                 return hull;
@@ -340,8 +339,7 @@ fn random_polygon(rng: &mut ChaCha8Rng, size: f64) -> Vec<[f64; 2]> {
 /// Andrew's monotone chain; counter-clockwise, collinear points dropped.
 fn convex_hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     pts.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
-    let cross =
-        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
     let mut hull: Vec<[f64; 2]> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
@@ -443,8 +441,7 @@ fn a_million_pairs_against_the_oracles() {
         let b = [m[0] - hw, m[1] - hh, m[0] + hw, m[1] + hh];
         let verdict = polygon_verdict(&s.e, &box_vertices(&b));
         boxes.score(verdict, intersects_box(&s.e, &b), &|| format!("{s:?} box {b:?}"));
-        if verdict != Verdict::Undecided && intersects_box_gjk(&s.e, &b) != (verdict == Verdict::Intersecting)
-        {
+        if verdict != Verdict::Undecided && intersects_box_gjk(&s.e, &b) != (verdict == Verdict::Intersecting) {
             boxes.gjk_disagree += 1;
         }
 
@@ -518,10 +515,7 @@ fn a_million_pairs_against_the_oracles() {
         assert_eq!(t.missed, 0, "{name}: missed contacts");
         assert_eq!(t.tangent_missed, 0, "{name}: missed tangent contacts");
         assert_eq!(t.false_positive, 0, "{name}: false positives");
-        assert!(
-            t.intersecting > t.pairs / 10 && t.separated > t.pairs / 10,
-            "{name}: {t:?} is not a mixed sample"
-        );
+        assert!(t.intersecting > t.pairs / 10 && t.separated > t.pairs / 10, "{name}: {t:?} is not a mixed sample");
     }
     assert!(boxes.pairs + polygons.pairs + discs.pairs >= 1_000_000);
 }
@@ -581,9 +575,8 @@ fn the_obstacle_index_agrees_with_the_brute_force_loop() {
         }
     }
     // The same kind of queries again, counting heap allocations: there must be none.
-    let queries: Vec<(Sample, [f64; 2])> = (0..2000)
-        .map(|_| (Sample::random(&mut rng), [rng.gen_range(0.0..10.0), rng.gen_range(10.0..11.0)]))
-        .collect();
+    let queries: Vec<(Sample, [f64; 2])> =
+        (0..2000).map(|_| (Sample::random(&mut rng), [rng.gen_range(0.0..10.0), rng.gen_range(10.0..11.0)])).collect();
     let shapes: Vec<Shape> = obstacles.iter().take(300).map(|o| o.shape.clone()).collect();
     let (before, mut answers, mut more_checks) = (allocations(), 0usize, 0u64);
     for (s, window) in &queries {

@@ -3,7 +3,10 @@
 //! re-check catching tampered plans.
 
 use funnel_core::FunnelGenerator;
-use funnel_rrt::{check_plan, plan, CheckOptions, Obstacle, Plan, PlannerOptions, PlanningError, Problem, ProblemOptions, Scene, Shape};
+use funnel_rrt::{
+    check_plan, plan, CheckOptions, Obstacle, Plan, PlannerOptions, PlanningError, Problem, ProblemOptions, Scene,
+    Shape,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -213,7 +216,10 @@ fn a_change_of_generator_happens_only_where_the_switching_test_holds() {
         let o = plan(&problem, &PlannerOptions { seed, switch_bias: 0.5, ..PlannerOptions::default() }).unwrap();
         let p = o.plan.unwrap();
         for w in p.segments.windows(2) {
-            assert!(!(w[0].generator == 1 && w[1].generator == 0), "seed {seed}: a switch from the large funnel into the small one");
+            assert!(
+                !(w[0].generator == 1 && w[1].generator == 0),
+                "seed {seed}: a switch from the large funnel into the small one"
+            );
             switched += (w[0].generator != w[1].generator) as u32;
         }
         let r = check_plan(&p, &CheckOptions { trials: 0, ..CheckOptions::default() }).unwrap();

@@ -21,9 +21,7 @@
 //! basis is valid for all of them.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use funnel_core::Monomial;
 use std::collections::HashSet;
 
@@ -136,14 +134,10 @@ pub fn newton_basis_with_stats(support: &[Monomial]) -> (Vec<Monomial>, BasisSta
         }
     }
     let dot = |e: &[u32], (i, j, s): (usize, usize, i64)| e[i] as i64 + s * e[j] as i64;
-    let support_max: Vec<i64> = dirs
-        .iter()
-        .map(|&d| support.iter().map(|m| dot(m.exponents(), d)).max().unwrap_or(0))
-        .collect();
-    let neg_min: Vec<i64> = dirs
-        .iter()
-        .map(|&d| support.iter().map(|m| -dot(m.exponents(), d)).max().unwrap_or(0))
-        .collect();
+    let support_max: Vec<i64> =
+        dirs.iter().map(|&d| support.iter().map(|m| dot(m.exponents(), d)).max().unwrap_or(0)).collect();
+    let neg_min: Vec<i64> =
+        dirs.iter().map(|&d| support.iter().map(|m| -dot(m.exponents(), d)).max().unwrap_or(0)).collect();
     cand.retain(|a| {
         dirs.iter().enumerate().all(|(k, &d)| {
             let v = 2 * dot(a.exponents(), d);
@@ -342,4 +336,3 @@ mod tests {
         assert!(!hull_contains(&monos(&[&[0, 0], &[4, 0], &[0, 4]]), &[2, 4]));
     }
 }
-

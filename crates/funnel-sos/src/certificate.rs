@@ -97,17 +97,9 @@ impl Certificate {
 
     /// The first failed entry's name and margin (negative violation for residual checks).
     pub fn first_failure(&self) -> Option<(String, f64)> {
-        self.sos
-            .iter()
-            .find(|c| !c.passed)
-            .map(|c| (c.name.clone(), c.margin.min(-c.unmatched_residual)))
-            .or_else(|| {
-                self.equalities
-                    .iter()
-                    .chain(&self.scalars)
-                    .find(|c| !c.passed)
-                    .map(|c| (c.name.clone(), -c.violation))
-            })
+        self.sos.iter().find(|c| !c.passed).map(|c| (c.name.clone(), c.margin.min(-c.unmatched_residual))).or_else(
+            || self.equalities.iter().chain(&self.scalars).find(|c| !c.passed).map(|c| (c.name.clone(), -c.violation)),
+        )
     }
 }
 
@@ -129,13 +121,7 @@ impl fmt::Display for Certificate {
             )?;
         }
         for c in self.equalities.iter().chain(&self.scalars) {
-            writeln!(
-                f,
-                "  {:<24} violation={:.3e} {}",
-                c.name,
-                c.violation,
-                if c.passed { "ok" } else { "FAIL" }
-            )?;
+            writeln!(f, "  {:<24} violation={:.3e} {}", c.name, c.violation, if c.passed { "ok" } else { "FAIL" })?;
         }
         Ok(())
     }
@@ -157,8 +143,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
     let mut cert = Certificate::default();
     for s in &program.sos {
         let p = s.poly.eval_coefficients(x, theta);
-        let mut res: HashMap<Vec<u32>, f64> =
-            p.terms().map(|(m, c)| (m.exponents().to_vec(), c)).collect();
+        let mut res: HashMap<Vec<u32>, f64> = p.terms().map(|(m, c)| (m.exponents().to_vec(), c)).collect();
         let scale = p.max_abs_coefficient().max(1.0);
         let mut matched: std::collections::HashSet<Vec<u32>> = Default::default();
         // A block-diagonal Gram: N is the total basis size, λ_min the smallest over blocks.
@@ -192,11 +177,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
             }
         }
         let margin = lmin - n as f64 * max_r;
-        let passed = !nan
-            && !lmin.is_nan()
-            && margin >= 0.0
-            && lmin >= 0.0
-            && unmatched <= UNMATCHED_TOL * scale;
+        let passed = !nan && !lmin.is_nan() && margin >= 0.0 && lmin >= 0.0 && unmatched <= UNMATCHED_TOL * scale;
         cert.sos.push(SosCheck {
             name: s.name.clone(),
             kind: CheckKind::Constraint,

@@ -165,8 +165,7 @@ impl AffineExpr {
                     Some(j) => x.get(j as usize).copied().unwrap_or(0.0),
                     None => 1.0,
                 };
-                let p: f64 =
-                    k.params.iter().map(|&i| theta.get(i as usize).copied().unwrap_or(0.0)).product();
+                let p: f64 = k.params.iter().map(|&i| theta.get(i as usize).copied().unwrap_or(0.0)).product();
                 c * v * p
             })
             .sum()

@@ -38,10 +38,7 @@ impl AffinePolynomial {
     /// Builds from a variable list and `(exponents, coefficient)` pairs (repeats are summed).
     ///
     /// Fails on duplicate variable names or exponent vectors of the wrong length.
-    pub fn from_terms(
-        vars: Vec<String>,
-        terms: impl IntoIterator<Item = (Vec<u32>, AffineExpr)>,
-    ) -> Result<Self> {
+    pub fn from_terms(vars: Vec<String>, terms: impl IntoIterator<Item = (Vec<u32>, AffineExpr)>) -> Result<Self> {
         funnel_core::polynomial::check_unique(&vars)?;
         let mut p = Self { vars, terms: BTreeMap::new() };
         for (e, c) in terms {
@@ -117,9 +114,7 @@ impl AffinePolynomial {
                 if k > 0 {
                     match map[i] {
                         Some(j) => e[j] = k,
-                        None => {
-                            return Err(funnel_core::CoreError::MissingVariable(self.vars[i].clone()).into())
-                        }
+                        None => return Err(funnel_core::CoreError::MissingVariable(self.vars[i].clone()).into()),
                     }
                 }
             }

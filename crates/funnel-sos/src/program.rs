@@ -20,9 +20,9 @@ use crate::basis::{full_basis, newton_basis_with_stats, BasisStats};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param, Var};
 use crate::poly::AffinePolynomial;
+use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
 use crate::solution::SosSolution;
-use crate::sdp::SosSolver;
 use funnel_core::{Monomial, NamedBox, Polynomial};
 
 /// What a decision variable is.
@@ -336,10 +336,7 @@ impl SosProgram {
                 info.value = value;
                 Ok(())
             }
-            None => Err(SosError::Malformed(format!(
-                "parameter index {} does not belong to this program",
-                p.index()
-            ))),
+            None => Err(SosError::Malformed(format!("parameter index {} does not belong to this program", p.index()))),
         }
     }
 
@@ -372,11 +369,7 @@ impl SosProgram {
     }
 
     /// A parameter polynomial with the support and the current coefficients of `q`.
-    pub fn new_parameter_polynomial_from(
-        &mut self,
-        prefix: &str,
-        q: &Polynomial,
-    ) -> Result<ParameterPolynomial> {
+    pub fn new_parameter_polynomial_from(&mut self, prefix: &str, q: &Polynomial) -> Result<ParameterPolynomial> {
         let mut terms = Vec::with_capacity(q.num_terms());
         for (m, c) in q.terms() {
             let p = self.new_parameter(&format!("{prefix}[{}]", m.display(q.vars())), c)?;
@@ -402,11 +395,7 @@ impl SosProgram {
     }
 
     /// A free polynomial `Σ_{α ∈ basis} c_α z^α` (exponents aligned with `vars`).
-    pub fn new_free_polynomial_with_basis(
-        &mut self,
-        vars: &[&str],
-        basis: &[Monomial],
-    ) -> Result<AffinePolynomial> {
+    pub fn new_free_polynomial_with_basis(&mut self, vars: &[&str], basis: &[Monomial]) -> Result<AffinePolynomial> {
         let names = owned(vars)?;
         check_basis(&names, basis)?;
         self.free_polynomial(names, basis)
@@ -451,11 +440,7 @@ impl SosProgram {
 
     /// An SOS polynomial `σ = mᵀQm, Q ⪰ 0` with a given basis `m` (exponents aligned with
     /// `vars`).
-    pub fn new_sos_polynomial_with_basis(
-        &mut self,
-        vars: &[&str],
-        basis: &[Monomial],
-    ) -> Result<SosPolynomial> {
+    pub fn new_sos_polynomial_with_basis(&mut self, vars: &[&str], basis: &[Monomial]) -> Result<SosPolynomial> {
         let names = owned(vars)?;
         check_basis(&names, basis)?;
         self.sos_polynomial(names, basis.to_vec())
@@ -490,9 +475,7 @@ impl SosProgram {
             }
         }
         if !e.is_finite() {
-            return Err(SosError::Malformed(format!(
-                "{what} has a NaN or infinite coefficient: {e}"
-            )));
+            return Err(SosError::Malformed(format!("{what} has a NaN or infinite coefficient: {e}")));
         }
         Ok(())
     }
@@ -520,12 +503,8 @@ impl SosProgram {
         let q = p.with_vars(&used)?;
         let deg = q.degree();
         if deg % 2 == 1 {
-            let lead: Vec<String> = q
-                .terms()
-                .filter(|(m, _)| m.degree() == deg)
-                .take(3)
-                .map(|(m, _)| m.display(&used))
-                .collect();
+            let lead: Vec<String> =
+                q.terms().filter(|(m, _)| m.degree() == deg).take(3).map(|(m, _)| m.display(&used)).collect();
             return Err(SosError::Malformed(format!(
                 "SOS constraint `{name}` has odd degree {deg} (leading terms {}): a sum of \
                  squares has even degree — change the degrees of the free polynomials or \
@@ -695,12 +674,7 @@ impl SosProgram {
 
     /// Adds `p ≥ 0` on a box by the S-procedure with one SOS multiplier per
     /// `(z_i − lo_i)(hi_i − z_i) ≥ 0` ([`Self::add_sos_on_set`]).
-    pub fn add_sos_on_box(
-        &mut self,
-        p: &AffinePolynomial,
-        bx: &NamedBox,
-        multiplier_degree: u32,
-    ) -> Result<SosOnSet> {
+    pub fn add_sos_on_box(&mut self, p: &AffinePolynomial, bx: &NamedBox, multiplier_degree: u32) -> Result<SosOnSet> {
         let g: Vec<AffinePolynomial> = bx
             .iter()
             .map(|(name, iv)| {
@@ -717,11 +691,7 @@ impl SosProgram {
     }
 
     /// Adds `p = q` coefficient-wise.
-    pub fn add_equal(
-        &mut self,
-        p: &AffinePolynomial,
-        q: &AffinePolynomial,
-    ) -> Result<EqualityConstraint> {
+    pub fn add_equal(&mut self, p: &AffinePolynomial, q: &AffinePolynomial) -> Result<EqualityConstraint> {
         let name = format!("eq{}", self.equalities.len());
         let diff = p - q;
         self.validate_poly(&diff, &format!("equality `{name}`"))?;
@@ -747,11 +717,7 @@ impl SosProgram {
     }
 
     /// Adds `a = b`.
-    pub fn add_scalar_equal(
-        &mut self,
-        a: impl Into<AffineExpr>,
-        b: impl Into<AffineExpr>,
-    ) -> Result<ScalarConstraint> {
+    pub fn add_scalar_equal(&mut self, a: impl Into<AffineExpr>, b: impl Into<AffineExpr>) -> Result<ScalarConstraint> {
         self.push_scalar(a.into() - b.into(), ScalarKind::Zero)
     }
 
@@ -818,16 +784,10 @@ impl SosProgram {
 /// [`SosProgram::add_sos_on_set`]).
 ///
 /// Fails if a bound contains decision variables.
-pub fn box_polynomial(
-    var: &str,
-    lo: impl Into<AffineExpr>,
-    hi: impl Into<AffineExpr>,
-) -> Result<AffinePolynomial> {
+pub fn box_polynomial(var: &str, lo: impl Into<AffineExpr>, hi: impl Into<AffineExpr>) -> Result<AffinePolynomial> {
     let (lo, hi) = (lo.into(), hi.into());
     if lo.has_decision_vars() || hi.has_decision_vars() {
-        return Err(SosError::Malformed(format!(
-            "the bounds of `{var}` must be fixed numbers or parameters"
-        )));
+        return Err(SosError::Malformed(format!("the bounds of `{var}` must be fixed numbers or parameters")));
     }
     let z = AffinePolynomial::from(Polynomial::var(var));
     let a = &z - &AffinePolynomial::constant(lo);

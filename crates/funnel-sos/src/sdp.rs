@@ -25,7 +25,7 @@
 use crate::certificate::{check, Certificate};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param};
-use crate::program::{display_mono, GramOrigin, ParameterPolynomial, Sense, ScalarKind, SosProgram};
+use crate::program::{display_mono, GramOrigin, ParameterPolynomial, ScalarKind, Sense, SosProgram};
 use crate::settings::SosSettings;
 use crate::solution::{ProblemSize, SolveInfo, SolveStatus, SosSolution};
 use clarabel::algebra::CscMatrix;
@@ -142,13 +142,8 @@ impl Compiled {
                     .into(),
             ));
         }
-        let mut bld = Builder {
-            trip: Vec::new(),
-            b: Vec::new(),
-            intern: HashMap::new(),
-            pmonos: vec![Vec::new()],
-            row: 0,
-        };
+        let mut bld =
+            Builder { trip: Vec::new(), b: Vec::new(), intern: HashMap::new(), pmonos: vec![Vec::new()], row: 0 };
         let mut origins = Vec::new();
         // Zero cone: coefficient matching.
         for s in &program.sos {
@@ -377,10 +372,7 @@ impl SosSolver {
                 *t = value;
                 Ok(())
             }
-            None => Err(SosError::Malformed(format!(
-                "parameter index {} does not belong to this program",
-                p.index()
-            ))),
+            None => Err(SosError::Malformed(format!("parameter index {} does not belong to this program", p.index()))),
         }
     }
 
@@ -429,11 +421,7 @@ impl SosSolver {
 
     fn numeric(&self) -> Result<std::result::Result<Numeric, (String, usize)>> {
         let c = &self.compiled;
-        let pv: Vec<f64> = c
-            .pmonos
-            .iter()
-            .map(|m| m.iter().map(|&i| self.theta[i as usize]).product())
-            .collect();
+        let pv: Vec<f64> = c.pmonos.iter().map(|m| m.iter().map(|&i| self.theta[i as usize]).product()).collect();
         let mut colptr = Vec::with_capacity(c.ncols + 1);
         let mut rowval = Vec::with_capacity(c.rowval.len());
         let mut nzval = Vec::with_capacity(c.rowval.len());
@@ -470,8 +458,7 @@ impl SosSolver {
         }
         if b.iter().chain(&q).any(|v| !v.is_finite()) {
             return Err(SosError::Malformed(
-                "a constant or objective coefficient is not finite with the current parameters"
-                    .into(),
+                "a constant or objective coefficient is not finite with the current parameters".into(),
             ));
         }
         // Empty zero-cone rows: 0 = b_r. Infeasible if b_r ≠ 0, otherwise dropped.
@@ -573,10 +560,7 @@ impl SosSolver {
         match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {}
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return Err(SosError::Infeasible {
-                    reason: format!("Clarabel: {:?}", sol.status),
-                    info: boxed(&info),
-                })
+                return Err(SosError::Infeasible { reason: format!("Clarabel: {:?}", sol.status), info: boxed(&info) })
             }
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
                 return Err(SosError::DualInfeasible { info: boxed(&info) })
@@ -584,10 +568,7 @@ impl SosSolver {
             SolverStatus::MaxIterations => return Err(SosError::IterationLimit { info: boxed(&info) }),
             SolverStatus::MaxTime => return Err(SosError::TimeLimit { info: boxed(&info) }),
             other => {
-                return Err(SosError::NumericalTrouble {
-                    reason: format!("Clarabel: {other:?}"),
-                    info: boxed(&info),
-                })
+                return Err(SosError::NumericalTrouble { reason: format!("Clarabel: {other:?}"), info: boxed(&info) })
             }
         }
         // The certified point: Gram entries from the cone slacks s (strictly inside their cones).

@@ -85,9 +85,7 @@ impl SosSettings {
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
-                return Err(SosError::Malformed(format!(
-                    "setting `{name}` = {v} must be a positive finite number"
-                )));
+                return Err(SosError::Malformed(format!("setting `{name}` = {v} must be a positive finite number")));
             }
         }
         if self.time_limit.is_nan() || self.time_limit <= 0.0 {
@@ -147,9 +145,6 @@ mod tests {
     #[test]
     fn builder_validates() {
         assert!(SosSettingsBuilder::default().max_iter(10).build().is_ok());
-        assert!(matches!(
-            SosSettingsBuilder::default().tol_feas(-1.0).build(),
-            Err(SosError::Malformed(_))
-        ));
+        assert!(matches!(SosSettingsBuilder::default().tol_feas(-1.0).build(), Err(SosError::Malformed(_))));
     }
 }

@@ -199,8 +199,7 @@ impl GramMatrix {
 
     /// The basis as text: `[1, x, y, x^2]`.
     pub fn basis_string(&self) -> String {
-        let v: Vec<String> =
-            self.basis.iter().map(|m| crate::program::display_mono(m, &self.vars)).collect();
+        let v: Vec<String> = self.basis.iter().map(|m| crate::program::display_mono(m, &self.vars)).collect();
         format!("[{}]", v.join(", "))
     }
 }
@@ -286,8 +285,7 @@ impl SosSolution {
     fn gram_matrix(&self, g: usize) -> GramMatrix {
         let gram = &self.compiled.program.grams[g];
         let n = gram.order();
-        let matrix =
-            DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+        let matrix = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
         GramMatrix { name: gram.name.clone(), vars: gram.vars.clone(), basis: gram.basis.clone(), matrix }
     }
 
@@ -318,8 +316,7 @@ impl SosSolution {
     /// The same solution with other decision-variable values, re-checked: the way to test that
     /// the check can fail (perturb a value) or to check a rounded solution.
     pub fn with_values(&self, x: Vec<f64>) -> SosSolution {
-        let certificate =
-            crate::certificate::check(&self.compiled.program, &x, &self.theta, self.check_tol);
+        let certificate = crate::certificate::check(&self.compiled.program, &x, &self.theta, self.check_tol);
         SosSolution { x, certificate, ..self.clone() }
     }
 }

@@ -68,14 +68,8 @@ fn motzkin_times_sum_of_squares_is_sos() {
 
 fn camel() -> Polynomial {
     let (x, y) = (x(), y());
-    let terms = [
-        &x.pow(2) * 4.0,
-        &x.pow(4) * -2.1,
-        &x.pow(6) * (1.0 / 3.0),
-        &x * &y,
-        &y.pow(2) * -4.0,
-        &y.pow(4) * 4.0,
-    ];
+    let terms =
+        [&x.pow(2) * 4.0, &x.pow(4) * -2.1, &x.pow(6) * (1.0 / 3.0), &x * &y, &y.pow(2) * -4.0, &y.pow(4) * 4.0];
     terms.into_iter().sum()
 }
 
@@ -179,8 +173,7 @@ fn equality_constrained_program() {
     let mut prog = SosProgram::new();
     let q = prog.new_free_polynomial(&["x"], 4).unwrap();
     let b = prog.new_variable("b");
-    let target = AffinePolynomial::from(&(&xx.pow(4) + 1.0))
-        + AffinePolynomial::from(b).mul_poly(&xx.pow(2));
+    let target = AffinePolynomial::from(&(&xx.pow(4) + 1.0)) + AffinePolynomial::from(b).mul_poly(&xx.pow(2));
     prog.add_equal(&q, &target).unwrap();
     prog.add_sos(&q).unwrap();
     prog.minimize(b).unwrap();

@@ -4,8 +4,8 @@
 
 use funnel_core::{Monomial, Polynomial};
 use funnel_sos::{
-    box_polynomial, AffineExpr, AffinePolynomial, SolveStatus, SosError, SosProgram, SosSettings,
-    SosSettingsBuilder, SosSolver,
+    box_polynomial, AffineExpr, AffinePolynomial, SolveStatus, SosError, SosProgram, SosSettings, SosSettingsBuilder,
+    SosSolver,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};

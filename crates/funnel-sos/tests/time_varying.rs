@@ -76,7 +76,8 @@ fn vehicle_stopping_certifies_on_the_whole_region_and_verifies() {
 /// refused with a message naming the variable, not solved wrongly.
 #[test]
 fn a_bound_quadratic_in_t_is_refused() {
-    let spec = SCALAR_TV.replace(r#"u_r = ["-0.6*(1 - 0.5*t)", "0.6*(1 - 0.5*t)"]"#, r#"u_r = ["-0.6*(1 - t^2)", "0.6*(1 - t^2)"]"#);
+    let spec = SCALAR_TV
+        .replace(r#"u_r = ["-0.6*(1 - 0.5*t)", "0.6*(1 - 0.5*t)"]"#, r#"u_r = ["-0.6*(1 - t^2)", "0.6*(1 - t^2)"]"#);
     assert_ne!(spec, SCALAR_TV);
     let system = System::from_toml_str(&spec).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();

@@ -63,7 +63,9 @@ fn bicycle_manoeuvring_certifies_at_half_steering_range() {
         vstep: problem::VStep::new(&f, &spec, &settings).unwrap(),
     };
     let mut records = Vec::new();
-    let out = attempt(&mut steps, &f, &spec, 0.5, std::slice::from_ref(&f.lqr_v), &mut records, &mut |ev| println!("{ev}")).unwrap();
+    let out =
+        attempt(&mut steps, &f, &spec, 0.5, std::slice::from_ref(&f.lqr_v), &mut records, &mut |ev| println!("{ev}"))
+            .unwrap();
     let c = out.certified.expect("certified at p = 0.5");
     assert!(c.gamma < 0.0);
     assert!(c.margins.iter().all(|(_, m)| *m > 0.0));

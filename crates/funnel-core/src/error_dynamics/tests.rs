@@ -5,22 +5,34 @@ use rand_chacha::ChaCha8Rng;
 
 fn pendulum_domain() -> NamedBox {
     NamedBox::new()
-        .with("theta", -0.2, 0.2).unwrap()
-        .with("e_omega", -0.2, 0.2).unwrap()
-        .with("theta_r", -0.5, 0.5).unwrap()
-        .with("omega_r", -1.0, 1.0).unwrap()
-        .with("u_r", -1.0, 1.0).unwrap()
+        .with("theta", -0.2, 0.2)
+        .unwrap()
+        .with("e_omega", -0.2, 0.2)
+        .unwrap()
+        .with("theta_r", -0.5, 0.5)
+        .unwrap()
+        .with("omega_r", -1.0, 1.0)
+        .unwrap()
+        .with("u_r", -1.0, 1.0)
+        .unwrap()
 }
 
 fn bicycle_domain() -> NamedBox {
     NamedBox::new()
-        .with("e_along", -0.3, 0.3).unwrap()
-        .with("e_cross", -0.3, 0.3).unwrap()
-        .with("e_theta", -0.3, 0.3).unwrap()
-        .with("e_v", -0.3, 0.3).unwrap()
-        .with("v_r", 0.5, 2.5).unwrap()
-        .with("u_r1", -1.0, 1.0).unwrap()
-        .with("u_r2", -0.6, 0.6).unwrap()
+        .with("e_along", -0.3, 0.3)
+        .unwrap()
+        .with("e_cross", -0.3, 0.3)
+        .unwrap()
+        .with("e_theta", -0.3, 0.3)
+        .unwrap()
+        .with("e_v", -0.3, 0.3)
+        .unwrap()
+        .with("v_r", 0.5, 2.5)
+        .unwrap()
+        .with("u_r1", -1.0, 1.0)
+        .unwrap()
+        .with("u_r2", -0.6, 0.6)
+        .unwrap()
 }
 
 fn sample(rng: &mut ChaCha8Rng, dom: &NamedBox, name: &str, default: (f64, f64)) -> f64 {
@@ -124,9 +136,19 @@ fn bicycle_error_dynamics_match_the_reference_formulas() {
     // The exact error derivative against DESIGN §3.3.
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..500 {
-        let xr = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), rng.gen_range(-7.0..7.0), rng.gen_range(0.5..2.5)];
-        let x = [xr[0] + rng.gen_range(-0.5..0.5), xr[1] + rng.gen_range(-0.5..0.5), xr[2] + rng.gen_range(-0.5..0.5), xr[3] + rng.gen_range(-0.5..0.5)];
-        let (u, ur, d) = ([rng.gen_range(-5.0..5.0), rng.gen_range(-1.0..1.0)], [rng.gen_range(-1.0..1.0), rng.gen_range(-0.6..0.6)], [rng.gen_range(-0.05..0.05)]);
+        let xr =
+            [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0), rng.gen_range(-7.0..7.0), rng.gen_range(0.5..2.5)];
+        let x = [
+            xr[0] + rng.gen_range(-0.5..0.5),
+            xr[1] + rng.gen_range(-0.5..0.5),
+            xr[2] + rng.gen_range(-0.5..0.5),
+            xr[3] + rng.gen_range(-0.5..0.5),
+        ];
+        let (u, ur, d) = (
+            [rng.gen_range(-5.0..5.0), rng.gen_range(-1.0..1.0)],
+            [rng.gen_range(-1.0..1.0), rng.gen_range(-0.6..0.6)],
+            [rng.gen_range(-0.05..0.05)],
+        );
         let mut e = [0.0; 4];
         sys.error(&x, &xr, &mut e);
         let mut ed_exact = [0.0; 4];
@@ -185,7 +207,10 @@ fn planar_vehicle_is_invariant_to_reference_position_and_heading() {
     for _ in 0..500 {
         let e: Vec<f64> = (0..4).map(|_| rng.gen_range(-0.3..0.3)).collect();
         let vr = rng.gen_range(0.5..2.5);
-        let (u, ur) = ([rng.gen_range(-5.0..5.0), rng.gen_range(-1.0..1.0)], [rng.gen_range(-1.0..1.0), rng.gen_range(-0.6..0.6)]);
+        let (u, ur) = (
+            [rng.gen_range(-5.0..5.0), rng.gen_range(-1.0..1.0)],
+            [rng.gen_range(-1.0..1.0), rng.gen_range(-0.6..0.6)],
+        );
         let mut first: Option<Vec<f64>> = None;
         for _ in 0..5 {
             let xr = [rng.gen_range(-50.0..50.0), rng.gen_range(-50.0..50.0), rng.gen_range(-10.0..10.0), vr];
@@ -236,4 +261,3 @@ fn domain_errors_name_the_variable() {
     assert!(ed.remainders.is_empty());
     assert_eq!(ed.dynamics[0], Polynomial::var("e_v"));
 }
-

@@ -80,10 +80,7 @@ impl Certificate {
             && self.gamma.is_some_and(|g| g < 0.0)
             && !self.sos_margins.is_empty()
             && self.sos_margins.iter().all(|m| *m > 0.0)
-            && self
-                .monte_carlo
-                .as_ref()
-                .is_none_or(|mc| mc.funnel_escapes == 0 && mc.tracking_escapes == 0)
+            && self.monte_carlo.as_ref().is_none_or(|mc| mc.funnel_escapes == 0 && mc.tracking_escapes == 0)
     }
 }
 
@@ -143,8 +140,8 @@ impl FunnelGenerator {
     pub fn from_json(text: &str) -> Result<Self> {
         // Check the format tag first so that a file of another version gets that message,
         // not a complaint about some field it happens to lack.
-        let raw: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
+        let raw: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
         match raw.get("format").and_then(|f| f.as_str()) {
             Some(GENERATOR_FORMAT) => {}
             Some(other) => {
@@ -152,14 +149,9 @@ impl FunnelGenerator {
                     "file has format `{other}`, this version reads `{GENERATOR_FORMAT}`"
                 )))
             }
-            None => {
-                return Err(CoreError::Generator(format!(
-                    "no `format` field; expected `{GENERATOR_FORMAT}`"
-                )))
-            }
+            None => return Err(CoreError::Generator(format!("no `format` field; expected `{GENERATOR_FORMAT}`"))),
         }
-        let g: FunnelGenerator =
-            serde_json::from_value(raw).map_err(|e| CoreError::Generator(e.to_string()))?;
+        let g: FunnelGenerator = serde_json::from_value(raw).map_err(|e| CoreError::Generator(e.to_string()))?;
         g.validate()?;
         Ok(g)
     }
@@ -258,13 +250,14 @@ impl FunnelGenerator {
                 self.horizon
             ));
         }
-        let ref_vars: Vec<&str> =
-            self.ref_state_vars.iter().chain(&self.ref_input_vars).map(String::as_str).collect();
+        let ref_vars: Vec<&str> = self.ref_state_vars.iter().chain(&self.ref_input_vars).map(String::as_str).collect();
         if let Some(x) = self.region.names().find(|n| !ref_vars.contains(n)) {
             return bad(format!("region bounds `{x}`, which is not a reference variable {ref_vars:?}"));
         }
         if let Some(x) = self.ref_input_vars.iter().find(|u| !self.region.names().any(|n| n == *u)) {
-            return bad(format!("region has no bounds for the reference input `{x}`; every reference input must be bounded"));
+            return bad(format!(
+                "region has no bounds for the reference input `{x}`; every reference input must be bounded"
+            ));
         }
         let v_vars = self.v_vars();
         if let Some(x) = self.v.used_vars().into_iter().find(|x| !v_vars.iter().any(|v| v == x)) {
@@ -307,8 +300,7 @@ pub struct Ellipsoid {
 impl Ellipsoid {
     /// The semi-axis lengths, `√eig(Σ)`, in ascending order.
     pub fn semi_axes(&self) -> Vec<f64> {
-        let mut ev: Vec<f64> =
-            self.shape.clone().symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
+        let mut ev: Vec<f64> = self.shape.clone().symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
         ev.sort_by(f64::total_cmp);
         ev
     }
@@ -462,7 +454,11 @@ impl FunnelEvaluator {
     /// `p_r + M c` and shape `M Σ M` (only `states = [0, 1]`, the position, is supported).
     pub fn world_ellipse(&self, system: &System, t: f64, xr: &[f64], states: &[usize]) -> Result<Ellipsoid> {
         if xr.len() != system.n_states() {
-            return Err(CoreError::Generator(format!("reference has {} entries, the system {} states", xr.len(), system.n_states())));
+            return Err(CoreError::Generator(format!(
+                "reference has {} entries, the system {} states",
+                xr.len(),
+                system.n_states()
+            )));
         }
         let el = self.project(t, xr, states)?;
         match system.error_map {

@@ -10,9 +10,7 @@ pub(crate) fn sample_generator() -> FunnelGenerator {
     let et = Polynomial::var("e_theta");
     let eo = Polynomial::var("e_omega");
     let th = Polynomial::var("theta_r");
-    let v = &(&(&(30.0 * &et.pow(2)) + &(&(8.0 * &et) * &eo)) + &(12.0 * &eo.pow(2)))
-        + &(&(0.5 * &th) * &et)
-        + 0.05;
+    let v = &(&(&(30.0 * &et.pow(2)) + &(&(8.0 * &et) * &eo)) + &(12.0 * &eo.pow(2))) + &(&(0.5 * &th) * &et) + 0.05;
     let k = &(&Polynomial::var("u_r") - &(3.0 * &et)) - &(&(2.0 * &eo) + &(&(0.1 * &th) * &et));
     let region = Region::constant(
         &NamedBox::new()

@@ -76,12 +76,7 @@ impl CompiledPolynomial {
             let flat = terms
                 .iter()
                 .map(|(e, c)| {
-                    let f = e
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, k)| **k > 0)
-                        .map(|(i, k)| (i as u32, *k as i32))
-                        .collect();
+                    let f = e.iter().enumerate().filter(|(_, k)| **k > 0).map(|(i, k)| (i as u32, *k as i32)).collect();
                     (*c, f)
                 })
                 .collect();
@@ -138,7 +133,7 @@ impl CompiledPolynomial {
                     Ok(mut buf) => d.eval(x, &mut buf),
                     // Re-entrant use on this thread (not done by this crate): a fresh table.
                     Err(_) => d.eval(x, &mut Vec::new()),
-                })
+                });
             }
             Scheme::Terms(terms) => {
                 return terms

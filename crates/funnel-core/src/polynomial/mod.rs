@@ -61,10 +61,7 @@ impl Polynomial {
     ///
     /// Fails if a name repeats or the lengths differ.
     pub fn term(vars: &[&str], exponents: &[u32], c: f64) -> Result<Self> {
-        Self::from_terms(
-            vars.iter().map(|s| s.to_string()).collect(),
-            [(exponents.to_vec(), c)],
-        )
+        Self::from_terms(vars.iter().map(|s| s.to_string()).collect(), [(exponents.to_vec(), c)])
     }
 
     /// Builds a polynomial from a variable list and `(exponent vector, coefficient)` pairs.
@@ -72,10 +69,7 @@ impl Polynomial {
     ///
     /// Fails on duplicate variable names, an exponent vector of the wrong length, or a
     /// non-finite coefficient.
-    pub fn from_terms(
-        vars: Vec<String>,
-        terms: impl IntoIterator<Item = (Vec<u32>, f64)>,
-    ) -> Result<Self> {
+    pub fn from_terms(vars: Vec<String>, terms: impl IntoIterator<Item = (Vec<u32>, f64)>) -> Result<Self> {
         check_unique(&vars)?;
         let mut p = Self { vars, terms: BTreeMap::new() };
         for (exps, c) in terms {
@@ -161,11 +155,7 @@ impl Polynomial {
     /// Total degree in a set of variables: `max_α Σ_{i ∈ set} α_i`.
     pub fn degree_in_set(&self, names: &[&str]) -> u32 {
         let idx: Vec<usize> = names.iter().filter_map(|n| self.var_index(n)).collect();
-        self.terms
-            .keys()
-            .map(|m| idx.iter().map(|&i| m.exponents()[i]).sum::<u32>())
-            .max()
-            .unwrap_or(0)
+        self.terms.keys().map(|m| idx.iter().map(|&i| m.exponents()[i]).sum::<u32>()).max().unwrap_or(0)
     }
 
     /// Smallest total degree of a term (`0` for the zero polynomial).
@@ -265,9 +255,7 @@ impl Polynomial {
         for (i, v) in self.vars.iter().enumerate() {
             match assignment.iter().find(|(n, _)| n == v) {
                 Some(&(_, x)) => vals[i] = x,
-                None if used.contains(&v.as_str()) => {
-                    return Err(CoreError::MissingVariable(v.clone()))
-                }
+                None if used.contains(&v.as_str()) => return Err(CoreError::MissingVariable(v.clone())),
                 None => {}
             }
         }
@@ -322,21 +310,12 @@ impl Polynomial {
     /// named stay as they are. Powers of each `q_i` are computed once.
     pub fn compose(&self, substitutions: &[(&str, Polynomial)]) -> Self {
         // Index of the substitution for each of our variables.
-        let sub_of: Vec<Option<usize>> = self
-            .vars
-            .iter()
-            .map(|v| substitutions.iter().position(|(n, _)| n == v))
-            .collect();
+        let sub_of: Vec<Option<usize>> =
+            self.vars.iter().map(|v| substitutions.iter().position(|(n, _)| n == v)).collect();
         // Cache of powers q_i^k.
-        let mut powers: Vec<Vec<Polynomial>> =
-            substitutions.iter().map(|_| vec![Polynomial::constant(1.0)]).collect();
-        let kept: Vec<String> = self
-            .vars
-            .iter()
-            .zip(&sub_of)
-            .filter(|(_, s)| s.is_none())
-            .map(|(v, _)| v.clone())
-            .collect();
+        let mut powers: Vec<Vec<Polynomial>> = substitutions.iter().map(|_| vec![Polynomial::constant(1.0)]).collect();
+        let kept: Vec<String> =
+            self.vars.iter().zip(&sub_of).filter(|(_, s)| s.is_none()).map(|(v, _)| v.clone()).collect();
         let mut out = Polynomial { vars: kept.clone(), terms: BTreeMap::new() };
         for (m, c) in &self.terms {
             let mut kept_exps = Vec::with_capacity(kept.len());
@@ -413,10 +392,7 @@ impl Polynomial {
                 vars.push(v.clone());
             }
         }
-        (
-            self.with_vars(&vars).expect("union covers"),
-            other.with_vars(&vars).expect("union covers"),
-        )
+        (self.with_vars(&vars).expect("union covers"), other.with_vars(&vars).expect("union covers"))
     }
 }
 

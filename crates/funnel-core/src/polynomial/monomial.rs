@@ -37,12 +37,7 @@ impl Monomial {
 
     /// `z^α` at the point `z` (same length).
     pub fn eval(&self, z: &[f64]) -> f64 {
-        self.0
-            .iter()
-            .zip(z)
-            .filter(|(k, _)| **k > 0)
-            .map(|(&k, &x)| x.powi(k as i32))
-            .product()
+        self.0.iter().zip(z).filter(|(k, _)| **k > 0).map(|(&k, &x)| x.powi(k as i32)).product()
     }
 
     /// The product `z^α · z^β` (same length).

@@ -157,10 +157,7 @@ fn queries_and_display() {
     assert_eq!(small.num_terms(), 4);
     // Splitting by a variable group reassembles to the polynomial.
     let parts = p.coefficients_in(&["x"]);
-    let back: Polynomial = parts
-        .iter()
-        .map(|(e, q)| &x.pow(e[0]) * q)
-        .sum();
+    let back: Polynomial = parts.iter().map(|(e, q)| &x.pow(e[0]) * q).sum();
     assert_eq!(back, p);
     assert!(p.with_vars(&["x"]).is_err());
     assert_eq!(p.with_vars(&["y", "x", "t"]).unwrap(), p);

@@ -25,7 +25,16 @@ fn reference_generator_matches_the_analytic_circle() {
     }
     // The closed loop with RK45 integrates the same reference.
     let mut fb = |_t: f64, _x: &[f64], _xr: &[f64], ur: &[f64], u: &mut [f64]| u.copy_from_slice(ur);
-    let tr = simulate_closed_loop(&sys, &[0.0, 0.0, th0, v], &[0.0, 0.0, th0, v], &refs, &mut fb, &mut NoDisturbance, Integrator::rk45(1e-10, 1e-12)).unwrap();
+    let tr = simulate_closed_loop(
+        &sys,
+        &[0.0, 0.0, th0, v],
+        &[0.0, 0.0, th0, v],
+        &refs,
+        &mut fb,
+        &mut NoDisturbance,
+        Integrator::rk45(1e-10, 1e-12),
+    )
+    .unwrap();
     assert!(tr.len() > 10 && tr.len() < 2000, "{} steps", tr.len());
     for k in 0..tr.len() {
         let want = exact(tr.times[k]);
@@ -42,7 +51,9 @@ fn rk45_controls_the_error_and_inputs_are_clipped() {
     let refs = ReferenceInputs::new(vec![(3.0, vec![0.0])]).unwrap();
     // Feedback far beyond the limit: the applied input is clipped to ±1.15.
     let mut fb = |_t: f64, x: &[f64], _xr: &[f64], _ur: &[f64], u: &mut [f64]| u[0] = -100.0 * x[0];
-    let mut run = |integ| simulate_closed_loop(&sys, &[0.3, 0.0], &[0.0, 0.0], &refs, &mut fb, &mut NoDisturbance, integ).unwrap();
+    let mut run = |integ| {
+        simulate_closed_loop(&sys, &[0.3, 0.0], &[0.0, 0.0], &refs, &mut fb, &mut NoDisturbance, integ).unwrap()
+    };
     let fine = run(Integrator::Rk4 { dt: 1e-4 });
     let coarse = run(Integrator::rk45(1e-9, 1e-11));
     assert!(fine.inputs.iter().all(|u| u.abs() <= 1.15));
@@ -52,8 +63,26 @@ fn rk45_controls_the_error_and_inputs_are_clipped() {
     assert!((a[0] - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5, "{a:?} vs {b:?}");
     assert!(coarse.len() < fine.len() / 5);
     // Bad arguments are errors, not panics.
-    assert!(simulate_closed_loop(&sys, &[0.3], &[0.0, 0.0], &refs, &mut fb, &mut NoDisturbance, Integrator::Rk4 { dt: 0.1 }).is_err());
-    assert!(simulate_closed_loop(&sys, &[0.3, 0.0], &[0.0, 0.0], &refs, &mut fb, &mut NoDisturbance, Integrator::Rk4 { dt: -1.0 }).is_err());
+    assert!(simulate_closed_loop(
+        &sys,
+        &[0.3],
+        &[0.0, 0.0],
+        &refs,
+        &mut fb,
+        &mut NoDisturbance,
+        Integrator::Rk4 { dt: 0.1 }
+    )
+    .is_err());
+    assert!(simulate_closed_loop(
+        &sys,
+        &[0.3, 0.0],
+        &[0.0, 0.0],
+        &refs,
+        &mut fb,
+        &mut NoDisturbance,
+        Integrator::Rk4 { dt: -1.0 }
+    )
+    .is_err());
     assert!(ReferenceInputs::new(vec![(f64::NAN, vec![0.0])]).is_err());
     assert!(ReferenceInputs::new(vec![(1.0, vec![0.0]), (1.0, vec![])]).is_err());
     assert_eq!(refs.at(5.0), &[0.0]);
@@ -121,7 +150,8 @@ fn check_along_run<K: Feedback + Clone, D: Disturbance + Clone>(
     let n = sys.n_states();
     let mut e0 = vec![0.0; n];
     sys.error(x0, xr0, &mut e0);
-    let mut aug = Augmented { sys, ed, fb: fb.clone(), dist: dist.clone(), u_r: vec![], max_fill: 0.0, max_error_excursion: 0.0 };
+    let mut aug =
+        Augmented { sys, ed, fb: fb.clone(), dist: dist.clone(), u_r: vec![], max_fill: 0.0, max_error_excursion: 0.0 };
     let mut y = [x0, xr0, &e0].concat();
     let mut ws = Workspace::new(3 * n);
     let mut t0 = 0.0;
@@ -130,7 +160,10 @@ fn check_along_run<K: Feedback + Clone, D: Disturbance + Clone>(
         aug.u_r = ur.clone();
         let t1 = t0 + dur;
         let mut samples: Vec<(f64, Vec<f64>)> = vec![];
-        integrate(&mut aug, Integrator::rk45(1e-11, 1e-13), t0, t1, &mut y, &mut ws, |t, yy| samples.push((t, yy.to_vec()))).unwrap();
+        integrate(&mut aug, Integrator::rk45(1e-11, 1e-13), t0, t1, &mut y, &mut ws, |t, yy| {
+            samples.push((t, yy.to_vec()))
+        })
+        .unwrap();
         for (_, yy) in &samples {
             let mut e = vec![0.0; n];
             sys.error(&yy[..n], &yy[n..2 * n], &mut e);
@@ -168,8 +201,18 @@ fn check_along_run<K: Feedback + Clone, D: Disturbance + Clone>(
         if switches.iter().any(|s| (t - s).abs() < 3.0 * dt) {
             continue;
         }
-        let w = ed.implied_remainders(sys, &errs[k], tr.ref_state(k), tr.ref_input(k), tr.input(k), tr.disturbance(k)).unwrap();
-        let vals: Vec<f64> = errs[k].iter().chain(tr.ref_state(k)).chain(tr.ref_input(k)).chain(tr.input(k)).chain(tr.disturbance(k)).chain(&w).copied().collect();
+        let w = ed
+            .implied_remainders(sys, &errs[k], tr.ref_state(k), tr.ref_input(k), tr.input(k), tr.disturbance(k))
+            .unwrap();
+        let vals: Vec<f64> = errs[k]
+            .iter()
+            .chain(tr.ref_state(k))
+            .chain(tr.ref_input(k))
+            .chain(tr.input(k))
+            .chain(tr.disturbance(k))
+            .chain(&w)
+            .copied()
+            .collect();
         for i in 0..n {
             // Fourth-order central difference.
             let fd = (-errs[k + 2][i] + 8.0 * errs[k + 1][i] - 8.0 * errs[k - 1][i] + errs[k - 2][i]) / (12.0 * dt);
@@ -186,11 +229,16 @@ fn check_along_run<K: Feedback + Clone, D: Disturbance + Clone>(
 fn pendulum_error_dynamics_match_a_simulated_run() {
     let sys = System::builtin("pendulum").unwrap();
     let dom = NamedBox::new()
-        .with("theta", -0.2, 0.2).unwrap()
-        .with("omega", -0.2, 0.2).unwrap()
-        .with("theta_r", -0.5, 0.5).unwrap()
-        .with("omega_r", -1.0, 1.0).unwrap()
-        .with("u_r", -1.0, 1.0).unwrap();
+        .with("theta", -0.2, 0.2)
+        .unwrap()
+        .with("omega", -0.2, 0.2)
+        .unwrap()
+        .with("theta_r", -0.5, 0.5)
+        .unwrap()
+        .with("omega_r", -1.0, 1.0)
+        .unwrap()
+        .with("u_r", -1.0, 1.0)
+        .unwrap();
     let ed = ErrorDynamics::build(&sys, &dom, 3).unwrap();
     let refs = ReferenceInputs::new(vec![(1.0, vec![0.5]), (1.5, vec![-0.6]), (1.5, vec![0.3])]).unwrap();
     // Smooth feedback: cancel the reference's sin, then PD on the error.
@@ -204,15 +252,23 @@ fn pendulum_error_dynamics_match_a_simulated_run() {
 fn bicycle_error_dynamics_match_a_simulated_run() {
     let sys = System::builtin("bicycle").unwrap();
     let dom = NamedBox::new()
-        .with("e_along", -0.3, 0.3).unwrap()
-        .with("e_cross", -0.3, 0.3).unwrap()
-        .with("e_theta", -0.3, 0.3).unwrap()
-        .with("e_v", -0.3, 0.3).unwrap()
-        .with("v_r", 0.5, 2.5).unwrap()
-        .with("u_r1", -1.0, 1.0).unwrap()
-        .with("u_r2", -0.6, 0.6).unwrap();
+        .with("e_along", -0.3, 0.3)
+        .unwrap()
+        .with("e_cross", -0.3, 0.3)
+        .unwrap()
+        .with("e_theta", -0.3, 0.3)
+        .unwrap()
+        .with("e_v", -0.3, 0.3)
+        .unwrap()
+        .with("v_r", 0.5, 2.5)
+        .unwrap()
+        .with("u_r1", -1.0, 1.0)
+        .unwrap()
+        .with("u_r2", -0.6, 0.6)
+        .unwrap();
     let ed = ErrorDynamics::build(&sys, &dom, 3).unwrap();
-    let refs = ReferenceInputs::new(vec![(1.0, vec![0.5, 0.4]), (1.5, vec![-0.5, -0.5]), (1.5, vec![0.0, 0.6])]).unwrap();
+    let refs =
+        ReferenceInputs::new(vec![(1.0, vec![0.5, 0.4]), (1.5, vec![-0.5, -0.5]), (1.5, vec![0.0, 0.6])]).unwrap();
     let s2 = sys.clone();
     let fb = move |_t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
         let mut e = [0.0; 4];

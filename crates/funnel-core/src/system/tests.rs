@@ -33,12 +33,7 @@ fn builtins_match_the_paper_formulas() {
         let (u1, u2, d) = (rng.gen_range(-5.0..5.0), rng.gen_range(-1.0..1.0), rng.gen_range(-0.05..0.05));
         b.f(&x, &[u1, u2], &[d], &mut out);
         let (th, v) = (x[2], x[3]);
-        let want = [
-            v * th.sin() + v * th.cos() * d,
-            v * th.cos() + v * th.sin() * d,
-            v / 0.3 * u2,
-            u1,
-        ];
+        let want = [v * th.sin() + v * th.cos() * d, v * th.cos() + v * th.sin() * d, v / 0.3 * u2, u1];
         for i in 0..4 {
             assert!((out[i] - want[i]).abs() < 1e-12, "bicycle {i}");
         }
@@ -121,7 +116,10 @@ fn bad_specs_give_clear_errors() {
         (PENDULUM.replace("[-1.15, 1.15]", "[1.15, -1.15]"), &["empty interval for `u`"]),
         (PENDULUM.replace("u = [-1.15, 1.15]", ""), &["no entry for the input `u`"]),
         (PENDULUM.replace("error = \"difference\"", "error = \"difference\"\ncolour = 3"), &["unknown field `colour`"]),
-        (PENDULUM.replace("inputs = [\"u_r\"]", "inputs = [\"u_r\"]\nspeed = 1"), &["[reference]", "unknown field `speed`"]),
+        (
+            PENDULUM.replace("inputs = [\"u_r\"]", "inputs = [\"u_r\"]\nspeed = 1"),
+            &["[reference]", "unknown field `speed`"],
+        ),
         (PENDULUM.replace("error = \"difference\"", "error = \"polar\""), &["polar"]),
         (PENDULUM.replace("theta_r = \"omega_r\"", "theta_r = \"omega\""), &["unknown variable `omega`"]),
         (PENDULUM.replace("[system.bounds]", "[system.bounds\n"), &["TOML syntax"]),

@@ -155,8 +155,7 @@ impl ObstacleIndex {
 
 /// Widens `[xmin, ymin, xmax, ymax]` by `AABB_SLACK` times the magnitude of its coordinates.
 fn widened(b: [f64; 4]) -> [f64; 4] {
-    let m = AABB_SLACK
-        * (b[0].abs().max(b[2].abs()) + b[1].abs().max(b[3].abs()) + (b[2] - b[0]) + (b[3] - b[1]));
+    let m = AABB_SLACK * (b[0].abs().max(b[2].abs()) + b[1].abs().max(b[3].abs()) + (b[2] - b[0]) + (b[3] - b[1]));
     [b[0] - m, b[1] - m, b[2] + m, b[3] + m]
 }
 
@@ -231,19 +230,13 @@ mod tests {
         assert_eq!(index.first_contact(&right, [0.0, 1.0], &mut checks), None, "just below the triangle");
         let right = Ellipse::new([5.5, -0.5], [[1.0, 0.0], [0.0, 0.36]]).unwrap();
         assert_eq!(index.first_contact(&right, [0.0, 1.0], &mut checks), Some(3));
-        assert_eq!(
-            index.first_contact(&e, [f64::NAN, f64::NAN], &mut checks),
-            Some(1),
-            "NaN window: present"
-        );
+        assert_eq!(index.first_contact(&e, [f64::NAN, f64::NAN], &mut checks), Some(1), "NaN window: present");
     }
 
     #[test]
     fn unbounded_obstacles_are_always_tested() {
-        let obstacles = vec![
-            boxed([f64::NAN, 0.0, 1.0, 1.0], None),
-            Obstacle { shape: Shape::Polygon(vec![]), time_window: None },
-        ];
+        let obstacles =
+            vec![boxed([f64::NAN, 0.0, 1.0, 1.0], None), Obstacle { shape: Shape::Polygon(vec![]), time_window: None }];
         let index = ObstacleIndex::new(&obstacles);
         let e = Ellipse::disc([50.0, 50.0], 0.5).unwrap();
         let mut checks = 0;
@@ -251,8 +244,7 @@ mod tests {
         let index = ObstacleIndex::new(&obstacles[1..]);
         assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), None, "empty polygon: none");
         // Mixed with bounded obstacles, whose BVH leaves keep their obstacle indices.
-        let mixed =
-            [obstacles[1].clone(), boxed([49.0, 49.0, 49.8, 49.8], None), boxed([0.0, 0.0, 1.0, 1.0], None)];
+        let mixed = [obstacles[1].clone(), boxed([49.0, 49.0, 49.8, 49.8], None), boxed([0.0, 0.0, 1.0, 1.0], None)];
         let index = ObstacleIndex::new(&mixed);
         assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(1));
         let e = Ellipse::disc([1.5, 0.5], 0.6).unwrap();
@@ -263,13 +255,7 @@ mod tests {
     fn a_single_obstacle_builds_a_partial_root() {
         let index = ObstacleIndex::new(&[boxed([0.0, 0.0, 1.0, 1.0], None)]);
         let mut checks = 0;
-        assert_eq!(
-            index.first_contact(&Ellipse::disc([1.2, 0.5], 0.3).unwrap(), [0.0, 0.0], &mut checks),
-            Some(0)
-        );
-        assert_eq!(
-            index.first_contact(&Ellipse::disc([1.4, 0.5], 0.3).unwrap(), [0.0, 0.0], &mut checks),
-            None
-        );
+        assert_eq!(index.first_contact(&Ellipse::disc([1.2, 0.5], 0.3).unwrap(), [0.0, 0.0], &mut checks), Some(0));
+        assert_eq!(index.first_contact(&Ellipse::disc([1.4, 0.5], 0.3).unwrap(), [0.0, 0.0], &mut checks), None);
     }
 }

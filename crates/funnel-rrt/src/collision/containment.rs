@@ -44,10 +44,9 @@ pub fn inside_polygon(e: &Ellipse, vertices: &[[f64; 2]]) -> bool {
         let normal = [w[1] - v[1], v[0] - w[0]];
         let d = [v[0] - c[0], v[1] - c[1]];
         let (nd0, nd1) = (normal[0] * d[0], normal[1] * d[1]);
-        let spread =
-            (s00 * normal[0] * normal[0] + 2.0 * s01 * normal[0] * normal[1] + s11 * normal[1] * normal[1])
-                .max(0.0)
-                .sqrt();
+        let spread = (s00 * normal[0] * normal[0] + 2.0 * s01 * normal[0] * normal[1] + s11 * normal[1] * normal[1])
+            .max(0.0)
+            .sqrt();
         // A NaN anywhere fails the comparison: not inside.
         nd0 + nd1 - spread >= CONTACT_SLACK * (spread + nd0.abs() + nd1.abs())
     })
@@ -121,10 +120,7 @@ mod tests {
         let cw = [tri[2], tri[1], tri[0]];
         assert!(!inside_polygon(&Ellipse::disc([1.0, 1.0], 0.1).unwrap(), &cw));
         assert!(!inside_polygon(&Ellipse::disc([1.0, 1.0], 0.1).unwrap(), &tri[..2]));
-        assert!(!inside_polygon(
-            &Ellipse::disc([1.0, 1.0], 0.1).unwrap(),
-            &[[0.0, 0.0], [f64::NAN, 0.0], [0.0, 4.0]]
-        ));
+        assert!(!inside_polygon(&Ellipse::disc([1.0, 1.0], 0.1).unwrap(), &[[0.0, 0.0], [f64::NAN, 0.0], [0.0, 4.0]]));
     }
 
     #[test]

@@ -126,7 +126,9 @@ impl Ellipse {
     #[inline]
     pub fn support(&self, n: [f64; 2]) -> f64 {
         let [[a, b], [_, d]] = self.shape;
-        n[0] * self.center[0] + n[1] * self.center[1] + (a * n[0] * n[0] + 2.0 * b * n[0] * n[1] + d * n[1] * n[1]).max(0.0).sqrt()
+        n[0] * self.center[0]
+            + n[1] * self.center[1]
+            + (a * n[0] * n[0] + 2.0 * b * n[0] * n[1] + d * n[1] * n[1]).max(0.0).sqrt()
     }
 
     /// An ellipse containing the Minkowski sum `E ⊕ B(δ)` of this ellipse and the disc of

@@ -18,8 +18,8 @@
 //! root and no division.
 
 use super::ellipse_polygon::UNIT_LIMIT;
-use std::cmp::Ordering;
 use super::{at_most, Ellipse};
+use std::cmp::Ordering;
 
 /// True if the ellipse meets the closed box `b = [xmin, ymin, xmax, ymax]`.
 ///
@@ -105,12 +105,9 @@ mod tests {
 
     #[test]
     fn touching_each_side_and_a_corner() {
-        for (c, n) in [
-            ([3.0, 0.3], [1.0, 0.0]),
-            ([-3.0, 0.3], [-1.0, 0.0]),
-            ([0.3, 3.0], [0.0, 1.0]),
-            ([0.3, -3.0], [0.0, -1.0]),
-        ] {
+        for (c, n) in
+            [([3.0, 0.3], [1.0, 0.0]), ([-3.0, 0.3], [-1.0, 0.0]), ([0.3, 3.0], [0.0, 1.0]), ([0.3, -3.0], [0.0, -1.0])]
+        {
             let touching = Ellipse::disc(c, 2.0).unwrap();
             assert!(intersects_box(&touching, &UNIT_BOX), "tangent at {c:?}");
             let clear = Ellipse::disc([c[0] + 1e-7 * n[0], c[1] + 1e-7 * n[1]], 2.0).unwrap();

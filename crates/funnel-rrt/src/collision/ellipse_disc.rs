@@ -174,9 +174,7 @@ mod tests {
 
     #[test]
     fn the_root_solves_the_secular_equation() {
-        for (a, b, u, v) in
-            [(3.0, 0.5, 4.0, 1.0), (1.0, 1e-3, 0.2, 0.5), (2.0, 1.0, 0.0, 3.0), (2.0, 1.0, 5.0, 0.0)]
-        {
+        for (a, b, u, v) in [(3.0, 0.5, 4.0, 1.0), (1.0, 1e-3, 0.2, 0.5), (2.0, 1.0, 0.0, 3.0), (2.0, 1.0, 5.0, 0.0)] {
             let t = secular_root(a * a, b * b, a * u, b * v);
             let f = (a * u / (t + a * a)).powi(2) + (b * v / (t + b * b)).powi(2) - 1.0;
             assert!(f.abs() < 1e-12, "a {a} b {b} u {u} v {v}: F = {f}");

@@ -34,8 +34,7 @@ pub fn intersects_box_gjk(e: &Ellipse, b: &[f64; 4]) -> bool {
     if !b.iter().all(|x| x.is_finite()) {
         return true;
     }
-    let Some(polygon) = ConvexPolygon::from_convex_polyline_unmodified(whitened_corners(e, b).to_vec())
-    else {
+    let Some(polygon) = ConvexPolygon::from_convex_polyline_unmodified(whitened_corners(e, b).to_vec()) else {
         return intersects_box(e, b);
     };
     let id = Pose::IDENTITY;
@@ -67,11 +66,7 @@ pub fn intersects_box_gjk_support_map(e: &Ellipse, b: &[f64; 4]) -> bool {
         return true;
     }
     let parallelogram = WhitenedBox(whitened_corners(e, b));
-    query::details::intersection_test_support_map_support_map(
-        &Pose::IDENTITY,
-        &Ball::new(1.0),
-        &parallelogram,
-    )
+    query::details::intersection_test_support_map_support_map(&Pose::IDENTITY, &Ball::new(1.0), &parallelogram)
 }
 
 #[cfg(test)]

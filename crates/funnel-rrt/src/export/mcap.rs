@@ -178,7 +178,10 @@ fn events(view: &PlanView) -> Vec<(u64, Payload)> {
                 r#type: scene_entity_deletion::Type::MatchingId as i32,
                 id,
             };
-            ev.push((end, Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![deletion], entities: vec![] })));
+            ev.push((
+                end,
+                Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![deletion], entities: vec![] }),
+            ));
         }
     }
 
@@ -516,9 +519,15 @@ mod tests {
         assert_eq!(names, [TOPIC_FUNNEL, TOPIC_REFERENCE, TOPIC_RUNS, TOPIC_STATS, TOPIC_OBSTACLES]);
         for (topic, (schema, schema_enc, msg_enc, _)) in &topics {
             if topic == TOPIC_STATS {
-                assert_eq!((schema.as_str(), schema_enc.as_str(), msg_enc.as_str()), (STATS_SCHEMA, "jsonschema", "json"));
+                assert_eq!(
+                    (schema.as_str(), schema_enc.as_str(), msg_enc.as_str()),
+                    (STATS_SCHEMA, "jsonschema", "json")
+                );
             } else {
-                assert_eq!((schema.as_str(), schema_enc.as_str(), msg_enc.as_str()), ("foxglove.SceneUpdate", "protobuf", "protobuf"));
+                assert_eq!(
+                    (schema.as_str(), schema_enc.as_str(), msg_enc.as_str()),
+                    ("foxglove.SceneUpdate", "protobuf", "protobuf")
+                );
             }
         }
 

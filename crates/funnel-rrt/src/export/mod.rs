@@ -94,7 +94,14 @@ pub(crate) mod test_support {
             scene,
             generators: vec![],
             start: vec![-3.0, -6.0, 0.0, 1.0],
-            segments: vec![Segment { generator: 0, t0: 0.0, clock0: 0.0, dt: 0.5, states, inputs: vec![vec![0.0, 0.0]; 4] }],
+            segments: vec![Segment {
+                generator: 0,
+                t0: 0.0,
+                clock0: 0.0,
+                dt: 0.5,
+                states,
+                inputs: vec![vec![0.0, 0.0]; 4],
+            }],
             duration: 2.0,
             stats: PlanStats {
                 seed: 7,

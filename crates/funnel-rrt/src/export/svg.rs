@@ -113,11 +113,8 @@ pub fn plan_svg(view: &PlanView) -> String {
     // Obstacles: permanent ones solid, time-windowed ones lighter and dashed.
     let (timed, permanent): (Vec<&Obstacle>, Vec<&Obstacle>) =
         view.plan.scene.obstacles.iter().partition(|o| o.time_window.is_some());
-    let _ = writeln!(
-        s,
-        r#"<g id="obstacles" fill="{OBSTACLE_FILL}" stroke="{OBSTACLE_STROKE}" stroke-width="{}">"#,
-        n(px)
-    );
+    let _ =
+        writeln!(s, r#"<g id="obstacles" fill="{OBSTACLE_FILL}" stroke="{OBSTACLE_STROKE}" stroke-width="{}">"#, n(px));
     for o in &permanent {
         shape(&mut s, &o.shape);
     }
@@ -137,11 +134,8 @@ pub fn plan_svg(view: &PlanView) -> String {
     }
 
     // The goal region.
-    let _ = writeln!(
-        s,
-        r#"<g id="goal" fill="{GOAL}" fill-opacity="0.1" stroke="{GOAL}" stroke-width="{}">"#,
-        n(1.5 * px)
-    );
+    let _ =
+        writeln!(s, r#"<g id="goal" fill="{GOAL}" fill-opacity="0.1" stroke="{GOAL}" stroke-width="{}">"#, n(1.5 * px));
     shape(&mut s, &view.plan.scene.goal);
     s.push_str("</g>\n");
 
@@ -339,10 +333,9 @@ fn legend_swatch(s: &mut String, entry: Legend, x: f64, y: f64, px: f64) {
         );
     };
     match entry {
-        Legend::Obstacle => rect(
-            s,
-            format!(r#"fill="{OBSTACLE_FILL}" stroke="{OBSTACLE_STROKE}" stroke-width="{}""#, n(px)),
-        ),
+        Legend::Obstacle => {
+            rect(s, format!(r#"fill="{OBSTACLE_FILL}" stroke="{OBSTACLE_STROKE}" stroke-width="{}""#, n(px)))
+        }
         Legend::TimedObstacle => rect(
             s,
             format!(
@@ -352,10 +345,9 @@ fn legend_swatch(s: &mut String, entry: Legend, x: f64, y: f64, px: f64) {
                 n(2.0 * px)
             ),
         ),
-        Legend::Goal => rect(
-            s,
-            format!(r#"fill="{GOAL}" fill-opacity="0.1" stroke="{GOAL}" stroke-width="{}""#, n(1.5 * px)),
-        ),
+        Legend::Goal => {
+            rect(s, format!(r#"fill="{GOAL}" fill-opacity="0.1" stroke="{GOAL}" stroke-width="{}""#, n(1.5 * px)))
+        }
         Legend::Funnel => {
             let _ = writeln!(
                 s,
@@ -478,7 +470,13 @@ fn start_position(view: &PlanView) -> Option<[f64; 2]> {
 /// drawn (padded if it is a point), else `[-1, -1, 1, 1]`.
 fn frame_bounds(view: &PlanView) -> [f64; 4] {
     let ws = view.plan.scene.workspace;
-    let ok = |b: &[f64; 4]| b.iter().all(|x| x.is_finite()) && b[0] < b[2] && b[1] < b[3] && (b[2] - b[0]).is_finite() && (b[3] - b[1]).is_finite();
+    let ok = |b: &[f64; 4]| {
+        b.iter().all(|x| x.is_finite())
+            && b[0] < b[2]
+            && b[1] < b[3]
+            && (b[2] - b[0]).is_finite()
+            && (b[3] - b[1]).is_finite()
+    };
     if ok(&ws) {
         return ws;
     }
@@ -657,7 +655,16 @@ mod tests {
         for want in ["bicycle", "duration 2.000 s", "planning 12.5 ms", "42 nodes", "1234 collision checks"] {
             assert!(caption.contains(want), "caption lacks {want}");
         }
-        for label in ["obstacle", "obstacle, time window", "goal", "funnel cross-section", "reference", "closed-loop run", "planner tree", "start"] {
+        for label in [
+            "obstacle",
+            "obstacle, time window",
+            "goal",
+            "funnel cross-section",
+            "reference",
+            "closed-loop run",
+            "planner tree",
+            "start",
+        ] {
             assert!(group(&svg, "legend").contains(&format!(">{label}<")), "legend lacks {label}");
         }
         assert_eq!(svg, plan_svg(&v), "deterministic");

@@ -139,10 +139,16 @@ impl CarLimits {
         let steer = name(car.input[1], true);
         let accel = name(car.input[0], true);
         let speed = name(car.state[3], false);
-        let s = hull.get(steer).ok_or_else(|| LimitsError(format!("the region does not bound the steering input `{steer}`")))?;
-        let a = hull.get(accel).ok_or_else(|| LimitsError(format!("the region does not bound the acceleration `{accel}`")))?;
+        let s = hull
+            .get(steer)
+            .ok_or_else(|| LimitsError(format!("the region does not bound the steering input `{steer}`")))?;
+        let a = hull
+            .get(accel)
+            .ok_or_else(|| LimitsError(format!("the region does not bound the acceleration `{accel}`")))?;
         let v = hull.get(speed).ok_or_else(|| {
-            LimitsError(format!("the region does not bound the speed `{speed}`; the car's funnel needs a bounded speed"))
+            LimitsError(format!(
+                "the region does not bound the speed `{speed}`; the car's funnel needs a bounded speed"
+            ))
         })?;
         let kappa_max = (-s.lo).min(s.hi) / car.length;
         if kappa_max.is_nan() || kappa_max <= 0.0 {
@@ -189,7 +195,12 @@ fn to_dubins(x: f64, y: f64, theta: f64) -> PosRot {
 /// pieces: a Dubins left turn is a counter-clockwise turn, which decreases our `θ`, so it is
 /// `κ = −κ_max`.
 pub fn dubins_pieces(from: [f64; 3], to: [f64; 3], kappa_max: f64) -> Option<[(f64, f64); 3]> {
-    let path = DubinsPath::shortest_from(to_dubins(from[0], from[1], from[2]), to_dubins(to[0], to[1], to[2]), 1.0 / kappa_max).ok()?;
+    let path = DubinsPath::shortest_from(
+        to_dubins(from[0], from[1], from[2]),
+        to_dubins(to[0], to[1], to[2]),
+        1.0 / kappa_max,
+    )
+    .ok()?;
     let types = path.path_type.to_segment_types();
     let mut out = [(0.0, 0.0); 3];
     for (i, t) in types.iter().enumerate() {
@@ -294,13 +305,21 @@ mod tests {
             for _ in 0..n {
                 let mut tmp = [0.0; 4];
                 sys.f_ref(&y, &u, &mut f[0]);
-                for i in 0..4 { tmp[i] = y[i] + 0.5 * dt * f[0][i]; }
+                for i in 0..4 {
+                    tmp[i] = y[i] + 0.5 * dt * f[0][i];
+                }
                 sys.f_ref(&tmp, &u, &mut f[1]);
-                for i in 0..4 { tmp[i] = y[i] + 0.5 * dt * f[1][i]; }
+                for i in 0..4 {
+                    tmp[i] = y[i] + 0.5 * dt * f[1][i];
+                }
                 sys.f_ref(&tmp, &u, &mut f[2]);
-                for i in 0..4 { tmp[i] = y[i] + dt * f[2][i]; }
+                for i in 0..4 {
+                    tmp[i] = y[i] + dt * f[2][i];
+                }
                 sys.f_ref(&tmp, &u, &mut f[3]);
-                for i in 0..4 { y[i] += dt / 6.0 * (f[0][i] + 2.0 * f[1][i] + 2.0 * f[2][i] + f[3][i]); }
+                for i in 0..4 {
+                    y[i] += dt / 6.0 * (f[0][i] + 2.0 * f[1][i] + 2.0 * f[2][i] + f[3][i]);
+                }
             }
             for i in 0..4 {
                 assert!((exact[i] - y[i]).abs() < 1e-10, "{x0:?} {u:?}: {exact:?} vs {y:?}");

@@ -18,7 +18,14 @@ pub(crate) fn assemble(problem: &Problem, path: &[Node], mut stats: PlanStats) -
                 problem.car.step(&mut x, &p.input, p.dt);
                 states.push(x.to_vec());
             }
-            segments.push(Segment { generator: n.generator, t0: t, clock0: 0.0, dt: p.dt, states, inputs: vec![p.input.to_vec(); p.steps] });
+            segments.push(Segment {
+                generator: n.generator,
+                t0: t,
+                clock0: 0.0,
+                dt: p.dt,
+                states,
+                inputs: vec![p.input.to_vec(); p.steps],
+            });
             t += p.duration();
         }
     }

@@ -176,7 +176,8 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
     let root = [sr[0], sr[1], sr[2], sr[3]];
     let turning_radius = problem.limits.iter().map(|l| 1.0 / l.kappa_max).fold(0.0, f64::max);
     let mut nn = Neighbours::new(opts.heading_weight * turning_radius);
-    let mut nodes = vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
+    let mut nodes =
+        vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
     nn.add(&root);
     let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
     let ws = problem.scene.workspace;
@@ -204,7 +205,12 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
             let bearing = (p[0] - s[0]).atan2(p[1] - s[1]);
             (i, [p[0], p[1], bearing + 0.3 * (rng.gen::<f64>() - 0.5)])
         } else {
-            let q = [rng.gen_range(ws[0]..=ws[2]), rng.gen_range(ws[1]..=ws[3]), rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI), 0.0];
+            let q = [
+                rng.gen_range(ws[0]..=ws[2]),
+                rng.gen_range(ws[1]..=ws[3]),
+                rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+                0.0,
+            ];
             (nn.nearest(&q), [q[0], q[1], q[2]])
         };
         let node = &nodes[from];
@@ -216,7 +222,8 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
             let lim = &problem.limits[h];
             let admissible = node.state[3] >= lim.speed[0] && node.state[3] <= lim.speed[1];
             let ok = admissible
-                && can_switch(problem.sections[g].evaluator(), 0.0, problem.sections[h].evaluator(), 0.0, &node.state).unwrap_or(false);
+                && can_switch(problem.sections[g].evaluator(), 0.0, problem.sections[h].evaluator(), 0.0, &node.state)
+                    .unwrap_or(false);
             if ok {
                 g = h;
                 check_start = true;
@@ -226,7 +233,14 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         let s = node.state;
         let Some(pieces) = dubins_pieces([s[0], s[1], s[2]], target, lim.kappa_max) else { continue };
         let phases = phases_along(&problem.car, lim, &pieces, s[3], cruise(g), opts.max_edge_length, rules[g].max_dt);
-        let spec = WalkSpec { generator: g, rule: &rules[g], start: (s, node.time), phases: &phases, check_start, stop_at_goal: true };
+        let spec = WalkSpec {
+            generator: g,
+            rule: &rules[g],
+            start: (s, node.time),
+            phases: &phases,
+            check_start,
+            stop_at_goal: true,
+        };
         let w = walk(problem, &spec, &mut stats.collision_checks);
         // Keep edges that make some progress: at least a few samples.
         if w.valid_steps < 3 && !w.reached_goal {

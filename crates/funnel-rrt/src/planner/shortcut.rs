@@ -39,7 +39,13 @@ fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
                 }
                 count += 1;
                 if count == every {
-                    out.push(Node { state: x, time: t, parent: None, generator: node.generator, phases: std::mem::take(&mut piece) });
+                    out.push(Node {
+                        state: x,
+                        time: t,
+                        parent: None,
+                        generator: node.generator,
+                        phases: std::mem::take(&mut piece),
+                    });
                     count = 0;
                 }
             }
@@ -75,7 +81,15 @@ pub(crate) fn shortcut(problem: &Problem, path: Vec<Node>, rules: &[SampleRule],
 
 /// The path with nodes `i + 1 .. j` replaced by a direct edge from `i` to `j`, if it is valid,
 /// faster, and leaves every later edge valid.
-fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[SampleRule], timed: bool, checks: &mut u64) -> Option<Vec<Node>> {
+fn try_join(
+    problem: &Problem,
+    path: &[Node],
+    i: usize,
+    j: usize,
+    rules: &[SampleRule],
+    timed: bool,
+    checks: &mut u64,
+) -> Option<Vec<Node>> {
     let (a, b) = (&path[i], &path[j]);
     // One generator over the stretch, the one already in force after node i: then no
     // switching condition changes.
@@ -84,7 +98,8 @@ fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[Sampl
         return None;
     }
     let lim = &problem.limits[g];
-    let pieces = dubins_pieces([a.state[0], a.state[1], a.state[2]], [b.state[0], b.state[1], b.state[2]], lim.kappa_max)?;
+    let pieces =
+        dubins_pieces([a.state[0], a.state[1], a.state[2]], [b.state[0], b.state[1], b.state[2]], lim.kappa_max)?;
     let phases = phases_along(&problem.car, lim, &pieces, a.state[3], b.state[3], f64::INFINITY, rules[g].max_dt);
     let duration: f64 = phases.iter().map(|p| p.duration()).sum();
     if duration >= b.time - a.time - 1e-9 {
@@ -92,7 +107,14 @@ fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[Sampl
     }
     let check_start = a.generator != g;
     let last = j + 1 == path.len();
-    let spec = WalkSpec { generator: g, rule: &rules[g], start: (a.state, a.time), phases: &phases, check_start, stop_at_goal: last };
+    let spec = WalkSpec {
+        generator: g,
+        rule: &rules[g],
+        start: (a.state, a.time),
+        phases: &phases,
+        check_start,
+        stop_at_goal: last,
+    };
     let w = walk(problem, &spec, checks);
     let steps: usize = phases.iter().map(|p| p.steps).sum();
     if w.blocked.is_some() || (w.valid_steps < steps && !w.reached_goal) {
@@ -106,7 +128,9 @@ fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[Sampl
         // The join must land on node j exactly (pose and speed) for the rest to stay as it is;
         // headings are equal modulo a full turn (a loop removed is a turn of 2π less).
         let dth = funnel_core::system::wrap_angle(w.end[2] - b.state[2]).abs();
-        let d = [w.end[0] - b.state[0], w.end[1] - b.state[1], w.end[3] - b.state[3]].iter().fold(dth, |m, v| m.max(v.abs()));
+        let d = [w.end[0] - b.state[0], w.end[1] - b.state[1], w.end[3] - b.state[3]]
+            .iter()
+            .fold(dth, |m, v| m.max(v.abs()));
         if d > 1e-6 {
             return None;
         }
@@ -118,7 +142,13 @@ fn try_join(problem: &Problem, path: &[Node], i: usize, j: usize, rules: &[Sampl
         let shift = w.end_time - b.time;
         for n in &path[j + 1..] {
             let prev = out.last().expect("non-empty");
-            let node = Node { state: n.state, time: n.time + shift, parent: None, generator: n.generator, phases: n.phases.clone() };
+            let node = Node {
+                state: n.state,
+                time: n.time + shift,
+                parent: None,
+                generator: n.generator,
+                phases: n.phases.clone(),
+            };
             if timed {
                 let spec = WalkSpec {
                     generator: node.generator,

@@ -308,7 +308,13 @@ fn alternate(
         let (_, kr) = match r {
             Ok(x) => x,
             Err(e) if e.info().is_some() => {
-                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("K̂ step failed: {e}"), best_v: None })
+                return Ok(AttemptOutcome {
+                    p,
+                    certified: None,
+                    best_gamma: best,
+                    reason: format!("K̂ step failed: {e}"),
+                    best_v: None,
+                })
             }
             Err(e) => return Err(e),
         };
@@ -379,7 +385,13 @@ fn alternate(
                 }
             }
             Err(e) if e.info().is_some() => {
-                return Ok(AttemptOutcome { p, certified: None, best_gamma: best, reason: format!("V̂ step failed: {e}"), best_v: None })
+                return Ok(AttemptOutcome {
+                    p,
+                    certified: None,
+                    best_gamma: best,
+                    reason: format!("V̂ step failed: {e}"),
+                    best_v: None,
+                })
             }
             Err(e) => return Err(e),
         }

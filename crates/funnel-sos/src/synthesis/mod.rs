@@ -149,7 +149,6 @@ pub struct SynthesisOptions {
     pub name: Option<String>,
 }
 
-
 /// The result of a synthesis.
 #[derive(Clone, Debug)]
 pub struct SynthesisResult {

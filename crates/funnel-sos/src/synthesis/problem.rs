@@ -212,7 +212,8 @@ fn detect_symmetry(
         if (0..evars.len()).all(|i| mask & (1 << i) == 0) {
             continue;
         }
-        let flipped: Vec<String> = (0..cands.len()).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i].clone()).collect();
+        let flipped: Vec<String> =
+            (0..cands.len()).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i].clone()).collect();
         let mut input_odd = vec![false; input_bounds.len()];
         for (k, &j) in inputs.iter().enumerate() {
             input_odd[j] = mask & (1 << (cands.len() + k)) != 0;
@@ -234,11 +235,7 @@ fn detect_symmetry(
 }
 
 fn zero_aware_vars(polys: &[Polynomial], candidates: &[String]) -> Vec<String> {
-    candidates
-        .iter()
-        .filter(|v| polys.iter().any(|p| p.depends_on(v)))
-        .cloned()
-        .collect()
+    candidates.iter().filter(|v| polys.iter().any(|p| p.depends_on(v))).cloned().collect()
 }
 
 impl Formulation {
@@ -297,7 +294,9 @@ impl Formulation {
                 let m = b.lo.abs().max(b.hi.abs());
                 let b = Interval::new(-m, m);
                 let what = match &spec.lump_scale {
-                    Some((xr, e)) if scaled.is_some() => format!("({} of d/dt {}) / ({xr} + {e})", here.join(" + "), evars[i]),
+                    Some((xr, e)) if scaled.is_some() => {
+                        format!("({} of d/dt {}) / ({xr} + {e})", here.join(" + "), evars[i])
+                    }
                     _ => format!("{} of d/dt {}", here.join(" + "), evars[i]),
                 };
                 lumped.push((name.clone(), b, what));
@@ -402,8 +401,7 @@ impl Formulation {
         } else {
             None
         };
-        let tracking_radius: Vec<Option<f64>> =
-            spec.tracking.iter().map(|t| t.map(|t| (-t.lo).min(t.hi))).collect();
+        let tracking_radius: Vec<Option<f64>> = spec.tracking.iter().map(|t| t.map(|t| (-t.lo).min(t.hi))).collect();
         let mut f = Formulation {
             evars,
             kvars,
@@ -434,7 +432,10 @@ impl Formulation {
             None => q.clone(),
             Some(s) => {
                 let vars = q.vars().to_vec();
-                let terms = q.terms().filter(|(m, _)| !s.is_odd(&vars, m.exponents())).map(|(m, c)| (m.exponents().to_vec(), c));
+                let terms = q
+                    .terms()
+                    .filter(|(m, _)| !s.is_odd(&vars, m.exponents()))
+                    .map(|(m, c)| (m.exponents().to_vec(), c));
                 Polynomial::from_terms(vars.clone(), terms).expect("same variables")
             }
         }
@@ -508,19 +509,24 @@ impl Formulation {
         let pt = self.nominal_point(spec, ustar.as_slice());
         let mut a = DMatrix::zeros(n, n);
         for i in 0..n {
-            let fi = &self.f0[i]
-                + &(0..m).map(|j| &self.fu[i][j] * ustar[j]).fold(Polynomial::zero(), |acc, x| &acc + &x);
+            let fi =
+                &self.f0[i] + &(0..m).map(|j| &self.fu[i][j] * ustar[j]).fold(Polynomial::zero(), |acc, x| &acc + &x);
             for k in 0..n {
                 a[(i, k)] = Self::eval(&fi.derivative(&self.evars[k]), &pt)?;
             }
         }
-        let q = DMatrix::from_fn(n, n, |i, k| {
-            if i == k {
-                self.tracking_radius[i].map_or(1.0, |c| 1.0 / (c * c))
-            } else {
-                0.0
-            }
-        });
+        let q =
+            DMatrix::from_fn(
+                n,
+                n,
+                |i, k| {
+                    if i == k {
+                        self.tracking_radius[i].map_or(1.0, |c| 1.0 / (c * c))
+                    } else {
+                        0.0
+                    }
+                },
+            );
         let r = DMatrix::from_fn(m, m, |i, k| {
             if i == k {
                 let rad = 0.5 * self.input_bounds[i].width();
@@ -626,14 +632,12 @@ impl Formulation {
 
     fn quadratic_support(&self) -> Polynomial {
         let basis = self.quadratic_basis();
-        Polynomial::from_terms(self.vvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
-            .expect("unique")
+        Polynomial::from_terms(self.vvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0))).expect("unique")
     }
 
     fn k_support(&self, degree: u32, j: usize) -> Polynomial {
         let basis = self.k_basis(degree, j);
-        Polynomial::from_terms(self.kvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0)))
-            .expect("unique")
+        Polynomial::from_terms(self.kvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0))).expect("unique")
     }
 
     /// `∇_e V̂ · F(K̂)`.
@@ -679,10 +683,8 @@ impl RegionParams {
             if params.iter().any(|(n, _, _): &(String, Vec<Param>, Vec<Param>)| n == v) {
                 continue;
             }
-            let (dl, dh) = shape
-                .iter()
-                .find(|(n, _, _)| n == v)
-                .map_or((1, 1), |(_, lo, hi)| (lo.degree() + 1, hi.degree() + 1));
+            let (dl, dh) =
+                shape.iter().find(|(n, _, _)| n == v).map_or((1, 1), |(_, lo, hi)| (lo.degree() + 1, hi.degree() + 1));
             if dl > 2 || dh > 2 {
                 return Err(SosError::Malformed(format!(
                     "[synthesis] region bound of `{v}`: a time-varying bound must be affine in t \
@@ -745,7 +747,11 @@ impl RegionParams {
                 .ok_or_else(|| SosError::Malformed(format!("region has no bound for `{v}`")))?;
             for (side, params, q) in [("lower", lo, l), ("upper", hi, h)] {
                 if q.degree() + 1 > params.len() {
-                    return Err(SosError::Malformed(format!("the {side} bound of `{v}` has degree {} in t, more than the program's {}", q.degree(), params.len() - 1)));
+                    return Err(SosError::Malformed(format!(
+                        "the {side} bound of `{v}` has degree {} in t, more than the program's {}",
+                        q.degree(),
+                        params.len() - 1
+                    )));
                 }
                 for (k, p) in params.iter().enumerate() {
                     solver.set_parameter(*p, q.0.get(k).copied().unwrap_or(0.0))?;
@@ -935,7 +941,8 @@ impl KStep {
         let objective = Objective::new(&mut prog)?;
         let gamma = objective.gamma;
         let vdot = f.vdot(&vp, &k)?;
-        let main = &(&AffinePolynomial::from(gamma) - &vdot) - &lambda.try_mul(&(&vp - &AffinePolynomial::from(1.0)))?;
+        let main =
+            &(&AffinePolynomial::from(gamma) - &vdot) - &lambda.try_mul(&(&vp - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
         add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
         let mut sigma = Vec::new();
@@ -951,7 +958,12 @@ impl KStep {
     }
 
     /// Sets `V̂`, the region and the `γ` floor for the next solve (which minimises `γ`).
-    pub fn set(&mut self, v: &Polynomial, region: &[(String, TimePolynomial, TimePolynomial)], gamma_floor: f64) -> Result<()> {
+    pub fn set(
+        &mut self,
+        v: &Polynomial,
+        region: &[(String, TimePolynomial, TimePolynomial)],
+        gamma_floor: f64,
+    ) -> Result<()> {
         self.solver.set_parameter_polynomial(&self.v, v)?;
         self.region.set(&mut self.solver, region)?;
         self.objective.set_minimize(&mut self.solver, gamma_floor)
@@ -1065,7 +1077,12 @@ impl VStep {
     }
 
     /// Sets `K̂`, `λ`, `σ±` (from a K̂ step), the region and the `γ` floor.
-    pub fn set(&mut self, kr: &KStepResult, region: &[(String, TimePolynomial, TimePolynomial)], gamma_floor: f64) -> Result<()> {
+    pub fn set(
+        &mut self,
+        kr: &KStepResult,
+        region: &[(String, TimePolynomial, TimePolynomial)],
+        gamma_floor: f64,
+    ) -> Result<()> {
         for (pp, q) in self.k.iter().zip(&kr.k) {
             self.solver.set_parameter_polynomial(pp, q)?;
         }

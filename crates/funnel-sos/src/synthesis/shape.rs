@@ -37,13 +37,15 @@ impl ShapeSpace {
         if n < 2 || eig.eigenvalues.iter().any(|&l| l <= 0.0 || !l.is_finite()) {
             return None;
         }
-        let root = &eig.eigenvectors
-            * DMatrix::from_diagonal(&eig.eigenvalues.map(f64::sqrt))
-            * eig.eigenvectors.transpose();
+        let root =
+            &eig.eigenvectors * DMatrix::from_diagonal(&eig.eigenvalues.map(f64::sqrt)) * eig.eigenvectors.transpose();
         let even = |i: usize, j: usize| {
             f.symmetry.as_ref().is_none_or(|s| s.flipped.contains(&f.evars[i]) == s.flipped.contains(&f.evars[j]))
         };
-        let entries = (0..n).flat_map(|j| (0..=j).map(move |i| (i, j))).filter(|&(i, j)| (i, j) != (0, 0) && even(i, j)).collect();
+        let entries = (0..n)
+            .flat_map(|j| (0..=j).map(move |i| (i, j)))
+            .filter(|&(i, j)| (i, j) != (0, 0) && even(i, j))
+            .collect();
         Some(ShapeSpace { root, entries, radius: f.tracking_radius.clone(), max_condition })
     }
 
@@ -108,9 +110,7 @@ pub fn nelder_mead(
         let fx = eval(&x, &mut used);
         simplex.push((x, fx));
     }
-    let best = |s: &[(Vec<f64>, f64)]| {
-        s.iter().cloned().min_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty")
-    };
+    let best = |s: &[(Vec<f64>, f64)]| s.iter().cloned().min_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty");
     if simplex.len() < n + 1 {
         return best(&simplex);
     }
@@ -121,9 +121,8 @@ pub fn nelder_mead(
         }
         let centroid: Vec<f64> =
             (0..n).map(|k| simplex[..n].iter().map(|(x, _)| x[k]).sum::<f64>() / n as f64).collect();
-        let toward = |a: f64| -> Vec<f64> {
-            centroid.iter().zip(&simplex[n].0).map(|(c, w)| c + a * (c - w)).collect()
-        };
+        let toward =
+            |a: f64| -> Vec<f64> { centroid.iter().zip(&simplex[n].0).map(|(c, w)| c + a * (c - w)).collect() };
         let xr = toward(1.0);
         let fr = eval(&xr, &mut used);
         if fr < simplex[0].1 && used < budget {

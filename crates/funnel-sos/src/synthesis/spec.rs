@@ -131,10 +131,7 @@ fn time_poly(key: &str, v: &toml::Value, time: bool) -> Result<TimePolynomial> {
 }
 
 fn time_interval(key: &str, v: &toml::Value, time: bool) -> Result<(TimePolynomial, TimePolynomial)> {
-    let a = v
-        .as_array()
-        .filter(|a| a.len() == 2)
-        .ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
+    let a = v.as_array().filter(|a| a.len() == 2).ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
     Ok((time_poly(key, &a[0], time)?, time_poly(key, &a[1], time)?))
 }
 
@@ -148,19 +145,24 @@ fn coeff_sum(a: &TimePolynomial, b: &TimePolynomial, wa: f64, wb: f64) -> TimePo
 
 /// `min lo(t)` over `span` (exact for constants, else a rigorous enclosure).
 fn lower_over(p: &TimePolynomial, span: Interval) -> f64 {
-    if p.is_constant() { p.0[0] } else { p.range(span).lo }
+    if p.is_constant() {
+        p.0[0]
+    } else {
+        p.range(span).lo
+    }
 }
 
 /// `max hi(t)` over `span` (exact for constants, else a rigorous enclosure).
 fn upper_over(p: &TimePolynomial, span: Interval) -> f64 {
-    if p.is_constant() { p.0[0] } else { p.range(span).hi }
+    if p.is_constant() {
+        p.0[0]
+    } else {
+        p.range(span).hi
+    }
 }
 
 fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
-    let a = v
-        .as_array()
-        .filter(|a| a.len() == 2)
-        .ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
+    let a = v.as_array().filter(|a| a.len() == 2).ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
     let (lo, hi) = (num(key, &a[0])?, num(key, &a[1])?);
     if lo > hi {
         return Err(err(key, format!("empty interval [{lo}, {hi}]")));
@@ -247,8 +249,7 @@ impl SynthesisSpec {
             }
         }
         let error_vars = system.error_vars();
-        let ref_vars: Vec<String> =
-            system.reference.states.iter().chain(&system.reference.inputs).cloned().collect();
+        let ref_vars: Vec<String> = system.reference.states.iter().chain(&system.reference.inputs).cloned().collect();
         let table = |key: &str| -> Result<Option<&toml::Table>> {
             match t.get(key) {
                 None => Ok(None),
@@ -270,9 +271,10 @@ impl SynthesisSpec {
             }
         }
         let ref_index = |key: &str, name: &str| -> Result<usize> {
-            ref_vars.iter().position(|v| v == name).ok_or_else(|| {
-                err(key, format!("`{name}` is not a reference variable ({})", ref_vars.join(", ")))
-            })
+            ref_vars
+                .iter()
+                .position(|v| v == name)
+                .ok_or_else(|| err(key, format!("`{name}` is not a reference variable ({})", ref_vars.join(", "))))
         };
         let boxes = |key: &str| -> Result<Vec<Option<Interval>>> {
             let mut out = vec![None; ref_vars.len()];
@@ -357,9 +359,8 @@ impl SynthesisSpec {
                 }
             }
         }
-        let degree_v = uint(t, "degree_v", 2, 2..=2).map_err(|e| {
-            SosError::Malformed(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)"))
-        })?;
+        let degree_v = uint(t, "degree_v", 2, 2..=2)
+            .map_err(|e| SosError::Malformed(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)")))?;
         let degree_k = uint(t, "degree_k", 3, 1..=5)?;
         let taylor_degree = uint(t, "taylor_degree", 3, 0..=9)?;
         let degree_lambda = uint(t, "degree_lambda", 2, 0..=4)?;
@@ -410,15 +411,19 @@ impl SynthesisSpec {
         };
         if let Some(v) = t.get("lump_scale") {
             let name = v.as_str().ok_or_else(|| err("lump_scale", format!("`{v}` is not a state name")))?;
-            let i = system.states.iter().position(|x| x == name).ok_or_else(|| {
-                err("lump_scale", format!("`{name}` is not a state ({})", system.states.join(", ")))
-            })?;
+            let i =
+                system.states.iter().position(|x| x == name).ok_or_else(|| {
+                    err("lump_scale", format!("`{name}` is not a state ({})", system.states.join(", ")))
+                })?;
             let additive = match system.error_map {
                 funnel_core::ErrorMapKind::Difference => true,
                 funnel_core::ErrorMapKind::PlanarVehicle => i >= 3,
             };
             if !additive {
-                return Err(err("lump_scale", format!("state `{name}` is not of the form x_r + e under the error map")));
+                return Err(err(
+                    "lump_scale",
+                    format!("state `{name}` is not of the form x_r + e under the error map"),
+                ));
             }
             let e = system.error_vars()[i].clone();
             spec.lump_scale = Some((system.reference.states[i].clone(), e));
