@@ -1,29 +1,86 @@
 #!/usr/bin/env bash
-# Installs what a fresh machine lacks for funnelgen, idempotently: Debian's OpenBLAS and
-# gfortran runtime (Clarabel's SDP support needs LAPACK, DESIGN §8), pkg-config, and a Python
-# venv (.venv) with maturin and pytest. Sourced by demo.sh and test.sh.
+# Installs what a bare Debian (or Ubuntu) machine with only Rust and Python lacks for funnelgen,
+# idempotently: only what is missing, with one `apt-get update` and only when something is.
+#
+#   C toolchain   build-essential, when there is no `cc` (Rust links with it; build scripts
+#                 compile C)
+#   OpenBLAS      libopenblas-dev and pkg-config: Clarabel's SDP support needs LAPACK, which
+#                 `openblas-src` (feature `system`) finds with pkg-config; the link also asks
+#                 for `-lgfortran`, so when the C compiler cannot find libgfortran.so we install
+#                 `gfortran`, which pulls the libgfortran-N-dev that matches the default gcc
+#                 (no release-specific package name)
+#   test tooling  (test.sh only; demo.sh sets FUNNELGEN_SKIP_VENV=1) rustfmt and clippy
+#                 through rustup if they are missing, python3-venv when Python has no
+#                 `ensurepip`, and a venv in .venv with maturin, pytest, numpy and mcap
+#
+# Sourced by demo.sh and test.sh.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+test_tooling=1
+[ "${FUNNELGEN_SKIP_VENV:-0}" = "1" ] && test_tooling=0
+
+deb_installed() {
+  command -v dpkg-query >/dev/null 2>&1 &&
+    dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q "install ok installed"
+}
 
 need_apt=()
-for pkg in libopenblas-dev libgfortran-12-dev pkg-config; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need_apt+=("$pkg")
-done
-if [ ${#need_apt[@]} -gt 0 ]; then
-  echo "setup: installing Debian packages: ${need_apt[*]}"
-  sudo_cmd=""
-  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
-  $sudo_cmd apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${need_apt[@]}" >/dev/null
+if ! command -v cc >/dev/null 2>&1; then
+  need_apt+=(build-essential gfortran)
+else
+  gfortran_lib="$(cc -print-file-name=libgfortran.so 2>/dev/null || true)"
+  case "$gfortran_lib" in
+    /*) [ -e "$gfortran_lib" ] || need_apt+=(gfortran) ;;
+    *) need_apt+=(gfortran) ;;
+  esac
+fi
+deb_installed libopenblas-dev || need_apt+=(libopenblas-dev)
+command -v pkg-config >/dev/null 2>&1 || need_apt+=(pkg-config)
+if [ "$test_tooling" = "1" ] && [ ! -x "$root/.venv/bin/python" ] && ! python3 -c "import ensurepip" 2>/dev/null; then
+  need_apt+=(python3-venv)
 fi
 
-if [ "${FUNNELGEN_SKIP_VENV:-0}" != "1" ]; then
-  if [ ! -x "$root/.venv/bin/python" ]; then
+if [ ${#need_apt[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${need_apt[*]}"
+  if ! command -v apt-get >/dev/null 2>&1; then
+    echo "setup: no apt-get here; install the equivalents of: ${need_apt[*]}" >&2
+    exit 1
+  fi
+  sudo_cmd=()
+  if [ "$(id -u)" -ne 0 ]; then
+    if ! command -v sudo >/dev/null 2>&1; then
+      echo "setup: not root and no sudo; as root run: apt-get install ${need_apt[*]}" >&2
+      exit 1
+    fi
+    sudo_cmd=(sudo)
+  fi
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive \
+    apt-get install -y -qq --no-install-recommends "${need_apt[@]}" >/dev/null
+fi
+
+if [ "$test_tooling" = "1" ]; then
+  for pair in fmt:rustfmt clippy:clippy; do
+    subcommand="${pair%%:*}"
+    component="${pair#*:}"
+    if ! cargo "$subcommand" --version >/dev/null 2>&1; then
+      if ! command -v rustup >/dev/null 2>&1; then
+        echo "setup: \`cargo $subcommand\` is missing and there is no rustup to add $component" >&2
+        exit 1
+      fi
+      echo "setup: adding the Rust component $component"
+      rustup component add "$component"
+    fi
+  done
+
+  # A venv made while ensurepip was missing has a python but no pip: make it again.
+  if [ ! -x "$root/.venv/bin/python" ] || ! "$root/.venv/bin/python" -m pip --version >/dev/null 2>&1; then
     echo "setup: creating Python venv in .venv"
-    python3 -m venv "$root/.venv"
+    python3 -m venv --clear "$root/.venv"
   fi
   if ! "$root/.venv/bin/python" -c "import maturin, pytest, numpy, mcap, mcap_protobuf" 2>/dev/null; then
     echo "setup: installing maturin, pytest, numpy, mcap (with protobuf decoding) into .venv"
-    "$root/.venv/bin/pip" install -q --disable-pip-version-check "maturin>=1.5,<2" pytest numpy mcap mcap-protobuf-support
+    "$root/.venv/bin/python" -m pip install -q --disable-pip-version-check \
+      "maturin>=1.5,<2" pytest numpy mcap mcap-protobuf-support
   fi
 fi

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
-# The whole test suite: Rust (unit, integration, doc tests), clippy, the Python package built
-# by maturin, and pytest. Heavy numerical code runs optimised (see the test profile).
+# The whole test suite: formatting (cargo fmt --check, rustfmt.toml), Rust (unit, integration,
+# doc tests), clippy, the Python package built by maturin, and pytest. Heavy numerical code runs
+# optimised (see the test profile).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"
 cd "$root"
+
+echo "== cargo fmt --check"
+cargo fmt --all --check
 
 echo "== cargo test (workspace)"
 cargo test --workspace --exclude funnel-py

@@ -20,7 +20,7 @@ fn model_json_has_the_documented_shape() {
     assert_eq!(v["error_vars"], serde_json::json!(["e_theta", "e_omega"]));
     let dyns = v["dynamics"].as_array().unwrap();
     assert_eq!(dyns.len(), 2);
-    // Each entry is a polynomial in DESIGN §4.1 form.
+    // Each entry is a polynomial in its JSON form, `{"vars": [...], "terms": [[[exponents], coefficient], ...]}`.
     let p: funnel_core::Polynomial = serde_json::from_value(dyns[1].clone()).unwrap();
     assert_eq!(p.coefficient_of(&[("u", 1)]), 1.0);
     assert_eq!(p.coefficient_of(&[("u_r", 1)]), -1.0);

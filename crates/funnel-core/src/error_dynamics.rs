@@ -1,5 +1,5 @@
 //! Polynomial error dynamics `ė = F(e, r, u, d, w)` with Taylor remainders as bounded
-//! variables (DESIGN §3.1).
+//! variables (what `funnel model` prints; docs/GUIDE.md §1–2).
 //!
 //! # Construction
 //! The true state is written through the error map in terms of the errors and the reference
@@ -33,7 +33,8 @@
 //! (`θ_r` subdivided into 256 pieces, `s`, `c` enclosed on each) becomes one more remainder
 //! variable of that equation. So `F` never depends on the reference position or heading.
 //!
-//! For the bicycle this reproduces (DESIGN §3.3, `ω_r = v_r u_r2 / l`, `v = v_r + e_v`):
+//! For the bicycle this gives (with `ω_r = v_r u_r2 / l`, `v = v_r + e_v`; the same closed
+//! form is derived by hand in the tests):
 //! `ė_along = ω_r e_cross + v cos e_θ − v_r + v d sin(θ + θ_r)`,
 //! `ė_cross = −ω_r e_along + v sin e_θ + v d cos(θ + θ_r)`,
 //! `ė_θ = (v u₂ − v_r u_r2)/l`, `ė_v = u₁ − u_r1`, with `cos e_θ`, `sin e_θ` Taylor models.

@@ -7,7 +7,8 @@
 //! ```
 //!
 //! gives the optimal feedback `u = −K e`, `K = R⁻¹BᵀP`, and the Lyapunov function `V = eᵀPe`
-//! that synthesis starts from (DESIGN §3.3). It is computed by the matrix sign function of the
+//! that synthesis starts from (on the linearisation at the spec's `nominal` reference,
+//! docs/GUIDE.md §3). It is computed by the matrix sign function of the
 //! Hamiltonian `H = [A, −BR⁻¹Bᵀ; −Q, −Aᵀ]` (Newton iteration `Z ← ½(Z/c + cZ⁻¹)` with
 //! determinant scaling `c`), then `P` from the stable invariant subspace:
 //! `[W₁₂; W₂₂ + I] P = −[W₁₁ + I; W₂₁]` with `W = sign(H)`, solved in least squares.

@@ -1,9 +1,10 @@
 //! Admissible reference regions: time-varying boxes `R^s(t)`.
 //!
 //! A region bounds every reference variable `r_i` (reference states and inputs) between two
-//! polynomials in time: `lo_i(t) ≤ r_i ≤ hi_i(t)` for `t ∈ [0, T]` (DESIGN §3.2, §4.2). A
-//! time-invariant region has constant bounds and no horizon. Bounds are stored as coefficient
-//! lists in `t` (`[c0, c1, …]` means `c0 + c1·t + …`), as in the generator file format.
+//! polynomials in time: `lo_i(t) ≤ r_i ≤ hi_i(t)` for `t ∈ [0, T]` (the generator's
+//! admissible region `R^s(t)`, docs/GUIDE.md §3). A time-invariant region has constant bounds
+//! and no horizon. Bounds are stored as coefficient lists in `t` (`[c0, c1, …]` means
+//! `c0 + c1·t + …`), as in the generator file format.
 
 use crate::error::{CoreError, Result};
 use crate::interval::{Interval, NamedBox};

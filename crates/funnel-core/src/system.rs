@@ -1,5 +1,5 @@
 //! Systems: true dynamics `ẋ = f(x, u, d)` with input and disturbance boxes, a reference model
-//! `ẋ_r = f_r(x_r, u_r)`, and the error map between them (DESIGN §3.1).
+//! `ẋ_r = f_r(x_r, u_r)`, and the error map between them (docs/GUIDE.md §1).
 //!
 //! Built-ins (`pendulum`, `bicycle`, `double_integrator`) are defined by the spec files in the
 //! workspace's `examples/`, embedded at compile time: one source of truth.
@@ -79,7 +79,8 @@ impl System {
         BUILTIN_SPECS.iter().map(|(n, _)| *n).collect()
     }
 
-    /// A built-in system: `"pendulum"`, `"bicycle"` or `"double_integrator"` (DESIGN §5).
+    /// A built-in system: `"pendulum"`, `"bicycle"` or `"double_integrator"` (the specs
+    /// `examples/pendulum.toml`, `examples/bicycle.toml`, `examples/double_integrator.toml`).
     pub fn builtin(name: &str) -> Result<System> {
         let (_, text) = BUILTIN_SPECS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
             spec_err(format!("no built-in system `{name}` (built-ins: {})", Self::builtin_names().join(", ")))
@@ -291,7 +292,7 @@ impl System {
         b
     }
 
-    /// Error variable names (DESIGN §3.1): `e_<state>` for `difference`; for `planar_vehicle`
+    /// Error variable names (docs/GUIDE.md §1): `e_<state>` for `difference`; for `planar_vehicle`
     /// `e_along, e_cross, e_<heading>, e_<state 4>, …`.
     pub fn error_vars(&self) -> Vec<String> {
         match self.error_map {

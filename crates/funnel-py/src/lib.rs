@@ -303,7 +303,8 @@ impl FunnelGenerator {
         Ok((el.center.iter().copied().collect(), shape))
     }
 
-    /// The Monte Carlo check on the true system (DESIGN §3.4): a dict with the escape counts.
+    /// The Monte Carlo check on the true system (as `funnel verify`, docs/GUIDE.md §4): a dict
+    /// with `trials`, `funnel_escapes`, `tracking_escapes`, `max_level` and `seconds`.
     /// Runs without holding the GIL.
     #[pyo3(signature = (trials = 1000, seed = 1, duration = 3.0))]
     fn verify(&self, py: Python<'_>, trials: u64, seed: u64, duration: f64) -> PyResult<HashMap<String, f64>> {
@@ -325,8 +326,8 @@ impl FunnelGenerator {
 }
 
 /// Synthesises a funnel generator from a system whose spec has a `[synthesis]` table
-/// (DESIGN §3.3): bisection over the region scale `p`, alternation, shape search, the
-/// certificate check. Runs without holding the GIL.
+/// (as `funnel synth`, docs/GUIDE.md §3): bisection over the region scale `p`, alternation,
+/// shape search, the certificate check. Runs without holding the GIL.
 ///
 /// Returns a dict: `generator` (a certified [`FunnelGenerator`], or `None` when no `p`
 /// certified), `p_certified`, `p_failed` (the bracket; `None` where absent), `region`

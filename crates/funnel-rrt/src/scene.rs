@@ -1,4 +1,5 @@
-//! Scenes (DESIGN §4.3): where a plan must stay, what it must avoid, where it starts and ends.
+//! Scenes (the scene file of docs/GUIDE.md §5): where a plan must stay, what it must avoid,
+//! where it starts and ends.
 //!
 //! ```json
 //! {"workspace": [-5, -8, 5, 8],

@@ -1,7 +1,9 @@
-//! Certificate checking (DESIGN §3.4).
+//! Certificate checking: is the solver's answer really a sum-of-squares decomposition?
 //!
-//! For every SOS constraint `p = mᵀQm`, after the solve and independently of the solver's
-//! status:
+//! An interior-point solver returns a Gram matrix `Q` that is only approximately positive
+//! semidefinite and only approximately reproduces the polynomial; its status says nothing
+//! about how large those errors are. So for every SOS constraint `p = mᵀQm`, after the solve
+//! and independently of the solver's status:
 //!
 //! * the coefficient residual `r = p(x) − mᵀQm`, computed from the returned values;
 //! * `λ_min(Q)` by a symmetric eigen-decomposition;
@@ -9,11 +11,22 @@
 //!   residual on a monomial that no product `m_i m_j` produces is zero (up to
 //!   [`UNMATCHED_TOL`] relative to the polynomial's largest coefficient).
 //!
-//! Why this is a proof: write `r = mᵀRm` with `R` symmetric, putting each `r_α` on one
-//! diagonal entry or one symmetric pair (so `|R_ij| ≤ max|r_α|`). Then `p = mᵀ(Q + R)m` and
-//! `‖R‖₂ ≤ N·max|R_ij|`, so `Q + R ⪰ 0` whenever `λ_min(Q) ≥ N·max|r|`. The reported margin is
-//! `λ_min(Q) − N·max|r|`. A block-diagonal Gram ([`crate::SosProgram::add_sos_with_blocks`]) is
-//! checked as one matrix: `N` is the total basis size and `λ_min` the smallest over the blocks.
+//! Why the test suffices in exact arithmetic: write `r = mᵀRm` with `R` symmetric, putting
+//! each `r_α` on one diagonal entry or one symmetric pair (so `|R_ij| ≤ max|r_α|`). Then
+//! `p = mᵀ(Q + R)m` and `‖R‖₂ ≤ N·max|R_ij|`, so `Q + R ⪰ 0` whenever `λ_min(Q) ≥ N·max|r|`.
+//! The reported margin is `λ_min(Q) − N·max|r|`. A block-diagonal Gram
+//! ([`crate::SosProgram::add_sos_with_blocks`]) is checked as one matrix: `N` is the total
+//! basis size and `λ_min` the smallest over the blocks.
+//!
+//! What the check is not: a rigorous (computer-assisted) proof. The coefficients of `p`, the
+//! residual and `λ_min(Q)` are computed in plain `f64` — ordinary rounding, `λ_min` from
+//! nalgebra's iterative symmetric eigen-solver — with no directed rounding, no interval
+//! arithmetic and no bound on the eigen-solver's error; [`UNMATCHED_TOL`] and `check_tol`
+//! absorb rounding rather than bound it. A margin far above those rounding errors (of the
+//! order of `N·ε·‖Q‖`, `ε ≈ 2.2·10⁻¹⁶`) is strong numerical evidence, not a proof;
+//! `funnel synth` prints every margin so that the reader can judge. (The Taylor-remainder
+//! bounds that enter `p` are rigorous interval enclosures; the `f64` polynomial arithmetic
+//! that builds `p`, and this check, are not.)
 //!
 //! SOS multipliers (`mᵀQm` by construction, zero residual) pass iff `λ_min(Q) ≥ 0`.
 //! Coefficient-wise equalities and scalar constraints are reported with their residuals and

@@ -17,8 +17,8 @@
 //! * [`SosSolver`]: assembly into Clarabel's image form ([`sdp`]), re-solvable after
 //!   [`SosSolver::set_parameter`] without rebuilding the structure.
 //! * [`SosSolution`]: typed status, sizes, times, values, Gram matrices, and the
-//!   [`Certificate`] (DESIGN §3.4) — a solution is a proof only if
-//!   [`SosSolution::certified`].
+//!   [`Certificate`] (the check is explained in [`certificate`]) — a solution counts as
+//!   certified only if [`SosSolution::certified`]; the check is computed in floating point.
 //!
 //! ```no_run
 //! use funnel_core::Polynomial;

@@ -541,8 +541,9 @@ impl SosProgram {
     /// one block per basis in `blocks` (exponents aligned with `vars`). This is the exact
     /// reduction for a polynomial invariant under a sign symmetry `z ↦ Sz` when the blocks are
     /// the parity classes of a Newton basis ([`crate::basis::parity_blocks`]); for any other
-    /// choice it is a restriction, so still a valid certificate when it passes. The check of
-    /// DESIGN §3.4 treats the blocks as one block-diagonal Gram matrix.
+    /// choice it is a restriction, so still a valid certificate when it passes. The
+    /// certificate check ([`crate::certificate`]) treats the blocks as one block-diagonal Gram
+    /// matrix.
     pub fn add_sos_with_blocks(
         &mut self,
         name: &str,
@@ -728,8 +729,8 @@ impl SosProgram {
     ///
     /// Bound `m` (e.g. `0 ≤ m ≤ m̄` with a parameter `m̄`): with `m̄ = 0` the program is the
     /// plain one; maximising `m` gives the solution of largest uniform eigenvalue margin, the
-    /// certificate the check of DESIGN §3.4 accepts most easily (an interior-point minimiser of
-    /// a linear objective sits on the PSD boundary, `λ_min(Q) ≈ 0`).
+    /// certificate the check of [`crate::certificate`] accepts most easily (an interior-point
+    /// minimiser of a linear objective sits on the PSD boundary, `λ_min(Q) ≈ 0`).
     pub fn set_gram_margin(&mut self, m: Var) -> Result<()> {
         if m.index() >= self.vars.len() {
             return Err(SosError::Malformed(format!("gram margin: variable {} does not exist", m.index())));

@@ -210,9 +210,10 @@ pub(crate) type Shared = Arc<crate::sdp::Compiled>;
 /// A solution: the point the solver returned (Gram entries taken from the cone slacks, which
 /// are strictly inside their cones), its [`SolveInfo`], and its [`Certificate`].
 ///
-/// **A solution is a proof only if [`SosSolution::certified`] is true**, whatever
+/// **A solution counts as certified only if [`SosSolution::certified`] is true**, whatever
 /// [`SolveInfo::status`] says; [`SosSolution::require_certified`] turns a failed check into an
-/// error.
+/// error. The check is floating point (see [`crate::certificate`] for what it does and does
+/// not establish).
 #[derive(Clone, Debug)]
 pub struct SosSolution {
     pub(crate) info: SolveInfo,

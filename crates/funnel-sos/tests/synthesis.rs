@@ -175,7 +175,8 @@ fn pendulum_theta_05_certifies_and_decreases_along_the_true_dynamics() {
     let (worst_bad, _) = sampled_decrease(&system, &g, &bad, 20_000);
     println!("perturbed V: max dV/dt on its boundary {worst_bad:.4e}");
     assert!(worst_bad > 0.0, "the sampled check missed a perturbed V̂");
-    // … and the Monte Carlo check of DESIGN §3.4 catches it too, while passing the real one.
+    // … and the Monte Carlo check (`funnel_core::verify`, docs/GUIDE.md §4) catches it too,
+    // while passing the real one.
     let opts = funnel_core::VerifyOptions { trials: 300, ..Default::default() };
     let good = funnel_core::verify(&g, &system, &opts).unwrap();
     assert!(good.passed(), "{good:?}");

@@ -1,4 +1,6 @@
-//! Time-varying synthesis (finite horizon, `t` an SOS variable with `t(T − t) ≥ 0`).
+//! Time-varying synthesis (finite horizon `T`): `V̂ = eᵀ(P₀ + tP₁)e`, K̂ and the multipliers
+//! independent of `t`, region bounds affine in `t`, so every condition is affine in `t` and is
+//! imposed at `t = 0` and `t = T` (`t` is not an SOS variable; docs/GUIDE.md §3).
 
 use funnel_core::{verify, System, VerifyOptions};
 use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
@@ -48,7 +50,7 @@ fn scalar_time_varying_synthesis_certifies_and_verifies() {
     assert_eq!(report.result.tracking_escapes, 0);
 }
 
-/// The paper's stopping task (DESIGN §5, `examples/bicycle_stopping.toml`): horizon T = 1,
+/// The paper's stopping task (docs/REPRODUCTION.md, `examples/bicycle_stopping.toml`): horizon T = 1,
 /// `v_r ∈ [1, 2](1 − t)`, `u_r1 ∈ [−2, −1]`, `u_r2 ∈ [−0.5, 0.5](1 − t)`: certified on the whole
 /// region, with both ends of the horizon checked, and no escape in the true closed loop.
 #[test]

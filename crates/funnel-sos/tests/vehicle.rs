@@ -22,7 +22,8 @@ fn bicycle_formulation_drops_unrestricted_and_cancelled_variables() {
     let s = f.symmetry.as_ref().expect("the mirror symmetry");
     assert_eq!(s.flipped, ["e_cross", "e_theta", "u_r2", "dw_e_cross"]);
     assert_eq!(s.input_odd, [false, true]);
-    // η bounds: slide 0.05 plus the trig remainders over |e_θ| ≤ 0.3 (prototype: 0.0545).
+    // η bounds: slide 0.05 plus the trig remainders over |e_θ| ≤ 0.3 (the independent
+    // prototype of docs/REPRODUCTION.md: 0.0545).
     for (_, b, _) in &f.lumped {
         assert!(b.hi > 0.05 && b.hi < 0.061, "{b:?}");
     }

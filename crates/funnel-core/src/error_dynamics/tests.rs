@@ -133,7 +133,8 @@ fn bicycle_error_dynamics_match_the_reference_formulas() {
     assert!((f2.coefficient_of(&[("v_r", 1), ("u_r2", 1)]) + 1.0 / l).abs() < 1e-12);
     assert_eq!(f2.num_terms(), 3);
     assert_eq!(ed.dynamics[3], Polynomial::var("u1") - Polynomial::var("u_r1"));
-    // The exact error derivative against DESIGN §3.3.
+    // The exact error derivative against the bicycle's closed form, derived by hand in the
+    // module docs of `error_dynamics` ("For the bicycle this gives …").
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..500 {
         let xr =
