@@ -54,7 +54,8 @@ impl Tally {
                 *self.errors.entry(class(&m)).or_default() += 1;
             }
             Err(p) => {
-                let what = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+                let what =
+                    p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
                 self.panics.push(format!("{what:?} on input {input:.500}"));
             }
         }
@@ -62,8 +63,14 @@ impl Tally {
     }
 
     fn report(&self, name: &str) {
-        println!("fuzz {name}: {} cases, {} accepted, {} errors, {} panics, slowest {:.1} ms", self.cases, self.ok,
-            self.errors.values().sum::<usize>(), self.panics.len(), self.slowest_ms);
+        println!(
+            "fuzz {name}: {} cases, {} accepted, {} errors, {} panics, slowest {:.1} ms",
+            self.cases,
+            self.ok,
+            self.errors.values().sum::<usize>(),
+            self.panics.len(),
+            self.slowest_ms
+        );
         for (c, n) in &self.errors {
             println!("    {n:6}  {c}");
         }
@@ -109,7 +116,9 @@ fn wild_value(rng: &mut ChaCha8Rng, depth: usize) -> Value {
         6 => serde_json::json!(4294967296u64),
         7 => serde_json::json!(-1),
         8 => serde_json::json!(rng.gen_range(-10.0..10.0)),
-        9 => Value::String(["", "x", "funnelgen.generator/1", "difference", "t", "e_theta"][rng.gen_range(0..6)].into()),
+        9 => {
+            Value::String(["", "x", "funnelgen.generator/1", "difference", "t", "e_theta"][rng.gen_range(0..6)].into())
+        }
         10 if depth < 3 => Value::Array((0..rng.gen_range(0..4)).map(|_| wild_value(rng, depth + 1)).collect()),
         11 if depth < 3 => {
             // A deep array, to probe recursive readers.
@@ -228,8 +237,24 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> String {
                 }
             }
             2 => {
-                let token = ["(", ")", "^", "9999999999", "1e308", "-", "*", "sin(", "=", "[", "]", "\"", "nan", "inf", "x", "\n"]
-                    [rng.gen_range(0..16)];
+                let token = [
+                    "(",
+                    ")",
+                    "^",
+                    "9999999999",
+                    "1e308",
+                    "-",
+                    "*",
+                    "sin(",
+                    "=",
+                    "[",
+                    "]",
+                    "\"",
+                    "nan",
+                    "inf",
+                    "x",
+                    "\n",
+                ][rng.gen_range(0..16)];
                 for (k, c) in token.chars().enumerate() {
                     out.insert(i + k, c);
                 }
@@ -243,10 +268,15 @@ fn mutate_text(text: &str, rng: &mut ChaCha8Rng) -> String {
 #[test]
 fn specs_and_systems() {
     let mut rng = ChaCha8Rng::seed_from_u64(seed());
-    let texts: Vec<String> = ["examples/pendulum.toml", "examples/bicycle.toml", "examples/bicycle_stopping.toml", "examples/pendulum_theta09.toml"]
-        .iter()
-        .map(|p| root(p))
-        .collect();
+    let texts: Vec<String> = [
+        "examples/pendulum.toml",
+        "examples/bicycle.toml",
+        "examples/bicycle_stopping.toml",
+        "examples/pendulum_theta09.toml",
+    ]
+    .iter()
+    .map(|p| root(p))
+    .collect();
     let mut t = Tally::default();
     for _ in 0..cases() {
         let text = mutate_text(&texts[rng.gen_range(0..texts.len())], &mut rng);
@@ -348,7 +378,11 @@ fn scenes_and_planning() {
     let g = FunnelGenerator::from_json(&root("tests/fixtures/bicycle.json")).unwrap();
     let mut t = Tally::default();
     for k in 0..cases() {
-        let text = if k % 2 == 0 { mutate_json(&scene, &mut rng).to_string() } else { mutate_text(&scene.to_string(), &mut rng) };
+        let text = if k % 2 == 0 {
+            mutate_json(&scene, &mut rng).to_string()
+        } else {
+            mutate_text(&scene.to_string(), &mut rng)
+        };
         let g = g.clone();
         t.run(&text, || {
             let s = Scene::from_json(&text).map_err(|e| e.to_string())?;
@@ -376,11 +410,15 @@ fn plan_files() {
         let text = mutate_json(&doc, &mut rng).to_string();
         t.run(&text, || {
             let p = Plan::from_json(&text).map_err(|e| e.to_string())?;
-            let r = check_plan(&p, &CheckOptions { trials: 1, threads: 1, ..CheckOptions::default() }).map_err(|e| e.to_string())?;
+            let r = check_plan(&p, &CheckOptions { trials: 1, threads: 1, ..CheckOptions::default() })
+                .map_err(|e| e.to_string())?;
             if r.passed() {
                 Ok(())
             } else {
-                Err(format!("check failed: {}", r.problems.first().cloned().unwrap_or_else(|| "a closed-loop run failed".into())))
+                Err(format!(
+                    "check failed: {}",
+                    r.problems.first().cloned().unwrap_or_else(|| "a closed-loop run failed".into())
+                ))
             }
         });
     }
