@@ -39,6 +39,15 @@ use rand_chacha::ChaCha8Rng;
 /// Largest difference allowed between a stored reference state and the re-integrated one.
 pub const REFERENCE_TOLERANCE: f64 = 1e-6;
 
+/// Most integration steps of one closed-loop run (`duration / dt`): a run keeps its trajectory
+/// (about 100 bytes a step for the vehicle), so this bounds its memory to about 100 MB. A plan
+/// longer than `MAX_RUN_STEPS · dt` (2000 s at the default step) is refused, naming the limit.
+pub const MAX_RUN_STEPS: f64 = 1e6;
+
+/// Most integration steps of all closed-loop runs together (`trials · duration / dt`), which
+/// bounds the checker's time to minutes; more is refused with the limit named.
+pub const MAX_TOTAL_STEPS: f64 = 2e9;
+
 /// Options of [`check_plan`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckOptions {
@@ -141,6 +150,21 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         system,
         sections,
     };
+    if opts.trials > 0 {
+        let run_steps = plan.duration / opts.dt;
+        if run_steps.is_nan() || run_steps > MAX_RUN_STEPS {
+            return Err(PlanError(format!(
+                "the plan lasts {} s: one closed-loop run at dt = {} s would take {run_steps:.3e} steps, more than the limit MAX_RUN_STEPS = {MAX_RUN_STEPS:e} (use a larger dt or no trials)",
+                plan.duration, opts.dt
+            )));
+        }
+        if run_steps * opts.trials as f64 > MAX_TOTAL_STEPS {
+            return Err(PlanError(format!(
+                "{} runs of {run_steps:.3e} steps each are more than the limit MAX_TOTAL_STEPS = {MAX_TOTAL_STEPS:e}; use fewer trials",
+                opts.trials
+            )));
+        }
+    }
     let mut report = CheckReport::default();
     check_reference(plan, &d, &mut report);
     check_endpoints(plan, &d, &mut report);

@@ -227,3 +227,22 @@ fn a_change_of_generator_happens_only_where_the_switching_test_holds() {
     }
     assert!(switched > 0, "no plan used the switch");
 }
+
+#[test]
+fn a_plan_too_long_to_simulate_is_refused_not_run() {
+    // A plan whose steps are stretched to a million seconds: simulating it would need 5·10^11
+    // steps (the fuzzer found this: it ran out of memory before the limit existed).
+    let (mut p, _) = solve(reach_avoid(), vec![vehicle()], 1);
+    let stretch = 1e6 / p.duration;
+    let mut t = 0.0;
+    for s in &mut p.segments {
+        s.t0 = t;
+        s.dt *= stretch;
+        t = s.t_end();
+    }
+    p.duration = t;
+    let e = check_plan(&p, &CheckOptions { trials: 1, ..CheckOptions::default() }).unwrap_err().to_string();
+    assert!(e.contains("MAX_RUN_STEPS"), "{e}");
+    let e = check_plan(&p, &CheckOptions { trials: 0, ..CheckOptions::default() }).map(|r| r.passed());
+    assert_eq!(e, Ok(false), "without runs it is checked, and fails: the stretched reference is not the model's");
+}
