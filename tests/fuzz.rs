@@ -318,12 +318,20 @@ fn expressions() {
     let vars = ["theta", "omega", "u"];
     let scope = Scope::new(&vars, &[("l".to_string(), 0.3)]);
     let mut t = Tally::default();
-    let inputs: Vec<String> = (0..cases())
+    let mut inputs: Vec<String> = (0..cases())
         .map(|_| {
             let depth = rng.gen_range(1..9);
             expression(&mut rng, &vars, depth)
         })
         .collect();
+    // Chained and nested 100 000 deep.
+    let n = 100_000;
+    inputs.push(format!("{}theta{}", "(".repeat(n), ")".repeat(n)));
+    inputs.push(format!("{}theta", "-".repeat(n)));
+    inputs.push(vec!["theta"; n].join(" + "));
+    inputs.push(vec!["theta"; n].join(" * "));
+    inputs.push(format!("theta{}", "^2".repeat(n)));
+    inputs.push(format!("{}theta{}", "sin(".repeat(n), ")".repeat(n)));
     for text in inputs {
         t.run(&text, || {
             let e = Expr::parse(&text, "fuzz", &scope).map_err(|e| e.to_string())?;

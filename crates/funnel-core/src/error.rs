@@ -34,8 +34,10 @@ pub enum CoreError {
         /// Upper bound.
         hi: f64,
     },
-    /// A dynamics expression could not be parsed.
-    #[error("{context}: {message} at position {position} in `{text}`")]
+    /// A dynamics expression could not be parsed (including one nested deeper than
+    /// [`crate::expr::MAX_EXPR_DEPTH`] or longer than [`crate::expr::MAX_EXPR_LEN`]). The message
+    /// quotes `text` in full up to [`QUOTE_LIMIT`] bytes, else an excerpt around `position`.
+    #[error("{context}: {message} at position {position} in {}", quote_around(text, *position))]
     Parse {
         /// Where the expression comes from (e.g. "dynamics of `omega`").
         context: String,
@@ -52,6 +54,33 @@ pub enum CoreError {
     /// A funnel generator file is malformed or of another format version.
     #[error("invalid funnel generator: {0}")]
     Generator(String),
+    /// A polynomial (a product, a power, a parsed expression, a file's monomial, a Taylor order)
+    /// would have a total degree above [`crate::polynomial::MAX_DEGREE`].
+    #[error("{what} has degree {degree}, above the limit MAX_DEGREE = {limit}")]
+    DegreeLimit {
+        /// What would have that degree, naming the user's input.
+        what: String,
+        /// The degree it would have (`u64`: it may not fit the `u32` exponents).
+        degree: u64,
+        /// The limit, [`crate::polynomial::MAX_DEGREE`].
+        limit: u32,
+    },
+    /// A polynomial product would form more term pairs than
+    /// [`crate::polynomial::MAX_PRODUCT_TERMS`] (a time and memory bound, e.g. `(a + b + … + 1)^64`).
+    #[error(
+        "{what} multiplies a polynomial of {left} terms by one of {right} terms, above the limit \
+         MAX_PRODUCT_TERMS = {limit} term pairs"
+    )]
+    ProductLimit {
+        /// What is being multiplied, naming the user's input.
+        what: String,
+        /// Terms of the left factor.
+        left: usize,
+        /// Terms of the right factor.
+        right: usize,
+        /// The limit, [`crate::polynomial::MAX_PRODUCT_TERMS`].
+        limit: usize,
+    },
     /// A domain needed by a Taylor model is missing or unsuitable.
     #[error("domain error: {0}")]
     Domain(String),
@@ -63,6 +92,32 @@ pub enum CoreError {
         /// The operating system's message.
         message: String,
     },
+}
+
+/// Longest expression text a [`CoreError::Parse`] message quotes in full; longer texts are
+/// quoted as an excerpt of about this many bytes around the error position, so that an error
+/// about a 100 000-character input stays readable.
+pub const QUOTE_LIMIT: usize = 200;
+
+/// `text` in backticks if it is at most [`QUOTE_LIMIT`] bytes, else the excerpt of about that
+/// length around byte `position` (cut at character boundaries, `…` marking the cuts) and the
+/// full length.
+fn quote_around(text: &str, position: usize) -> String {
+    if text.len() <= QUOTE_LIMIT {
+        return format!("`{text}`");
+    }
+    let half = QUOTE_LIMIT / 2;
+    let mut lo = position.min(text.len()).saturating_sub(half);
+    while !text.is_char_boundary(lo) {
+        lo -= 1;
+    }
+    let mut hi = (lo + QUOTE_LIMIT).min(text.len());
+    while !text.is_char_boundary(hi) {
+        hi += 1;
+    }
+    let pre = if lo > 0 { "…" } else { "" };
+    let post = if hi < text.len() { "…" } else { "" };
+    format!("`{pre}{}{post}` ({} bytes in all)", &text[lo..hi], text.len())
 }
 
 /// Result alias for funnel-core.

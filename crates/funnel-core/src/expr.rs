@@ -14,12 +14,50 @@
 //! Names resolve against a [`Scope`]: variables (states, inputs, disturbances) and named
 //! constants (`l = 0.3`; `pi` is always known unless the scope defines it). Every error is a
 //! [`CoreError::Parse`] naming the offending text and its byte position.
+//!
+//! # Limits
+//!
+//! Every pass over an expression (evaluation, compilation, polynomials, Taylor models,
+//! printing, cloning, dropping) recurses over the tree, so the tree's depth must stay small
+//! whatever the input. Three rules keep it so:
+//!
+//! - chains `a + b − c …` and `a · b / c …` are parsed iteratively into *flat* [`Expr::Sum`] and
+//!   [`Expr::Product`] nodes, so `x + x + … + x` with 100 000 terms is one node with 100 000
+//!   children, not a tree 100 000 deep (and signs `- - - x` are read in a loop too);
+//! - a parsed tree has at most [`MAX_EXPR_DEPTH`] operation nodes (sums, products, signs,
+//!   powers, `sin`/`cos`) on any root-to-leaf path, so every pass recurses at most that deep;
+//! - parentheses and `sin`/`cos` calls nest at most [`MAX_EXPR_DEPTH`] deep (parentheses add no
+//!   node, but the parser recurses on them), checked before each recursive call.
+//!
+//! Both depths are counted while parsing and refused with a [`CoreError::Parse`] naming the
+//! limit and the position. Texts longer than [`MAX_EXPR_LEN`] bytes are refused, exponents
+//! above [`crate::polynomial::MAX_DEGREE`] are refused by the parser, and polynomials and Taylor
+//! models of an expression refuse degrees above that limit ([`CoreError::DegreeLimit`]).
 
 use crate::error::{CoreError, Result};
-use crate::polynomial::Polynomial;
+use crate::polynomial::{powu, Polynomial, MAX_DEGREE};
 use crate::taylor::{TaylorContext, TaylorModel};
 use std::collections::BTreeSet;
 use std::fmt;
+
+/// The result of the recursive passes and the parser: the error boxed, so that a `Result` is
+/// two words and each recursion frame stays small (unoptimised builds reserve stack for the
+/// error at every `?`). The public functions unbox it.
+type Res<T> = std::result::Result<T, Box<CoreError>>;
+
+/// Deepest a parsed expression may be: at most 200 operations (sums, products, signs,
+/// powers, `sin`/`cos`) nested inside one another on any path, and at most 200 nested
+/// parentheses and `sin`/`cos` calls.
+///
+/// Why: every pass over an expression is recursive, one stack frame per tree level, and the
+/// parser recurses on parentheses. At 200 levels the worst pass or parse uses about 160 KiB of
+/// stack in the optimised test and release builds and about 1 MiB unoptimised: inside the 2 MiB
+/// of a test or worker thread in every build. Real dynamics nest a handful of levels.
+pub const MAX_EXPR_DEPTH: usize = 200;
+
+/// Longest expression text the parser accepts: 1 MiB. A guard on parse time and memory; flat
+/// sums and products of 100 000 terms fit easily.
+pub const MAX_EXPR_LEN: usize = 1 << 20;
 
 /// The names an expression may use.
 #[derive(Clone, Debug, Default)]
@@ -54,7 +92,31 @@ pub enum Trig {
     Cos,
 }
 
+/// The operator before a term of an [`Expr::Sum`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AddOp {
+    /// `+`.
+    Add,
+    /// `−`.
+    Sub,
+}
+
+/// The operator before a factor of an [`Expr::Product`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MulOp {
+    /// `·`.
+    Mul,
+    /// `/`; the divisor is free of variables (checked by the parser).
+    Div,
+}
+
 /// An expression tree.
+///
+/// Sums and products are flat lists evaluated left to right — `a₀ ∘₁ a₁ ∘₂ a₂ …` means
+/// `((a₀ ∘₁ a₁) ∘₂ a₂) …` — so every result is exactly that of the left-nested binary tree, and
+/// long chains do not deepen the tree (see the module's limits). Passes recurse over the tree:
+/// trees from [`Expr::parse`] are at most [`MAX_EXPR_DEPTH`] deep; a tree built by hand should
+/// be too.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Expr {
     /// A literal number.
@@ -65,34 +127,57 @@ pub enum Expr {
     Var(String),
     /// `−a`.
     Neg(Box<Expr>),
-    /// `a + b`.
-    Add(Box<Expr>, Box<Expr>),
-    /// `a − b`.
-    Sub(Box<Expr>, Box<Expr>),
-    /// `a · b`.
-    Mul(Box<Expr>, Box<Expr>),
-    /// `a / b`, `b` free of variables (checked by the parser).
-    Div(Box<Expr>, Box<Expr>),
+    /// `a₀ ± a₁ ± … ± aₖ` (`k ≥ 1` terms after the first), left to right.
+    Sum(Box<Expr>, Vec<(AddOp, Expr)>),
+    /// `a₀ ·/ a₁ ·/ … aₖ` (`k ≥ 1` factors after the first), left to right; divisors are free
+    /// of variables (checked by the parser).
+    Product(Box<Expr>, Vec<(MulOp, Expr)>),
     /// `aᵏ`.
     Pow(Box<Expr>, u32),
     /// `sin a` or `cos a`.
     Fn(Trig, Box<Expr>),
 }
 
+/// `a ± b`, the step of a sum.
+fn add_f64(op: AddOp, a: f64, b: f64) -> f64 {
+    match op {
+        AddOp::Add => a + b,
+        AddOp::Sub => a - b,
+    }
+}
+
+/// `a ·/ b`, the step of a product.
+fn mul_f64(op: MulOp, a: f64, b: f64) -> f64 {
+    match op {
+        MulOp::Mul => a * b,
+        MulOp::Div => a / b,
+    }
+}
+
 impl Expr {
     /// Parses `text`. `context` (e.g. "dynamics of `omega`") labels errors; names must be in
     /// `scope`.
+    ///
+    /// Fails with [`CoreError::Parse`] on malformed input, on nesting deeper than
+    /// [`MAX_EXPR_DEPTH`], on a text longer than [`MAX_EXPR_LEN`] and on an exponent above
+    /// [`MAX_DEGREE`], each naming the limit.
     pub fn parse(text: &str, context: &str, scope: &Scope) -> Result<Expr> {
-        let mut p = Parser { text, context, scope, pos: 0 };
+        let mut p = Parser { text, context, scope, pos: 0, nesting: 0 };
+        if text.len() > MAX_EXPR_LEN {
+            return Err(*p.err(
+                MAX_EXPR_LEN,
+                format!("expression of {} bytes is longer than the limit MAX_EXPR_LEN = {MAX_EXPR_LEN}", text.len()),
+            ));
+        }
         p.skip_ws();
         if p.pos >= text.len() {
-            return Err(p.err(0, "empty expression".into()));
+            return Err(*p.err(0, "empty expression".into()));
         }
-        let e = p.expr()?;
+        let (e, _) = p.expr().map_err(|e| *e)?;
         p.skip_ws();
         if p.pos < text.len() {
             let tok = p.token_text(p.pos);
-            return Err(p.err(p.pos, format!("unexpected `{tok}`")));
+            return Err(*p.err(p.pos, format!("unexpected `{tok}`")));
         }
         Ok(e)
     }
@@ -126,8 +211,9 @@ impl Expr {
             Expr::Var(v) => v == name,
             Expr::Num(_) | Expr::Const(..) | Expr::Fn(..) => false,
             Expr::Neg(a) | Expr::Pow(a, _) => a.occurs_outside_trig(name),
-            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
-                a.occurs_outside_trig(name) || b.occurs_outside_trig(name)
+            Expr::Sum(a, rest) => a.occurs_outside_trig(name) || rest.iter().any(|(_, b)| b.occurs_outside_trig(name)),
+            Expr::Product(a, rest) => {
+                a.occurs_outside_trig(name) || rest.iter().any(|(_, b)| b.occurs_outside_trig(name))
             }
         }
     }
@@ -137,36 +223,54 @@ impl Expr {
         match self {
             Expr::Num(_) | Expr::Const(..) | Expr::Var(_) => {}
             Expr::Neg(a) | Expr::Pow(a, _) | Expr::Fn(_, a) => a.visit(f),
-            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+            Expr::Sum(a, rest) => {
                 a.visit(f);
-                b.visit(f)
+                rest.iter().for_each(|(_, b)| b.visit(f));
+            }
+            Expr::Product(a, rest) => {
+                a.visit(f);
+                rest.iter().for_each(|(_, b)| b.visit(f));
             }
         }
     }
 
     /// Exact evaluation (real `sin`/`cos`) with variable values from `value`.
     pub fn eval(&self, value: &dyn Fn(&str) -> Option<f64>) -> Result<f64> {
+        self.eval_in(value).map_err(|e| *e)
+    }
+
+    fn eval_in(&self, value: &dyn Fn(&str) -> Option<f64>) -> Res<f64> {
         Ok(match self {
             Expr::Num(x) | Expr::Const(_, x) => *x,
-            Expr::Var(v) => value(v).ok_or_else(|| CoreError::MissingVariable(v.clone()))?,
-            Expr::Neg(a) => -a.eval(value)?,
-            Expr::Add(a, b) => a.eval(value)? + b.eval(value)?,
-            Expr::Sub(a, b) => a.eval(value)? - b.eval(value)?,
-            Expr::Mul(a, b) => a.eval(value)? * b.eval(value)?,
-            Expr::Div(a, b) => a.eval(value)? / b.eval(value)?,
-            Expr::Pow(a, k) => a.eval(value)?.powi(*k as i32),
-            Expr::Fn(Trig::Sin, a) => a.eval(value)?.sin(),
-            Expr::Fn(Trig::Cos, a) => a.eval(value)?.cos(),
+            Expr::Var(v) => value(v).ok_or_else(|| Box::new(CoreError::MissingVariable(v.clone())))?,
+            Expr::Neg(a) => -a.eval_in(value)?,
+            Expr::Sum(a, rest) => {
+                let mut acc = a.eval_in(value)?;
+                for (op, b) in rest {
+                    acc = add_f64(*op, acc, b.eval_in(value)?);
+                }
+                acc
+            }
+            Expr::Product(a, rest) => {
+                let mut acc = a.eval_in(value)?;
+                for (op, b) in rest {
+                    acc = mul_f64(*op, acc, b.eval_in(value)?);
+                }
+                acc
+            }
+            Expr::Pow(a, k) => powu(a.eval_in(value)?, *k),
+            Expr::Fn(Trig::Sin, a) => a.eval_in(value)?.sin(),
+            Expr::Fn(Trig::Cos, a) => a.eval_in(value)?.cos(),
         })
     }
 
     /// Compiles for allocation-free evaluation. Variable `v` is looked up in `slots`: the value
     /// of the `j`-th name of `slots[i]` is `args[i][j]` at evaluation ([`CompiledExpr::eval`]).
     pub fn compile<S: AsRef<str>>(&self, slots: &[&[S]]) -> Result<CompiledExpr> {
-        Ok(CompiledExpr { root: self.node(slots)? })
+        Ok(CompiledExpr { root: self.node(slots).map_err(|e| *e)? })
     }
 
-    fn node<S: AsRef<str>>(&self, slots: &[&[S]]) -> Result<Node> {
+    fn node<S: AsRef<str>>(&self, slots: &[&[S]]) -> Res<Node> {
         let b = |e: &Expr| e.node(slots).map(Box::new);
         Ok(match self {
             Expr::Num(x) | Expr::Const(_, x) => Node::Num(*x),
@@ -175,37 +279,71 @@ impl Expr {
                     .iter()
                     .enumerate()
                     .find_map(|(i, names)| names.iter().position(|n| n.as_ref() == v).map(|j| (i as u32, j as u32)));
-                let (slot, idx) = found.ok_or_else(|| CoreError::MissingVariable(v.clone()))?;
+                let (slot, idx) = found.ok_or_else(|| Box::new(CoreError::MissingVariable(v.clone())))?;
                 Node::Var(slot, idx)
             }
             Expr::Neg(a) => Node::Neg(b(a)?),
-            Expr::Add(x, y) => Node::Add(b(x)?, b(y)?),
-            Expr::Sub(x, y) => Node::Sub(b(x)?, b(y)?),
-            Expr::Mul(x, y) => Node::Mul(b(x)?, b(y)?),
-            Expr::Div(x, y) => Node::Mul(b(x)?, Box::new(Node::Num(1.0 / y.eval(&|_| None)?))),
-            Expr::Pow(a, k) => Node::Pow(b(a)?, *k as i32),
+            Expr::Sum(a, rest) => {
+                let terms = rest.iter().map(|(op, t)| Ok((*op == AddOp::Sub, t.node(slots)?))).collect::<Res<_>>()?;
+                Node::Sum(b(a)?, terms)
+            }
+            // `x / y` becomes `x · (1/y)`, `y` being constant.
+            Expr::Product(a, rest) => {
+                let factors = rest
+                    .iter()
+                    .map(|(op, t)| match op {
+                        MulOp::Mul => t.node(slots),
+                        MulOp::Div => Ok(Node::Num(1.0 / t.eval_in(&|_| None)?)),
+                    })
+                    .collect::<Res<_>>()?;
+                Node::Product(b(a)?, factors)
+            }
+            Expr::Pow(a, k) => Node::Pow(b(a)?, *k),
             Expr::Fn(Trig::Sin, a) => Node::Sin(b(a)?),
             Expr::Fn(Trig::Cos, a) => Node::Cos(b(a)?),
         })
     }
 
     /// The expression as a polynomial; fails with [`CoreError::Domain`] if it contains `sin`
-    /// or `cos` (use [`Expr::to_taylor`]).
+    /// or `cos` (use [`Expr::to_taylor`]), and with [`CoreError::DegreeLimit`] (or
+    /// [`CoreError::ProductLimit`]) naming the subexpression whose product or power passes
+    /// [`MAX_DEGREE`] (or [`crate::polynomial::MAX_PRODUCT_TERMS`]).
     pub fn to_polynomial(&self) -> Result<Polynomial> {
-        let b = |e: &Expr| e.to_polynomial();
+        self.poly_in().map_err(|e| *e)
+    }
+
+    fn poly_in(&self) -> Res<Polynomial> {
         Ok(match self {
             Expr::Num(x) | Expr::Const(_, x) => Polynomial::constant(*x),
             Expr::Var(v) => Polynomial::var(v),
-            Expr::Neg(a) => -b(a)?,
-            Expr::Add(x, y) => b(x)? + b(y)?,
-            Expr::Sub(x, y) => b(x)? - b(y)?,
-            Expr::Mul(x, y) => b(x)? * b(y)?,
-            Expr::Div(x, y) => b(x)? * (1.0 / y.eval(&|_| None)?),
-            Expr::Pow(a, k) => b(a)?.pow(*k),
+            Expr::Neg(a) => -a.poly_in()?,
+            Expr::Sum(a, rest) => {
+                let mut acc = a.poly_in()?;
+                for (op, t) in rest {
+                    let p = t.poly_in()?;
+                    match op {
+                        AddOp::Add => acc += &p,
+                        AddOp::Sub => acc -= &p,
+                    }
+                }
+                acc
+            }
+            Expr::Product(a, rest) => {
+                let mut acc = a.poly_in()?;
+                for (op, t) in rest {
+                    acc = match op {
+                        MulOp::Mul => acc.try_mul(&t.poly_in()?).map_err(|e| in_expr(e, self))?,
+                        MulOp::Div => acc * (1.0 / t.eval_in(&|_| None)?),
+                    };
+                }
+                acc
+            }
+            Expr::Pow(a, k) => a.poly_in()?.try_pow(*k).map_err(|e| in_expr(e, self))?,
             Expr::Fn(..) => {
-                return Err(CoreError::Domain(format!(
-                    "`{self}` is not a polynomial; it needs a Taylor model over a domain"
-                )))
+                return Err(Box::new(CoreError::Domain(format!(
+                    "`{}` is not a polynomial; it needs a Taylor model over a domain",
+                    excerpt(self)
+                ))))
             }
         })
     }
@@ -221,14 +359,26 @@ impl Expr {
 
     /// Like [`Expr::to_taylor`], with `trig(f, a)` building the model of `f(a)` (used by the
     /// planar-vehicle error map to expand headings by angle addition).
+    ///
+    /// Constant subexpressions — including every constant leading run `a₀ ∘ a₁ ∘ … ∘ aⱼ` of a
+    /// sum or product — are evaluated exactly ([`Expr::eval`]) and enter as constant models.
     pub fn to_taylor_with(
         &self,
         ctx: &TaylorContext,
         subs: &[(&str, TaylorModel)],
         trig: &mut dyn FnMut(Trig, &TaylorModel) -> Result<TaylorModel>,
     ) -> Result<TaylorModel> {
+        self.taylor_in(ctx, subs, trig).map_err(|e| *e)
+    }
+
+    fn taylor_in(
+        &self,
+        ctx: &TaylorContext,
+        subs: &[(&str, TaylorModel)],
+        trig: &mut dyn FnMut(Trig, &TaylorModel) -> Result<TaylorModel>,
+    ) -> Res<TaylorModel> {
         if self.is_constant() {
-            return Ok(TaylorModel::constant(self.eval(&|_| None)?));
+            return Ok(TaylorModel::constant(self.eval_in(&|_| None)?));
         }
         Ok(match self {
             Expr::Num(x) | Expr::Const(_, x) => TaylorModel::constant(*x),
@@ -236,32 +386,116 @@ impl Expr {
                 Some((_, tm)) => tm.clone(),
                 None => TaylorModel::var(v),
             },
-            Expr::Neg(a) => a.to_taylor_with(ctx, subs, trig)?.neg(),
-            Expr::Add(x, y) => x.to_taylor_with(ctx, subs, trig)?.add(&y.to_taylor_with(ctx, subs, trig)?),
-            Expr::Sub(x, y) => x.to_taylor_with(ctx, subs, trig)?.sub(&y.to_taylor_with(ctx, subs, trig)?),
-            Expr::Mul(x, y) => {
-                let a = x.to_taylor_with(ctx, subs, trig)?;
-                let b = y.to_taylor_with(ctx, subs, trig)?;
-                ctx.mul(&a, &b)?
+            Expr::Neg(a) => a.taylor_in(ctx, subs, trig)?.neg(),
+            Expr::Sum(a, rest) => {
+                let (mut acc, skip) = leading_constant(a, rest, add_f64, |e| e.taylor_in(ctx, subs, trig))?;
+                for (op, t) in &rest[skip..] {
+                    let b = t.taylor_in(ctx, subs, trig)?;
+                    acc = match op {
+                        AddOp::Add => acc.add(&b),
+                        AddOp::Sub => acc.sub(&b),
+                    };
+                }
+                acc
             }
-            Expr::Div(x, y) => x.to_taylor_with(ctx, subs, trig)?.scale(1.0 / y.eval(&|_| None)?),
-            Expr::Pow(a, k) => ctx.pow(&a.to_taylor_with(ctx, subs, trig)?, *k)?,
+            Expr::Product(a, rest) => {
+                let (mut acc, skip) = leading_constant(a, rest, mul_f64, |e| e.taylor_in(ctx, subs, trig))?;
+                for (op, t) in &rest[skip..] {
+                    acc = match op {
+                        MulOp::Mul => {
+                            let b = t.taylor_in(ctx, subs, trig)?;
+                            ctx.mul(&acc, &b).map_err(|e| in_expr(e, self))?
+                        }
+                        MulOp::Div => acc.scale(1.0 / t.eval_in(&|_| None)?),
+                    };
+                }
+                acc
+            }
+            Expr::Pow(a, k) => ctx.pow(&a.taylor_in(ctx, subs, trig)?, *k).map_err(|e| in_expr(e, self))?,
             Expr::Fn(f, a) => {
-                let arg = a.to_taylor_with(ctx, subs, trig)?;
-                trig(*f, &arg)?
+                let arg = a.taylor_in(ctx, subs, trig)?;
+                trig(*f, &arg).map_err(|e| in_expr(e, self))?
             }
         })
     }
 
     fn precedence(&self) -> u8 {
         match self {
-            Expr::Add(..) | Expr::Sub(..) => 1,
-            Expr::Mul(..) | Expr::Div(..) => 2,
+            Expr::Sum(..) => 1,
+            Expr::Product(..) => 2,
             Expr::Neg(_) => 3,
             Expr::Pow(..) => 4,
             _ => 5,
         }
     }
+}
+
+/// The start of a sum or product for [`Expr::to_taylor_with`]: if the first term is constant,
+/// the longest constant run `a₀ ∘ a₁ ∘ … ∘ aⱼ` folded in `f64` (exactly what the left-nested
+/// binary tree's constant subtrees evaluate to) as a constant model, and the number of `rest`
+/// entries it used; else the model of `a₀` and 0.
+fn leading_constant<Op: Copy>(
+    first: &Expr,
+    rest: &[(Op, Expr)],
+    step: fn(Op, f64, f64) -> f64,
+    mut model: impl FnMut(&Expr) -> Res<TaylorModel>,
+) -> Res<(TaylorModel, usize)> {
+    if !first.is_constant() {
+        return Ok((model(first)?, 0));
+    }
+    let mut acc = first.eval_in(&|_| None)?;
+    let mut used = 0;
+    for (op, t) in rest {
+        if !t.is_constant() {
+            break;
+        }
+        acc = step(*op, acc, t.eval_in(&|_| None)?);
+        used += 1;
+    }
+    Ok((TaylorModel::constant(acc), used))
+}
+
+/// Names the subexpression `e` in a limit error raised while building its polynomial or model.
+#[cold]
+#[inline(never)]
+fn in_expr(err: CoreError, e: &Expr) -> Box<CoreError> {
+    Box::new(match err {
+        CoreError::DegreeLimit { what, degree, limit } => {
+            CoreError::DegreeLimit { what: format!("`{}` ({what})", excerpt(e)), degree, limit }
+        }
+        CoreError::ProductLimit { what, left, right, limit } => {
+            CoreError::ProductLimit { what: format!("`{}` ({what})", excerpt(e)), left, right, limit }
+        }
+        other => other,
+    })
+}
+
+/// Longest rendering of a subexpression an error message quotes (in bytes, then `…`).
+const EXCERPT_LEN: usize = 80;
+
+/// The expression printed, cut after about [`EXCERPT_LEN`] bytes (printing stops there, so
+/// quoting a huge expression costs nothing).
+fn excerpt(e: &Expr) -> String {
+    struct Capped(String);
+    impl fmt::Write for Capped {
+        fn write_str(&mut self, s: &str) -> fmt::Result {
+            let room = EXCERPT_LEN.saturating_sub(self.0.len());
+            if s.len() <= room {
+                self.0.push_str(s);
+                return Ok(());
+            }
+            let mut cut = room;
+            while !s.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            self.0.push_str(&s[..cut]);
+            self.0.push('…');
+            Err(fmt::Error)
+        }
+    }
+    let mut out = Capped(String::new());
+    let _ = fmt::write(&mut out, format_args!("{e}"));
+    out.0
 }
 
 impl fmt::Display for Expr {
@@ -282,16 +516,21 @@ impl fmt::Display for Expr {
                 write!(f, "-")?;
                 wrap(a, p + 1, f)
             }
-            Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
-                let op = match self {
-                    Expr::Add(..) => " + ",
-                    Expr::Sub(..) => " - ",
-                    Expr::Mul(..) => "*",
-                    _ => "/",
-                };
+            Expr::Sum(a, rest) => {
                 wrap(a, p, f)?;
-                write!(f, "{op}")?;
-                wrap(b, p + 1, f)
+                for (op, b) in rest {
+                    write!(f, "{}", if *op == AddOp::Add { " + " } else { " - " })?;
+                    wrap(b, p + 1, f)?;
+                }
+                Ok(())
+            }
+            Expr::Product(a, rest) => {
+                wrap(a, p, f)?;
+                for (op, b) in rest {
+                    write!(f, "{}", if *op == MulOp::Mul { "*" } else { "/" })?;
+                    wrap(b, p + 1, f)?;
+                }
+                Ok(())
             }
             Expr::Pow(a, k) => {
                 wrap(a, p + 1, f)?;
@@ -316,10 +555,11 @@ enum Node {
     Num(f64),
     Var(u32, u32),
     Neg(Box<Node>),
-    Add(Box<Node>, Box<Node>),
-    Sub(Box<Node>, Box<Node>),
-    Mul(Box<Node>, Box<Node>),
-    Pow(Box<Node>, i32),
+    /// The first term, then `(subtract?, term)`, left to right.
+    Sum(Box<Node>, Vec<(bool, Node)>),
+    /// The first factor, then the others (divisions became reciprocal factors), left to right.
+    Product(Box<Node>, Vec<Node>),
+    Pow(Box<Node>, u32),
     Sin(Box<Node>),
     Cos(Box<Node>),
 }
@@ -341,25 +581,84 @@ fn eval_node(n: &Node, a: &[&[f64]]) -> f64 {
         Node::Num(x) => *x,
         Node::Var(i, j) => a[*i as usize][*j as usize],
         Node::Neg(x) => -eval_node(x, a),
-        Node::Add(x, y) => eval_node(x, a) + eval_node(y, a),
-        Node::Sub(x, y) => eval_node(x, a) - eval_node(y, a),
-        Node::Mul(x, y) => eval_node(x, a) * eval_node(y, a),
-        Node::Pow(x, k) => eval_node(x, a).powi(*k),
+        Node::Sum(x, rest) => {
+            let mut acc = eval_node(x, a);
+            for (sub, y) in rest {
+                let v = eval_node(y, a);
+                acc = if *sub { acc - v } else { acc + v };
+            }
+            acc
+        }
+        Node::Product(x, rest) => {
+            let mut acc = eval_node(x, a);
+            for y in rest {
+                acc *= eval_node(y, a);
+            }
+            acc
+        }
+        Node::Pow(x, k) => powu(eval_node(x, a), *k),
         Node::Sin(x) => eval_node(x, a).sin(),
         Node::Cos(x) => eval_node(x, a).cos(),
     }
 }
+
+/// A parsed subexpression and its depth: the number of operation nodes on its tree's longest
+/// root-to-leaf path (a leaf has depth 0).
+type Parsed = (Expr, usize);
 
 struct Parser<'a> {
     text: &'a str,
     context: &'a str,
     scope: &'a Scope,
     pos: usize,
+    /// Parentheses and function calls open at `pos` (the parser's recursion depth, in levels).
+    nesting: usize,
 }
 
+// The recursive path (expr → term → unary → power → primary → expr) keeps its frames small:
+// error messages, exponents, divisor checks and leaves are built in separate non-recursive
+// functions, so even an unoptimised build parses MAX_EXPR_DEPTH levels in a few hundred KiB.
 impl Parser<'_> {
-    fn err(&self, position: usize, message: String) -> CoreError {
-        CoreError::Parse { context: self.context.to_string(), text: self.text.to_string(), position, message }
+    #[cold]
+    #[inline(never)]
+    fn err(&self, position: usize, message: String) -> Box<CoreError> {
+        let (context, text) = (self.context.to_string(), self.text.to_string());
+        Box::new(CoreError::Parse { context, text, position, message })
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn too_deep(&self, at: usize) -> Box<CoreError> {
+        self.err(
+            at,
+            format!(
+                "expression nested deeper than the limit MAX_EXPR_DEPTH = {MAX_EXPR_DEPTH} (every operator, sign, \
+                 power and sin/cos inside another is a level)"
+            ),
+        )
+    }
+
+    /// The depth of a node over children of depth `child`, refused past [`MAX_EXPR_DEPTH`]
+    /// (`at`: where the node starts).
+    fn node_depth(&self, child: usize, at: usize) -> Res<usize> {
+        if child >= MAX_EXPR_DEPTH {
+            return Err(self.too_deep(at));
+        }
+        Ok(child + 1)
+    }
+
+    /// Opens a parenthesis or function call at byte `at`, refusing to nest more than
+    /// [`MAX_EXPR_DEPTH`] deep. The check comes before the recursive call, so the parser never
+    /// recurses deeper than the limit.
+    fn enter(&mut self, at: usize) -> Res<()> {
+        if self.nesting >= MAX_EXPR_DEPTH {
+            return Err(self.err(
+                at,
+                format!("parentheses and sin/cos calls nested deeper than the limit MAX_EXPR_DEPTH = {MAX_EXPR_DEPTH}"),
+            ));
+        }
+        self.nesting += 1;
+        Ok(())
     }
 
     fn bytes(&self) -> &[u8] {
@@ -392,72 +691,110 @@ impl Parser<'_> {
         }
     }
 
-    fn expr(&mut self) -> Result<Expr> {
-        let mut lhs = self.term()?;
+    /// A sum, read in a loop into one flat [`Expr::Sum`] (however many terms).
+    fn expr(&mut self) -> Res<Parsed> {
+        self.skip_ws();
+        let start = self.pos;
+        let (first, mut depth) = self.term()?;
+        let mut rest = Vec::new();
         while let Some(c @ (b'+' | b'-')) = self.peek() {
             self.pos += 1;
-            let rhs = self.term()?;
-            lhs = if c == b'+' {
-                Expr::Add(Box::new(lhs), Box::new(rhs))
-            } else {
-                Expr::Sub(Box::new(lhs), Box::new(rhs))
-            };
+            let (rhs, d) = self.term()?;
+            depth = depth.max(d);
+            rest.push((if c == b'+' { AddOp::Add } else { AddOp::Sub }, rhs));
         }
-        Ok(lhs)
+        if rest.is_empty() {
+            return Ok((first, depth));
+        }
+        Ok((Expr::Sum(Box::new(first), rest), self.node_depth(depth, start)?))
     }
 
-    fn term(&mut self) -> Result<Expr> {
-        let mut lhs = self.unary()?;
+    /// A product, read in a loop into one flat [`Expr::Product`].
+    fn term(&mut self) -> Res<Parsed> {
+        self.skip_ws();
+        let start = self.pos;
+        let (first, mut depth) = self.unary()?;
+        let mut rest = Vec::new();
         while let Some(c @ (b'*' | b'/')) = self.peek() {
             self.pos += 1;
-            let start = self.pos;
+            let after_op = self.pos;
             self.skip_ws();
             let at = self.pos;
-            let rhs = self.unary()?;
+            let (rhs, d) = self.unary()?;
+            depth = depth.max(d);
             if c == b'*' {
-                lhs = Expr::Mul(Box::new(lhs), Box::new(rhs));
+                rest.push((MulOp::Mul, rhs));
             } else {
-                if let Some(v) = rhs.variables().into_iter().next() {
-                    return Err(self.err(
-                        at,
-                        format!(
-                            "division by `{}`, which depends on the variable `{v}`; only division by constants is allowed",
-                            self.text[at..self.pos].trim()
-                        ),
-                    ));
-                }
-                let d = rhs.eval(&|_| None)?;
-                if d == 0.0 || !d.is_finite() {
-                    return Err(
-                        self.err(at, format!("division by `{}`, which is {d}", self.text[start..self.pos].trim()))
-                    );
-                }
-                lhs = Expr::Div(Box::new(lhs), Box::new(rhs));
+                self.check_divisor(&rhs, after_op, at)?;
+                rest.push((MulOp::Div, rhs));
             }
         }
-        Ok(lhs)
-    }
-
-    fn unary(&mut self) -> Result<Expr> {
-        match self.peek() {
-            Some(b'-') => {
-                self.pos += 1;
-                Ok(Expr::Neg(Box::new(self.unary()?)))
-            }
-            Some(b'+') => {
-                self.pos += 1;
-                self.unary()
-            }
-            _ => self.power(),
+        if rest.is_empty() {
+            return Ok((first, depth));
         }
+        Ok((Expr::Product(Box::new(first), rest), self.node_depth(depth, start)?))
     }
 
-    fn power(&mut self) -> Result<Expr> {
-        let base = self.primary()?;
+    /// Refuses a divisor (text from `after_op` or `at` to `pos`) that depends on a variable or
+    /// is zero or not finite.
+    #[inline(never)]
+    fn check_divisor(&self, rhs: &Expr, after_op: usize, at: usize) -> Res<()> {
+        if let Some(v) = rhs.variables().into_iter().next() {
+            return Err(self.err(
+                at,
+                format!(
+                    "division by `{}`, which depends on the variable `{v}`; only division by constants is allowed",
+                    self.text[at..self.pos].trim()
+                ),
+            ));
+        }
+        let d = rhs.eval_in(&|_| None)?;
+        if d == 0.0 || !d.is_finite() {
+            return Err(self.err(at, format!("division by `{}`, which is {d}", self.text[after_op..self.pos].trim())));
+        }
+        Ok(())
+    }
+
+    /// Signs, read in a loop: each `-` adds an [`Expr::Neg`] level, a `+` adds nothing.
+    fn unary(&mut self) -> Res<Parsed> {
+        let mut signs = Vec::new();
+        loop {
+            match self.peek() {
+                Some(b'-') => {
+                    // Each sign is a level above what follows: refuse a run of them at once.
+                    if signs.len() >= MAX_EXPR_DEPTH {
+                        return Err(self.too_deep(self.pos));
+                    }
+                    signs.push(self.pos);
+                    self.pos += 1;
+                }
+                Some(b'+') => self.pos += 1,
+                _ => break,
+            }
+        }
+        let (mut e, mut depth) = self.power()?;
+        for &at in signs.iter().rev() {
+            depth = self.node_depth(depth, at)?;
+            e = Expr::Neg(Box::new(e));
+        }
+        Ok((e, depth))
+    }
+
+    fn power(&mut self) -> Res<Parsed> {
+        self.skip_ws();
+        let start = self.pos;
+        let (base, depth) = self.primary()?;
         if self.peek() != Some(b'^') {
-            return Ok(base);
+            return Ok((base, depth));
         }
         self.pos += 1;
+        let k = self.exponent()?;
+        Ok((Expr::Pow(Box::new(base), k), self.node_depth(depth, start)?))
+    }
+
+    /// The integer after `^`, at most [`MAX_DEGREE`]; a further `^` is refused.
+    #[inline(never)]
+    fn exponent(&mut self) -> Res<u32> {
         self.skip_ws();
         let at = self.pos;
         let digits = self.bytes()[at..].iter().take_while(|b| b.is_ascii_digit()).count();
@@ -466,30 +803,87 @@ impl Parser<'_> {
             let tok = if at < self.text.len() { self.token_text(at) } else { "end of expression".into() };
             return Err(self.err(at, format!("exponent must be a non-negative integer, found `{tok}`")));
         }
-        let k: u32 = self.text[at..at + digits].parse().ok().filter(|k| *k <= 64).ok_or_else(|| {
-            self.err(at, format!("exponent `{}` is too large (at most 64)", &self.text[at..at + digits]))
+        let k: u32 = self.text[at..at + digits].parse().ok().filter(|k| *k <= MAX_DEGREE).ok_or_else(|| {
+            self.err(
+                at,
+                format!("exponent `{}` is above the limit MAX_DEGREE = {MAX_DEGREE}", &self.text[at..at + digits]),
+            )
         })?;
         self.pos = at + digits;
         if self.peek() == Some(b'^') {
             return Err(self.err(self.pos, "chained `^`; use parentheses, e.g. (x^2)^3".into()));
         }
-        Ok(Expr::Pow(Box::new(base), k))
+        Ok(k)
     }
 
-    fn primary(&mut self) -> Result<Expr> {
+    /// A parenthesised expression, a function call (the two recursive cases) or a leaf.
+    fn primary(&mut self) -> Res<Parsed> {
         let Some(c) = self.peek() else {
             return Err(self.err(self.text.len(), "unexpected end of expression".into()));
         };
         let start = self.pos;
         if c == b'(' {
+            self.enter(start)?;
             self.pos += 1;
             let e = self.expr()?;
             if self.peek() != Some(b')') {
                 return Err(self.err(start, "unclosed `(`".into()));
             }
             self.pos += 1;
+            self.nesting -= 1;
             return Ok(e);
         }
+        if let Some((f, open)) = self.function()? {
+            self.enter(start)?;
+            self.pos = open + 1;
+            let (arg, depth) = self.expr()?;
+            if self.peek() != Some(b')') {
+                return Err(self.unclosed_call(f, open));
+            }
+            self.pos += 1;
+            self.nesting -= 1;
+            return Ok((Expr::Fn(f, Box::new(arg)), self.node_depth(depth, start)?));
+        }
+        Ok((self.leaf()?, 0))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unclosed_call(&self, f: Trig, open: usize) -> Box<CoreError> {
+        let name = if f == Trig::Sin { "sin" } else { "cos" };
+        self.err(open, format!("unclosed `(` of `{name}`"))
+    }
+
+    /// If a name followed by `(` starts at `pos`: the function (unknown names are an error) and
+    /// the position of the `(`; `pos` is unchanged either way.
+    #[inline(never)]
+    fn function(&mut self) -> Res<Option<(Trig, usize)>> {
+        let start = self.pos;
+        let b = self.bytes();
+        if !(b[start].is_ascii_alphabetic() || b[start] == b'_') {
+            return Ok(None);
+        }
+        let len = b[start..].iter().take_while(|b| b.is_ascii_alphanumeric() || **b == b'_').count();
+        let name = &self.text[start..start + len];
+        self.pos = start + len;
+        let call = self.peek() == Some(b'(');
+        let open = self.pos;
+        self.pos = start;
+        if !call {
+            return Ok(None);
+        }
+        match name {
+            "sin" => Ok(Some((Trig::Sin, open))),
+            "cos" => Ok(Some((Trig::Cos, open))),
+            _ => Err(self.err(start, format!("unknown function `{name}` (only sin and cos are supported)"))),
+        }
+    }
+
+    /// A number, variable or constant at `pos` (not a function call).
+    #[inline(never)]
+    fn leaf(&mut self) -> Res<Expr> {
+        let start = self.pos;
+        let c = self.bytes()[start];
         if c.is_ascii_digit() || c == b'.' {
             return self.number();
         }
@@ -497,25 +891,6 @@ impl Parser<'_> {
             let len = self.bytes()[start..].iter().take_while(|b| b.is_ascii_alphanumeric() || **b == b'_').count();
             let name = &self.text[start..start + len];
             self.pos = start + len;
-            if self.peek() == Some(b'(') {
-                let f = match name {
-                    "sin" => Trig::Sin,
-                    "cos" => Trig::Cos,
-                    _ => {
-                        return Err(
-                            self.err(start, format!("unknown function `{name}` (only sin and cos are supported)"))
-                        )
-                    }
-                };
-                let open = self.pos;
-                self.pos += 1;
-                let arg = self.expr()?;
-                if self.peek() != Some(b')') {
-                    return Err(self.err(open, format!("unclosed `(` of `{name}`")));
-                }
-                self.pos += 1;
-                return Ok(Expr::Fn(f, Box::new(arg)));
-            }
             if self.scope.variables.iter().any(|v| v == name) {
                 return Ok(Expr::Var(name.to_string()));
             }
@@ -533,7 +908,7 @@ impl Parser<'_> {
         Err(self.err(start, format!("unexpected `{tok}`")))
     }
 
-    fn number(&mut self) -> Result<Expr> {
+    fn number(&mut self) -> Res<Expr> {
         let start = self.pos;
         let b = self.bytes();
         let mut i = start;

@@ -104,8 +104,8 @@ impl Interval {
         if n == 0 {
             return Interval::point(1.0);
         }
-        let a = self.lo.powi(n as i32);
-        let b = self.hi.powi(n as i32);
+        let a = crate::polynomial::powu(self.lo, n);
+        let b = crate::polynomial::powu(self.hi, n);
         let r = if n % 2 == 1 || self.lo >= 0.0 {
             Interval { lo: a, hi: b }
         } else if self.hi <= 0.0 {

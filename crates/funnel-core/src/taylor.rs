@@ -18,18 +18,22 @@
 //!   the exact `(n+1)`-th term makes the bound tight: for `sin` around `0` at odd `n` the
 //!   `(n+1)`-th term vanishes and the remainder is `|H|ⁿ⁺²/(n+2)!`, the size of the true error.
 //! - When `G` is unbounded or wider than `2π`, `sin`/`cos` fall back to the zero polynomial with
-//!   remainder `[−1, 1]` (DESIGN §3.1); the same fallback is used whenever the series would be
-//!   looser than it.
+//!   remainder `[−1, 1]` (always a valid enclosure of `sin` and `cos`, whatever the argument);
+//!   the same fallback is used whenever the series would be looser than it.
 //!
 //! Remainders are never sampled. Floating-point rounding of the coefficient arithmetic is
 //! covered by a slack of `8(d+1)ε·Σ|c_α|·|B|^α` added to the remainder of every series and of
 //! every product involving an inexact model (a standard bound on the accumulated rounding of
 //! sums of `d`-fold products). Products of exact models are ordinary polynomial algebra and
 //! stay exact.
+//!
+//! Degrees are checked: a product, a power or a series order whose degree would pass
+//! [`MAX_DEGREE`] is refused with [`CoreError::DegreeLimit`], and a product of more than
+//! [`crate::polynomial::MAX_PRODUCT_TERMS`] term pairs with [`CoreError::ProductLimit`].
 
 use crate::error::{CoreError, Result};
 use crate::interval::{Interval, NamedBox};
-use crate::polynomial::Polynomial;
+use crate::polynomial::{powu, Polynomial, MAX_DEGREE};
 use std::fmt;
 
 /// A polynomial `poly` and a remainder interval `remainder` enclosing a function over a box.
@@ -152,13 +156,14 @@ impl TaylorContext {
     }
 
     /// The product `a · b` (remainder `R(a)·J + R(b)·I + I·J` plus rounding slack), truncated to
-    /// `max_degree` if set.
+    /// `max_degree` if set. The untruncated product's degree must not pass [`MAX_DEGREE`]
+    /// (see [`Polynomial::try_mul`]).
     pub fn mul(&self, a: &TaylorModel, b: &TaylorModel) -> Result<TaylorModel> {
         self.mul_trunc(a, b, self.max_degree)
     }
 
     fn mul_trunc(&self, a: &TaylorModel, b: &TaylorModel, deg: Option<u32>) -> Result<TaylorModel> {
-        let poly = &a.poly * &b.poly;
+        let poly = a.poly.try_mul(&b.poly)?;
         let mut rem = Interval::point(0.0);
         if !b.is_exact() {
             rem = add_rem(rem, self.range(&a.poly)? * b.remainder);
@@ -182,12 +187,22 @@ impl TaylorContext {
         }
     }
 
-    /// `aⁿ` by repeated multiplication (`a⁰ = 1`).
+    /// `aⁿ` by repeated multiplication (`a⁰ = 1`). Refused with [`CoreError::DegreeLimit`] if
+    /// `n` or `n · deg a` passes [`MAX_DEGREE`] (the exponent itself is bounded too: it is the
+    /// number of products formed).
     pub fn pow(&self, a: &TaylorModel, n: u32) -> Result<TaylorModel> {
         self.pow_trunc(a, n, self.max_degree)
     }
 
     fn pow_trunc(&self, a: &TaylorModel, n: u32, deg: Option<u32>) -> Result<TaylorModel> {
+        let degree = u64::from(a.poly.degree()) * u64::from(n);
+        if n > MAX_DEGREE || degree > u64::from(MAX_DEGREE) {
+            return Err(CoreError::DegreeLimit {
+                what: format!("the power {n} of a Taylor model of degree {}", a.poly.degree()),
+                degree: degree.max(u64::from(n)),
+                limit: MAX_DEGREE,
+            });
+        }
         let mut out = TaylorModel::constant(1.0);
         for _ in 0..n {
             out = self.mul_trunc(&out, a, deg)?;
@@ -237,7 +252,16 @@ impl TaylorContext {
     }
 
     /// `f⁽ᵏ⁾` of `sin` is `sin(x + kπ/2)`; `shift = 0` is sin, `shift = 1` is cos.
+    ///
+    /// The series order [`Self::degree`] must not pass [`MAX_DEGREE`] ([`CoreError::DegreeLimit`]).
     fn trig(&self, a: &TaylorModel, shift: u32) -> Result<TaylorModel> {
+        if self.degree > MAX_DEGREE {
+            return Err(CoreError::DegreeLimit {
+                what: format!("the Taylor order {} of sin/cos", self.degree),
+                degree: u64::from(self.degree),
+                limit: MAX_DEGREE,
+            });
+        }
         let deriv = |k: u32, x: f64| -> f64 {
             match (k + shift) % 4 {
                 0 => x.sin(),
@@ -300,7 +324,7 @@ impl TaylorContext {
             let mut t = c.abs();
             for (i, &k) in m.exponents().iter().enumerate() {
                 if k > 0 {
-                    t *= mags[i].powi(k as i32);
+                    t *= powu(mags[i], k);
                 }
             }
             total += t;
@@ -406,7 +430,7 @@ pub fn poly_range(p: &Polynomial, domain: &NamedBox) -> Result<Interval> {
         let mut t = c.abs();
         for (i, &k) in m.exponents().iter().enumerate() {
             if k > 0 {
-                t *= boxes[i].mag().powi(k as i32);
+                t *= powu(boxes[i].mag(), k);
             }
         }
         total += t;

@@ -37,30 +37,34 @@ pub fn full_basis(nvars: usize, min_deg: u32, max_deg: u32) -> Vec<Monomial> {
 }
 
 /// Enumerates exponent vectors with `lo ≤ α ≤ hi` and `dlo ≤ |α| ≤ dhi`.
+///
+/// Degree sums are taken in `u64`, so exponents near `u32::MAX` cannot overflow them.
 fn enumerate(lo: &[u32], hi: &[u32], dlo: u32, dhi: u32, out: &mut Vec<Monomial>) {
     struct Walk<'a> {
         lo: &'a [u32],
         hi: &'a [u32],
         /// `rest_lo[i] = Σ_{j ≥ i} lo[j]`.
-        rest_lo: Vec<u32>,
-        dlo: u32,
-        dhi: u32,
+        rest_lo: Vec<u64>,
+        dlo: u64,
+        dhi: u64,
         cur: Vec<u32>,
     }
     impl Walk<'_> {
-        fn rec(&mut self, i: usize, sum: u32, out: &mut Vec<Monomial>) {
+        fn rec(&mut self, i: usize, sum: u64, out: &mut Vec<Monomial>) {
             if i == self.lo.len() {
                 if sum >= self.dlo && sum <= self.dhi {
                     out.push(Monomial::new(self.cur.clone()));
                 }
                 return;
             }
-            let mut k = self.lo[i];
-            while k <= self.hi[i] && sum + k + self.rest_lo[i + 1] <= self.dhi {
+            // The recursion is one level per variable; the loop runs over one exponent.
+            for k in self.lo[i]..=self.hi[i] {
+                if sum + u64::from(k) + self.rest_lo[i + 1] > self.dhi {
+                    break;
+                }
                 self.cur.push(k);
-                self.rec(i + 1, sum + k, out);
+                self.rec(i + 1, sum + u64::from(k), out);
                 self.cur.pop();
-                k += 1;
             }
         }
     }
@@ -68,12 +72,35 @@ fn enumerate(lo: &[u32], hi: &[u32], dlo: u32, dhi: u32, out: &mut Vec<Monomial>
     if lo.iter().zip(hi).any(|(a, b)| a > b) {
         return;
     }
-    let mut rest_lo = vec![0; n + 1];
+    let mut rest_lo = vec![0u64; n + 1];
     for i in (0..n).rev() {
-        rest_lo[i] = rest_lo[i + 1] + lo[i];
+        rest_lo[i] = rest_lo[i + 1] + u64::from(lo[i]);
     }
-    let mut w = Walk { lo, hi, rest_lo, dlo, dhi, cur: Vec::with_capacity(n) };
+    let mut w = Walk { lo, hi, rest_lo, dlo: u64::from(dlo), dhi: u64::from(dhi), cur: Vec::with_capacity(n) };
     w.rec(0, 0, out);
+}
+
+/// `C(n + max_deg, n) − C(n + min_deg − 1, n)`: the length of [`full_basis`]`(n, min_deg,
+/// max_deg)`, computed without enumerating it and saturating at `usize::MAX` (a support of
+/// huge degree must not make a statistic allocate the whole basis).
+pub fn basis_len(nvars: usize, min_deg: u32, max_deg: u32) -> usize {
+    if min_deg > max_deg {
+        return 0;
+    }
+    // C(n + d, n) = number of monomials of degree ≤ d in n variables; n multiplications.
+    let upto = |d: u64| -> u128 {
+        let mut c: u128 = 1;
+        for i in 1..=nvars as u128 {
+            c = c.saturating_mul(u128::from(d) + i) / i;
+            if c > usize::MAX as u128 {
+                return u128::MAX;
+            }
+        }
+        c
+    };
+    let all = upto(u64::from(max_deg));
+    let below = if min_deg == 0 { 0 } else { upto(u64::from(min_deg) - 1) };
+    usize::try_from(all.saturating_sub(below)).unwrap_or(usize::MAX)
 }
 
 /// Statistics of a basis reduction, for reports.
@@ -121,7 +148,7 @@ pub fn newton_basis_with_stats(support: &[Monomial]) -> (Vec<Monomial>, BasisSta
     }
     let lo: Vec<u32> = lo.iter().map(|&k| k.div_ceil(2)).collect();
     let hi: Vec<u32> = hi.iter().map(|&k| k / 2).collect();
-    stats.full = full_basis(n, dmin.div_ceil(2), dmax / 2).len();
+    stats.full = basis_len(n, dmin.div_ceil(2), dmax / 2);
     let mut cand = Vec::new();
     enumerate(&lo, &hi, dmin.div_ceil(2), dmax / 2, &mut cand);
 
@@ -146,6 +173,7 @@ pub fn newton_basis_with_stats(support: &[Monomial]) -> (Vec<Monomial>, BasisSta
     });
     stats.candidates = cand.len();
 
+    // Candidates have α_i ≤ ⌊max_i/2⌋, so 2α_i ≤ max_i fits in u32.
     let doubled = |a: &Monomial| -> Vec<u32> { a.exponents().iter().map(|k| 2 * k).collect() };
     let mut basis: Vec<Monomial> = cand;
     let mut in_hull: HashSet<Vec<u32>> = HashSet::new();
@@ -193,8 +221,11 @@ fn diagonal_consistency(support: &HashSet<&[u32]>, basis: &mut Vec<Monomial>) ->
         let keep: Vec<bool> = basis
             .iter()
             .map(|a| {
-                let two: Vec<u32> = a.exponents().iter().map(|k| 2 * k).collect();
-                if support.contains(two.as_slice()) {
+                // 2α in u64: a block passed to `prune_blocks` may hold any exponents. If 2α does
+                // not fit u32 it is in no support, and γ = 2α − β must still fit to be in the set.
+                let two: Vec<u64> = a.exponents().iter().map(|&k| 2 * u64::from(k)).collect();
+                let two32: Option<Vec<u32>> = two.iter().map(|&t| u32::try_from(t).ok()).collect();
+                if two32.is_some_and(|t| support.contains(t.as_slice())) {
                     return true;
                 }
                 basis.iter().any(|b| {
@@ -202,11 +233,11 @@ fn diagonal_consistency(support: &HashSet<&[u32]>, basis: &mut Vec<Monomial>) ->
                         return false;
                     }
                     let mut g = Vec::with_capacity(two.len());
-                    for (t, bk) in two.iter().zip(b.exponents()) {
-                        if bk > t {
-                            return false;
+                    for (&t, &bk) in two.iter().zip(b.exponents()) {
+                        match t.checked_sub(u64::from(bk)).and_then(|d| u32::try_from(d).ok()) {
+                            Some(d) => g.push(d),
+                            None => return false,
                         }
-                        g.push(t - bk);
                     }
                     set.contains(g.as_slice())
                 })
@@ -287,8 +318,9 @@ pub fn parity_blocks(basis: &[Monomial], flipped: &[bool]) -> Vec<Vec<Monomial>>
     let mut even = Vec::new();
     let mut odd = Vec::new();
     for m in basis {
-        let par: u32 = m.exponents().iter().zip(flipped).filter(|(_, f)| **f).map(|(a, _)| *a).sum();
-        if par.is_multiple_of(2) {
+        // Only the parity of the flipped degree matters: XOR of the low bits, no sum to overflow.
+        let is_odd = m.exponents().iter().zip(flipped).filter(|(_, f)| **f).fold(false, |p, (a, _)| p ^ (a % 2 == 1));
+        if !is_odd {
             even.push(m.clone());
         } else {
             odd.push(m.clone());
@@ -310,6 +342,34 @@ mod tests {
         assert_eq!(full_basis(2, 0, 2).len(), 6);
         assert_eq!(full_basis(7, 0, 2).len(), 36);
         assert_eq!(full_basis(3, 1, 1).len(), 3);
+        for n in 0..5 {
+            for lo in 0..5 {
+                for hi in 0..6 {
+                    assert_eq!(basis_len(n, lo, hi), full_basis(n, lo, hi).len(), "n {n}, degrees {lo}..={hi}");
+                }
+            }
+        }
+        // No overflow and no enumeration for absurd degrees.
+        assert_eq!(basis_len(1, 0, u32::MAX), 1 << 32);
+        assert_eq!(basis_len(40, 0, u32::MAX), usize::MAX);
+    }
+
+    #[test]
+    fn exponents_near_u32_max_do_not_overflow() {
+        let top = u32::MAX;
+        // Enumeration with an exponent range ending at u32::MAX stops without `k += 1` overflow.
+        let mut out = Vec::new();
+        enumerate(&[top - 1], &[top], top - 1, top, &mut out);
+        assert_eq!(out, monos(&[&[top - 1], &[top]]));
+        // Degree sums beyond u32 are excluded, not wrapped into range.
+        let mut out = Vec::new();
+        enumerate(&[top, top], &[top, top], 0, top, &mut out);
+        assert!(out.is_empty());
+        // Diagonal consistency and parity with huge exponents: no `2 * k` or sum overflow.
+        let (blocks, _) = prune_blocks(&monos(&[&[0, 0]]), &[monos(&[&[top, 1], &[0, 0]])]);
+        assert_eq!(blocks[0], monos(&[&[0, 0]]));
+        let p = parity_blocks(&monos(&[&[top, top], &[top, top - 1]]), &[true, true]);
+        assert_eq!((p[0].len(), p[1].len()), (1, 1));
     }
 
     #[test]

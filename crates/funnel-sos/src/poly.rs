@@ -9,6 +9,7 @@
 
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param, Var};
+use funnel_core::polynomial::{powu, MAX_DEGREE};
 use funnel_core::{Monomial, Polynomial};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -155,6 +156,10 @@ impl AffinePolynomial {
     }
 
     /// The product with a fixed polynomial, `self · q`.
+    ///
+    /// # Panics
+    /// If an exponent would overflow `u32` ([`Monomial::mul`]); the programs this crate builds
+    /// stay far below, and [`Self::try_mul`] refuses degrees above [`MAX_DEGREE`].
     pub fn mul_poly(&self, q: &Polynomial) -> AffinePolynomial {
         let vars = self.union_vars(q.vars());
         let a = self.with_vars(&vars).expect("union covers");
@@ -171,8 +176,20 @@ impl AffinePolynomial {
     /// The product `self · other`, allowed when at most one of the two contains decision
     /// variables (e.g. a free multiplier times a parametrised `V̂`).
     ///
-    /// Fails with [`SosError::Malformed`] for a bilinear product.
+    /// Fails with [`SosError::Malformed`] for a bilinear product, and with
+    /// [`funnel_core::CoreError::DegreeLimit`] if the product's degree `deg self + deg other`
+    /// exceeds [`MAX_DEGREE`] (no SOS program of that degree could be solved, and the `u32`
+    /// exponents stay far from overflow).
     pub fn try_mul(&self, other: &AffinePolynomial) -> Result<AffinePolynomial> {
+        let degree = u64::from(self.degree()) + u64::from(other.degree());
+        if !self.is_zero() && !other.is_zero() && degree > u64::from(MAX_DEGREE) {
+            return Err(funnel_core::CoreError::DegreeLimit {
+                what: format!("the product of affine polynomials of degree {} and {}", self.degree(), other.degree()),
+                degree,
+                limit: MAX_DEGREE,
+            }
+            .into());
+        }
         if self.has_decision_vars() && other.has_decision_vars() {
             return Err(SosError::Malformed(
                 "product of two polynomials that both have decision-variable coefficients is \
@@ -226,7 +243,7 @@ impl AffinePolynomial {
         for (m, e) in &self.terms {
             let mut ex = m.exponents().to_vec();
             let k = ex.remove(i);
-            out.add_term(Monomial::new(ex), e.scale(value.powi(k as i32)));
+            out.add_term(Monomial::new(ex), e.scale(powu(value, k)));
         }
         out
     }

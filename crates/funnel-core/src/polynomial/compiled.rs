@@ -1,6 +1,6 @@
 //! Allocation-free repeated evaluation by a multivariate Horner scheme.
 
-use super::Polynomial;
+use super::{powu, Polynomial};
 use crate::error::{CoreError, Result};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -54,7 +54,7 @@ pub struct CompiledPolynomial {
 }
 
 /// A term as `(coefficient, [(variable, power)])`.
-type FlatTerm = (f64, Vec<(u32, i32)>);
+type FlatTerm = (f64, Vec<(u32, u32)>);
 
 #[derive(Clone, Debug)]
 enum Scheme {
@@ -76,7 +76,7 @@ impl CompiledPolynomial {
             let flat = terms
                 .iter()
                 .map(|(e, c)| {
-                    let f = e.iter().enumerate().filter(|(_, k)| **k > 0).map(|(i, k)| (i as u32, *k as i32)).collect();
+                    let f = e.iter().enumerate().filter(|(_, k)| **k > 0).map(|(i, k)| (i as u32, *k)).collect();
                     (*c, f)
                 })
                 .collect();
@@ -138,7 +138,7 @@ impl CompiledPolynomial {
             Scheme::Terms(terms) => {
                 return terms
                     .iter()
-                    .map(|(c, f)| c * f.iter().map(|&(i, k)| x[i as usize].powi(k)).product::<f64>())
+                    .map(|(c, f)| c * f.iter().map(|&(i, k)| powu(x[i as usize], k)).product::<f64>())
                     .sum()
             }
             Scheme::Horner(ops) => ops,
@@ -198,7 +198,14 @@ fn horner(terms: &[(&[u32], f64)], v: usize, n: usize, ops: &mut Vec<Op>) {
     mul_pow(ops, v, prev.unwrap_or(0));
 }
 
+/// Emits `top *= x[v]^k`. A `k` beyond `i32::MAX` (only from hand-built exponents) is split
+/// into several `powi` factors rather than wrapped to a negative `i32`.
 fn mul_pow(ops: &mut Vec<Op>, v: usize, k: u32) {
+    let mut k = k;
+    while k > i32::MAX as u32 {
+        ops.push(Op::MulPow(v as u32, i32::MAX));
+        k -= i32::MAX as u32;
+    }
     match k {
         0 => {}
         1 => ops.push(Op::MulVar(v as u32)),
@@ -227,7 +234,10 @@ impl DenseBlocks {
         }
         let used: Vec<usize> = (0..nvars).filter(|&v| terms.iter().any(|(e, _)| e[v] > 0)).collect();
         let n = used.len();
-        let deg = terms.iter().map(|(e, _)| e.iter().sum::<u32>()).max().unwrap_or(0) as usize;
+        // Saturating: a hand-built exponent vector may overflow a u32 sum; any degree that
+        // large makes the dense count exceed MAX_DENSE at once.
+        let deg =
+            terms.iter().map(|(e, _)| e.iter().fold(0u32, |d, &k| d.saturating_add(k))).max().unwrap_or(0) as usize;
         // Dense count C(n + deg, deg), computed without overflow.
         let mut count = 1usize;
         for k in 1..=deg {

@@ -13,7 +13,18 @@
 //! For repeated evaluation at many points use [`CompiledPolynomial`], which evaluates a
 //! multivariate Horner scheme with no heap allocation.
 //!
-//! JSON (DESIGN §4.1): `{"vars": ["x", "y"], "terms": [[[2, 0], 1.25], [[1, 1], -0.3]]}`.
+//! JSON (the form generator files and the Python bindings use; see `docs/GUIDE.md`):
+//! `{"vars": ["x", "y"], "terms": [[[2, 0], 1.25], [[1, 1], -0.3]]}`.
+//!
+//! # Limits
+//!
+//! Exponents are `u32`. Every path that takes degrees from the user — parsed expressions
+//! ([`crate::Expr::to_polynomial`], [`crate::Expr::to_taylor`]), JSON polynomials, Taylor
+//! models, [`Polynomial::try_mul`], [`Polynomial::try_pow`] — refuses a total degree above
+//! [`MAX_DEGREE`] and a product of more than [`MAX_PRODUCT_TERMS`] term pairs with a
+//! [`CoreError::DegreeLimit`] or [`CoreError::ProductLimit`] naming the limit. The `*`
+//! operator and [`Polynomial::pow`] are for internal algebra on polynomials already within the
+//! limits; they never wrap around (a `u32` exponent overflow panics with a message instead).
 
 mod compiled;
 mod monomial;
@@ -21,7 +32,25 @@ mod ops;
 mod serde_impl;
 
 pub use compiled::CompiledPolynomial;
-pub use monomial::Monomial;
+pub use monomial::{powu, Monomial};
+
+/// Largest total degree of a polynomial built from user input (parsed dynamics, JSON files,
+/// Taylor models, checked products and powers), and largest exponent the expression parser
+/// accepts.
+///
+/// The synthesis needs far less: its programs have degree at most a few dozen (`V̂` of degree
+/// 2, `K̂` up to 5, multipliers up to 4, Taylor orders up to 9), and a Gram matrix for a degree
+/// `2d` condition in `n` variables has `C(n + d, n)` rows — already 561 for `d = 32` in two
+/// variables — so nothing above 64 could be certified. The limit keeps every degree sum far
+/// from `u32` overflow and refuses such inputs with a clear error instead.
+pub const MAX_DEGREE: u32 = 64;
+
+/// Largest number of term pairs `terms(a) · terms(b)` a checked product ([`Polynomial::try_mul`],
+/// and so parsed expressions and Taylor models) forms: `2²² ≈ 4.2·10⁶`, about a second of work
+/// and at most that many result terms. Dynamics products have at most thousands of pairs; the
+/// limit refuses inputs such as `(a + b + c + d + e + f + g + 1)^64` (10¹⁰ terms) with an error
+/// instead of exhausting time and memory.
+pub const MAX_PRODUCT_TERMS: usize = 1 << 22;
 
 use crate::error::{CoreError, Result};
 use std::collections::BTreeMap;
@@ -68,7 +97,8 @@ impl Polynomial {
     /// Repeated exponent vectors are summed; zero coefficients are dropped.
     ///
     /// Fails on duplicate variable names, an exponent vector of the wrong length, or a
-    /// non-finite coefficient.
+    /// non-finite coefficient. Degrees are not limited here (internal algebra builds through
+    /// it); reading JSON additionally refuses monomials of degree above [`MAX_DEGREE`].
     pub fn from_terms(vars: Vec<String>, terms: impl IntoIterator<Item = (Vec<u32>, f64)>) -> Result<Self> {
         check_unique(&vars)?;
         let mut p = Self { vars, terms: BTreeMap::new() };
@@ -123,10 +153,14 @@ impl Polynomial {
     /// The coefficient of `Π name_i^{k_i}` given by `(name, power)` pairs; variables not
     /// mentioned have power 0. A name the polynomial does not list gives 0 unless its power is 0.
     pub fn coefficient_of(&self, powers: &[(&str, u32)]) -> f64 {
-        let mut exps = vec![0; self.vars.len()];
+        let mut exps = vec![0u32; self.vars.len()];
         for &(name, k) in powers {
             match self.var_index(name) {
-                Some(i) => exps[i] += k,
+                // A power that overflows u32 is above every exponent a polynomial holds.
+                Some(i) => match exps[i].checked_add(k) {
+                    Some(e) => exps[i] = e,
+                    None => return 0.0,
+                },
                 None if k == 0 => {}
                 None => return 0.0,
             }
@@ -139,7 +173,8 @@ impl Polynomial {
         self.terms.get(&Monomial::one(self.vars.len())).copied().unwrap_or(0.0)
     }
 
-    /// Total degree (`0` for constants and for the zero polynomial).
+    /// Total degree (`0` for constants and for the zero polynomial); saturates at `u32::MAX`
+    /// (see [`Monomial::degree`]).
     pub fn degree(&self) -> u32 {
         self.terms.keys().map(Monomial::degree).max().unwrap_or(0)
     }
@@ -152,10 +187,10 @@ impl Polynomial {
         }
     }
 
-    /// Total degree in a set of variables: `max_α Σ_{i ∈ set} α_i`.
+    /// Total degree in a set of variables: `max_α Σ_{i ∈ set} α_i` (saturating at `u32::MAX`).
     pub fn degree_in_set(&self, names: &[&str]) -> u32 {
         let idx: Vec<usize> = names.iter().filter_map(|n| self.var_index(n)).collect();
-        self.terms.keys().map(|m| idx.iter().map(|&i| m.exponents()[i]).sum::<u32>()).max().unwrap_or(0)
+        self.terms.keys().map(|m| idx.iter().fold(0u32, |d, &i| d.saturating_add(m.exponents()[i]))).max().unwrap_or(0)
     }
 
     /// Smallest total degree of a term (`0` for the zero polynomial).
@@ -284,7 +319,67 @@ impl Polynomial {
         names.iter().map(|n| self.derivative(n.as_ref())).collect()
     }
 
+    /// The product `self · other`, refused with [`CoreError::DegreeLimit`] if its degree
+    /// `deg self + deg other` exceeds [`MAX_DEGREE`], or with [`CoreError::ProductLimit`] if it
+    /// forms more than [`MAX_PRODUCT_TERMS`] term pairs. Otherwise equal to `self * other`.
+    pub fn try_mul(&self, other: &Polynomial) -> Result<Self> {
+        if self.is_zero() || other.is_zero() {
+            return Ok(self * other);
+        }
+        let degree = u64::from(self.degree()) + u64::from(other.degree());
+        if degree > u64::from(MAX_DEGREE) {
+            return Err(CoreError::DegreeLimit {
+                what: format!(
+                    "the product of a polynomial of degree {} and one of degree {}",
+                    self.degree(),
+                    other.degree()
+                ),
+                degree,
+                limit: MAX_DEGREE,
+            });
+        }
+        check_pairs("a polynomial product", self.num_terms(), other.num_terms())?;
+        Ok(self * other)
+    }
+
+    /// `p^n` like [`Self::pow`], refused with [`CoreError::DegreeLimit`] if `n · deg p`
+    /// exceeds [`MAX_DEGREE`] (checked before any multiplication) or with
+    /// [`CoreError::ProductLimit`] if a squaring forms more than [`MAX_PRODUCT_TERMS`] term
+    /// pairs. Otherwise equal to `self.pow(n)`.
+    pub fn try_pow(&self, n: u32) -> Result<Self> {
+        let degree = u64::from(self.degree()) * u64::from(n);
+        if degree > u64::from(MAX_DEGREE) {
+            return Err(CoreError::DegreeLimit {
+                what: format!("the power {n} of a polynomial of degree {}", self.degree()),
+                degree,
+                limit: MAX_DEGREE,
+            });
+        }
+        // The same repeated squaring as `pow`, so valid powers are bit-identical. Every
+        // intermediate degree is at most `n · deg p`.
+        let mut result = Self::constant(1.0);
+        let mut base = self.clone();
+        let mut n = n;
+        while n > 0 {
+            if n & 1 == 1 {
+                check_pairs("a polynomial power", result.num_terms(), base.num_terms())?;
+                result = &result * &base;
+            }
+            n >>= 1;
+            if n > 0 {
+                check_pairs("a polynomial power", base.num_terms(), base.num_terms())?;
+                base = &base * &base;
+            }
+        }
+        Ok(result)
+    }
+
     /// `p^n` by repeated squaring (`p^0 = 1`).
+    ///
+    /// For internal algebra within the limits; input-driven powers use [`Self::try_pow`].
+    ///
+    /// # Panics
+    /// If an exponent of the result would overflow `u32` (see [`Monomial::mul`]).
     pub fn pow(&self, n: u32) -> Self {
         let mut result = Self::constant(1.0);
         let mut base = self.clone();
@@ -421,6 +516,14 @@ pub fn accumulate<K: Ord>(terms: &mut BTreeMap<K, f64>, key: K, c: f64) {
             }
         }
     }
+}
+
+/// Refuses a product of `left · right` term pairs above [`MAX_PRODUCT_TERMS`].
+fn check_pairs(what: &str, left: usize, right: usize) -> Result<()> {
+    if left.saturating_mul(right) > MAX_PRODUCT_TERMS {
+        return Err(CoreError::ProductLimit { what: what.to_string(), left, right, limit: MAX_PRODUCT_TERMS });
+    }
+    Ok(())
 }
 
 /// Fails with [`CoreError::DuplicateVariable`] naming the first name that repeats.

@@ -1,6 +1,13 @@
-//! JSON form of DESIGN §4.1: `{"vars": [...], "terms": [[[exponents...], coefficient], ...]}`.
+//! JSON form: `{"vars": [...], "terms": [[[exponents...], coefficient], ...]}` (the format of
+//! polynomials in generator files; see `docs/GUIDE.md`).
+//!
+//! Reading checks everything a file could get wrong: duplicate names, exponent vectors whose
+//! length differs from `vars`, non-finite coefficients, exponents that are not `u32` (serde),
+//! and monomials of total degree above [`MAX_DEGREE`]. JSON nesting is bounded by serde_json's
+//! recursion limit (128), so a deeply nested file is an error, not a stack overflow.
 
-use super::Polynomial;
+use super::{Polynomial, MAX_DEGREE};
+use crate::error::CoreError;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 #[derive(Serialize, Deserialize)]
@@ -23,6 +30,18 @@ impl Serialize for Polynomial {
 impl<'de> Deserialize<'de> for Polynomial {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let j = PolynomialJson::deserialize(d)?;
+        for (exps, _) in &j.terms {
+            // Summed in u64: the exponents of a hostile file may overflow a u32 sum.
+            let degree: u64 = exps.iter().map(|&k| u64::from(k)).sum();
+            if degree > u64::from(MAX_DEGREE) {
+                let e = CoreError::DegreeLimit {
+                    what: format!("the monomial {exps:?} of the polynomial over {:?}", j.vars),
+                    degree,
+                    limit: MAX_DEGREE,
+                };
+                return Err(serde::de::Error::custom(e));
+            }
+        }
         Polynomial::from_terms(j.vars, j.terms).map_err(serde::de::Error::custom)
     }
 }
