@@ -117,3 +117,12 @@ def test_hostile_json_polynomials_are_funnel_errors(text, match):
     with pytest.raises(funnelgen.FunnelError, match=match):
         funnelgen.Polynomial.from_json(text)
     assert funnelgen.Polynomial.from_json('{"vars":["x"],"terms":[[[64],1.0]]}').degree() == 64
+
+
+def test_repeated_squaring_is_a_funnel_error_not_a_panic():
+    p = funnelgen.Polynomial.var("x") * funnelgen.Polynomial.var("x")
+    with pytest.raises(funnelgen.FunnelError, match="64"):
+        for _ in range(40):
+            p = p * p
+    # The degree reached before the refusal is within the limit.
+    assert p.degree() <= 64

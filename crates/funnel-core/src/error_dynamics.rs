@@ -320,6 +320,16 @@ impl ErrorDynamics {
                     if k == 0 {
                         return b.trig(f, a);
                     }
+                    // sin(kθ_r) expands to a polynomial of degree |k| in (sin θ_r, cos θ_r): a
+                    // multiple past the degree limit would be refused later anyway, and a huge
+                    // one (`sin(1e9*theta)`) would loop for ever.
+                    if k.unsigned_abs() > u64::from(crate::polynomial::MAX_DEGREE) {
+                        return Err(CoreError::Domain(format!(
+                            "planar_vehicle: the argument {} is {k}·`{th_r}`; multiples of the heading above MAX_DEGREE = {} are refused",
+                            a.poly,
+                            crate::polynomial::MAX_DEGREE
+                        )));
+                    }
                     let (sk, ck) = multiple_angle(k, &s_name, &c_name);
                     let gm = tm(g);
                     let (sg, cg) = (b.trig(Trig::Sin, &gm)?.poly, b.trig(Trig::Cos, &gm)?.poly);

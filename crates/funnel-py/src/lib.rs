@@ -77,8 +77,9 @@ impl Polynomial {
         Polynomial(&self.0 - &o.0)
     }
 
-    fn __mul__(&self, o: &Polynomial) -> Self {
-        Polynomial(&self.0 * &o.0)
+    fn __mul__(&self, o: &Polynomial) -> PyResult<Self> {
+        // Checked: a product past the degree or size limit is a FunnelError, not a panic.
+        self.0.try_mul(&o.0).map(Polynomial).map_err(err)
     }
 
     fn __eq__(&self, o: &Polynomial) -> bool {

@@ -262,3 +262,14 @@ fn domain_errors_name_the_variable() {
     assert!(ed.remainders.is_empty());
     assert_eq!(ed.dynamics[0], Polynomial::var("e_v"));
 }
+
+#[test]
+fn a_huge_multiple_of_the_heading_is_refused_not_expanded() {
+    // `sin(1e9·θ)` in a planar-vehicle model would expand sin(kθ_r) to degree 10⁹.
+    let text = crate::system::BUILTIN_SPECS.iter().find(|(n, _)| *n == "bicycle").unwrap().1;
+    let bad = text.replace("x = \"v*sin(theta) + v*cos(theta)*d\"", "x = \"v*sin(1000000000*theta) + v*cos(theta)*d\"");
+    assert_ne!(bad, text, "the spec line to replace exists");
+    let sys = System::from_toml_str(&bad).unwrap();
+    let e = ErrorDynamics::build(&sys, &bicycle_domain(), 3).unwrap_err().to_string();
+    assert!(e.contains("MAX_DEGREE"), "{e}");
+}
