@@ -1,7 +1,8 @@
-//! Argument value parsers shared by the subcommands.
+//! Argument value parsers and output-path checks shared by the subcommands.
 
-use anyhow::{anyhow, bail, Result};
-use funnel_core::{Interval, NamedBox};
+use anyhow::{anyhow, bail, Context, Result};
+use funnel_core::{FunnelGenerator, Interval, NamedBox};
+use std::path::{Path, PathBuf};
 
 /// Parses `VAR=LO:HI` into a name and a checked interval.
 pub fn parse_bound(text: &str) -> Result<(String, Interval)> {
@@ -29,6 +30,87 @@ pub fn apply_bounds(into: &mut NamedBox, bounds: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// Checks that `path` can take an output file, *before* the work that produces it: the path
+/// names a file (not a folder, not empty), is none of `inputs` (reading and writing one file in
+/// a command that does not mean to update it in place would lose the input), and its folder
+/// exists or can be created and is writable — shown by creating and removing an empty
+/// temporary file there. The error names the path and what to change.
+///
+/// Every command that writes a file calls it first (`funnel synth -o`, `funnel verify`, …).
+/// It cannot promise the later write succeeds (the disk may fill meanwhile); the atomic writer
+/// keeps the old file intact if it does not.
+pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
+    let shown = path.display();
+    if path.as_os_str().is_empty() {
+        bail!("the output path is empty: give a file name, e.g. -o generator.json");
+    }
+    if path.is_dir() {
+        bail!(
+            "output `{shown}` is a folder: give a file name inside it, e.g. {}",
+            path.join("generator.json").display()
+        );
+    }
+    let Some(name) = path.file_name() else {
+        bail!("output `{shown}` names no file (it ends in `..` or `/`): give a file name");
+    };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if dir.exists() && !dir.is_dir() {
+        bail!("output `{shown}`: `{}` is not a folder", dir.display());
+    }
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("output `{shown}`: cannot create its folder `{}`", dir.display()))?;
+    let target = same_file_key(&dir, name);
+    for input in inputs {
+        if let (Some(t), Ok(i)) = (&target, input.canonicalize()) {
+            if *t == i {
+                bail!("output `{shown}` is the input file `{}`: write the result to another file", input.display());
+            }
+        }
+    }
+    // A probe file shows the folder takes new files (permissions, read-only mounts), where the
+    // permission bits alone would not (root ignores them; ACLs and mounts add their own rules).
+    let mut probe_name = std::ffi::OsString::from(".");
+    probe_name.push(name);
+    probe_name.push(format!(".probe-{}", std::process::id()));
+    let probe = dir.join(probe_name);
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .with_context(|| format!("output `{shown}`: cannot create files in the folder `{}`", dir.display()))?;
+    std::fs::remove_file(&probe).with_context(|| format!("removing the probe file {}", probe.display()))?;
+    Ok(())
+}
+
+/// The canonical path `path` would have: its folder canonicalised, its file name appended (the
+/// file itself may not exist yet).
+fn same_file_key(dir: &Path, name: &std::ffi::OsStr) -> Option<PathBuf> {
+    let joined = dir.canonicalize().ok()?.join(name);
+    // An existing file may be a link to another: compare what it points at.
+    Some(joined.canonicalize().unwrap_or(joined))
+}
+
+/// Writes `g` to `path` atomically. When that fails (a full disk, a folder removed meanwhile),
+/// the work is not thrown away: the generator goes to a rescue file in the system's temporary
+/// folder, and the error names both. An existing file at `path` is left as it was either way.
+pub fn save_generator(g: &FunnelGenerator, path: &Path) -> Result<()> {
+    let Err(e) = g.save(path) else { return Ok(()) };
+    let stem = path.file_stem().map_or_else(|| "generator".into(), |s| s.to_string_lossy().into_owned());
+    let rescue = std::env::temp_dir().join(format!("{stem}.rescued-{}.json", std::process::id()));
+    match g.save(&rescue) {
+        // The writer's error names the path: `could not write PATH: reason`.
+        Ok(()) => Err(anyhow!(
+            "could not write {e}; {}, and the generator was saved to {} instead",
+            if path.exists() { "the existing file is unchanged" } else { "nothing was left there" },
+            rescue.display()
+        )),
+        Err(e2) => Err(anyhow!("could not write {e}; saving the generator to {} failed too: {e2}", rescue.display())),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,5 +130,29 @@ mod tests {
             let e = format!("{:#}", parse_bound(bad).unwrap_err());
             assert!(e.contains(why), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn output_paths_are_checked_before_the_work() {
+        let dir = std::env::temp_dir().join(format!("funnel-check-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let input = dir.join("spec.toml");
+        std::fs::write(&input, "x").unwrap();
+        // A missing folder is created; nothing is left behind.
+        let out = dir.join("new/deeper/gen.json");
+        check_output(&out, &[&input]).unwrap();
+        assert!(out.parent().unwrap().is_dir() && !out.exists());
+        assert_eq!(std::fs::read_dir(out.parent().unwrap()).unwrap().count(), 0);
+        for (path, why) in [
+            (dir.clone(), "is a folder"),
+            (input.clone(), "is the input file"),
+            (dir.join("./spec.toml"), "is the input file"),
+            (input.join("gen.json"), "is not a folder"),
+            (PathBuf::new(), "empty"),
+        ] {
+            let e = format!("{:#}", check_output(&path, &[&input]).unwrap_err());
+            assert!(e.contains(why), "{}: {e}", path.display());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,6 +1,7 @@
 //! `funnel verify` end to end on generator files: a hand-certified LQR funnel of
 //! the double integrator passes (exit 0, result written into the file), a wrong one fails
-//! (exit 4), a file of another format version is refused (exit 1).
+//! (exit 4), a file of another format version is refused (exit 1), and the write-back keeps
+//! the fields of the file it does not know.
 
 use std::process::Command;
 
@@ -66,4 +67,26 @@ fn other_format_versions_are_refused() {
     let (code, _, err) = funnel(&["verify", p.to_str().unwrap(), "--trials", "5"]);
     assert_eq!(code, 1);
     assert!(err.contains("funnelgen.generator/2"), "{err}");
+}
+
+#[test]
+fn the_write_back_keeps_fields_it_does_not_know() {
+    let mut g = generator(None, None);
+    g["x_future"] = 1.into();
+    g["x_notes"] = serde_json::json!({"by": "a newer writer", "list": [1, 2.5, null]});
+    g["certificate"]["x_future"] = 1.into();
+    let p = write("future.json", &g);
+    let (code, out, err) = funnel(&["verify", p.to_str().unwrap(), "--trials", "20"]);
+    assert_eq!(code, 0, "{out}{err}");
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    assert_eq!(saved["x_future"], 1);
+    assert_eq!(saved["x_notes"], g["x_notes"]);
+    assert_eq!(saved["certificate"]["x_future"], 1);
+    assert_eq!(saved["certificate"]["monte_carlo"]["trials"], 20);
+    assert_eq!(saved["certificate"]["monte_carlo"]["duration"], 3.0);
+    // The known fields mean what they meant (polynomial terms may be written in another order).
+    let before = funnel_core::FunnelGenerator::from_json(&g.to_string()).unwrap();
+    let mut after = funnel_core::FunnelGenerator::from_json(&saved.to_string()).unwrap();
+    after.certificate.monte_carlo = None;
+    assert_eq!(after, before);
 }

@@ -1,5 +1,7 @@
-//! `funnel reproduce`: every synthesis of the paper (DESIGN §5) from the specs in examples/
-//! (embedded), each followed by the Monte Carlo check, and the table docs/REPRODUCTION.md quotes.
+//! `funnel reproduce`: every synthesis task of the paper the project reproduces (the pendulum
+//! and vehicle experiments) from the specs in examples/ (embedded), each followed by the Monte
+//! Carlo check, and the table docs/REPRODUCTION.md quotes. Every output path is checked before
+//! the first synthesis.
 
 use super::synth::synthesize_with_progress;
 use anyhow::{Context, Result};
@@ -79,13 +81,19 @@ pub struct ReproduceArgs {
 
 /// Runs every task; returns false if a certified generator failed its check.
 pub fn run(a: &ReproduceArgs) -> Result<bool> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let tasks: Vec<&Task> =
+        TASKS.iter().filter(|t| a.only.as_ref().is_none_or(|o| t.name.contains(o.as_str()))).collect();
+    for task in &tasks {
+        crate::args::check_output(&output_of(a, task), &[])?;
+    }
     let mut rows = Vec::new();
     let mut all_passed = true;
-    for task in TASKS.iter().filter(|t| a.only.as_ref().is_none_or(|o| t.name.contains(o.as_str()))) {
+    for task in tasks {
         eprintln!("== {} ({})", task.name, task.spec_file);
         let system = System::from_toml_str(task.spec).with_context(|| task.spec_file.to_string())?;
-        let spec = SynthesisSpec::from_system(&system).with_context(|| task.spec_file.to_string())?;
+        let spec = SynthesisSpec::from_system(&system)
+            .map_err(super::synth::spec_error)
+            .with_context(|| task.spec_file.to_string())?;
         let r = synthesize_with_progress(&system, &spec, false)?;
         let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
         let bracket = format!("[{}, {}]", fmt_p(r.p_certified), fmt_p(r.p_failed));
@@ -104,8 +112,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
                     &VerifyOptions { trials: a.trials, ..VerifyOptions::default() },
                 )?;
                 all_passed &= rep.passed();
-                let file = a.out.join(format!("{}.json", file_stem(task.spec_file)));
-                g.save(&file)?;
+                crate::args::save_generator(&g, &output_of(a, task))?;
                 let check = format!(
                     "{} runs: {} funnel / {} tracking escapes",
                     rep.result.trials, rep.result.funnel_escapes, rep.result.tracking_escapes
@@ -130,6 +137,11 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         println!("| {} |", row.join(" | "));
     }
     Ok(all_passed)
+}
+
+/// Where the generator of `task` goes.
+fn output_of(a: &ReproduceArgs, task: &Task) -> PathBuf {
+    a.out.join(format!("{}.json", file_stem(task.spec_file)))
 }
 
 fn file_stem(path: &str) -> &str {

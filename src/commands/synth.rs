@@ -2,14 +2,93 @@
 //!
 //! Exit codes: 0 certified (generator written); 3 no certificate at any region scale `p`
 //! (nothing written; the message gives the best bracket); 1 other errors.
+//!
+//! The output path is checked before the synthesis starts ([`crate::args::check_output`]), the
+//! SDP sizes are estimated and announced (and refused past the spec's limits) before they are
+//! built, and progress goes to stderr: a spinner on a terminal, plain lines elsewhere — one
+//! per region scale tried and a heartbeat at least every [`HEARTBEAT`].
 
 use anyhow::{Context, Result};
 use clap::Args;
 use funnel_core::System;
 use funnel_sos::synthesis::{synthesize, ProgressEvent, SynthesisOptions, SynthesisResult, SynthesisSpec};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// Longest silence on a stderr that is not a terminal while work goes on (a log file, CI).
+pub const HEARTBEAT: Duration = Duration::from_secs(5);
+
+/// Plain progress lines for a stderr that is not a terminal: [`Heartbeat::line`] prints at
+/// once; a thread repeats the latest status when nothing was printed for [`HEARTBEAT`] (one SDP
+/// or one batch of runs may take longer than that).
+pub struct Heartbeat {
+    shared: Arc<(Mutex<HeartbeatState>, Condvar)>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+struct HeartbeatState {
+    status: String,
+    last_line: Instant,
+    done: bool,
+}
+
+impl Heartbeat {
+    /// Starts the heartbeat thread; `status` is what it prints until [`Heartbeat::status`]
+    /// changes it.
+    pub fn start(status: &str) -> Heartbeat {
+        let start = Instant::now();
+        let state = HeartbeatState { status: status.to_string(), last_line: start, done: false };
+        let shared = Arc::new((Mutex::new(state), Condvar::new()));
+        let theirs = shared.clone();
+        let thread = std::thread::spawn(move || {
+            let (lock, cv) = &*theirs;
+            let Ok(mut st) = lock.lock() else { return };
+            while !st.done {
+                let wait = HEARTBEAT.saturating_sub(st.last_line.elapsed()).max(Duration::from_millis(50));
+                st = match cv.wait_timeout(st, wait) {
+                    Ok((g, _)) => g,
+                    Err(_) => return,
+                };
+                if !st.done && st.last_line.elapsed() >= HEARTBEAT {
+                    eprintln!("[{:>6.1} s] working: {}", start.elapsed().as_secs_f64(), st.status);
+                    st.last_line = Instant::now();
+                }
+            }
+        });
+        Heartbeat { shared, thread: Some(thread) }
+    }
+
+    /// Prints `text` as a line now.
+    pub fn line(&self, text: &str) {
+        eprintln!("{text}");
+        if let Ok(mut st) = self.shared.0.lock() {
+            st.last_line = Instant::now();
+        }
+    }
+
+    /// Replaces the status the heartbeat repeats.
+    pub fn status(&self, text: String) {
+        if let Ok(mut st) = self.shared.0.lock() {
+            st.status = text;
+        }
+    }
+}
+
+impl Drop for Heartbeat {
+    fn drop(&mut self) {
+        if let Ok(mut st) = self.shared.0.lock() {
+            st.done = true;
+        }
+        self.shared.1.notify_all();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
 
 /// Exit code when no certificate exists at any `p`.
 pub const NO_CERTIFICATE: u8 = 3;
@@ -42,6 +121,14 @@ fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value 
         "region": region,
         "sdps": r.sdps.len(),
         "total_time_s": r.total_time.as_secs_f64(),
+        "bisection_capped": r.bisection_capped,
+        "size_estimate": {
+            "largest_gram_order": r.size_estimate.largest_gram.0,
+            "largest_gram": r.size_estimate.largest_gram.1,
+            "gram_blocks": r.size_estimate.gram_blocks,
+            "columns": r.size_estimate.columns,
+            "memory_mib": r.size_estimate.memory_mib,
+        },
         "sdp_time_s": r.sdp_time().as_secs_f64(),
         "gamma": r.generator.as_ref().and_then(|g| g.certificate.gamma),
         "margins": r.margins.iter().map(|(n, m)| serde_json::json!({"name": n, "margin": m})).collect::<Vec<_>>(),
@@ -70,12 +157,18 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     println!("synthesis summary");
     println!(
-        "  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {})",
+        "  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {:e})",
         fmt_p(r.p_certified),
         fmt_p(r.p_failed),
         spec.p_max,
         spec.bisection_tol
     );
+    if r.bisection_capped {
+        println!(
+            "  (the bisection stopped after its limit of {} halvings, before the bracket reached the tolerance)",
+            funnel_sos::synthesis::bisection::MAX_BISECTION_STEPS
+        );
+    }
     let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
     // Time-varying bounds print as their values at t = 0 and t = T.
     let timed = r.p_certified.map(|p| spec.region_at_t(p)).unwrap_or_default();
@@ -131,44 +224,79 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     }
 }
 
-/// Synthesises with an indicatif spinner on stderr (or a line per SDP with `verbose`).
+/// Synthesises with progress on stderr: an indicatif spinner on a terminal, a line per SDP
+/// with `verbose`, and otherwise (a log, a pipe) a line per region scale and a [`Heartbeat`].
 pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: bool) -> Result<SynthesisResult> {
-    let bar = if verbose { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    let terminal = std::io::stderr().is_terminal();
+    let bar = if verbose || !terminal { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} SDPs  {msg}").expect("valid template"),
     );
-    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar.enable_steady_tick(Duration::from_millis(120));
+    let plain = (!verbose && !terminal).then(|| Heartbeat::start("formulating the SOS programs"));
     let mut best: Option<f64> = None;
+    let mut sdps = 0usize;
     let mut progress = |ev: &ProgressEvent| {
         if verbose {
             eprintln!("{ev}");
         }
         match ev {
+            ProgressEvent::Planned(_) if !verbose => match &plain {
+                Some(h) => h.line(&ev.to_string()),
+                None => bar.println(ev.to_string()),
+            },
             ProgressEvent::Sdp(rec) => {
+                sdps += 1;
                 bar.inc(1);
                 let g = rec.gamma.map_or_else(|| "—".into(), |g| format!("{g:+.3e}"));
                 let b = best.map_or_else(|| "none".into(), |p| format!("{p:.4}"));
-                bar.set_message(format!(
+                let msg = format!(
                     "p = {:.4} {} γ = {g} ({:.0} ms) | certified so far: {b}",
                     rec.p,
                     rec.step,
                     rec.time.as_secs_f64() * 1e3
-                ));
+                );
+                if let Some(h) = &plain {
+                    h.status(format!("{sdps} SDPs solved; last: {msg}"));
+                }
+                bar.set_message(msg);
             }
-            ProgressEvent::AttemptFinished { p, certified: true, .. } => best = Some(*p),
+            ProgressEvent::AttemptStarted { .. } | ProgressEvent::AttemptFinished { .. } => {
+                if let ProgressEvent::AttemptFinished { p, certified: true, .. } = ev {
+                    best = Some(*p);
+                }
+                if let Some(h) = &plain {
+                    h.line(&format!("{ev} [{sdps} SDPs so far]"));
+                }
+            }
             _ => {}
         }
     };
     let options = SynthesisOptions { name: Some(system.name.clone()), ..Default::default() };
-    let r = synthesize(system, spec, &options, &mut progress).context("synthesis");
+    let r = synthesize(system, spec, &options, &mut progress).map_err(spec_error).context("synthesis");
     bar.finish_and_clear();
     r
+}
+
+/// An error of the user's spec as the spec's own words: a message that names its key
+/// (`[synthesis].…`, `[system.bounds].…`) without the SOS-program wording of its variant.
+pub fn spec_error(e: funnel_sos::SosError) -> anyhow::Error {
+    match e {
+        funnel_sos::SosError::Malformed(m) if m.starts_with('[') => anyhow::anyhow!(m),
+        other => other.into(),
+    }
 }
 
 /// Runs `funnel synth`.
 pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
-    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    let spec = SynthesisSpec::from_system(&system)
+        .map_err(spec_error)
+        .with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    // A built-in name is no file; a spec file must not be overwritten by its own generator.
+    let spec_path = Path::new(&a.spec);
+    let inputs: Vec<&Path> = if spec_path.is_file() { vec![spec_path] } else { vec![] };
+    crate::args::check_output(&a.output, &inputs)?;
     let r = synthesize_with_progress(&system, &spec, a.verbose)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
@@ -177,7 +305,7 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     }
     match &r.generator {
         Some(g) => {
-            g.save(&a.output).with_context(|| format!("writing {}", a.output.display()))?;
+            crate::args::save_generator(g, &a.output)?;
             if !a.json {
                 println!("wrote {}", a.output.display());
             }

@@ -1,9 +1,20 @@
 //! `funnel verify`: the Monte Carlo check of a generator file, written into its certificate.
+//!
+//! Before any run: `--trials`/`--duration` are checked against the limits of
+//! [`funnel_core::verify`] (at least one run, a duration of at least one step and at most
+//! [`funnel_core::verify::MAX_RUN_STEPS`] steps, at most [`funnel_core::verify::MAX_TOTAL_STEPS`]
+//! steps in all), the file is read through [`FunnelGenerator::load`] (the one validation path
+//! the Python package uses too), and its folder is checked to take the write-back. The
+//! write-back is atomic and keeps every field of the file this version does not know.
 
+use super::synth::Heartbeat;
 use anyhow::{Context, Result};
 use clap::Args;
 use funnel_core::{verify_and_record, FunnelGenerator, System, VerifyOptions, VerifyReport};
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// Exit code when some run escaped the funnel or the tracking box.
 pub const EXIT_ESCAPES: u8 = 4;
@@ -19,7 +30,8 @@ pub struct VerifyArgs {
     /// Seed of the random references, disturbances and initial errors.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Length of a run in seconds (time-invariant generators; time-varying ones run their horizon).
+    /// Length of a run in seconds (time-invariant generators; time-varying ones run their
+    /// horizon): at least one step (0.002 s), at most 2000 s.
     #[arg(long, default_value_t = 3.0)]
     pub duration: f64,
     /// Print the result as JSON.
@@ -36,9 +48,43 @@ pub fn system_of(g: &FunnelGenerator) -> Result<System> {
 }
 
 /// Runs the check on a loaded generator and prints the summary; returns the report.
+///
+/// Progress goes to stderr as a line at least every [`super::synth::HEARTBEAT`] when stderr is
+/// not a terminal (runs done of the total), and as a spinner with the count on a terminal.
 pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Result<VerifyReport> {
     let system = system_of(g)?;
-    let r = verify_and_record(g, &system, opts)?;
+    opts.check(opts.run_duration(g)).context("the Monte Carlo check")?;
+    let done = Arc::new(AtomicU64::new(0));
+    let opts = VerifyOptions { progress: Some(done.clone()), ..opts.clone() };
+    let total = opts.trials;
+    let r = std::thread::scope(|s| {
+        let finished = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let watch = {
+            let (done, finished) = (done.clone(), finished.clone());
+            s.spawn(move || {
+                let terminal = std::io::stderr().is_terminal();
+                let bar = if terminal { indicatif::ProgressBar::new(total) } else { indicatif::ProgressBar::hidden() };
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos}/{len} runs")
+                        .expect("valid template"),
+                );
+                let plain = (!terminal).then(|| Heartbeat::start(&format!("0 of {total} runs")));
+                while !finished.load(Ordering::Relaxed) {
+                    let n = done.load(Ordering::Relaxed);
+                    bar.set_position(n);
+                    if let Some(h) = &plain {
+                        h.status(format!("{n} of {total} runs done"));
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                }
+                bar.finish_and_clear();
+            })
+        };
+        let r = verify_and_record(g, &system, &opts);
+        finished.store(true, Ordering::Relaxed);
+        let _ = watch.join();
+        r
+    })?;
     if json {
         let first = r.first_escape.as_ref().map(|e| {
             serde_json::json!({"trial": e.trial, "t": e.t, "level": e.level, "error": e.error,
@@ -79,11 +125,21 @@ pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Resul
 
 /// Runs `funnel verify`; `Ok(false)` when some run escaped.
 pub fn run(a: &VerifyArgs) -> Result<bool> {
-    let mut g = FunnelGenerator::load(&a.generator)?;
     let opts = VerifyOptions { trials: a.trials, seed: a.seed, duration: a.duration, ..VerifyOptions::default() };
+    // The flags themselves, whatever the generator: a time-varying one runs its horizon
+    // instead of --duration, but a nonsense --duration is still refused.
+    opts.check(a.duration).map_err(|e| match e {
+        funnel_core::CoreError::Domain(m) => anyhow::anyhow!("--trials/--duration: {m}"),
+        other => other.into(),
+    })?;
+    let mut g = FunnelGenerator::load(&a.generator)?;
+    if !a.no_write {
+        // The write-back replaces the file itself: only the folder must take new files.
+        crate::args::check_output(&a.generator, &[])?;
+    }
     let r = check(&mut g, &opts, a.json)?;
     if !a.no_write {
-        g.save(&a.generator)?;
+        crate::args::save_generator(&g, &a.generator)?;
     }
     Ok(r.passed())
 }

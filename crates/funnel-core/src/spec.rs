@@ -24,13 +24,18 @@
 //!
 //! Unknown keys inside `[system]` and `[reference]` are errors naming them; other top-level
 //! tables (e.g. `[synthesis]`) are kept raw in [`Spec::extra`] for later stages.
+//!
+//! Variable names must not look like the names the error dynamics give their own variables
+//! ([`reserved_name`]): `w_0, w_1, …` for the Taylor remainders, `dw_e_…` for the lumped
+//! remainders of one equation, and names starting with `__` (internal temporaries). A
+//! reference state called `w_0` would otherwise be confused with the first remainder.
 
 use crate::error::{CoreError, Result};
 use crate::interval::{Interval, NamedBox};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// How tracking errors are formed from true and reference states (DESIGN §3.1).
+/// How tracking errors are formed from true and reference states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorMapKind {
@@ -103,6 +108,23 @@ pub struct Spec {
     pub source: String,
 }
 
+/// Why `name` may not name a variable of a spec, or `None` if it may: it would clash with a
+/// variable the error dynamics introduce (`w_<digits>`: a Taylor remainder; `dw_e_<…>`: the
+/// lumped remainders of the equation of an error `e_<…>`), or with an internal temporary
+/// (`__<…>`).
+pub fn reserved_name(name: &str) -> Option<&'static str> {
+    if name.strip_prefix("w_").is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())) {
+        return Some("w_0, w_1, … name the Taylor remainders of the error dynamics");
+    }
+    if name.starts_with("dw_e_") {
+        return Some("dw_e_… names the lumped remainders of an error equation");
+    }
+    if name.starts_with("__") {
+        return Some("names starting with `__` are internal temporaries");
+    }
+    None
+}
+
 impl Spec {
     /// Parses a spec from TOML text. Errors are [`CoreError::Spec`] with the TOML parser's
     /// line and column, or naming the missing/unknown key.
@@ -115,6 +137,17 @@ impl Spec {
         let reference: ReferenceSection = reference
             .try_into()
             .map_err(|e: toml::de::Error| CoreError::Spec(format!("[reference]: {}", e.message())))?;
+        for (key, names) in [
+            ("[system].states", &system.states),
+            ("[system].inputs", &system.inputs),
+            ("[system].disturbances", &system.disturbances),
+            ("[reference].states", &reference.states),
+            ("[reference].inputs", &reference.inputs),
+        ] {
+            if let Some((n, why)) = names.iter().find_map(|n| reserved_name(n).map(|w| (n, w))) {
+                return Err(CoreError::Spec(format!("{key}: the name `{n}` is reserved: {why}; rename it")));
+            }
+        }
         Ok(Spec { system, reference, extra: table, source: text.to_string() })
     }
 
@@ -174,5 +207,23 @@ impl Spec {
             }
         }
         Ok(Some(b))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn remainder_like_names_are_refused_naming_the_key() {
+        for (name, ok) in [("w_0", false), ("w_12", false), ("dw_e_x", false), ("__scale", false)] {
+            assert_eq!(reserved_name(name).is_none(), ok, "{name}");
+        }
+        for name in ["w", "w_", "w_x", "w0", "dw_wind", "omega_r", "u_r2"] {
+            assert!(reserved_name(name).is_none(), "{name}");
+        }
+        let text = include_str!("../../../examples/pendulum.toml").replace("theta_r", "w_0");
+        let e = Spec::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("[reference].states") && e.contains("`w_0`") && e.contains("Taylor remainders"), "{e}");
     }
 }

@@ -1,10 +1,10 @@
-//! The Monte Carlo check of a funnel generator (DESIGN §3.4), independent of the SOS proof.
+//! The Monte Carlo check of a funnel generator, independent of the SOS proof.
 //!
 //! Each trial simulates the **true** system — exact `sin`/`cos`, inputs clipped to `U` — in
 //! closed loop with `u = K̂(t, e, x_r, u_r)`, tracking an admissible reference, and counts an
 //! escape when the state leaves the funnel (`V̂(t, e, x_r) > β(1 + level_tol)`) or the error
-//! leaves the tracking box `E`. Trials start *on* the funnel boundary, where condition 2 of
-//! §3.2 is tight, so a wrong `V̂` or `K̂` shows quickly.
+//! leaves the tracking box `E`. Trials start *on* the funnel boundary, where the decrease
+//! condition `dV̂/dt < 0` is tight, so a wrong `V̂` or `K̂` shows quickly.
 //!
 //! * **References** are piecewise constant in the reference inputs, chosen by rejection so that
 //!   the reference stays in `R^s(t)`: a candidate segment (a random point of the input box, or a
@@ -18,6 +18,11 @@
 //!   between vertices at random times, or random piecewise-constant values in `D`.
 //! * Trials are independent and deterministic given `(seed, trial index)`, whatever the number
 //!   of threads.
+//!
+//! **Bounded work.** [`VerifyOptions::check`] refuses, before anything runs: no trials; a run
+//! shorter than one step `dt` or not finite; a run of more than [`MAX_RUN_STEPS`] steps (each
+//! run keeps its trajectory, `8·(1 + 2n + m + m_r + n_d)` bytes per step); and a check of more
+//! than [`MAX_TOTAL_STEPS`] RK4 steps in all (`trials × ⌈duration/dt⌉`).
 
 use crate::error::{CoreError, Result};
 use crate::generator::{FunnelEvaluator, FunnelGenerator, MonteCarloResult};
@@ -26,6 +31,18 @@ use crate::simulate::{rk4_step, simulate_closed_loop, Integrator, OdeSystem, Ref
 use crate::system::System;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Most RK4 steps one run may take, `⌈duration/dt⌉ ≤ 10⁶` (2000 s at the default
+/// `dt = 2·10⁻³`): a run keeps its whole trajectory in memory, about 100 MB per worker thread
+/// at this length for the vehicle.
+pub const MAX_RUN_STEPS: f64 = 1e6;
+
+/// Most RK4 steps one check may take in all, `trials × ⌈duration/dt⌉ ≤ 10¹⁰`: at the measured
+/// few microseconds per step of the vehicle's closed loop, several hours on a laptop. (The
+/// default check, 10 000 runs of 3 s, is 1.5·10⁷ steps.)
+pub const MAX_TOTAL_STEPS: f64 = 1e10;
 
 /// Options of [`verify`].
 #[derive(Clone, Debug)]
@@ -48,6 +65,9 @@ pub struct VerifyOptions {
     pub level_tol: f64,
     /// Worker threads (0: all available cores).
     pub threads: usize,
+    /// When given, incremented once per finished run, for a progress display that reads it
+    /// from another thread.
+    pub progress: Option<Arc<AtomicU64>>,
 }
 
 impl Default for VerifyOptions {
@@ -61,7 +81,73 @@ impl Default for VerifyOptions {
             lookahead: 2.0,
             level_tol: 1e-6,
             threads: 0,
+            progress: None,
         }
+    }
+}
+
+impl VerifyOptions {
+    /// The length of every run for `generator`: its horizon if it is time-varying, else
+    /// [`VerifyOptions::duration`].
+    pub fn run_duration(&self, generator: &FunnelGenerator) -> f64 {
+        generator.horizon.unwrap_or(self.duration)
+    }
+
+    /// RK4 steps of one run of `duration` seconds, `⌈duration/dt⌉`.
+    pub fn steps_per_run(&self, duration: f64) -> f64 {
+        (duration / self.dt).ceil().max(1.0)
+    }
+
+    /// Refuses options that are nonsense or would run past the documented limits, for runs of
+    /// `duration` seconds (see the module doc): `trials ≥ 1`; `duration` finite and at least
+    /// one step `dt`; at most [`MAX_RUN_STEPS`] steps per run and [`MAX_TOTAL_STEPS`] in all;
+    /// `dt`, the segment range, the look-ahead and `level_tol` positive and finite. The
+    /// messages name the option (`trials`, `duration`, …) and the limit.
+    pub fn check(&self, duration: f64) -> Result<()> {
+        let bad = |m: String| Err(CoreError::Domain(m));
+        if self.trials == 0 {
+            return bad("trials = 0: the check needs at least one run".into());
+        }
+        let ok = |x: f64| x.is_finite() && x > 0.0;
+        if !ok(self.dt) {
+            return bad(format!("dt = {}: the step must be a positive number of seconds", self.dt));
+        }
+        if !(ok(self.segment.0) && self.segment.1.is_finite() && self.segment.0 <= self.segment.1) {
+            return bad(format!("segment = {:?}: expected 0 < shortest ≤ longest, finite", self.segment));
+        }
+        if !ok(self.lookahead) {
+            return bad(format!("lookahead = {}: must be a positive number of seconds", self.lookahead));
+        }
+        if !(self.level_tol.is_finite() && self.level_tol >= 0.0) {
+            return bad(format!("level_tol = {}: must be a finite number ≥ 0", self.level_tol));
+        }
+        if !duration.is_finite() {
+            return bad(format!("duration = {duration}: a run must last a finite number of seconds"));
+        }
+        if duration < self.dt {
+            return bad(format!(
+                "duration = {duration} s is shorter than one integration step (dt = {} s): nothing would be checked",
+                self.dt
+            ));
+        }
+        let per_run = self.steps_per_run(duration);
+        if per_run > MAX_RUN_STEPS {
+            return bad(format!(
+                "duration = {duration} s is {per_run:.3e} steps of dt = {} s per run, beyond the limit of {MAX_RUN_STEPS:.0e} \
+                 steps ({} s): every run keeps its trajectory in memory; check shorter runs",
+                self.dt,
+                MAX_RUN_STEPS * self.dt
+            ));
+        }
+        let total = per_run * self.trials as f64;
+        if total > MAX_TOTAL_STEPS {
+            return bad(format!(
+                "trials = {} × duration = {duration} s is {total:.3e} RK4 steps (dt = {} s), beyond the limit of \
+                 {MAX_TOTAL_STEPS:.0e} steps (hours of work): lower trials or duration",
+                self.trials, self.dt
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -109,6 +195,7 @@ impl VerifyReport {
 pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions) -> Result<VerifyReport> {
     let ev = generator.evaluator()?;
     let plan = TrialPlan::new(generator, system, opts)?;
+    let progress = opts.progress.as_deref();
     let start = std::time::Instant::now();
     let threads = match opts.threads {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -119,7 +206,18 @@ pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions
         let handles: Vec<_> = (0..threads as u64)
             .map(|w| {
                 let (plan, ev) = (&plan, &ev);
-                s.spawn(move || (w..opts.trials).step_by(threads).map(|i| plan.run(ev, i)).collect::<Result<Vec<_>>>())
+                s.spawn(move || {
+                    (w..opts.trials)
+                        .step_by(threads)
+                        .map(|i| {
+                            let r = plan.run(ev, i);
+                            if let Some(c) = progress {
+                                c.fetch_add(1, Ordering::Relaxed);
+                            }
+                            r
+                        })
+                        .collect::<Result<Vec<_>>>()
+                })
             })
             .collect();
         handles
@@ -134,6 +232,8 @@ pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions
             tracking_escapes: 0,
             seed: opts.seed,
             max_level: 0.0,
+            duration: Some(plan.duration),
+            extra: Default::default(),
         },
         truncated_references: 0,
         clipped_samples: 0,
@@ -209,24 +309,7 @@ impl<'a> TrialPlan<'a> {
                 system.error_map.as_str()
             )));
         }
-        if opts.trials == 0 {
-            return Err(CoreError::Domain("verification needs at least one trial".into()));
-        }
-        let ok = |x: f64| x.is_finite() && x > 0.0;
-        let valid = ok(opts.duration)
-            && ok(opts.dt)
-            && ok(opts.segment.0)
-            && opts.segment.0 <= opts.segment.1
-            && opts.segment.1.is_finite()
-            && ok(opts.lookahead)
-            && opts.level_tol.is_finite()
-            && opts.level_tol >= 0.0;
-        if !valid {
-            return Err(CoreError::Domain(format!(
-                "verification options must be positive and finite (duration {}, dt {}, segment {:?}, lookahead {}, level_tol {})",
-                opts.duration, opts.dt, opts.segment, opts.lookahead, opts.level_tol
-            )));
-        }
+        opts.check(opts.run_duration(g))?;
         let names: Vec<&str> = g.region.names().collect();
         let state_bound = g.ref_state_vars.iter().map(|v| names.iter().position(|n| n == v)).collect();
         let input_bound = g
@@ -242,7 +325,7 @@ impl<'a> TrialPlan<'a> {
             input_bound,
             tracking,
             horizon: g.horizon,
-            duration: g.horizon.unwrap_or(opts.duration),
+            duration: opts.run_duration(g),
             opts,
         })
     }
@@ -720,6 +803,7 @@ mod tests {
             disturbance_bounds: vec![],
             tracking_bounds: vec![Some(Interval::new(-0.4, 0.4)), Some(Interval::new(-0.4, 0.4))],
             certificate: Certificate::default(),
+            extra: Default::default(),
         }
     }
 
@@ -861,5 +945,39 @@ mod tests {
         let bad = VerifyOptions { dt: f64::NAN, ..opts(1, 1) };
         assert!(verify(&g, &sys, &bad).is_err());
         assert!(verify(&g, &sys, &opts(0, 1)).is_err());
+    }
+
+    #[test]
+    fn nonsense_and_oversized_checks_are_refused_naming_the_option_and_limit() {
+        let o = VerifyOptions::default();
+        assert!(o.check(3.0).is_ok());
+        for (opts, duration, words) in [
+            (VerifyOptions { trials: 0, ..o.clone() }, 3.0, &["trials = 0"][..]),
+            (o.clone(), 1e-3, &["duration = 0.001", "dt = 0.002"][..]),
+            (o.clone(), 0.0, &["duration = 0", "shorter than one integration step"][..]),
+            (o.clone(), f64::NAN, &["duration = NaN", "finite"][..]),
+            (o.clone(), f64::INFINITY, &["duration = inf"][..]),
+            (o.clone(), 1e4, &["duration = 10000", "1e6", "steps"][..]),
+            (VerifyOptions { trials: 10_000_000, ..o.clone() }, 3.0, &["trials = 10000000", "1e10"][..]),
+        ] {
+            let e = opts.check(duration).unwrap_err().to_string();
+            for w in words {
+                assert!(e.contains(w), "{duration}: `{w}` missing from: {e}");
+            }
+        }
+        // One step exactly is allowed, and the limits are inclusive.
+        assert!(o.check(o.dt).is_ok());
+        assert!(VerifyOptions { trials: 10_000, ..o.clone() }.check(1999.0).is_ok());
+    }
+
+    #[test]
+    fn the_result_records_the_duration_and_progress_counts_every_run() {
+        let g = lqr_generator(lqr_v(), 0.14);
+        let sys = System::builtin("double_integrator").unwrap();
+        let counter = Arc::new(AtomicU64::new(0));
+        let o = VerifyOptions { progress: Some(counter.clone()), duration: 0.5, ..opts(7, 2) };
+        let r = verify(&g, &sys, &o).unwrap();
+        assert_eq!(r.result.duration, Some(0.5));
+        assert_eq!(counter.load(Ordering::Relaxed), 7);
     }
 }

@@ -94,6 +94,7 @@ mod tests {
             disturbance_bounds: vec![],
             tracking_bounds: vec![None, None],
             certificate: Certificate::default(),
+            extra: Default::default(),
         };
         g.evaluator().unwrap()
     }

@@ -1,4 +1,5 @@
-//! Funnel generators: the certified `(V̂, β, K̂, R^s)` of DESIGN §3.2 and their file format (§4.2).
+//! Funnel generators: the certified `(V̂, β, K̂, R^s)` and their file format
+//! `funnelgen.generator/1` (docs/GUIDE.md §3 describes both).
 //!
 //! For every reference `r(·) = (x_r(·), u_r(·))` that stays in the admissible region `R^s(t)`,
 //! the set
@@ -10,6 +11,11 @@
 //! is a funnel for the closed loop `u = K̂(t, e, x_r, u_r)`: a real state inside it stays inside.
 //! [`FunnelGenerator`] is the plain data (what the JSON file holds); [`FunnelEvaluator`] is its
 //! compiled form for closed-form, allocation-free evaluation of `V̂` and `K̂` at run time.
+//!
+//! **Forward compatibility.** A file may carry fields this version does not know (a newer
+//! writer added them, or a user annotated the file): they are kept in the `extra` map of
+//! [`FunnelGenerator`], [`Certificate`] and [`MonteCarloResult`] and written back unchanged, so
+//! that `funnel verify`, which rewrites the file in place, never drops them.
 
 use crate::error::{CoreError, Result};
 use crate::interval::Interval;
@@ -39,7 +45,8 @@ pub struct SystemRef {
     pub spec: String,
 }
 
-/// The result of the Monte Carlo check of DESIGN §3.4.
+/// The result of the Monte Carlo check ([`crate::verify`]): closed-loop runs of the true system
+/// that start on the funnel boundary.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloResult {
     /// Number of simulated closed-loop runs.
@@ -52,6 +59,13 @@ pub struct MonteCarloResult {
     pub seed: u64,
     /// Largest `V̂/β` seen over all runs and times.
     pub max_level: f64,
+    /// Length of every run in seconds (the horizon of a time-varying generator); `None` in
+    /// files written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Fields this version does not know, kept as they were.
+    #[serde(flatten, default)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
 /// How a generator was certified: the SOS solves and the independent simulation check.
@@ -64,12 +78,16 @@ pub struct Certificate {
     pub statuses: Vec<String>,
     /// `γ` of the final main condition `dV̂/dt ≤ γ` on the level set (negative: certified).
     pub gamma: Option<f64>,
-    /// True only if the certificate check of DESIGN §3.4 passed on every SOS constraint.
+    /// True only if the certificate check (every Gram matrix's smallest eigenvalue exceeds the
+    /// bound on its coefficient-matching residual) passed on every SOS constraint.
     pub sos_check_passed: bool,
     /// Margin `λ_min(Q) − N·max|residual|` of every SOS constraint, in order.
     pub sos_margins: Vec<f64>,
     /// The Monte Carlo check, once `funnel verify` has run.
     pub monte_carlo: Option<MonteCarloResult>,
+    /// Fields this version does not know, kept as they were.
+    #[serde(flatten)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Certificate {
@@ -84,7 +102,7 @@ impl Certificate {
     }
 }
 
-/// A funnel generator as stored in a `funnelgen.generator/1` file (DESIGN §4.2).
+/// A funnel generator as stored in a `funnelgen.generator/1` file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FunnelGenerator {
     /// Always [`GENERATOR_FORMAT`].
@@ -133,6 +151,9 @@ pub struct FunnelGenerator {
     /// How it was certified.
     #[serde(default)]
     pub certificate: Certificate,
+    /// Fields this version does not know, kept as they were (see the module doc).
+    #[serde(flatten, default)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
 impl FunnelGenerator {

@@ -42,6 +42,7 @@ pub(crate) fn sample_generator() -> FunnelGenerator {
         disturbance_bounds: vec![],
         tracking_bounds: vec![Some(Interval::new(-0.2, 0.2)), Some(Interval::new(-0.2, 0.2))],
         certificate: Certificate::default(),
+        extra: Default::default(),
     }
 }
 
@@ -188,4 +189,40 @@ fn state_membership_and_world_ellipses() {
         assert!(el.contains(&[inside[0], inside[1]]) && !el.contains(&[outside[0], outside[1]]));
     }
     assert!(vev.world_ellipse(&bicycle, 0.0, &[0.0, 0.0, 0.0, 1.0], &[0, 2]).is_err());
+}
+
+#[test]
+fn unknown_fields_survive_a_load_and_save() {
+    let mut g = sample_generator();
+    g.certificate.monte_carlo = Some(MonteCarloResult {
+        trials: 3,
+        funnel_escapes: 0,
+        tracking_escapes: 0,
+        seed: 1,
+        max_level: 0.5,
+        duration: Some(3.0),
+        extra: Default::default(),
+    });
+    let mut raw: serde_json::Value = serde_json::from_str(&g.to_json()).unwrap();
+    raw["x_future"] = serde_json::json!({"a": [1, 2.5]});
+    raw["certificate"]["x_future"] = 1.into();
+    raw["certificate"]["monte_carlo"]["x_threads"] = 8.into();
+    let back = FunnelGenerator::from_json(&raw.to_string()).unwrap();
+    assert_eq!(back.extra["x_future"], serde_json::json!({"a": [1, 2.5]}));
+    assert_eq!(back.certificate.extra["x_future"], 1);
+    assert_eq!(back.certificate.monte_carlo.as_ref().unwrap().extra["x_threads"], 8);
+    let again: serde_json::Value = serde_json::from_str(&back.to_json()).unwrap();
+    assert_eq!(again, raw, "a load and save must not drop or change any field");
+}
+
+#[test]
+fn files_without_the_newer_fields_still_load() {
+    // A file written before `duration` and the unknown-field maps existed.
+    let mut raw: serde_json::Value = serde_json::from_str(&sample_generator().to_json()).unwrap();
+    raw["certificate"]["monte_carlo"] =
+        serde_json::json!({"trials": 5, "funnel_escapes": 0, "tracking_escapes": 0, "seed": 1, "max_level": 0.9});
+    let g = FunnelGenerator::from_json(&raw.to_string()).unwrap();
+    let mc = g.certificate.monte_carlo.unwrap();
+    assert_eq!((mc.trials, mc.duration), (5, None));
+    assert!(g.extra.is_empty() && mc.extra.is_empty());
 }

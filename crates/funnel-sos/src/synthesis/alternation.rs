@@ -1,4 +1,4 @@
-//! Bilinear alternation at a fixed region scale `p` (DESIGN §3.3).
+//! Bilinear alternation at a fixed region scale `p` (docs/GUIDE.md §3 describes the synthesis).
 //!
 //! Start from a `V̂` (the LQR quadratic, or the best certified `V̂` of a smaller `p`); then
 //! repeat: the **K̂ step** (minimise `γ` over `K̂`, `λ`, multipliers with `V̂` fixed) and the
@@ -6,7 +6,8 @@
 //! the tracking LMIs and the conditioning cap). Both are monotone: each step's optimum is
 //! feasible for the next. Stop when `γ < −feasibility_tol` (then the **margin re-solve**: the
 //! K̂ step again with `γ` fixed at `γ*/2` and the smallest eigenvalue of every constraint Gram
-//! matrix maximised, and the certificate check of DESIGN §3.4 decides) or when an iteration
+//! matrix maximised, and the certificate check — every Gram matrix's smallest eigenvalue above
+//! the bound on its coefficient-matching residual — decides) or when an iteration
 //! improves `γ` by less than the stall tolerance. Where it stalls close to a certificate
 //! (`γ < shape_search_gap`), the **shape search** ([`super::shape`]) looks for a better `V̂`.
 

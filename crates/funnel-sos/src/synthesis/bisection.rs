@@ -1,8 +1,10 @@
-//! Bisection over the region scale `p` (DESIGN §3.3): the largest `p` whose alternation ends
-//! in a checked certificate, reported as the bracket `[p_certified, p_failed]`.
+//! Bisection over the region scale `p`: the largest `p` whose alternation ends in a checked
+//! certificate, reported as the bracket `[p_certified, p_failed]`.
 //!
 //! `p_max` is tried first (if it certifies, the region saturates at `R^max`); then the bracket
-//! `[0, p_max]` is halved until its width is at most `bisection_tol`. Each attempt starts from
+//! `[0, p_max]` is halved until its width is at most `bisection_tol`, or after
+//! [`MAX_BISECTION_STEPS`] halvings whatever `p_max` and `bisection_tol` are (the bracket is
+//! then reported as it stands). Each attempt starts from
 //! the best certified `V̂` so far (the LQR quadratic before the first certificate). Both SOS
 //! programs are compiled once; an attempt only changes parameter values.
 
@@ -12,6 +14,11 @@ use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord};
 use crate::error::Result;
 
+/// Most halvings of the bracket: `p_max·2⁻⁴⁰` is below `10⁻¹²·p_max`, far finer than any
+/// certificate resolves, so the cap only stops a `bisection_tol` too small to reach (the
+/// default `0.005` with `p_max = 1` takes 8 halvings).
+pub const MAX_BISECTION_STEPS: usize = 40;
+
 /// The result of the bisection.
 pub struct BisectionResult {
     /// Largest certified `p` and its solution.
@@ -20,6 +27,9 @@ pub struct BisectionResult {
     pub p_failed: Option<f64>,
     /// Every attempt, in order.
     pub attempts: Vec<AttemptOutcome>,
+    /// True if the bisection stopped at [`MAX_BISECTION_STEPS`] before the bracket reached
+    /// `bisection_tol`.
+    pub capped: bool,
 }
 
 /// Runs the bisection.
@@ -35,6 +45,8 @@ pub fn bisect(
     let mut attempts = Vec::new();
     let mut p = spec.p_max;
     let mut failed_best: Option<funnel_core::Polynomial> = None;
+    let mut halvings = 0;
+    let mut capped = false;
     loop {
         // Start from the certified V̂ of the largest certified p (the LQR quadratic before
         // the first), or from the best V̂ of the smallest failed p if its K̂ step does better
@@ -65,7 +77,12 @@ pub fn bisect(
         if hi - lo <= spec.bisection_tol {
             break;
         }
+        if halvings == MAX_BISECTION_STEPS {
+            capped = true;
+            break;
+        }
+        halvings += 1;
         p = 0.5 * (lo + hi);
     }
-    Ok(BisectionResult { best, p_failed, attempts })
+    Ok(BisectionResult { best, p_failed, attempts, capped })
 }

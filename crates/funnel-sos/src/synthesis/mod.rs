@@ -1,11 +1,14 @@
-//! Funnel-generator synthesis (DESIGN §3.2–3.3): from a system and its `[synthesis]` spec, the
-//! largest region scale `p` with a checked SOS certificate, and the [`FunnelGenerator`].
+//! Funnel-generator synthesis: from a system and its `[synthesis]` spec, the largest region
+//! scale `p` with a checked SOS certificate, and the [`FunnelGenerator`] (docs/GUIDE.md §3
+//! outlines the method).
 //!
 //! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
 //! * [`problem`]: the SOS programs of the K̂ step and the V̂ step;
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
 //! * [`shape`]: the search over `V̂`'s shape where the alternation stalls;
-//! * [`bisection`]: bisection over `p`.
+//! * [`bisection`]: bisection over `p`;
+//! * [`size`]: the SDP sizes, estimated and checked against the spec's limits before anything
+//!   is built.
 //!
 //! ```no_run
 //! use funnel_core::System;
@@ -20,18 +23,26 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! A generator is returned only when the certificate SDP passed the check of DESIGN §3.4 on
-//! every Gram block, `γ < 0`, the tracking LMIs and `P ≻ 0` hold with positive margins
+//! A generator is returned only when the certificate SDP passed the certificate check on every
+//! Gram block (its smallest eigenvalue exceeds the bound on the coefficient-matching residual),
+//! `γ < 0`, the tracking LMIs and `P ≻ 0` hold with positive margins
 //! ([`funnel_core::Certificate::is_certified`]).
+//!
+//! **Bounded work.** Before anything is built the SDP sizes are estimated and checked
+//! ([`size`]); the bisection makes at most [`bisection::MAX_BISECTION_STEPS`] halvings; every
+//! attempt at one `p` makes at most `max_iterations` alternation rounds and `shape_search`
+//! shape solves.
 
 pub mod alternation;
 pub mod bisection;
 pub mod problem;
 pub mod shape;
+pub mod size;
 pub mod spec;
 
 pub use alternation::{AttemptOutcome, CertifiedSolution};
 pub use problem::Formulation;
+pub use size::SizeEstimate;
 pub use spec::SynthesisSpec;
 
 use crate::error::Result;
@@ -108,6 +119,9 @@ impl fmt::Display for SdpRecord {
 /// What the progress callback hears.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ProgressEvent {
+    /// The SDP sizes were estimated and are within the spec's limits; the programs are built
+    /// next, then solved.
+    Planned(SizeEstimate),
     /// An attempt at region scale `p` starts.
     AttemptStarted {
         /// Region scale.
@@ -131,6 +145,7 @@ pub enum ProgressEvent {
 impl fmt::Display for ProgressEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            ProgressEvent::Planned(e) => write!(f, "SDP sizes (estimated upper bounds): {e}"),
             ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
             ProgressEvent::Sdp(r) => write!(f, "{r}"),
             ProgressEvent::AttemptFinished { p, certified, reason, .. } => {
@@ -170,6 +185,11 @@ pub struct SynthesisResult {
     pub total_time: Duration,
     /// Time to build and compile both programs.
     pub setup_time: Duration,
+    /// The SDP sizes estimated before the programs were built.
+    pub size_estimate: SizeEstimate,
+    /// True if the bisection stopped at [`bisection::MAX_BISECTION_STEPS`] halvings before the
+    /// bracket was as narrow as `bisection_tol`.
+    pub bisection_capped: bool,
 }
 
 impl SynthesisResult {
@@ -184,11 +204,13 @@ impl SynthesisResult {
     }
 }
 
-/// Synthesises a funnel generator (DESIGN §3.3): formulation, LQR start, bisection over `p`
-/// with bilinear alternation at each `p`, margin re-solve and certificate check.
+/// Synthesises a funnel generator: formulation, the size check ([`size`]), LQR start,
+/// bisection over `p` with bilinear alternation at each `p`, margin re-solve and certificate
+/// check.
 ///
-/// Fails only for malformed input (spec, dynamics) or solver setup errors; "no certificate at
-/// any `p`" is a successful result with `generator = None` and the bracket.
+/// Fails only for malformed input (spec, dynamics), SDPs past the spec's size limits, or
+/// solver setup errors; "no certificate at any `p`" is a successful result with
+/// `generator = None` and the bracket.
 pub fn synthesize(
     system: &System,
     spec: &SynthesisSpec,
@@ -197,6 +219,9 @@ pub fn synthesize(
 ) -> Result<SynthesisResult> {
     let t0 = Instant::now();
     let f = Formulation::new(system, spec)?;
+    let size_estimate = SizeEstimate::new(&f, spec);
+    size_estimate.check(spec)?;
+    progress(&ProgressEvent::Planned(size_estimate.clone()));
     let mut steps = alternation::Steps {
         kstep: problem::KStep::new(&f, spec, &options.settings)?,
         vstep: problem::VStep::new(&f, spec, &options.settings)?,
@@ -243,7 +268,9 @@ pub fn synthesize(
                     sos_check_passed: c.margins.iter().all(|(_, m)| *m > 0.0),
                     sos_margins: c.margins.iter().map(|(_, m)| *m).collect(),
                     monte_carlo: None,
+                    extra: Default::default(),
                 },
+                extra: Default::default(),
             };
             g.validate()?;
             // Never hand out a generator whose certificate does not hold.
@@ -262,5 +289,7 @@ pub fn synthesize(
         attempts: b.attempts,
         total_time: t0.elapsed(),
         setup_time,
+        size_estimate,
+        bisection_capped: b.capped,
     })
 }

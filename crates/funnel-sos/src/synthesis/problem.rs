@@ -1,4 +1,5 @@
-//! The SOS formulation of the funnel-generator conditions (DESIGN §3.2) for a region scale `p`.
+//! The SOS formulation of the funnel-generator conditions for a region scale `p` (the decrease
+//! of `V̂` on its level set, the input limits, the tracking box; docs/GUIDE.md §3).
 //!
 //! With `V̂ = eᵀPe`, `β = 1`, `K̂` the total input, box constraints `g_k ≥ 0` on every bounded
 //! non-error variable that occurs (region variables scaled by `p`, Taylor remainders `w_i`
@@ -829,7 +830,8 @@ fn add_with_boxes(
 ///
 /// Ordinary solves set `m̄ = 0` (minimise `γ`). The certificate solve fixes `γ` (floor =
 /// ceiling = `γ*/2`) and sets `m̄ > 0`: it maximises the smallest Gram eigenvalue, so the
-/// check of DESIGN §3.4 sees a strictly feasible certificate instead of a boundary point.
+/// certificate check (smallest Gram eigenvalue against the residual bound) sees a strictly
+/// feasible certificate instead of a boundary point.
 #[derive(Clone, Copy, Debug)]
 struct Objective {
     gamma: Var,

@@ -1,4 +1,5 @@
-//! The search over the shape of `V̂ = eᵀPe` at a fixed region scale `p` (DESIGN §3.3).
+//! The search over the shape of `V̂ = eᵀPe` at a fixed region scale `p`, where the bilinear
+//! alternation stalls.
 //!
 //! The V̂ step of the alternation keeps `λ` (the multiplier of `V̂ = 1`) fixed, and with it
 //! the geometry of the level set it was computed for, so it moves `V̂` very little: the

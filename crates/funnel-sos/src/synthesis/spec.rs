@@ -28,14 +28,35 @@
 //! lump_remainders = true      # one remainder variable per equation with ≥ 2 (bounded jointly)
 //! lump_scale = "v"            # optional: a state x = x_r + e that factors out of the lumped
 //!                             # remainders (bounded as x·η, η ∈ [−b, b]; e.g. the vehicle's speed)
+//! max_gram_order = 150        # refuse SDPs whose estimated largest Gram block is larger
+//! max_sdp_columns = 100000    # … that have more decision variables (estimated)
+//! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
 //! ```
 //!
-//! The admissible region at scale `p` is `R^s_p = (r* ⊕ p·R^expand) ∩ R^max` (DESIGN §3.3).
+//! The admissible region at scale `p` is `R^s_p = (r* ⊕ p·R^expand) ∩ R^max`: the nominal
+//! reference grown by `p` times the expansion box, clipped to the largest region
+//! (docs/GUIDE.md §3 outlines the synthesis).
 //! A reference variable absent from `region_expand` keeps its `region_max` box at every `p`.
 //! A reference *state* in neither is unrestricted (a position, an unconstrained heading): it is
 //! left out of the region, and the formulation rejects it if it occurs in the error dynamics.
-//! A reference *input* in neither is an error (every reference input must be bounded). Every
-//! error names the key.
+//! A reference *input* in neither is an error (every reference input must be bounded).
+//!
+//! **Errors name the key, the value and what is allowed.** Besides types and ranges, the
+//! table is refused when it is *degenerate* — well-formed numbers the SOS programs cannot use:
+//!
+//! * a bound (of `tracking`, `region_max`, `region_expand`, `nominal`, a coefficient of a
+//!   bound in `t`, or of `[system.bounds]`) beyond `±`[`MAX_MAGNITUDE`] = `±10⁶`: the programs
+//!   are scaled to bounds of order one, and values this large leave no precision (rescale the
+//!   variable instead, e.g. other units);
+//! * a width below [`MIN_WIDTH`] = `10⁻⁶` where a width is needed: the radius `min(−lo, hi)`
+//!   of a tracking bound (it must contain 0 inside; `lo = hi` is empty), an input's bound
+//!   (zero width leaves the controller nothing to act with), and any bound of nonzero width
+//!   (a width of `1e-300` is not a region; `lo = hi` pins a reference variable or makes a
+//!   disturbance a constant, and is allowed);
+//! * `p_max` and a finite `horizon` outside `[10⁻⁶, 10⁶]`, `max_condition` above `10¹²`;
+//! * a tracking bound given twice (by the state's name and by the error's, `theta` and
+//!   `e_theta`);
+//! * an unknown key, with the closest known key suggested.
 
 use crate::error::{Result, SosError};
 use funnel_core::{Interval, NamedBox, System, TimePolynomial};
@@ -98,6 +119,97 @@ pub struct SynthesisSpec {
     /// `(reference state, error)` of a state `x = x_r + e` that factors out of the lumped
     /// remainders.
     pub lump_scale: Option<(String, String)>,
+    /// Largest estimated Gram block order ([`super::size::SizeEstimate`]).
+    pub max_gram_order: u32,
+    /// Most estimated decision variables of one SDP.
+    pub max_sdp_columns: u32,
+    /// Most estimated memory of the dense KKT blocks of one SDP, MiB.
+    pub max_sdp_memory_mb: u32,
+}
+
+/// Largest magnitude of a bound (see the module doc).
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// Smallest width where a width is needed (see the module doc).
+pub const MIN_WIDTH: f64 = 1e-6;
+
+/// Largest `max_condition`.
+pub const MAX_CONDITION_CAP: f64 = 1e12;
+
+/// The edit distance (insertions, deletions, substitutions) between `a` and `b`.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = if ca == *cb { prev } else { 1 + prev.min(row[j]).min(row[j + 1]) };
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// `" (did you mean `x`?)"` for the candidate closest to `word`, if one is close: at most two
+/// edits (and fewer than the word's letters), or one is the start of the other
+/// (`bisection_tolerance` for `bisection_tol`).
+pub(crate) fn suggestion<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let len = word.chars().count();
+    let close = |c: &str| {
+        let d = edit_distance(word, c);
+        let prefix = len >= 4 && c.len() >= 4 && (c.starts_with(word) || word.starts_with(c));
+        (d > 0 && d <= 2 && d < len) || (d > 0 && prefix)
+    };
+    let best = candidates.into_iter().filter(|c| close(c)).min_by_key(|c| edit_distance(word, c));
+    best.map_or_else(String::new, |c| format!(" (did you mean `{c}`?)"))
+}
+
+/// `x` as the user would write it: plain for ordinary magnitudes, in exponent form for tiny
+/// or huge ones (`1e-300`, not three hundred zeros).
+pub(crate) fn show(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Why a bound `x` is too large (beyond `±MAX_MAGNITUDE`), if it is.
+fn magnitude_reason(x: f64) -> Option<String> {
+    (x.abs() > MAX_MAGNITUDE).then(|| {
+        format!(
+            "{} is beyond ±{MAX_MAGNITUDE:e}: the SOS programs are scaled to bounds of order one and lose all \
+             precision at this size; rescale the variable (e.g. other units)",
+            show(x)
+        )
+    })
+}
+
+/// Why an interval's width is degenerate — nonzero but below `MIN_WIDTH` — if it is (zero is
+/// allowed: a pinned value).
+fn width_reason(iv: Interval) -> Option<String> {
+    let w = iv.hi - iv.lo;
+    (w > 0.0 && w < MIN_WIDTH).then(|| {
+        format!(
+            "[{}, {}] has width {}, below the smallest allowed {MIN_WIDTH:e}: give equal bounds to pin the value, \
+             or a realistic width",
+            show(iv.lo),
+            show(iv.hi),
+            show(w)
+        )
+    })
+}
+
+/// Refuses a bound beyond `±MAX_MAGNITUDE`.
+fn magnitude(key: &str, x: f64) -> Result<()> {
+    magnitude_reason(x).map_or(Ok(()), |m| Err(err(key, m)))
+}
+
+/// Refuses a nonzero width below `MIN_WIDTH`.
+fn width(key: &str, iv: Interval) -> Result<()> {
+    width_reason(iv).map_or(Ok(()), |m| Err(err(key, m)))
 }
 
 fn err(key: &str, msg: impl std::fmt::Display) -> SosError {
@@ -125,9 +237,15 @@ fn time_poly(key: &str, v: &toml::Value, time: bool) -> Result<TimePolynomial> {
         let e = funnel_core::Expr::parse(text, key, &scope).map_err(|e| err(key, e))?;
         let p = e.to_polynomial().map_err(|e| err(key, format!("`{text}` is not a polynomial in t: {e}")))?;
         let d = p.degree_in("t");
-        return Ok(TimePolynomial((0..=d).map(|k| p.coefficient_of(&[("t", k)])).collect()));
+        let q = TimePolynomial((0..=d).map(|k| p.coefficient_of(&[("t", k)])).collect());
+        if let Some(m) = q.0.iter().find_map(|c| magnitude_reason(*c)) {
+            return Err(err(key, format!("`{text}`: a coefficient {m}")));
+        }
+        return Ok(q);
     }
-    Ok(TimePolynomial::constant(num(key, v)?))
+    let x = num(key, v)?;
+    magnitude(key, x)?;
+    Ok(TimePolynomial::constant(x))
 }
 
 fn time_interval(key: &str, v: &toml::Value, time: bool) -> Result<(TimePolynomial, TimePolynomial)> {
@@ -165,8 +283,10 @@ fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
     let a = v.as_array().filter(|a| a.len() == 2).ok_or_else(|| err(key, format!("expected [lo, hi], got `{v}`")))?;
     let (lo, hi) = (num(key, &a[0])?, num(key, &a[1])?);
     if lo > hi {
-        return Err(err(key, format!("empty interval [{lo}, {hi}]")));
+        return Err(err(key, format!("empty interval [{}, {}] (lower bound above upper)", show(lo), show(hi))));
     }
+    magnitude(key, lo)?;
+    magnitude(key, hi)?;
     Ok(Interval { lo, hi })
 }
 
@@ -220,6 +340,9 @@ const KEYS: &[&str] = &[
     "symmetry",
     "lump_remainders",
     "lump_scale",
+    "max_gram_order",
+    "max_sdp_columns",
+    "max_sdp_memory_mb",
 ];
 
 fn boolean(t: &toml::Table, key: &str, default: bool) -> Result<bool> {
@@ -245,7 +368,33 @@ impl SynthesisSpec {
     pub fn from_table(system: &System, t: &toml::Table) -> Result<SynthesisSpec> {
         for k in t.keys() {
             if !KEYS.contains(&k.as_str()) {
-                return Err(err(k, format!("unknown key; known keys: {}", KEYS.join(", "))));
+                return Err(err(
+                    k,
+                    format!("unknown key{}; known keys: {}", suggestion(k, KEYS.iter().copied()), KEYS.join(", ")),
+                ));
+            }
+        }
+        // The system's input and disturbance bounds enter the programs as scales too.
+        for (names, bounds, input) in
+            [(&system.inputs, &system.input_bounds, true), (&system.disturbances, &system.disturbance_bounds, false)]
+        {
+            for (n, b) in names.iter().zip(bounds.iter()) {
+                let zero_width = (input && b.hi - b.lo < MIN_WIDTH).then(|| {
+                    format!(
+                        "the input bound [{}, {}] has width {}, below the smallest allowed {MIN_WIDTH:e}: the \
+                         controller needs room to act",
+                        show(b.lo),
+                        show(b.hi),
+                        show(b.hi - b.lo)
+                    )
+                });
+                let reason = magnitude_reason(b.lo)
+                    .or_else(|| magnitude_reason(b.hi))
+                    .or(zero_width)
+                    .or_else(|| width_reason(*b));
+                if let Some(m) = reason {
+                    return Err(SosError::Malformed(format!("[system.bounds].{n}: {m}")));
+                }
             }
         }
         let error_vars = system.error_vars();
@@ -257,31 +406,68 @@ impl SynthesisSpec {
             }
         };
         let mut tracking = vec![None; error_vars.len()];
+        let mut tracking_key: Vec<Option<&str>> = vec![None; error_vars.len()];
         if let Some(tt) = table("tracking")? {
             for (name, v) in tt {
                 let key = format!("tracking.{name}");
                 let i = system.error_var_index(name).ok_or_else(|| {
-                    err(&key, format!("`{name}` is not an error variable ({})", error_vars.join(", ")))
+                    let names = error_vars.iter().map(String::as_str).chain(system.states.iter().map(String::as_str));
+                    err(
+                        &key,
+                        format!(
+                            "`{name}` is not an error variable ({}){}",
+                            error_vars.join(", "),
+                            suggestion(name, names)
+                        ),
+                    )
                 })?;
+                if let Some(first) = tracking_key[i] {
+                    return Err(err(
+                        &key,
+                        format!(
+                            "the tracking bound of `{}` is given twice, as `{first}` and as `{name}`; give it once",
+                            error_vars[i]
+                        ),
+                    ));
+                }
+                tracking_key[i] = Some(name);
                 let iv = interval(&key, v)?;
-                if !(iv.lo < 0.0 && iv.hi > 0.0) {
-                    return Err(err(&key, "a tracking bound must contain 0 in its interior"));
+                let radius = (-iv.lo).min(iv.hi);
+                if radius < MIN_WIDTH {
+                    return Err(err(
+                        &key,
+                        format!(
+                            "[{}, {}]: a tracking bound must contain 0 with room on both sides, lo ≤ −{MIN_WIDTH:e} and \
+                             hi ≥ {MIN_WIDTH:e} (the funnel is scaled to its radius min(−lo, hi) = {})",
+                            show(iv.lo),
+                            show(iv.hi),
+                            show(radius)
+                        ),
+                    ));
                 }
                 tracking[i] = Some(iv);
             }
         }
         let ref_index = |key: &str, name: &str| -> Result<usize> {
-            ref_vars
-                .iter()
-                .position(|v| v == name)
-                .ok_or_else(|| err(key, format!("`{name}` is not a reference variable ({})", ref_vars.join(", "))))
+            ref_vars.iter().position(|v| v == name).ok_or_else(|| {
+                err(
+                    key,
+                    format!(
+                        "`{name}` is not a reference variable ({}){}",
+                        ref_vars.join(", "),
+                        suggestion(name, ref_vars.iter().map(String::as_str))
+                    ),
+                )
+            })
         };
         let boxes = |key: &str| -> Result<Vec<Option<Interval>>> {
             let mut out = vec![None; ref_vars.len()];
             if let Some(tt) = table(key)? {
                 for (name, v) in tt {
                     let k = format!("{key}.{name}");
-                    out[ref_index(&k, name)?] = Some(interval(&k, v)?);
+                    let iv = interval(&k, v)?;
+                    width(&k, iv)?;
+                    out[ref_index(&k, name)?] = Some(iv);
                 }
             }
             Ok(out)
@@ -291,8 +477,14 @@ impl SynthesisSpec {
             Some(toml::Value::String(s)) if s == "infinite" => None,
             Some(v) => {
                 let h = num("horizon", v)?;
-                if h <= 0.0 {
-                    return Err(err("horizon", "must be positive or \"infinite\""));
+                if !(MIN_WIDTH..=MAX_MAGNITUDE).contains(&h) {
+                    return Err(err(
+                        "horizon",
+                        format!(
+                            "{}: must be \"infinite\" or a number of seconds in [{MIN_WIDTH:e}, {MAX_MAGNITUDE:e}]",
+                            show(h)
+                        ),
+                    ));
                 }
                 Some(h)
             }
@@ -304,6 +496,9 @@ impl SynthesisSpec {
             for (name, v) in tt {
                 let k = format!("region_max.{name}");
                 let (lo, hi) = time_interval(&k, v, time)?;
+                if lo.is_constant() && hi.is_constant() {
+                    width(&k, Interval { lo: lo.0[0], hi: hi.0[0].max(lo.0[0]) })?;
+                }
                 let gap = coeff_sum(&hi, &lo, 1.0, -1.0);
                 // Sampled check of lo ≤ hi (the generator's Region re-checks rigorously).
                 if (0..=64).any(|i| gap.eval(span.lo + span.width() * i as f64 / 64.0) < 0.0) {
@@ -379,6 +574,15 @@ impl SynthesisSpec {
         if max_condition < 1.0 {
             return Err(err("max_condition", "a condition number is at least 1"));
         }
+        if max_condition > MAX_CONDITION_CAP {
+            return Err(err(
+                "max_condition",
+                format!(
+                    "{} is beyond {MAX_CONDITION_CAP:e}: the cap νI ⪯ P ⪯ κνI would carry no information in floating point",
+                    show(max_condition)
+                ),
+            ));
+        }
         let shape_search = uint(t, "shape_search", 20, 0..=10_000)?;
         let shape_search_gap = positive(t, "shape_search_gap", Some(0.05))?.unwrap();
         let mut spec = SynthesisSpec {
@@ -408,6 +612,9 @@ impl SynthesisSpec {
             symmetry: boolean(t, "symmetry", true)?,
             lump_remainders: boolean(t, "lump_remainders", true)?,
             lump_scale: None,
+            max_gram_order: uint(t, "max_gram_order", super::size::DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,
+            max_sdp_columns: uint(t, "max_sdp_columns", super::size::DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
+            max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", super::size::DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
         };
         if let Some(v) = t.get("lump_scale") {
             let name = v.as_str().ok_or_else(|| err("lump_scale", format!("`{v}` is not a state name")))?;
@@ -451,6 +658,16 @@ impl SynthesisSpec {
             Some(p) => p,
             None => spec.saturation_p(),
         };
+        if !(MIN_WIDTH..=MAX_MAGNITUDE).contains(&spec.p_max) {
+            return Err(err(
+                "p_max",
+                format!(
+                    "{}{}: the largest region scale must lie in [{MIN_WIDTH:e}, {MAX_MAGNITUDE:e}]",
+                    show(spec.p_max),
+                    if t.contains_key("p_max") { "" } else { " (the scale at which region_expand reaches region_max)" }
+                ),
+            ));
+        }
         Ok(spec)
     }
 
