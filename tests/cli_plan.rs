@@ -118,7 +118,7 @@ fn bad_input_is_refused_with_the_reason() {
     // The output may not overwrite an input.
     let (code, _, err) = funnel(&["plan", SCENE, "-g", GEN, "-o", GEN]);
     assert_eq!(code, 1);
-    assert!(err.contains("one of the input files"), "{err}");
+    assert!(err.contains("is the input file"), "{err}");
     // A plan file of another format.
     let other = tmp("other.json");
     std::fs::write(&other, "{\"format\": \"funnelgen.plan/9\"}").unwrap();

@@ -75,6 +75,9 @@ pub fn print_check(r: &CheckReport) {
 
 /// Runs `funnel check-plan`; `Ok(false)` when a check failed.
 pub fn run(a: &CheckPlanArgs) -> Result<bool> {
+    for out in [&a.svg, &a.mcap].into_iter().flatten() {
+        crate::args::check_output(out, &[a.plan.as_path()])?;
+    }
     let p = Plan::load(&a.plan)?;
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
     let r =

@@ -48,7 +48,7 @@ fn synthesise(name: &str, path: &Path, trials: u64) -> Result<FunnelGenerator> {
     };
     println!();
     check(&mut g, &VerifyOptions { trials, ..VerifyOptions::default() }, false)?;
-    g.save(path)?;
+    crate::args::save_generator(&g, path)?;
     println!("\nwrote {} (certified: {})", path.display(), g.certificate.is_certified());
     Ok(g)
 }
@@ -70,6 +70,11 @@ fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
 pub fn run(a: &DemoArgs) -> Result<()> {
     let dir =
         a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    // Every file the demo writes lives in that folder: check them before minutes of work.
+    crate::args::check_output(&a.output, &[])?;
+    for name in ["bicycle.json", "reach_avoid.plan.json", "reach_avoid.svg", "reach_avoid.mcap"] {
+        crate::args::check_output(&dir.join(name), &[])?;
+    }
     println!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
     println!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
     println!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");

@@ -74,10 +74,12 @@ fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOptions {
 
 /// Runs `funnel plan`.
 pub fn run(a: &PlanArgs) -> Result<ExitCode> {
-    if let Some(out) = &a.output {
-        if out == &a.scene || a.generators.contains(out) {
-            bail!("the output {} is one of the input files; refusing to overwrite it", out.display());
-        }
+    // Every output is checked before planning and checking: a folder that cannot be written
+    // or an output that is one of the inputs is refused before any work.
+    let mut inputs: Vec<&std::path::Path> = vec![a.scene.as_path()];
+    inputs.extend(a.generators.iter().map(PathBuf::as_path));
+    for out in [&a.output, &a.svg, &a.mcap].into_iter().flatten() {
+        crate::args::check_output(out, &inputs)?;
     }
     let problem = problem(a)?;
     match a.runs {
