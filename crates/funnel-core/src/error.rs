@@ -6,6 +6,9 @@ use thiserror::Error;
 /// tell the user what to change.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CoreError {
+    /// The work was cancelled (a [`crate::CancelFlag`] was raised, e.g. by Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
     /// A polynomial was evaluated or compiled without a value for one of its variables.
     #[error("no value given for variable `{0}`")]
     MissingVariable(String),

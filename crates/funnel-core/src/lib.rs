@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod atomic;
+pub mod cancel;
 pub mod error;
 pub mod error_dynamics;
 pub mod expr;
@@ -20,6 +21,7 @@ pub mod system;
 pub mod taylor;
 pub mod verify;
 
+pub use cancel::CancelFlag;
 pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};

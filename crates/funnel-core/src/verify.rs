@@ -68,6 +68,9 @@ pub struct VerifyOptions {
     /// When given, incremented once per finished run, for a progress display that reads it
     /// from another thread.
     pub progress: Option<Arc<AtomicU64>>,
+    /// When given and raised, the runs stop before their next trial and [`verify`] returns
+    /// [`CoreError::Interrupted`].
+    pub cancel: Option<crate::cancel::CancelFlag>,
 }
 
 impl Default for VerifyOptions {
@@ -82,6 +85,7 @@ impl Default for VerifyOptions {
             level_tol: 1e-6,
             threads: 0,
             progress: None,
+            cancel: None,
         }
     }
 }
@@ -210,6 +214,9 @@ pub fn verify(generator: &FunnelGenerator, system: &System, opts: &VerifyOptions
                     (w..opts.trials)
                         .step_by(threads)
                         .map(|i| {
+                            if opts.cancel.as_ref().is_some_and(|c| c.is_cancelled()) {
+                                return Err(CoreError::Interrupted);
+                            }
                             let r = plan.run(ev, i);
                             if let Some(c) = progress {
                                 c.fetch_add(1, Ordering::Relaxed);
@@ -841,6 +848,17 @@ mod tests {
         assert!(r.result.funnel_escapes > 10, "{r:?}");
         let esc = r.first_escape.unwrap();
         assert!(esc.left_funnel && esc.level > 1.0);
+    }
+
+    #[test]
+    fn a_raised_cancel_flag_stops_verification() {
+        let g = lqr_generator(lqr_v(), 0.14);
+        let sys = System::builtin("double_integrator").unwrap();
+        let cancel = crate::cancel::CancelFlag::new();
+        let o = VerifyOptions { cancel: Some(cancel.clone()), ..opts(50, 2) };
+        assert!(verify(&g, &sys, &o).is_ok(), "not raised: runs to the end");
+        cancel.cancel();
+        assert!(matches!(verify(&g, &sys, &o), Err(CoreError::Interrupted)));
     }
 
     #[test]

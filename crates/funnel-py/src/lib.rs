@@ -5,7 +5,7 @@
 //! boundary.
 
 use funnel_core::{
-    CoreError, ErrorDynamics, FunnelEvaluator, FunnelGenerator as CoreGenerator, Interval, NamedBox,
+    CancelFlag, CoreError, ErrorDynamics, FunnelEvaluator, FunnelGenerator as CoreGenerator, Interval, NamedBox,
     Polynomial as CorePolynomial, System as CoreSystem, VerifyOptions,
 };
 use pyo3::create_exception;
@@ -21,6 +21,33 @@ fn err(e: CoreError) -> PyErr {
 
 fn sos_err(e: funnel_sos::SosError) -> PyErr {
     FunnelError::new_err(e.to_string())
+}
+
+/// Runs `work` without the GIL on a worker thread, while this thread checks for signals every
+/// 50 ms. On a signal (Ctrl-C: `KeyboardInterrupt`) the work's [`CancelFlag`] is raised, the
+/// worker is awaited — it stops at its next check, between verification runs or after the SDP
+/// in progress, having written nothing — and the signal's exception is raised.
+fn interruptible<T: Send>(py: Python<'_>, cancel: &CancelFlag, work: impl FnOnce() -> T + Send) -> PyResult<T> {
+    py.allow_threads(|| {
+        std::thread::scope(|s| {
+            let worker = s.spawn(work);
+            let mut raised = None;
+            while !worker.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                if raised.is_none() {
+                    if let Err(e) = Python::with_gil(|py| py.check_signals()) {
+                        cancel.cancel();
+                        raised = Some(e);
+                    }
+                }
+            }
+            let out = worker.join().map_err(|_| FunnelError::new_err("the worker thread panicked"))?;
+            match raised {
+                Some(e) => Err(e),
+                None => Ok(out),
+            }
+        })
+    })
 }
 
 /// A sparse multivariate polynomial with named variables.
@@ -306,12 +333,13 @@ impl FunnelGenerator {
 
     /// The Monte Carlo check on the true system (as `funnel verify`, docs/GUIDE.md §4): a dict
     /// with `trials`, `funnel_escapes`, `tracking_escapes`, `max_level` and `seconds`.
-    /// Runs without holding the GIL.
+    /// Runs without holding the GIL; Ctrl-C stops it between runs and raises `KeyboardInterrupt`.
     #[pyo3(signature = (trials = 1000, seed = 1, duration = 3.0))]
     fn verify(&self, py: Python<'_>, trials: u64, seed: u64, duration: f64) -> PyResult<HashMap<String, f64>> {
         let system = self.data.system().map_err(err)?;
-        let opts = VerifyOptions { trials, seed, duration, ..VerifyOptions::default() };
-        let r = py.allow_threads(|| funnel_core::verify(&self.data, &system, &opts)).map_err(err)?;
+        let cancel = CancelFlag::new();
+        let opts = VerifyOptions { trials, seed, duration, cancel: Some(cancel.clone()), ..VerifyOptions::default() };
+        let r = interruptible(py, &cancel, || funnel_core::verify(&self.data, &system, &opts))?.map_err(err)?;
         Ok(HashMap::from([
             ("trials".to_string(), r.result.trials as f64),
             ("funnel_escapes".to_string(), r.result.funnel_escapes as f64),
@@ -328,7 +356,8 @@ impl FunnelGenerator {
 
 /// Synthesises a funnel generator from a system whose spec has a `[synthesis]` table
 /// (as `funnel synth`, docs/GUIDE.md §3): bisection over the region scale `p`, alternation,
-/// shape search, the certificate check. Runs without holding the GIL.
+/// shape search, the certificate check. Runs without holding the GIL; Ctrl-C stops it within
+/// one SDP and raises `KeyboardInterrupt`.
 ///
 /// Returns a dict: `generator` (a certified [`FunnelGenerator`], or `None` when no `p`
 /// certified), `p_certified`, `p_failed` (the bracket; `None` where absent), `region`
@@ -339,8 +368,10 @@ fn synthesize(py: Python<'_>, system: &System) -> PyResult<PyObject> {
     use pyo3::types::PyDict;
     let sys = &system.0;
     let spec = funnel_sos::synthesis::SynthesisSpec::from_system(sys).map_err(sos_err)?;
-    let opts = funnel_sos::synthesis::SynthesisOptions::default();
-    let r = py.allow_threads(|| funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut |_| {})).map_err(sos_err)?;
+    let cancel = CancelFlag::new();
+    let opts = funnel_sos::synthesis::SynthesisOptions { cancel: Some(cancel.clone()), ..Default::default() };
+    let r = interruptible(py, &cancel, || funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut |_| {}))?
+        .map_err(sos_err)?;
     let out = PyDict::new(py);
     let gamma = r.generator.as_ref().and_then(|g| g.certificate.gamma);
     let generator = match r.generator {

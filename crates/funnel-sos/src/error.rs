@@ -10,6 +10,10 @@ use thiserror::Error;
 /// Everything that can go wrong while building or solving an SOS program.
 #[derive(Debug, Clone, Error)]
 pub enum SosError {
+    /// The synthesis was cancelled (its [`funnel_core::CancelFlag`] was raised, e.g. by
+    /// Ctrl-C); nothing was written.
+    #[error("interrupted")]
+    Interrupted,
     /// The program is primal infeasible: no choice of the decision variables makes every SOS
     /// constraint a sum of squares (or a coefficient can never be matched).
     #[error(

@@ -62,6 +62,7 @@ fn bicycle_manoeuvring_certifies_at_half_steering_range() {
     let mut steps = Steps {
         kstep: problem::KStep::new(&f, &spec, &settings).unwrap(),
         vstep: problem::VStep::new(&f, &spec, &settings).unwrap(),
+        cancel: None,
     };
     let mut records = Vec::new();
     let out =

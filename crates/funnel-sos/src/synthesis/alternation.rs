@@ -61,6 +61,8 @@ pub struct Steps {
     pub kstep: KStep,
     /// The V̂ step.
     pub vstep: VStep,
+    /// Raised to stop the synthesis after the SDP in progress.
+    pub cancel: Option<funnel_core::CancelFlag>,
 }
 
 fn time_of(info: &SolveInfo) -> Duration {
@@ -94,10 +96,20 @@ fn record_of(step: StepKind, p: f64, iteration: u32, r: &Result<(SosSolution, f6
     }
 }
 
-/// Reports one SDP to the progress callback and keeps its record.
-fn report(rec: SdpRecord, records: &mut Vec<SdpRecord>, progress: &mut dyn FnMut(&ProgressEvent)) {
+/// Reports one SDP to the progress callback and keeps its record; then stops the synthesis if
+/// it was cancelled (every SDP passes here, so a cancel is seen within one SDP's time).
+fn report(
+    rec: SdpRecord,
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+    cancel: Option<&funnel_core::CancelFlag>,
+) -> Result<()> {
     progress(&ProgressEvent::Sdp(rec.clone()));
     records.push(rec);
+    if cancel.is_some_and(|c| c.is_cancelled()) {
+        return Err(crate::error::SosError::Interrupted);
+    }
+    Ok(())
 }
 
 /// One K̂-step SDP minimising `γ` with `V̂ = v`, recorded as `kind`. The outer error is a
@@ -116,7 +128,7 @@ fn kstep_at(
     steps.kstep.set(v, region, -1e3)?;
     let r = steps.kstep.solve();
     let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-    report(record_of(kind, p, iteration, &rr), records, progress);
+    report(record_of(kind, p, iteration, &rr), records, progress, steps.cancel.as_ref())?;
     Ok(r)
 }
 
@@ -330,7 +342,7 @@ fn alternate(
             steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
             let m = steps.kstep.solve();
             let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-            report(record_of(StepKind::Margin, p, it, &mr), records, progress);
+            report(record_of(StepKind::Margin, p, it, &mr), records, progress, steps.cancel.as_ref())?;
             if let Ok((sol, km)) = m {
                 let mut margins: Vec<(String, f64)> =
                     sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
@@ -366,7 +378,7 @@ fn alternate(
         steps.vstep.set(&kr, &region, -1e3)?;
         let r = steps.vstep.solve();
         let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
-        report(record_of(StepKind::Lyapunov, p, it, &rr), records, progress);
+        report(record_of(StepKind::Lyapunov, p, it, &rr), records, progress, steps.cancel.as_ref())?;
         match r {
             Ok((_, g, vn)) => {
                 let gain = kr.gamma - g;

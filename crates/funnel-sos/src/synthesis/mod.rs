@@ -162,6 +162,8 @@ pub struct SynthesisOptions {
     pub settings: SosSettings,
     /// Name of the generator (default: the system's name).
     pub name: Option<String>,
+    /// Raised to stop the synthesis after the SDP in progress ([`crate::SosError::Interrupted`]).
+    pub cancel: Option<funnel_core::CancelFlag>,
 }
 
 /// The result of a synthesis.
@@ -225,6 +227,7 @@ pub fn synthesize(
     let mut steps = alternation::Steps {
         kstep: problem::KStep::new(&f, spec, &options.settings)?,
         vstep: problem::VStep::new(&f, spec, &options.settings)?,
+        cancel: options.cancel.clone(),
     };
     let setup_time = t0.elapsed();
     let mut sdps = Vec::new();
