@@ -46,6 +46,11 @@ impl Tally {
     /// Runs one case: `Ok(())`, or `Err(message)` of a typed error; a panic is recorded.
     fn run(&mut self, input: &str, f: impl FnOnce() -> Result<(), String>) {
         self.cases += 1;
+        // `FUNNELGEN_FUZZ_TRACE=DIR` writes each case to DIR/last.json before running it, to
+        // find a case that hangs or is killed.
+        if let Ok(dir) = std::env::var("FUNNELGEN_FUZZ_TRACE") {
+            let _ = std::fs::write(std::path::Path::new(&dir).join("last.json"), input);
+        }
         let t = Instant::now();
         match catch_unwind(AssertUnwindSafe(f)) {
             Ok(Ok(())) => self.ok += 1,
@@ -191,10 +196,15 @@ fn mutate_json(doc: &Value, rng: &mut ChaCha8Rng) -> Value {
                 _ => *node = Value::Null,
             },
             2 => {
+                // Duplicate small items of short arrays only: repeated duplications of a large
+                // subtree compound (×50 four times) into a document of gigabytes, which tests
+                // the fuzzer's memory, not the reader.
                 if let Value::Array(a) = node {
                     if let Some(x) = a.first().cloned() {
-                        for _ in 0..copies {
-                            a.push(x.clone());
+                        if a.len() < 200 && x.to_string().len() < 4096 {
+                            for _ in 0..copies {
+                                a.push(x.clone());
+                            }
                         }
                     }
                 }

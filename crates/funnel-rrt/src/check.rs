@@ -151,7 +151,9 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         sections,
     };
     if opts.trials > 0 {
-        let run_steps = plan.duration / opts.dt;
+        // The simulated time is the sum of the steps, whatever the `duration` field says.
+        let simulated: f64 = plan.segments.iter().map(|s| s.dt * s.steps() as f64).sum();
+        let run_steps = simulated.max(plan.duration) / opts.dt;
         if run_steps.is_nan() || run_steps > MAX_RUN_STEPS {
             return Err(PlanError(format!(
                 "the plan lasts {} s: one closed-loop run at dt = {} s would take {run_steps:.3e} steps, more than the limit MAX_RUN_STEPS = {MAX_RUN_STEPS:e} (use a larger dt or no trials)",

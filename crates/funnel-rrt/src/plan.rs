@@ -221,6 +221,10 @@ impl Plan {
                 }
             }
             t = s.t_end();
+            // An infinite end time would pass the joint tests below (∞ > ∞ is false).
+            if !t.is_finite() {
+                return bad(format!("segment {k} ends at t = {t}: dt = {} over {} steps is too long", s.dt, s.steps()));
+            }
             last = s.states.last();
         }
         if (self.duration - t).abs() > 1e-9 * (1.0 + t.abs()) {

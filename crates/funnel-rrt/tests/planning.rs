@@ -245,4 +245,10 @@ fn a_plan_too_long_to_simulate_is_refused_not_run() {
     assert!(e.contains("MAX_RUN_STEPS"), "{e}");
     let e = check_plan(&p, &CheckOptions { trials: 0, ..CheckOptions::default() }).map(|r| r.passed());
     assert_eq!(e, Ok(false), "without runs it is checked, and fails: the stretched reference is not the model's");
+    // One step of 1e308 s: the plan's end time is infinite, which the joint tests alone miss
+    // (the fuzzer found it: the simulation then ran out of memory).
+    let (mut q, _) = solve(reach_avoid(), vec![vehicle()], 1);
+    q.segments[2].dt = 1e308;
+    let e = Plan::from_json(&q.to_json()).unwrap_err().to_string();
+    assert!(e.contains("segment 2 ends at t = inf"), "{e}");
 }
