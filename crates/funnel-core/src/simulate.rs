@@ -397,12 +397,17 @@ impl<K: Feedback, D: Disturbance> OdeSystem for ClosedLoop<'_, K, D> {
     }
 }
 
-struct RefOnly<'a> {
-    system: &'a System,
-    u_r: Vec<f64>,
+/// The reference model `ẋ_r = f_r(x_r, u_r)` under the held input `u_r`, as an ODE for the
+/// integrators.
+#[derive(Clone, Debug)]
+pub struct ReferenceOde<'a> {
+    /// The system whose reference model it is.
+    pub system: &'a System,
+    /// The held reference input.
+    pub u_r: Vec<f64>,
 }
 
-impl OdeSystem for RefOnly<'_> {
+impl OdeSystem for ReferenceOde<'_> {
     fn dim(&self) -> usize {
         self.system.n_states()
     }
@@ -494,7 +499,7 @@ pub fn simulate_reference(system: &System, x_r0: &[f64], reference: &ReferenceIn
     let n = system.n_states();
     check_len("initial reference state", x_r0.len(), n)?;
     let mr = system.reference.inputs.len();
-    let mut sys = RefOnly { system, u_r: vec![0.0; mr] };
+    let mut sys = ReferenceOde { system, u_r: vec![0.0; mr] };
     let mut traj = Trajectory { dims: (n, 0, mr, 0), ..Default::default() };
     let mut y = x_r0.to_vec();
     let mut ws = Workspace::new(n);

@@ -28,7 +28,7 @@ use crate::scene::Shape;
 use crate::section::FunnelSection;
 use crate::switching::can_switch;
 use crate::validity::{swept_margin, Validity, ValidityChecker};
-use funnel_core::simulate::{rk4_step, OdeSystem, Workspace};
+use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
 use funnel_core::{
     boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelGenerator, Integrator, ReferenceInputs,
     System,
@@ -119,16 +119,7 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
         return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
     }
-    let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
-    for (i, g) in plan.generators.iter().enumerate() {
-        let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
-        if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
-            return Err(PlanError(format!(
-                "generator {i} is for the system `{}`, generator 0 for `{}`",
-                s.name, system.name
-            )));
-        }
-    }
+    let (system, sections) = system_and_sections(plan)?;
     if plan.start.len() != system.n_states() {
         return Err(PlanError(format!(
             "start has {} entries, the system `{}` {} states",
@@ -137,11 +128,6 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
             system.n_states()
         )));
     }
-    let sections = plan
-        .generators
-        .iter()
-        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
     let d = Derived {
         car: CarModel::detect(&system),
         validity: ValidityChecker::new(&plan.scene),
@@ -177,6 +163,27 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     Ok(report)
 }
 
+/// The system of the plan's generators (all the same system, checked) and each generator's
+/// cross-section.
+fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), PlanError> {
+    let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
+    for (i, g) in plan.generators.iter().enumerate() {
+        let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+        if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
+            return Err(PlanError(format!(
+                "generator {i} is for the system `{}`, generator 0 for `{}`",
+                s.name, system.name
+            )));
+        }
+    }
+    let sections = plan
+        .generators
+        .iter()
+        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((system, sections))
+}
+
 /// Values of the region's variables, aligned with its bounds, from a reference state and input.
 fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mut Vec<f64>) {
     out.clear();
@@ -189,21 +196,6 @@ fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mut Vec<f64>)
             .or_else(|| g.ref_input_vars.iter().position(|n| *n == b.name).map(|k| ur[k]))
             .unwrap_or(f64::NAN);
         out.push(v);
-    }
-}
-
-/// The reference model under a held input, for RK4.
-struct Held<'a> {
-    system: &'a System,
-    u: &'a [f64],
-}
-
-impl OdeSystem for Held<'_> {
-    fn dim(&self) -> usize {
-        self.system.n_states()
-    }
-    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        self.system.f_ref(y, self.u, dy);
     }
 }
 
@@ -226,7 +218,7 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
             let mut y = seg.states[j].clone();
             let clock0 = seg.clock0 + seg.dt * j as f64;
             let t0 = seg.t0 + seg.dt * j as f64;
-            let mut held = Held { system: &d.system, u };
+            let mut held = ReferenceOde { system: &d.system, u_r: u.clone() };
             for s in 0..=SUB {
                 let clock = clock0 + h * s as f64;
                 region_point(g, &y, u, &mut pt);
@@ -474,12 +466,7 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
 
 /// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`.
 pub fn plan_sections(plan: &Plan) -> Result<Vec<(f64, Ellipse)>, PlanError> {
-    let system = plan.generators[0].system().map_err(|e| PlanError(e.to_string()))?;
-    let sections = plan
-        .generators
-        .iter()
-        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (_, sections) = system_and_sections(plan)?;
     Ok(plan
         .samples()
         .filter_map(|(t, k, j)| {
