@@ -1,7 +1,7 @@
 //! `funnel`: the command-line tool of funnelgen.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
-//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p;
+//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p, or `funnel dwell` none at some level;
 //! 4 `funnel verify` saw an escape, or `funnel check-plan` a failure; 5 `funnel plan` found no
 //! plan within its limits; 130 interrupted.
 
@@ -35,6 +35,9 @@ enum Command {
     /// Show a generator file: region, bounds, V̂, β, K̂, the certificate; --svg draws its
     /// cross-sections over the region.
     Show(commands::show::ShowArgs),
+    /// Certify that V̂ decreases on a shell of a generator's funnel (the dwell time for
+    /// switching back between generators) and add it to the generator file.
+    Dwell(commands::dwell::DwellArgs),
     /// Re-check a plan file on its own and simulate the true system along it.
     CheckPlan(commands::check_plan::CheckPlanArgs),
     /// The main job: what the README's first command runs.
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         }),
         Command::Plan(a) => commands::plan::run(&a),
         Command::Show(a) => commands::show::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Dwell(a) => commands::dwell::run(&a).map(|all| if all { ExitCode::SUCCESS } else { ExitCode::from(3) }),
         Command::CheckPlan(a) => commands::check_plan::run(&a).map(|passed| {
             if passed {
                 ExitCode::SUCCESS

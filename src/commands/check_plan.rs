@@ -35,7 +35,7 @@ pub fn report_json(r: &CheckReport) -> serde_json::Value {
     serde_json::json!({
         "passed": r.passed(), "problems": r.problems, "reference_error": r.reference_error,
         "scene_samples": r.scene_samples, "trials": r.trials, "funnel_escapes": r.funnel_escapes,
-        "collisions": r.collisions, "goal_misses": r.goal_misses, "max_level": r.max_level, "seconds": r.seconds,
+        "collisions": r.collisions, "goal_misses": r.goal_misses, "max_level": r.max_level, "start_level": r.start_level, "seconds": r.seconds,
     })
 }
 
@@ -60,7 +60,13 @@ pub fn print_check(r: &CheckReport) {
     println!("  funnel escapes    {}", r.funnel_escapes);
     println!("  collisions        {}", r.collisions);
     println!("  goal misses       {}", r.goal_misses);
-    println!("  max V/beta        {:.6}", r.max_level);
+    match r.start_level {
+        None => println!("  max V/beta        {:.6}", r.max_level),
+        Some(l0) => {
+            println!("  runs start on     V/beta = {l0:.6} of the first funnel and inside (the largest the switching rule accepts)");
+            println!("  max V/bound       {:.6} (the level over the switching rule's level bound, at every sample)", r.max_level);
+        }
+    }
     println!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
 }
 

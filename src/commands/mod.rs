@@ -2,8 +2,10 @@
 
 pub mod check_plan;
 pub mod demo;
+pub mod dwell;
 pub mod model;
 pub mod plan;
+pub mod plan_trajopt;
 pub mod reproduce;
 pub mod show;
 pub mod synth;

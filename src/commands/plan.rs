@@ -53,6 +53,17 @@ pub struct PlanArgs {
     /// Keep the RRT's path as found (no shortcutting).
     #[arg(long)]
     pub no_shortcut: bool,
+    /// Trajectory optimisation (scenes with `coords`): the generator sequence, as indices into
+    /// the -g list (e.g. 0,1,0); default: search every sequence of up to three stretches.
+    #[arg(long, value_delimiter = ',', value_name = "I,J,…")]
+    pub sequence: Option<Vec<usize>>,
+    /// Trajectory optimisation: the time step, seconds.
+    #[arg(long, default_value_t = 0.05)]
+    pub dt: f64,
+    /// Trajectory optimisation: the number of steps (default: the first that ends in the
+    /// goal's time range).
+    #[arg(long)]
+    pub steps: Option<usize>,
 }
 
 fn problem(a: &PlanArgs) -> Result<Problem> {
@@ -80,6 +91,11 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     inputs.extend(a.generators.iter().map(PathBuf::as_path));
     for out in [&a.output, &a.svg, &a.mcap].into_iter().flatten() {
         crate::args::check_output(out, &inputs)?;
+    }
+    let text = std::fs::read_to_string(&a.scene).with_context(|| format!("reading {}", a.scene.display()))?;
+    let scene = Scene::from_json(&text).with_context(|| a.scene.display().to_string())?;
+    if scene.coords.is_some() {
+        return super::plan_trajopt::run(a, scene);
     }
     let problem = problem(a)?;
     match a.runs {

@@ -89,8 +89,13 @@ pub struct CheckReport {
     pub collisions: u64,
     /// Runs that did not end in the goal.
     pub goal_misses: u64,
-    /// Largest `V̂/β` over all runs and samples.
+    /// Largest `V̂/β` over all runs and samples; for a scene in state coordinates, the largest
+    /// ratio of `V̂/β` to the switching rule's level bound ([`crate::switching::track_levels`]).
     pub max_level: f64,
+    /// For a scene in state coordinates: the level `ℓ₀` of the first funnel the runs start on
+    /// and inside (the largest the switching rule accepts); `None` otherwise (the runs start on
+    /// and inside the whole first funnel).
+    pub start_level: Option<f64>,
     /// Positions of the kept runs, `(plan time, [x, y])`.
     pub runs: Vec<Vec<(f64, [f64; 2])>>,
     /// Wall-clock time, seconds.
@@ -122,6 +127,16 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
         return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
     }
+    if plan.scene.coords.is_some() {
+        let system = plan_system(plan)?;
+        if plan.start.len() != system.n_states() {
+            return Err(PlanError(format!("start has {} entries, the system `{}` {} states", plan.start.len(), system.name, system.n_states())));
+        }
+        if let Some(coord) = crate::check_coords::time_and_state(plan, &system)? {
+            check_limits(plan, opts)?;
+            return crate::check_coords::check_coords(plan, &system, coord, opts);
+        }
+    }
     let (system, sections) = system_and_sections(plan)?;
     if plan.start.len() != system.n_states() {
         return Err(PlanError(format!(
@@ -139,6 +154,19 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         system,
         sections,
     };
+    check_limits(plan, opts)?;
+    let mut report = CheckReport::default();
+    check_reference(plan, &d, &mut report);
+    check_endpoints(plan, &d, &mut report);
+    if opts.trials > 0 {
+        simulate(plan, &d, opts, &mut report)?;
+    }
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The limits on the closed-loop runs' work, checked before any run.
+fn check_limits(plan: &Plan, opts: &CheckOptions) -> Result<(), PlanError> {
     if opts.trials > 0 {
         // The simulated time is the sum of the steps, whatever the `duration` field says.
         let simulated: f64 = plan.segments.iter().map(|s| s.dt * s.steps() as f64).sum();
@@ -156,29 +184,32 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
             )));
         }
     }
-    let mut report = CheckReport::default();
-    check_reference(plan, &d, &mut report);
-    check_endpoints(plan, &d, &mut report);
-    if opts.trials > 0 {
-        simulate(plan, &d, opts, &mut report)?;
-    }
-    report.seconds = start.elapsed().as_secs_f64();
-    Ok(report)
+    Ok(())
 }
 
 /// The system of the plan's generators (all the same system, checked) and each generator's
 /// cross-section.
 fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), PlanError> {
-    // The checker and the pictures read the position plane. A scene in other coordinates (a
-    // trajectory-optimisation plan of the pendulum in (t, θ)) would be read as positions and
-    // checked wrongly, so it is refused until the checker learns its coordinates.
+    // The pictures and this checker read the position plane; a scene in state coordinates is
+    // checked by `check_coords` and is refused here rather than read as positions.
     if let Some(c) = &plan.scene.coords {
         return Err(PlanError(format!(
-            "the scene's obstacles live in the coordinates ({}, {}); check-plan and the plan pictures read the \
-             position plane only, so this plan is neither checked nor drawn (and not certified)",
+            "the scene's obstacles live in the coordinates ({}, {}); the plan pictures read the position plane only, \
+             so this plan is not drawn (check-plan checks it)",
             c[0], c[1]
         )));
     }
+    let system = plan_system(plan)?;
+    let sections = plan
+        .generators
+        .iter()
+        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((system, sections))
+}
+
+/// The system of the plan's generators, all checked to be for the same system.
+fn plan_system(plan: &Plan) -> Result<System, PlanError> {
     let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
     for (i, g) in plan.generators.iter().enumerate() {
         let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
@@ -189,16 +220,11 @@ fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), Plan
             )));
         }
     }
-    let sections = plan
-        .generators
-        .iter()
-        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok((system, sections))
+    Ok(system)
 }
 
 /// Values of the region's variables, aligned with its bounds, from a reference state and input.
-fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mut Vec<f64>) {
+pub(crate) fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mut Vec<f64>) {
     out.clear();
     for b in g.region.bounds() {
         let v = g

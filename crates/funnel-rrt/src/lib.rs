@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod check;
+mod check_coords;
 pub mod collision;
 pub mod export;
 pub mod goal;

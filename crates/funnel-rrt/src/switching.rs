@@ -16,8 +16,28 @@
 //! `S = L_B⁻¹ Σ_A L_B⁻ᵀ`; so `E_A ⊆ E_B` if `|c'| + √λ_max(S) ≤ 1`. For concentric funnels
 //! (`c' = 0`, every generator synthesis makes today) this is exact: it is the generalised
 //! eigenvalue test `λ_max(Σ_A, Σ_B) ≤ 1`. Off-centre it is sufficient, never wrong.
+//!
+//! # Switching back: levels and dwell times
+//!
+//! For two fixed funnels the inclusion cannot hold both ways, so a plan A → B → A needs more
+//! than the whole funnels. The rule tracks a **level bound** `ℓ(t) ≥ V̂(e(t))/β` of the
+//! current generator along the plan ([`track_levels`]):
+//!
+//! * it starts at the start's level (0 when the plan starts at the true start);
+//! * over a step whose reference stays in the box of a certified shell decrease
+//!   ([`ShellDecrease`]: `dV̂/dt ≤ −r·β` on `c·β ≤ V̂ ≤ β`), `ℓ ← max(c, ℓ − r·h)`, taking the
+//!   best of the shells that hold; over a step where none holds, `ℓ ← 1` (only the whole
+//!   funnel is invariant);
+//! * at a joint A → B, for quadratic forms `V̂ = eᵀPe`, `{V̂_A ≤ ℓβ_A} = √ℓ·E_A`, so B's level
+//!   is `ℓ_B = ℓ·ρ²` with `ρ` the inclusion ratio above ([`entry_level`]); the switch is sound
+//!   when `ℓ_B ≤ 1 − margin` — the state is inside B's funnel, whose guarantee takes over.
+//!
+//! With no shells this is the whole-funnel test (`ℓ = 1`, `ρ ≤ 1`), so plans of the RRT are
+//! judged as before. A reference "stays in a box over a step" when both samples do with the
+//! between-samples margin `m_i` of each state (`|x_r,i(t) − chord| ≤ m_i`; for a `C²`
+//! reference with `|ẍ_r,i| ≤ M_i`, `m_i = M_i h²/8`) and the held input does.
 
-use funnel_core::{CoreError, FunnelEvaluator};
+use funnel_core::{CoreError, FunnelEvaluator, FunnelGenerator, ShellDecrease};
 
 /// Relative margin the inclusion must hold by, so that rounding cannot accept a switch that
 /// fails by a hair.
@@ -60,6 +80,151 @@ pub fn inclusion_ratio(
 /// safe: A's funnel lies inside B's with the margin [`SWITCH_MARGIN`].
 pub fn can_switch(a: &FunnelEvaluator, t_a: f64, b: &FunnelEvaluator, t_b: f64, xr: &[f64]) -> Result<bool, CoreError> {
     Ok(inclusion_ratio(a, t_a, b, t_b, xr)? <= 1.0 - SWITCH_MARGIN)
+}
+
+/// The smallest level (a fraction of `β_B`) of B's funnel that holds A's sublevel set
+/// `{V̂_A ≤ ℓ_A·β_A}` at `x_r`: `ℓ_A·ρ²` when both `V̂` are quadratic forms (exact for them), else
+/// 1 if A's whole funnel lies inside B's (`ρ ≤ 1`, whatever `ℓ_A ≤ 1`) and `∞` if not.
+pub fn entry_level(
+    a: &FunnelEvaluator,
+    t_a: f64,
+    level_a: f64,
+    b: &FunnelEvaluator,
+    t_b: f64,
+    xr: &[f64],
+) -> Result<f64, CoreError> {
+    let rho = inclusion_ratio(a, t_a, b, t_b, xr)?;
+    if a.is_quadratic_form() && b.is_quadratic_form() {
+        Ok(level_a.clamp(0.0, 1.0) * rho * rho)
+    } else if rho <= 1.0 - SWITCH_MARGIN {
+        Ok(1.0)
+    } else {
+        Ok(f64::INFINITY)
+    }
+}
+
+/// One stretch of a plan under one generator, as the level rule sees it: samples every `dt`
+/// from the joint that starts it to the one that ends it, inputs held over each step.
+#[derive(Clone, Copy, Debug)]
+pub struct LevelStretch<'a> {
+    /// The generator (its shells are read from its certificate).
+    pub generator: &'a FunnelGenerator,
+    /// Its evaluator.
+    pub evaluator: &'a FunnelEvaluator,
+    /// The generator's clock at the stretch's start.
+    pub clock0: f64,
+    /// The step, seconds.
+    pub dt: f64,
+    /// Reference states at the samples (at least one).
+    pub states: &'a [Vec<f64>],
+    /// Reference inputs, one per step (`states.len() − 1`).
+    pub inputs: &'a [Vec<f64>],
+    /// Per reference state, how far the reference can leave the chord between two samples.
+    pub between: &'a [f64],
+}
+
+/// The level rule at one joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointLevel {
+    /// The stretch the joint ends (the next one starts there).
+    pub stretch: usize,
+    /// The level bound of the old generator at the joint.
+    pub level_before: f64,
+    /// The level of the new generator's funnel that holds it ([`entry_level`]).
+    pub level_after: f64,
+    /// The inclusion ratio `ρ` of the whole funnels.
+    pub inclusion_ratio: f64,
+    /// `level_after ≤ 1 − SWITCH_MARGIN`.
+    pub passes: bool,
+}
+
+/// The level bound along a whole plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelReport {
+    /// Every joint, in order.
+    pub joints: Vec<JointLevel>,
+    /// Per stretch, the level bound at each sample.
+    pub levels: Vec<Vec<f64>>,
+}
+
+impl LevelReport {
+    /// Every joint passes.
+    pub fn passes(&self) -> bool {
+        self.joints.iter().all(|j| j.passes)
+    }
+}
+
+/// Whether the reference of step `k` of a stretch stays in `shell`'s box (see the module doc).
+pub fn shell_holds(s: &LevelStretch, shell: &ShellDecrease, k: usize) -> bool {
+    let g = s.generator;
+    shell.region.bounds().iter().enumerate().all(|(bi, b)| {
+        let (lo, hi) = shell.region.bounds_at(bi, 0.0);
+        if let Some(i) = g.ref_state_vars.iter().position(|v| *v == b.name) {
+            let m = s.between.get(i).copied().unwrap_or(f64::INFINITY);
+            [&s.states[k], &s.states[k + 1]].iter().all(|x| lo + m <= x[i] && x[i] <= hi - m)
+        } else if let Some(j) = g.ref_input_vars.iter().position(|v| *v == b.name) {
+            lo <= s.inputs[k][j] && s.inputs[k][j] <= hi
+        } else {
+            false
+        }
+    })
+}
+
+/// The level bound after step `k` of a stretch from `level`: the best certified shell whose
+/// box holds the step's reference, or 1 when none does.
+pub fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
+    s.generator
+        .certificate
+        .shells
+        .iter()
+        .filter(|sh| sh.is_certified() && shell_holds(s, sh, k))
+        .map(|sh| sh.level_after(level, s.dt))
+        .fold(1.0, f64::min)
+}
+
+/// The level rule along a plan (see the module doc): the level bound of every sample from
+/// `start_level` (the true start's `V̂/β` under the first generator), and the test at every
+/// joint, at the reference where the stretches meet (the last sample of one, the first of the
+/// next). Shells of generators whose `V̂` is not a quadratic form are still used along a
+/// stretch; at their joints only the whole-funnel test applies ([`entry_level`]).
+pub fn track_levels(stretches: &[LevelStretch], start_level: f64) -> Result<LevelReport, CoreError> {
+    let mut report = LevelReport { joints: vec![], levels: vec![] };
+    let mut level = start_level;
+    if !(0.0..=1.0).contains(&level) {
+        return Err(CoreError::Generator(format!(
+            "the start's level V̂/β = {start_level} is outside [0, 1]: the start is not in the first funnel"
+        )));
+    }
+    for (j, s) in stretches.iter().enumerate() {
+        if s.states.is_empty() || s.inputs.len() + 1 != s.states.len() {
+            return Err(CoreError::Generator(format!(
+                "stretch {j}: {} samples and {} inputs (one input per step)",
+                s.states.len(),
+                s.inputs.len()
+            )));
+        }
+        let mut levels = vec![level];
+        for k in 0..s.inputs.len() {
+            level = level_after_step(s, level, k);
+            levels.push(level);
+        }
+        report.levels.push(levels);
+        if let Some(next) = stretches.get(j + 1) {
+            let xr = s.states.last().expect("non-empty");
+            let t_a = s.clock0 + s.inputs.len() as f64 * s.dt;
+            let rho = inclusion_ratio(s.evaluator, t_a, next.evaluator, next.clock0, xr)?;
+            let after = entry_level(s.evaluator, t_a, level, next.evaluator, next.clock0, xr)?;
+            report.joints.push(JointLevel {
+                stretch: j,
+                level_before: level,
+                level_after: after,
+                inclusion_ratio: rho,
+                passes: after <= 1.0 - SWITCH_MARGIN,
+            });
+            level = after.min(1.0);
+        }
+    }
+    Ok(report)
 }
 
 #[cfg(test)]

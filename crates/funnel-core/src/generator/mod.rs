@@ -108,9 +108,69 @@ pub struct Certificate {
     pub check: Option<SosCheckLevel>,
     /// The Monte Carlo check, once `funnel verify` has run.
     pub monte_carlo: Option<MonteCarloResult>,
+    /// Certified decreases of `V̂` on shells of the funnel ([`ShellDecrease`]), which give the
+    /// dwell times that make switching back between generators sound; empty when none was
+    /// computed (`funnel dwell` adds them).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub shells: Vec<ShellDecrease>,
     /// Fields this version does not know, kept as they were.
     #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// A certified decrease of `V̂` on a shell of the funnel: for every reference in the
+/// generator's region that also lies in `region` (a box over some reference variables), every
+/// error with `c·β ≤ V̂ ≤ β` and every admissible remainder and disturbance,
+///
+/// ```text
+/// dV̂/dt ≤ −r·β        (c = level, r = rate),
+/// ```
+///
+/// proved by the SOS certificate `−r − V̇/β − σ₁(V̂/β − c) − σ₂(1 − V̂/β) − Σ μ_k g_k` SOS
+/// with `σ₁, σ₂, μ_k` SOS. So while the reference stays in `region`, a state that starts at
+/// level `ℓ = V̂/β ≤ 1` is at level `max(c, ℓ − r·τ)` or below after `τ` seconds, and
+/// `{V̂ ≤ c·β}` is invariant: after the **dwell time** `(ℓ − c)/r` the state is in the smaller
+/// funnel `{V̂ ≤ c·β}`, which may fit inside another generator's funnel where the whole one
+/// does not.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShellDecrease {
+    /// The inner level `c ∈ (0, 1)`, a fraction of `β`.
+    pub level: f64,
+    /// The rate `r > 0`: `dV̂/dt ≤ −r·β` on the shell.
+    pub rate: f64,
+    /// The references it holds for (with the generator's region): a constant box over some
+    /// reference states and inputs.
+    pub region: Region,
+    /// The check its SOS certificate passed.
+    pub check: SosCheckLevel,
+    /// Margin of every SOS constraint of the certificate (all positive).
+    pub sos_margins: Vec<f64>,
+}
+
+impl ShellDecrease {
+    /// The level bound `max(c, ℓ − r·τ)` after `τ ≥ 0` seconds with the reference in the
+    /// shell's region, from a level `ℓ ≤ 1`.
+    pub fn level_after(&self, level: f64, tau: f64) -> f64 {
+        self.level.max(level - self.rate * tau)
+    }
+
+    /// The dwell time `(ℓ − c)/r` (0 if `ℓ ≤ c`) that brings a state at level `ℓ` into
+    /// `{V̂ ≤ c·β}`.
+    pub fn dwell_time(&self, level: f64) -> f64 {
+        ((level - self.level) / self.rate).max(0.0)
+    }
+
+    /// Whether the certificate is a proof: the rigorous check passed on every constraint, and
+    /// the numbers are in range.
+    pub fn is_certified(&self) -> bool {
+        self.check == SosCheckLevel::Rigorous
+            && self.level > 0.0
+            && self.level < 1.0
+            && self.rate.is_finite()
+            && self.rate > 0.0
+            && !self.sos_margins.is_empty()
+            && self.sos_margins.iter().all(|m| *m > 0.0)
+    }
 }
 
 impl Certificate {
@@ -333,6 +393,20 @@ impl FunnelGenerator {
         if k_vars.len() > MAX_EVAL_VARS {
             return bad(format!("K has {} variables; at most {MAX_EVAL_VARS} are supported", k_vars.len()));
         }
+        for (i, sh) in self.certificate.shells.iter().enumerate() {
+            if !(sh.level > 0.0 && sh.level < 1.0) || !(sh.rate.is_finite() && sh.rate > 0.0) {
+                return bad(format!(
+                    "shell {i}: level must be in (0, 1) and rate positive, got level {} and rate {}",
+                    sh.level, sh.rate
+                ));
+            }
+            if sh.region.is_time_varying() {
+                return bad(format!("shell {i}: its region must be a constant box"));
+            }
+            if let Some(x) = sh.region.names().find(|n| !ref_vars.contains(n)) {
+                return bad(format!("shell {i}: its region bounds `{x}`, which is not a reference variable"));
+            }
+        }
         Ok(())
     }
 
@@ -456,6 +530,13 @@ impl FunnelEvaluator {
             quadratic,
             fixed,
         })
+    }
+
+    /// True when `V̂ = eᵀQe` is a quadratic form with constant coefficients (no linear or
+    /// constant term, no `t` or `x_r`): its sublevel sets `{V̂ ≤ ℓβ}` are the funnel scaled by
+    /// `√ℓ` about `e = 0`.
+    pub fn is_quadratic_form(&self) -> bool {
+        self.fixed.as_ref().is_some_and(|f| f.linear.iter().all(|&(_, c)| c == 0.0) && f.constant == 0.0)
     }
 
     /// The level `β`.

@@ -90,6 +90,31 @@ impl LinearModel {
         Ok(Self { a, b })
     }
 
+    /// How far the reference can leave the chord between two samples `h` apart, per state:
+    /// `m_i = (h²/8)·M_i` with `M_i = Σ_j |(A²)_ij| max|x_j| + Σ_j |(AB)_ij| max|u_j| ≥ |ẍ_i|`
+    /// over the box `lo ≤ (x, u) ≤ hi` (`∞` where the box does not bound `ẍ_i`). A `C²`
+    /// function with `|ẍ| ≤ M` deviates from the chord between its end values by at most
+    /// `M s(h−s)/2 ≤ M h²/8`.
+    pub fn chord_margins(&self, lo: &[f64], hi: &[f64], h: f64) -> Vec<f64> {
+        let (n, m) = (self.n(), self.m());
+        let a2 = &self.a * &self.a;
+        let ab = &self.a * &self.b;
+        (0..n)
+            .map(|i| {
+                let coef = (0..n).map(|j| a2[(i, j)]).chain((0..m).map(|j| ab[(i, j)]));
+                let acc: f64 = coef
+                    .zip(lo.iter().zip(hi))
+                    .map(|(r, (l, u))| if r == 0.0 { 0.0 } else { r.abs() * l.abs().max(u.abs()) })
+                    .sum();
+                if acc.is_finite() {
+                    h * h / 8.0 * acc
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect()
+    }
+
     /// Number of states.
     pub fn n(&self) -> usize {
         self.a.nrows()

@@ -25,7 +25,7 @@ use std::time::Duration;
 
 /// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
 /// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
-const MARGIN_CAP: f64 = 1.0;
+pub(super) const MARGIN_CAP: f64 = 1.0;
 
 /// A certified solution at one `p`.
 #[derive(Clone, Debug)]

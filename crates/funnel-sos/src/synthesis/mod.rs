@@ -7,6 +7,8 @@
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
 //! * [`shape`]: the search over `V̂`'s shape where the alternation stalls;
 //! * [`bisection`]: bisection over `p`;
+//! * [`shell`]: the shell-decrease certificate of a finished generator (dwell times for
+//!   switching between generators);
 //! * [`size`]: the SDP sizes, estimated and checked against the spec's limits before anything
 //!   is built.
 //!
@@ -39,6 +41,7 @@ pub mod alternation;
 pub mod bisection;
 pub mod problem;
 pub mod shape;
+pub mod shell;
 pub mod size;
 pub mod spec;
 
@@ -274,6 +277,7 @@ pub fn synthesize(
                     sos_margins: c.margins.iter().map(|(_, m)| *m).collect(),
                     check: Some(c.check),
                     monte_carlo: None,
+                    shells: vec![],
                     extra: Default::default(),
                 },
                 extra: Default::default(),

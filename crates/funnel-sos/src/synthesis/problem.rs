@@ -580,7 +580,7 @@ impl Formulation {
         })
     }
 
-    fn refs(v: &[String]) -> Vec<&str> {
+    pub(super) fn refs(v: &[String]) -> Vec<&str> {
         v.iter().map(String::as_str).collect()
     }
 
@@ -642,7 +642,7 @@ impl Formulation {
     }
 
     /// `∇_e V̂ · F(K̂)`.
-    fn vdot(&self, v: &AffinePolynomial, k: &[AffinePolynomial]) -> Result<AffinePolynomial> {
+    pub(super) fn vdot(&self, v: &AffinePolynomial, k: &[AffinePolynomial]) -> Result<AffinePolynomial> {
         let mut out = AffinePolynomial::zero();
         for (i, e) in self.evars.iter().enumerate() {
             let mut fi = AffinePolynomial::from(&self.f0[i]);
@@ -676,7 +676,7 @@ pub struct RegionParams {
 }
 
 impl RegionParams {
-    fn new(prog: &mut SosProgram, f: &Formulation, spec: &SynthesisSpec) -> Result<Self> {
+    pub(super) fn new(prog: &mut SosProgram, f: &Formulation, spec: &SynthesisSpec) -> Result<Self> {
         let mut params = Vec::new();
         let mut hull = Vec::new();
         let shape = spec.region_at_t(spec.p_max);
@@ -713,7 +713,7 @@ impl RegionParams {
     }
 
     /// The box constraints `g_k` for the region and unit variables among `vars`.
-    fn boxes(&self, f: &Formulation, vars: &[String]) -> Result<Vec<AffinePolynomial>> {
+    pub(super) fn boxes(&self, f: &Formulation, vars: &[String]) -> Result<Vec<AffinePolynomial>> {
         let mut g = Vec::new();
         for ((v, lo, hi), hull) in self.params.iter().zip(&self.hull) {
             if vars.contains(v) {
@@ -773,7 +773,7 @@ impl RegionParams {
 /// invariant condition under the formulation's symmetry) the multipliers and the Gram matrix of
 /// the condition are block-diagonal over the parity classes of their bases.
 #[allow(clippy::too_many_arguments)]
-fn add_with_boxes(
+pub(super) fn add_with_boxes(
     prog: &mut SosProgram,
     f: &Formulation,
     name: &str,
@@ -833,15 +833,15 @@ fn add_with_boxes(
 /// certificate check (smallest Gram eigenvalue against the residual bound) sees a strictly
 /// feasible certificate instead of a boundary point.
 #[derive(Clone, Copy, Debug)]
-struct Objective {
-    gamma: Var,
+pub(super) struct Objective {
+    pub(super) gamma: Var,
     floor: Param,
     ceiling: Param,
     margin_cap: Param,
 }
 
 impl Objective {
-    fn new(prog: &mut SosProgram) -> Result<Objective> {
+    pub(super) fn new(prog: &mut SosProgram) -> Result<Objective> {
         let gamma = prog.new_variable("gamma");
         let floor = prog.new_parameter("gamma_floor", -1e3)?;
         let ceiling = prog.new_parameter("gamma_ceiling", 1e3)?;
@@ -857,14 +857,14 @@ impl Objective {
     }
 
     /// Minimise `γ ≥ floor`.
-    fn set_minimize(&self, solver: &mut SosSolver, floor: f64) -> Result<()> {
+    pub(super) fn set_minimize(&self, solver: &mut SosSolver, floor: f64) -> Result<()> {
         solver.set_parameter(self.floor, floor)?;
         solver.set_parameter(self.ceiling, 1e3)?;
         solver.set_parameter(self.margin_cap, 0.0)
     }
 
     /// Fix `γ` and maximise the Gram margin (at most `cap`).
-    fn set_certificate(&self, solver: &mut SosSolver, gamma: f64, cap: f64) -> Result<()> {
+    pub(super) fn set_certificate(&self, solver: &mut SosSolver, gamma: f64, cap: f64) -> Result<()> {
         solver.set_parameter(self.floor, gamma)?;
         solver.set_parameter(self.ceiling, gamma)?;
         solver.set_parameter(self.margin_cap, cap)

@@ -64,6 +64,7 @@
 //! one place where constraints between switch steps are imposed (today: a minimum dwell of
 //! `D` steps between switches).
 
+mod dwell;
 mod qp;
 pub mod search;
 
@@ -180,9 +181,13 @@ pub struct JointReport {
     pub from: usize,
     /// The generator after.
     pub to: usize,
-    /// [`switching::inclusion_ratio`] (≤ 1 − margin passes).
+    /// [`switching::inclusion_ratio`] of the whole funnels.
     pub inclusion_ratio: f64,
-    /// [`switching::can_switch`].
+    /// The level bound of the old generator at the joint ([`switching::track_levels`]).
+    pub level_before: f64,
+    /// The new generator's level that holds it ([`switching::entry_level`]).
+    pub level_after: f64,
+    /// The level rule passes: `level_after ≤ 1 − margin`.
     pub can_switch: bool,
 }
 
@@ -205,7 +210,8 @@ pub struct TrajoptOutcome {
     pub plan: Option<Plan>,
     /// The switching test at every joint, when solved.
     pub joints: Vec<JointReport>,
-    /// Solved, every generator certified and every joint passing [`switching::can_switch`].
+    /// Solved, every generator certified and every joint passing the level rule
+    /// ([`switching::track_levels`]).
     pub certified: bool,
 }
 
@@ -216,8 +222,11 @@ pub(crate) struct Limits {
     state_hi: Vec<f64>,
     input_lo: Vec<f64>,
     input_hi: Vec<f64>,
-    /// `(h²/8) M_i` per state.
+    /// `(h²/8) M_i` per state restricted by the region (0 for the others).
     between_samples: Vec<f64>,
+    /// `(h²/8) M_i` per state (`∞` where the region does not bound `ẍ_i`): how far the
+    /// reference leaves the chord between samples, for the dwell boxes and the level rule.
+    chord: Vec<f64>,
     /// `r̄ ≥ |ẋ_c|` of the plane's state over the region.
     rate: f64,
     /// The funnel interval's offsets `c − w`, `c + w` in the plane's state.
@@ -411,6 +420,7 @@ impl TrajoptProblem {
                 input_lo: vec![f64::NEG_INFINITY; m],
                 input_hi: vec![f64::INFINITY; m],
                 between_samples: vec![0.0; n],
+                chord: vec![f64::INFINITY; n],
                 rate: 0.0,
                 off_lo: 0.0,
                 off_hi: 0.0,
@@ -442,6 +452,7 @@ impl TrajoptProblem {
                 }
                 l.between_samples[s] = if restricted { h * h / 8.0 * acc } else { 0.0 };
             }
+            l.chord = model.chord_margins(&lo, &hi, h);
             l.rate =
                 abs_bound((0..n).map(|j| model.a[(coord, j)]).chain((0..m).map(|j| model.b[(coord, j)])), &lo, &hi);
             if !l.rate.is_finite() {
@@ -566,6 +577,13 @@ impl TrajoptProblem {
             return out;
         }
         let gos = self.gen_of_step(schedule);
+        let windows = match dwell::dwell_windows(self, schedule, &gos) {
+            Ok(w) => w,
+            Err(why) => {
+                out.status = TrajoptStatus::Refused(why);
+                return out;
+            }
+        };
         let combos: usize = self.side_options.iter().map(|s| s.len()).product();
         let side_sets: Vec<Vec<Side>> = if combos == 0 {
             vec![] // an obstacle with no side: infeasible for every schedule
@@ -584,7 +602,7 @@ impl TrajoptProblem {
                 .collect()
         } else {
             // The side the obstacle-free solution lies on.
-            let free = qp::solve(&self.without_obstacles(), &gos, &[]);
+            let free = qp::solve(&self.without_obstacles(), &gos, &[], &windows);
             out.qps += 1;
             out.solve_time += free.solve_time;
             if !matches!(free.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
@@ -610,7 +628,7 @@ impl TrajoptProblem {
         let mut best: Option<(qp::QpResult, Vec<Side>)> = None;
         let mut failure: Option<TrajoptStatus> = None;
         for sides in side_sets {
-            let r = qp::solve(self, &gos, &sides);
+            let r = qp::solve(self, &gos, &sides, &windows);
             out.qps += 1;
             out.solve_time += r.solve_time;
             match r.status {
@@ -640,7 +658,7 @@ impl TrajoptProblem {
             states.push(next);
             inputs.push(u);
         }
-        let violations = self.violations(&gos, &sides, &states, &inputs);
+        let violations = self.violations(&gos, &sides, &windows, &states, &inputs);
         if let Some(v) = violations.first() {
             out.status = TrajoptStatus::SolverFailed(format!(
                 "Clarabel's solution ({:?}) fails the re-check: {v} ({} violations)",
@@ -650,21 +668,45 @@ impl TrajoptProblem {
             return out;
         }
         out.cost = Some(self.h * inputs.iter().flatten().map(|u| u * u).sum::<f64>());
-        out.joints = schedule
-            .switch_steps
+        let mut bounds = vec![0];
+        bounds.extend(&schedule.switch_steps);
+        bounds.push(self.n_steps);
+        let stretches: Vec<switching::LevelStretch> = bounds
+            .windows(2)
+            .map(|w| {
+                let g = gos[w[0]];
+                switching::LevelStretch {
+                    generator: &self.generators[g],
+                    evaluator: &self.evaluators[g],
+                    clock0: 0.0,
+                    dt: self.h,
+                    states: &states[w[0]..=w[1]],
+                    inputs: &inputs[w[0]..w[1]],
+                    between: &self.limits[g].chord,
+                }
+            })
+            .collect();
+        let levels = match switching::track_levels(&stretches, 0.0) {
+            Ok(l) => l,
+            Err(e) => {
+                out.status = TrajoptStatus::SolverFailed(format!("the level rule could not be evaluated: {e}"));
+                return out;
+            }
+        };
+        out.joints = levels
+            .joints
             .iter()
-            .map(|&s| {
-                let (a, b) = (gos[s - 1], gos[s]);
-                let ratio = switching::inclusion_ratio(&self.evaluators[a], 0.0, &self.evaluators[b], 0.0, &states[s])
-                    .unwrap_or(f64::INFINITY);
+            .map(|j| {
+                let s = bounds[j.stretch + 1];
                 JointReport {
                     step: s,
                     time: self.time(s),
-                    from: a,
-                    to: b,
-                    inclusion_ratio: ratio,
-                    can_switch: switching::can_switch(&self.evaluators[a], 0.0, &self.evaluators[b], 0.0, &states[s])
-                        .unwrap_or(false),
+                    from: gos[s - 1],
+                    to: gos[s],
+                    inclusion_ratio: j.inclusion_ratio,
+                    level_before: j.level_before,
+                    level_after: j.level_after,
+                    can_switch: j.passes,
                 }
             })
             .collect();
@@ -719,7 +761,14 @@ impl TrajoptProblem {
     /// tolerance (the QP asked for [`CONSTRAINT_MARGIN`] inside each): dynamics to `1e-9`,
     /// regions with the between-samples margin, the workspace, the obstacles on their sides,
     /// the goal. Empty: the reference is admissible and its funnels clear the scene.
-    pub fn violations(&self, gos: &[usize], sides: &[Side], states: &[Vec<f64>], inputs: &[Vec<f64>]) -> Vec<String> {
+    pub(crate) fn violations(
+        &self,
+        gos: &[usize],
+        sides: &[Side],
+        windows: &[dwell::DwellBox],
+        states: &[Vec<f64>],
+        inputs: &[Vec<f64>],
+    ) -> Vec<String> {
         let mut v = Vec::new();
         let c = self.coord;
         if states.len() != self.n_steps + 1 || inputs.len() != self.n_steps {
@@ -763,6 +812,24 @@ impl TrajoptProblem {
                 };
                 if o.active_near(self.time(k), 0.5 * self.h) && !clear {
                     v.push(format!("sample {k}: funnel [{lo}, {hi}] meets obstacle {j} [{}, {}]", o.lo, o.hi));
+                }
+            }
+        }
+        for d in windows {
+            let chord = &self.limits[d.generator].chord;
+            for k in d.k0..=d.k1 {
+                for (i, xi) in states[k].iter().enumerate() {
+                    let bounded = d.state_lo[i].is_finite() || d.state_hi[i].is_finite();
+                    if bounded && !(d.state_lo[i] + chord[i] <= *xi && *xi <= d.state_hi[i] - chord[i]) {
+                        v.push(format!("sample {k}: state {i} = {xi} outside the dwell box less {}", chord[i]));
+                    }
+                }
+            }
+            for k in d.k0..d.k1 {
+                for (j, u) in inputs[k].iter().enumerate() {
+                    if !(d.input_lo[j] <= *u && *u <= d.input_hi[j]) {
+                        v.push(format!("step {k}: input {j} = {u} outside the dwell box"));
+                    }
                 }
             }
         }

@@ -4,6 +4,7 @@
 //! Variables `z = (x_0, …, x_N, u_0, …, u_{N−1})`. Every inequality is written `g·z ≤ h`, so its
 //! row of `A` is `g` and its entry of `b` is `h`.
 
+use super::dwell::DwellBox;
 use super::{Side, TrajoptProblem};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -58,8 +59,9 @@ pub(crate) struct QpResult {
 }
 
 /// Assembles and solves the QP of a schedule: `gen_of_step[k]` is the generator of step `k`,
-/// `sides[j]` the side of obstacle `j` (for the obstacles the problem keeps).
-pub(crate) fn solve(p: &TrajoptProblem, gen_of_step: &[usize], sides: &[Side]) -> QpResult {
+/// `sides[j]` the side of obstacle `j` (for the obstacles the problem keeps), `dwell` the boxes
+/// the reference must stay in before the joints ([`super::dwell`]).
+pub(crate) fn solve(p: &TrajoptProblem, gen_of_step: &[usize], sides: &[Side], dwell: &[DwellBox]) -> QpResult {
     let (n, m, big_n) = (p.model.n(), p.model.m(), p.n_steps);
     let xi = |k: usize, i: usize| k * n + i;
     let ui = |k: usize, j: usize| n * (big_n + 1) + k * m + j;
@@ -98,6 +100,24 @@ pub(crate) fn solve(p: &TrajoptProblem, gen_of_step: &[usize], sides: &[Side]) -
                 let mg = lim.between_samples[i];
                 rows.le(&[(xi(k, i), 1.0)], lim.state_hi[i] - mg - eps);
                 rows.le(&[(xi(k, i), -1.0)], -(lim.state_lo[i] + mg + eps));
+            }
+        }
+    }
+    // Dwell windows: the samples (tightened by the between-samples margin, so the reference
+    // stays in the box between them) and the held inputs.
+    for d in dwell {
+        let lim = &p.limits[d.generator];
+        for k in d.k0..=d.k1 {
+            for i in (0..n).filter(|&i| d.state_lo[i].is_finite() || d.state_hi[i].is_finite()) {
+                let mg = lim.chord[i];
+                rows.le(&[(xi(k, i), 1.0)], d.state_hi[i] - mg - eps);
+                rows.le(&[(xi(k, i), -1.0)], -(d.state_lo[i] + mg + eps));
+            }
+        }
+        for k in d.k0..d.k1 {
+            for j in 0..m {
+                rows.le(&[(ui(k, j), 1.0)], d.input_hi[j] - eps);
+                rows.le(&[(ui(k, j), -1.0)], -(d.input_lo[j] + eps));
             }
         }
     }

@@ -1,0 +1,386 @@
+//! [`crate::check_plan`] for scenes in state coordinates (`coords = ["t", x_i]`, the plans of
+//! trajectory optimisation): obstacles and the goal are boxes in `(t, x_i)`.
+//!
+//! From the plan file alone it re-derives:
+//!
+//! * **the reference**: every step re-integrated with 16 RK4 sub-steps of the reference model,
+//!   within [`crate::check::REFERENCE_TOLERANCE`] of the next stored state; every sub-step's
+//!   state and the held input inside the segment's generator's region;
+//! * **the funnel against the scene** at every sub-step `t`: the funnel's interval of `x_i`,
+//!   `x_{r,i} + [c − w, c + w]` (the projection of `{V̂ ≤ β}`), grown by `(h_s/2)·|ẋ_{r,i}|`
+//!   (the larger of the sub-step's two ends, `h_s` the sub-step), inside the workspace's range
+//!   and clear of every obstacle present within half a sub-step;
+//! * **switching**: the level rule ([`crate::switching::track_levels`]) at every joint, with
+//!   the chord margins of the linear reference model ([`crate::model::LinearModel::chord_margins`])
+//!   over each generator's region;
+//! * **the goal**: the final interval inside the goal's range at a time in its range; **the
+//!   start**: the true start inside the first funnel.
+//!
+//! The closed-loop runs start from errors on and inside the boundary of `{V̂ ≤ ℓ₀β}` of the
+//! first generator, `ℓ₀` the largest start level with which the level rule still passes at
+//! every joint (found by bisection; 1 when the plan has no joint that needs it). Each run is
+//! simulated on the true system with each segment's `K̂`, and counts as an escape when its
+//! level `V̂/β` exceeds the rule's level bound at any sample (a stronger test than leaving the
+//! funnel), as a collision when its true `(t, x_i)` meets an obstacle or leaves the workspace,
+//! and as a goal miss when its final `(t, x_i)` is outside the goal box.
+
+use crate::check::{region_point, CheckOptions, CheckReport, REFERENCE_TOLERANCE};
+use crate::model::LinearModel;
+use crate::plan::{Plan, PlanError};
+use crate::scene::{Coord, Shape};
+use crate::switching::{track_levels, LevelReport, LevelStretch};
+use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
+use funnel_core::{
+    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelEvaluator, Integrator, ReferenceInputs,
+    System,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Bisection steps for the start level `ℓ₀`.
+const START_LEVEL_STEPS: usize = 40;
+
+/// A box `[t0, lo, t1, hi]` with its time window applied.
+fn active_box(o: &crate::scene::Obstacle) -> Option<[f64; 4]> {
+    let Shape::Box(b) = o.shape else { return None };
+    let (mut t0, mut t1) = (b[0], b[2]);
+    if let Some(w) = o.time_window {
+        t0 = t0.max(w[0]);
+        t1 = t1.min(w[1]);
+    }
+    Some([t0, b[1], t1, b[3]])
+}
+
+/// Checks a plan whose scene is in `(t, x_coord)`.
+pub(crate) fn check_coords(
+    plan: &Plan,
+    system: &System,
+    coord: usize,
+    opts: &CheckOptions,
+) -> Result<CheckReport, PlanError> {
+    let started = std::time::Instant::now();
+    let mut report = CheckReport::default();
+    let evaluators: Vec<FunnelEvaluator> = plan
+        .generators
+        .iter()
+        .map(|g| g.evaluator().map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let mut boxes = Vec::new();
+    for (j, o) in plan.scene.obstacles.iter().enumerate() {
+        boxes.push(active_box(o).ok_or_else(|| PlanError(format!("obstacle {j}: a scene in state coordinates has boxes only")))?);
+    }
+    let Shape::Box(goal) = plan.scene.goal else {
+        return Err(PlanError("a scene in state coordinates needs a box goal".into()));
+    };
+    let model = LinearModel::detect(system).map_err(|e| PlanError(format!("the reference model: {e}")))?;
+    let ws = plan.scene.workspace;
+    let interval = |ev: &FunnelEvaluator, clock: f64, xr: &[f64]| -> Result<(f64, f64), PlanError> {
+        let e = ev.project(clock, xr, &[coord]).map_err(|e| PlanError(e.to_string()))?;
+        let w = e.shape[(0, 0)].max(0.0).sqrt();
+        Ok((xr[coord] + e.center[0] - w, xr[coord] + e.center[0] + w))
+    };
+
+    // The reference, the regions and the funnel against the scene, at sub-steps.
+    const SUB: usize = 16;
+    let n = system.n_states();
+    let mut wsp = Workspace::new(n);
+    let (mut f0, mut f1) = (vec![0.0; n], vec![0.0; n]);
+    let mut pt = Vec::new();
+    'segments: for (k, seg) in plan.segments.iter().enumerate() {
+        let g = &plan.generators[seg.generator];
+        let ev = &evaluators[seg.generator];
+        for (j, u) in seg.inputs.iter().enumerate() {
+            let hs = seg.dt / SUB as f64;
+            let mut y = seg.states[j].clone();
+            let mut held = ReferenceOde { system, u_r: u.clone() };
+            for s in 0..=SUB {
+                let clock = seg.clock0 + seg.dt * j as f64 + hs * s as f64;
+                let t = seg.t0 + seg.dt * j as f64 + hs * s as f64;
+                region_point(g, &y, u, &mut pt);
+                let tol = 1e-9 * (1.0 + pt.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+                if !g.region.contains(clock.min(g.horizon.unwrap_or(f64::INFINITY)), &pt, tol) {
+                    report.problems.push(format!(
+                        "segment {k}, step {j}: the reference {y:?} with input {u:?} leaves generator `{}`'s region",
+                        g.name
+                    ));
+                    break 'segments;
+                }
+                let next = {
+                    let mut q = y.clone();
+                    rk4_step(&mut held, 0.0, &mut q, hs, &mut wsp);
+                    q
+                };
+                if s < SUB {
+                    system.f_ref(&y, u, &mut f0);
+                    system.f_ref(&next, u, &mut f1);
+                    let delta = 0.5 * hs * f0[coord].abs().max(f1[coord].abs());
+                    let (lo, hi) = interval(ev, clock, &y)?;
+                    let (lo, hi) = (lo - delta, hi + delta);
+                    report.scene_samples += 1;
+                    if !(ws[1] <= lo && hi <= ws[3]) || t < ws[0] || t > ws[2] {
+                        report.problems.push(format!("segment {k}, step {j}: the funnel at t = {t:.4} leaves the workspace"));
+                        break 'segments;
+                    }
+                    for (bi, b) in boxes.iter().enumerate() {
+                        let present = b[0] <= t + 0.5 * hs && t - 0.5 * hs <= b[2];
+                        if present && hi >= b[1] && lo <= b[3] {
+                            report.problems.push(format!(
+                                "segment {k}, step {j}: the funnel [{lo:.4}, {hi:.4}] at t = {t:.4} meets obstacle {bi}"
+                            ));
+                            break 'segments;
+                        }
+                    }
+                    y = next;
+                }
+            }
+            let err = y.iter().zip(&seg.states[j + 1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            report.reference_error = report.reference_error.max(err);
+            if err > REFERENCE_TOLERANCE {
+                report.problems.push(format!(
+                    "segment {k}, step {j}: states[{}] differs from the reference model's solution by {err:.3e}",
+                    j + 1
+                ));
+                break 'segments;
+            }
+        }
+    }
+
+    // Switching: the level rule.
+    let m = model.m();
+    let chords: Vec<Vec<f64>> = plan
+        .generators
+        .iter()
+        .enumerate()
+        .map(|(gi, g)| {
+            let (mut lo, mut hi) = (vec![f64::NEG_INFINITY; n + m], vec![f64::INFINITY; n + m]);
+            for (bi, b) in g.region.bounds().iter().enumerate() {
+                let (l, h) = g.region.bounds_at(bi, 0.0);
+                if let Some(i) = g.ref_state_vars.iter().position(|v| *v == b.name) {
+                    (lo[i], hi[i]) = (l, h);
+                } else if let Some(i) = g.ref_input_vars.iter().position(|v| *v == b.name) {
+                    (lo[n + i], hi[n + i]) = (l, h);
+                }
+            }
+            let dt = plan.segments.iter().find(|s| s.generator == gi).map_or(0.0, |s| s.dt);
+            model.chord_margins(&lo, &hi, dt)
+        })
+        .collect();
+    let stretches: Vec<LevelStretch> = plan
+        .segments
+        .iter()
+        .map(|s| LevelStretch {
+            generator: &plan.generators[s.generator],
+            evaluator: &evaluators[s.generator],
+            clock0: s.clock0,
+            dt: s.dt,
+            states: &s.states,
+            inputs: &s.inputs,
+            between: &chords[s.generator],
+        })
+        .collect();
+    let first = &evaluators[plan.segments[0].generator];
+    let mut e0 = vec![0.0; n];
+    system.error(&plan.start, &plan.segments[0].states[0], &mut e0);
+    let start_level = first.value(plan.segments[0].clock0, &e0, &plan.segments[0].states[0]).map_err(|e| PlanError(e.to_string()))?
+        / first.beta();
+    let levels = track_levels(&stretches, start_level.min(1.0)).map_err(|e| PlanError(e.to_string()))?;
+    for j in levels.joints.iter().filter(|j| !j.passes) {
+        report.problems.push(format!(
+            "joint {}: the old funnel's level bound {:.4} needs level {:.4} of the new one (inclusion ratio {:.3}): the switch is not sound",
+            j.stretch + 1,
+            j.level_before,
+            j.level_after,
+            j.inclusion_ratio
+        ));
+    }
+    if start_level > 1.0 {
+        report.problems.push("the true start is not inside the first funnel".into());
+    }
+    // The goal.
+    let last = plan.segments.last().expect("validated: non-empty");
+    let xr = last.states.last().expect("validated");
+    let (lo, hi) = interval(&evaluators[last.generator], last.clock0 + last.dt * last.steps() as f64, xr)?;
+    let t_end = last.t0 + last.dt * last.steps() as f64;
+    let tol = 1e-9 * (1.0 + t_end.abs());
+    if !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= lo && hi <= goal[3]) {
+        report.problems.push(format!(
+            "the final funnel [{lo:.4}, {hi:.4}] at t = {t_end:.4} is not inside the goal {goal:?}"
+        ));
+    }
+
+    if opts.trials > 0 {
+        // ℓ₀: the largest start level the rule accepts (bisection; the rule is monotone in it).
+        let passes = |l: f64| track_levels(&stretches, l).is_ok_and(|r| r.passes());
+        let l0 = if passes(1.0) {
+            1.0
+        } else if !passes(start_level.min(1.0)) {
+            start_level.min(1.0)
+        } else {
+            let (mut ok, mut bad) = (start_level.min(1.0), 1.0);
+            for _ in 0..START_LEVEL_STEPS {
+                let mid = 0.5 * (ok + bad);
+                if passes(mid) {
+                    ok = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            ok
+        };
+        report.start_level = Some(l0);
+        let bound = track_levels(&stretches, l0).map_err(|e| PlanError(e.to_string()))?;
+        simulate(plan, system, coord, &evaluators, &bound, l0, &boxes, goal, opts, &mut report)?;
+    }
+    report.seconds = started.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// The level bound at plan time `t`: the larger of the bounds at the samples around it (the
+/// bound holds at samples; between them the level can be at most the larger, since the bound
+/// of the later sample covers the whole step).
+fn bound_at(plan: &Plan, levels: &LevelReport, seg: usize, t: f64) -> f64 {
+    let s = &plan.segments[seg];
+    let l = &levels.levels[seg];
+    let x = ((t - s.t0) / s.dt).max(0.0);
+    let k = (x.floor() as usize).min(l.len() - 1);
+    let k1 = (k + 1).min(l.len() - 1);
+    if x == x.floor() {
+        l[k]
+    } else {
+        l[k].max(l[k1])
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulate(
+    plan: &Plan,
+    sys: &System,
+    coord: usize,
+    evaluators: &[FunnelEvaluator],
+    levels: &LevelReport,
+    l0: f64,
+    boxes: &[[f64; 4]],
+    goal: [f64; 4],
+    opts: &CheckOptions,
+    report: &mut CheckReport,
+) -> Result<(), PlanError> {
+    let pieces: Vec<(f64, Vec<f64>)> =
+        plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
+    let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
+    let starts: Vec<f64> = plan.segments.iter().map(|s| s.t0).collect();
+    let segment_at = |t: f64| starts.partition_point(|&s| s <= t).saturating_sub(1);
+    let xr0 = plan.segments[0].states[0].clone();
+    let first = &evaluators[plan.segments[0].generator];
+    let ws = plan.scene.workspace;
+    let threads = match opts.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .max(1);
+    // (escaped, collided, missed, max level ratio)
+    let run = |trial: u64| -> Result<(bool, bool, bool, f64), PlanError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+        rng.set_stream(trial);
+        let n = sys.n_states();
+        let x0 = if trial == 0 {
+            plan.start.clone()
+        } else {
+            let dir: Vec<f64> = (0..first.num_errors()).map(|_| gaussian(&mut rng)).collect();
+            let mut e0 = boundary_point(first, &xr0, &dir).map_err(|e| PlanError(e.to_string()))?;
+            // On {V̂ ≤ ℓ₀β} (a quadratic form's sublevel set is the funnel scaled by √ℓ₀), or inside.
+            let mut s = l0.sqrt();
+            if trial.is_multiple_of(2) {
+                s *= rng.gen_range(0.0..1.0);
+            }
+            e0.iter_mut().for_each(|e| *e *= s);
+            let mut x = vec![0.0; n];
+            sys.state_from_error(&e0, &xr0, &mut x);
+            x
+        };
+        let dist = DisturbanceSchedule::random(&mut rng, &sys.disturbance_bounds, plan.duration, (0.1, 0.6));
+        let mut e = vec![0.0; n];
+        let mut feedback = |t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
+            let k = segment_at(t);
+            let s = &plan.segments[k];
+            sys.error(x, xr, &mut e);
+            let _ = evaluators[s.generator].feedback(s.clock0 + (t - s.t0).max(0.0), &e, xr, ur, u);
+        };
+        let mut disturbance = |t: f64, _x: &[f64], dd: &mut [f64]| dist.at(t, dd);
+        let traj = simulate_closed_loop(
+            sys,
+            &x0,
+            &xr0,
+            &reference,
+            &mut feedback,
+            &mut disturbance,
+            Integrator::Rk4 { dt: opts.dt },
+        )
+        .map_err(|e| PlanError(e.to_string()))?;
+        let (mut escaped, mut collided, mut worst) = (false, false, 0.0f64);
+        let mut e = vec![0.0; n];
+        for k in 0..traj.len() {
+            let t = traj.times[k];
+            let (x, xr) = (traj.state(k), traj.ref_state(k));
+            let seg = segment_at(t);
+            let s = &plan.segments[seg];
+            let ev = &evaluators[s.generator];
+            sys.error(x, xr, &mut e);
+            let level = ev.value(s.clock0 + (t - s.t0).max(0.0), &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            let bound = bound_at(plan, levels, seg, t).max(1e-12);
+            worst = worst.max(level / bound);
+            escaped |= level > bound + 1e-6;
+            let y = x[coord];
+            collided |= !(ws[1] <= y && y <= ws[3]) || boxes.iter().any(|b| b[0] <= t && t <= b[2] && b[1] <= y && y <= b[3]);
+        }
+        let last = traj.state(traj.len() - 1);
+        // The run ends with the plan (its end time summed from the steps, so within rounding).
+        let t_end = traj.times[traj.len() - 1];
+        let tol = 1e-9 * (1.0 + t_end.abs());
+        let missed =
+            !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= last[coord] && last[coord] <= goal[3]);
+        Ok((escaped, collided, missed, worst))
+    };
+    let outcomes: Vec<Result<Vec<(bool, bool, bool, f64)>, PlanError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads as u64)
+            .map(|w| {
+                let run = &run;
+                s.spawn(move || {
+                    (w..opts.trials)
+                        .step_by(threads)
+                        .map(|i| {
+                            if opts.cancel.as_ref().is_some_and(funnel_core::CancelFlag::is_cancelled) {
+                                return Err(PlanError("the check was interrupted".into()));
+                            }
+                            run(i)
+                        })
+                        .collect::<Result<Vec<_>, _>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into()))))
+            .collect()
+    });
+    report.trials = opts.trials;
+    for o in outcomes {
+        for (escaped, collided, missed, worst) in o? {
+            report.funnel_escapes += escaped as u64;
+            report.collisions += collided as u64;
+            report.goal_misses += missed as u64;
+            report.max_level = report.max_level.max(worst);
+        }
+    }
+    Ok(())
+}
+
+/// The coordinate index of a `["t", x_i]` scene, or why the checker cannot read it.
+pub(crate) fn time_and_state(plan: &Plan, system: &System) -> Result<Option<usize>, PlanError> {
+    match plan.scene.resolve_coords(&system.states).map_err(|e| PlanError(e.to_string()))? {
+        None => Ok(None),
+        Some([Coord::Time, Coord::State(i)]) => Ok(Some(i)),
+        Some(c) => Err(PlanError(format!(
+            "check-plan reads scenes in coords [\"t\", state] or the position plane; this one has {c:?}"
+        ))),
+    }
+}

@@ -1,0 +1,214 @@
+//! The shell-decrease certificate of a finished generator: the largest rate `r` with
+//!
+//! ```text
+//! dV̂/dt ≤ −r·β   on   { c·β ≤ V̂ ≤ β }  ×  (R^s ∩ B)  ×  remainders, disturbances,
+//! ```
+//!
+//! for a level `c ∈ (0, 1)` and a box `B` of references (a sub-box of the generator's region
+//! `R^s`). `V̂` and `K̂` are fixed, so this is one SDP in the multipliers (the same formulation
+//! of the error dynamics, remainders and boxes as synthesis, [`super::problem`]):
+//!
+//! ```text
+//! γ − V̇/β − σ₁(V̂/β − c) − σ₂(1 − V̂/β) − Σ_k μ_k g_k   SOS,   σ₁, σ₂, μ_k SOS,
+//! ```
+//!
+//! minimising `γ`; a negative optimum `γ*` gives the rate `r = −γ*/2` through the certificate
+//! solve at `γ = γ*/2` (the Gram margin maximised, then the rigorous check, as for the
+//! generator itself). The result, a [`ShellDecrease`], makes switching back between
+//! generators sound (docs/GUIDE.md §5): while the reference stays in `B`, a state in the
+//! funnel reaches `{V̂ ≤ c·β}` within `(1 − c)/r` seconds and stays there.
+//!
+//! Why a shell and not `dV̂/dt ≤ −αV̂` on the whole funnel: when the reference model is not the
+//! system's (the pendulum's `θ̇ = ω − 0.2 sin θ` against `θ̇_r = ω_r`) the error does not
+//! converge to 0 but to an offset that grows with the reference, so only levels above the
+//! offset's can shrink — hence the level `c` and the box `B` of references where it holds.
+
+use super::alternation::MARGIN_CAP;
+use super::problem::{add_with_boxes, Formulation, Objective, RegionParams};
+use super::spec::SynthesisSpec;
+use crate::error::{Result, SosError};
+use crate::AffinePolynomial;
+use crate::program::SosProgram;
+use crate::sdp::SosSolver;
+use crate::settings::SosSettings;
+use funnel_core::generator::SosCheckLevel;
+use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellDecrease, System, TimePolynomial};
+use std::time::{Duration, Instant};
+
+/// What [`certify_shell`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShellOutcome {
+    /// The certified shell, if the optimum rate is positive and its certificate passed the
+    /// rigorous check.
+    pub shell: Option<ShellDecrease>,
+    /// `−γ*`, the best rate of the first solve (not certified by itself); `None` if it failed.
+    pub best_rate: Option<f64>,
+    /// Why there is no shell (empty when there is one).
+    pub reason: String,
+    /// Solver and check time of both SDPs.
+    pub time: Duration,
+}
+
+/// The box the shell program covers: the generator's region, intersected with `bx` on the
+/// variables `bx` names.
+fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimePolynomial, TimePolynomial)>> {
+    let mut out = Vec::new();
+    for (k, b) in g.region.bounds().iter().enumerate() {
+        let (mut lo, mut hi) = g.region.bounds_at(k, 0.0);
+        if let Some(iv) = bx.get(&b.name) {
+            lo = lo.max(iv.lo);
+            hi = hi.min(iv.hi);
+        }
+        if !(lo <= hi) {
+            return Err(SosError::Malformed(format!(
+                "the shell's box for `{}` does not meet the generator's region [{}, {}]",
+                b.name,
+                g.region.bounds_at(k, 0.0).0,
+                g.region.bounds_at(k, 0.0).1
+            )));
+        }
+        out.push((b.name.clone(), TimePolynomial::constant(lo), TimePolynomial::constant(hi)));
+    }
+    Ok(out)
+}
+
+/// Certifies the shell decrease of `generator` at `level` (a fraction of `β`) for the
+/// references in its region and in `bx` (see the module doc). `system` and `spec` are the ones
+/// the generator was synthesised from ([`FunnelGenerator::system`] and its `[synthesis]`
+/// table): the error dynamics, Taylor remainders and lumping must be the same.
+///
+/// Refuses (an error) a time-varying generator, a level outside `(0, 1)`, a box over a variable
+/// that is not a reference variable or that misses the region, a generator of another system.
+/// "No positive rate" is a successful outcome with `shell = None` and the reason.
+pub fn certify_shell(
+    system: &System,
+    spec: &SynthesisSpec,
+    generator: &FunnelGenerator,
+    level: f64,
+    bx: &NamedBox,
+    settings: &SosSettings,
+) -> Result<ShellOutcome> {
+    let started = Instant::now();
+    let g = generator;
+    g.validate()?;
+    if g.time_varying {
+        return Err(SosError::Malformed(
+            "a shell decrease is certified for time-invariant generators only (a time-varying funnel changes its levels with t)".into(),
+        ));
+    }
+    if !(level > 0.0 && level < 1.0) {
+        return Err(SosError::Malformed(format!("the shell's level must be in (0, 1) (a fraction of β), got {level}")));
+    }
+    let ref_vars: Vec<&String> = g.ref_state_vars.iter().chain(&g.ref_input_vars).collect();
+    if let Some(x) = bx.names().find(|n| !ref_vars.iter().any(|r| r == n)) {
+        return Err(SosError::Malformed(format!("the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}")));
+    }
+    let region = shell_region(g, bx)?;
+    // Taylor remainders and lumped terms bounded over the shell's references only (the
+    // condition claims nothing outside them): a smaller domain, tighter remainders.
+    let mut local = spec.clone();
+    for (name, lo, hi) in &region {
+        if let Some(i) = local.ref_vars.iter().position(|v| v == name) {
+            local.region_max[i] = Some(funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
+            local.region_expand[i] = None;
+        }
+    }
+    let domain = local.region_at(local.p_max);
+    for (name, lo, hi) in &region {
+        let covered = domain.get(name).is_some_and(|iv| iv.lo <= lo.eval(0.0) && hi.eval(0.0) <= iv.hi);
+        if !covered {
+            return Err(SosError::Malformed(format!(
+                "the remainder domain does not cover the shell's bound of `{name}` (internal: the spec's region could not be narrowed)"
+            )));
+        }
+    }
+    let spec = &local;
+    let f = Formulation::new(system, spec)?;
+    if f.evars != g.error_vars {
+        return Err(SosError::Malformed(format!(
+            "the generator's errors {:?} are not the system's {:?}: it was synthesised for another system",
+            g.error_vars, f.evars
+        )));
+    }
+    let mut prog = SosProgram::new();
+    let rp = RegionParams::new(&mut prog, &f, spec)?;
+    let objective = Objective::new(&mut prog)?;
+    let v = AffinePolynomial::from(&((1.0 / g.beta) * &g.v));
+    // The formulation's dynamics already hold the feed-forward u_r of each input that has one.
+    let k: Vec<AffinePolynomial> = g
+        .k
+        .iter()
+        .zip(&f.feedforward)
+        .map(|(kj, ff)| match ff {
+            Some(u) => AffinePolynomial::from(&(kj - &Polynomial::var(u))),
+            None => AffinePolynomial::from(kj),
+        })
+        .collect();
+    let vdot = f.vdot(&v, &k)?;
+    let mv = Formulation::refs(&f.mvars);
+    let s_in = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
+    let s_out = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
+    let above_c = &v - &AffinePolynomial::from(level);
+    let below_1 = &AffinePolynomial::from(1.0) - &v;
+    let cond = &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?) - &s_out.try_mul(&below_1)?;
+    let boxes = rp.boxes(&f, &f.mvars)?;
+    add_with_boxes(&mut prog, &f, "shell decrease", cond, &boxes, &f.mvars, spec.degree_multiplier, false)?;
+    let mut solver = SosSolver::new(&prog, settings.clone())?;
+    rp.set(&mut solver, &region)?;
+    objective.set_minimize(&mut solver, -1e3)?;
+    let mut out = ShellOutcome { shell: None, best_rate: None, reason: String::new(), time: Duration::ZERO };
+    let first = match solver.solve() {
+        Ok(s) => s,
+        Err(e) => {
+            out.reason = format!("the rate SDP failed: {e}");
+            out.time = started.elapsed();
+            return Ok(out);
+        }
+    };
+    let gamma = first.value(objective.gamma);
+    out.best_rate = Some(-gamma);
+    if !(gamma < 0.0) {
+        out.reason = format!(
+            "V̂ does not decrease on the shell {level} ≤ V̂/β ≤ 1 for every reference in the box (best dV̂/dt ≤ {gamma:+.3e}·β): \
+             the error's steady offset reaches the shell; raise the level or shrink the box"
+        );
+        out.time = started.elapsed();
+        return Ok(out);
+    }
+    objective.set_certificate(&mut solver, 0.5 * gamma, MARGIN_CAP)?;
+    let cert = match solver.solve() {
+        Ok(s) => s,
+        Err(e) => {
+            out.reason = format!("the certificate SDP failed: {e}");
+            out.time = started.elapsed();
+            return Ok(out);
+        }
+    };
+    out.time = started.elapsed();
+    if !cert.certified() {
+        out.reason = match cert.certificate().failure() {
+            Some(fail) => format!("the certificate check failed at `{}` (margin {:.3e}): {}", fail.constraint, fail.margin, fail.cause),
+            None => "the certificate check failed".into(),
+        };
+        return Ok(out);
+    }
+    let mut shell_box = NamedBox::new();
+    for (name, lo, hi) in &region {
+        if bx.get(name).is_some() {
+            shell_box.set(name, funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
+        }
+    }
+    let shell = ShellDecrease {
+        level,
+        rate: -0.5 * gamma,
+        region: Region::constant(&shell_box),
+        check: SosCheckLevel::Rigorous,
+        sos_margins: cert.certificate().sos.iter().map(|c| c.margin).collect(),
+    };
+    if !shell.is_certified() {
+        out.reason = "the certificate's margins are not all positive".into();
+        return Ok(out);
+    }
+    out.shell = Some(shell);
+    Ok(out)
+}

@@ -1,0 +1,78 @@
+//! `funnel dwell`: certifies that `V̂` decreases on a shell `c·β ≤ V̂ ≤ β` of a generator's
+//! funnel for the references in a box, and writes the shell into the generator's certificate
+//! (`funnel_sos::synthesis::shell`). Planners use it for the dwell time that makes switching
+//! back between two generators sound (docs/GUIDE.md §5).
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use funnel_core::{FunnelGenerator, NamedBox};
+use funnel_sos::synthesis::shell::certify_shell;
+use funnel_sos::synthesis::SynthesisSpec;
+use funnel_sos::SosSettings;
+use std::path::PathBuf;
+
+/// Arguments of `funnel dwell`.
+#[derive(Args)]
+pub struct DwellArgs {
+    /// The generator file (funnelgen.generator/1); the shells are added to its certificate in
+    /// place unless `-o` is given.
+    pub generator: PathBuf,
+    /// The shell's inner level `c ∈ (0, 1)`, a fraction of β (repeat for several shells).
+    #[arg(long, required = true, num_args = 1)]
+    pub level: Vec<f64>,
+    /// The references the shell holds for, as VAR=LO:HI over reference variables (repeatable;
+    /// variables not named keep the generator's region), e.g. theta_r=-0.35:0.35.
+    #[arg(long = "box", value_name = "VAR=LO:HI")]
+    pub bounds: Vec<String>,
+    /// Write the generator with its shells here instead of in place.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs `funnel dwell`; true if every level was certified.
+pub fn run(a: &DwellArgs) -> Result<bool> {
+    let out = a.output.clone().unwrap_or_else(|| a.generator.clone());
+    if a.output.is_some() {
+        crate::args::check_output(&out, &[a.generator.as_path()])?;
+    } else {
+        crate::args::check_output(&out, &[])?;
+    }
+    let mut g = FunnelGenerator::load(&a.generator)?;
+    let system = g.system().context("the generator's system")?;
+    let spec = SynthesisSpec::from_system(&system).context("the [synthesis] table of the generator's spec")?;
+    let mut bx = NamedBox::new();
+    crate::args::apply_bounds(&mut bx, &a.bounds)?;
+    if !g.certificate.is_certified() {
+        bail!("the generator is not certified; a shell of an uncertified funnel proves nothing");
+    }
+    let mut all = true;
+    for &level in &a.level {
+        let r = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default())
+            .with_context(|| format!("the shell at level {level}"))?;
+        match r.shell {
+            Some(s) => {
+                println!(
+                    "level {level}: dV̂/dt ≤ −{:.4e}·β on {level} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); dwell from the boundary {:.3} s",
+                    s.rate,
+                    match s.check {
+                        funnel_core::generator::SosCheckLevel::Rigorous => "rigorous",
+                        funnel_core::generator::SosCheckLevel::FloatingPoint => "floating-point",
+                    },
+                    s.sos_margins.len(),
+                    r.time.as_secs_f64(),
+                    s.dwell_time(1.0)
+                );
+                g.certificate.shells.retain(|o| !(o.level == s.level && o.region == s.region));
+                g.certificate.shells.push(s);
+            }
+            None => {
+                all = false;
+                println!("level {level}: no certificate: {}", r.reason);
+            }
+        }
+    }
+    g.validate()?;
+    g.save(&out).with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
+    Ok(all)
+}
