@@ -1,9 +1,10 @@
 //! Trajectory optimisation of the pendulum's evasive manoeuvre (examples/scenes/
-//! pendulum_evasive.json) with the generators of tests/fixtures/pendulum_theta05.json and
-//! pendulum_theta09.json.
+//! pendulum_evasive.json) with the generators of tests/fixtures/pendulum_theta05_dwell.json and
+//! pendulum_theta09_dwell.json (with their certified shells).
 //!
 //! `evasive/one_qp`: one schedule (the sequence 0.5 → 0.9 → 0.5 at the switch steps the search
-//! finds): building and solving one Clarabel QP (77 states, 76 inputs) and re-checking it.
+//! finds): building and solving one Clarabel QP (161 states, 160 inputs, the dwell windows) and
+//! re-checking it, with the level rule at both joints.
 //! `evasive/switch_times`: the switch-time search for that sequence (coarse grid, then refined).
 //! `evasive/sequences`: every sequence of up to three stretches over the two generators.
 //! Run: `cargo bench --bench trajopt`.
@@ -15,7 +16,7 @@ use std::path::Path;
 
 fn problem() -> TrajoptProblem {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let gens = ["pendulum_theta05.json", "pendulum_theta09.json"]
+    let gens = ["pendulum_theta05_dwell.json", "pendulum_theta09_dwell.json"]
         .iter()
         .map(|f| FunnelGenerator::load(&root.join("tests/fixtures").join(f)).expect("the pendulum fixtures"))
         .collect();

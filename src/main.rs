@@ -65,7 +65,9 @@ fn main() -> ExitCode {
         }),
         Command::Plan(a) => commands::plan::run(&a),
         Command::Show(a) => commands::show::run(&a).map(|()| ExitCode::SUCCESS),
-        Command::Dwell(a) => commands::dwell::run(&a).map(|all| if all { ExitCode::SUCCESS } else { ExitCode::from(3) }),
+        Command::Dwell(a) => {
+            commands::dwell::run(&a).map(|all| if all { ExitCode::SUCCESS } else { ExitCode::from(3) })
+        }
         Command::CheckPlan(a) => commands::check_plan::run(&a).map(|passed| {
             if passed {
                 ExitCode::SUCCESS

@@ -64,7 +64,10 @@ pub fn print_check(r: &CheckReport) {
         None => println!("  max V/beta        {:.6}", r.max_level),
         Some(l0) => {
             println!("  runs start on     V/beta = {l0:.6} of the first funnel and inside (the largest the switching rule accepts)");
-            println!("  max V/bound       {:.6} (the level over the switching rule's level bound, at every sample)", r.max_level);
+            println!(
+                "  max V/bound       {:.6} (the level over the switching rule's level bound, at every sample)",
+                r.max_level
+            );
         }
     }
     println!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
@@ -76,6 +79,11 @@ pub fn run(a: &CheckPlanArgs) -> Result<bool> {
         crate::args::check_output(out, &[a.plan.as_path()])?;
     }
     let p = Plan::load(&a.plan)?;
+    if let (Some(c), true) = (&p.scene.coords, a.svg.is_some() || a.mcap.is_some()) {
+        anyhow::bail!(
+            "--svg and --mcap draw the position plane; this plan's scene is in state coordinates {c:?}, which the pictures do not draw yet"
+        );
+    }
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
     let r =
         check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;

@@ -85,7 +85,10 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
                         if j.can_switch { "sound" } else { "FAILS" }
                     );
                 }
-                println!("  certified         {}", if b.certified { "yes" } else { "NO (a joint fails the switching rule)" });
+                println!(
+                    "  certified         {}",
+                    if b.certified { "yes" } else { "NO (a joint fails the switching rule)" }
+                );
             }
         }
     }

@@ -130,7 +130,12 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     if plan.scene.coords.is_some() {
         let system = plan_system(plan)?;
         if plan.start.len() != system.n_states() {
-            return Err(PlanError(format!("start has {} entries, the system `{}` {} states", plan.start.len(), system.name, system.n_states())));
+            return Err(PlanError(format!(
+                "start has {} entries, the system `{}` {} states",
+                plan.start.len(),
+                system.name,
+                system.n_states()
+            )));
         }
         if let Some(coord) = crate::check_coords::time_and_state(plan, &system)? {
             check_limits(plan, opts)?;

@@ -67,7 +67,10 @@ pub(crate) fn check_coords(
         .collect::<Result<_, _>>()?;
     let mut boxes = Vec::new();
     for (j, o) in plan.scene.obstacles.iter().enumerate() {
-        boxes.push(active_box(o).ok_or_else(|| PlanError(format!("obstacle {j}: a scene in state coordinates has boxes only")))?);
+        boxes.push(
+            active_box(o)
+                .ok_or_else(|| PlanError(format!("obstacle {j}: a scene in state coordinates has boxes only")))?,
+        );
     }
     let Shape::Box(goal) = plan.scene.goal else {
         return Err(PlanError("a scene in state coordinates needs a box goal".into()));
@@ -118,7 +121,9 @@ pub(crate) fn check_coords(
                     let (lo, hi) = (lo - delta, hi + delta);
                     report.scene_samples += 1;
                     if !(ws[1] <= lo && hi <= ws[3]) || t < ws[0] || t > ws[2] {
-                        report.problems.push(format!("segment {k}, step {j}: the funnel at t = {t:.4} leaves the workspace"));
+                        report
+                            .problems
+                            .push(format!("segment {k}, step {j}: the funnel at t = {t:.4} leaves the workspace"));
                         break 'segments;
                     }
                     for (bi, b) in boxes.iter().enumerate() {
@@ -181,8 +186,9 @@ pub(crate) fn check_coords(
     let first = &evaluators[plan.segments[0].generator];
     let mut e0 = vec![0.0; n];
     system.error(&plan.start, &plan.segments[0].states[0], &mut e0);
-    let start_level = first.value(plan.segments[0].clock0, &e0, &plan.segments[0].states[0]).map_err(|e| PlanError(e.to_string()))?
-        / first.beta();
+    let start_level =
+        first.value(plan.segments[0].clock0, &e0, &plan.segments[0].states[0]).map_err(|e| PlanError(e.to_string()))?
+            / first.beta();
     let levels = track_levels(&stretches, start_level.min(1.0)).map_err(|e| PlanError(e.to_string()))?;
     for j in levels.joints.iter().filter(|j| !j.passes) {
         report.problems.push(format!(
@@ -203,9 +209,9 @@ pub(crate) fn check_coords(
     let t_end = last.t0 + last.dt * last.steps() as f64;
     let tol = 1e-9 * (1.0 + t_end.abs());
     if !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= lo && hi <= goal[3]) {
-        report.problems.push(format!(
-            "the final funnel [{lo:.4}, {hi:.4}] at t = {t_end:.4} is not inside the goal {goal:?}"
-        ));
+        report
+            .problems
+            .push(format!("the final funnel [{lo:.4}, {hi:.4}] at t = {t_end:.4} is not inside the goal {goal:?}"));
     }
 
     if opts.trials > 0 {
@@ -234,6 +240,10 @@ pub(crate) fn check_coords(
     report.seconds = started.elapsed().as_secs_f64();
     Ok(report)
 }
+
+/// One closed-loop run: escaped (the level bound), collided, missed the goal, the largest
+/// level over the bound.
+type RunOutcome = (bool, bool, bool, f64);
 
 /// The level bound at plan time `t`: the larger of the bounds at the samples around it (the
 /// bound holds at samples; between them the level can be at most the larger, since the bound
@@ -277,8 +287,7 @@ fn simulate(
         n => n,
     }
     .max(1);
-    // (escaped, collided, missed, max level ratio)
-    let run = |trial: u64| -> Result<(bool, bool, bool, f64), PlanError> {
+    let run = |trial: u64| -> Result<RunOutcome, PlanError> {
         let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
         rng.set_stream(trial);
         let n = sys.n_states();
@@ -325,12 +334,14 @@ fn simulate(
             let s = &plan.segments[seg];
             let ev = &evaluators[s.generator];
             sys.error(x, xr, &mut e);
-            let level = ev.value(s.clock0 + (t - s.t0).max(0.0), &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            let level =
+                ev.value(s.clock0 + (t - s.t0).max(0.0), &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
             let bound = bound_at(plan, levels, seg, t).max(1e-12);
             worst = worst.max(level / bound);
             escaped |= level > bound + 1e-6;
             let y = x[coord];
-            collided |= !(ws[1] <= y && y <= ws[3]) || boxes.iter().any(|b| b[0] <= t && t <= b[2] && b[1] <= y && y <= b[3]);
+            collided |=
+                !(ws[1] <= y && y <= ws[3]) || boxes.iter().any(|b| b[0] <= t && t <= b[2] && b[1] <= y && y <= b[3]);
         }
         let last = traj.state(traj.len() - 1);
         // The run ends with the plan (its end time summed from the steps, so within rounding).
@@ -340,7 +351,7 @@ fn simulate(
             !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= last[coord] && last[coord] <= goal[3]);
         Ok((escaped, collided, missed, worst))
     };
-    let outcomes: Vec<Result<Vec<(bool, bool, bool, f64)>, PlanError>> = std::thread::scope(|s| {
+    let outcomes: Vec<Result<Vec<RunOutcome>, PlanError>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads as u64)
             .map(|w| {
                 let run = &run;

@@ -1,6 +1,7 @@
 //! Trajectory optimisation for linear reference models: the pendulum's evasive manoeuvre
 //! (examples/scenes/pendulum_evasive.json) with the two generators of tests/fixtures
-//! (A: θ_r ≤ 0.5, u_r ≤ 0.738; B: θ_r ≤ 0.9, u_r ≤ 0.457).
+//! (A: θ_r ≤ 0.5, u_r ≤ 0.738; B: θ_r ≤ 0.9, u_r ≤ 0.457), with their certified shells
+//! (`*_dwell.json`) and without.
 //!
 //! The independent re-check reads only the returned plan file: it integrates the double
 //! integrator in closed form, reads each segment's region from its embedded generator and the
@@ -26,7 +27,13 @@ fn fixture(f: &str) -> FunnelGenerator {
     FunnelGenerator::load(&root().join("tests/fixtures").join(f)).expect("the fixture")
 }
 
+/// The two generators with their shells (the dwell times of switching back).
 fn generators() -> Vec<FunnelGenerator> {
+    vec![fixture("pendulum_theta05_dwell.json"), fixture("pendulum_theta09_dwell.json")]
+}
+
+/// The same generators without shells: only the whole-funnel switching test.
+fn generators_without_shells() -> Vec<FunnelGenerator> {
     vec![fixture("pendulum_theta05.json"), fixture("pendulum_theta09.json")]
 }
 
@@ -111,7 +118,7 @@ fn recheck(plan: &Plan) {
 fn each_generator_alone_is_infeasible_and_the_sequence_is_solved() {
     let p = problem();
     let opts = TrajoptOptions::default();
-    assert_eq!(p.n_steps, 76, "the first step count in the goal's time range: 3.8 s / 0.05 s");
+    assert_eq!(p.n_steps, 160, "the first step count in the goal's time range: 8 s / 0.05 s");
     // Both funnels are ±0.1996 wide in θ (the tracking bound e_θ ≤ 0.2 decides it).
     assert!((p.half_width(0) - 0.1996).abs() < 1e-3 && (p.half_width(1) - 0.1996).abs() < 1e-3);
     for g in [0, 1] {
@@ -126,14 +133,27 @@ fn each_generator_alone_is_infeasible_and_the_sequence_is_solved() {
     assert_eq!(plan.segments.len(), 3);
     assert_eq!(plan.generators.len(), 2);
     recheck(plan);
-    // The joints are reported; the existing rule fails both ways for these two funnels (A's is
-    // not inside B's: inclusion ratio ≈ 1.8), so the plan is not certified.
+    // Neither whole funnel lies inside the other (ratios ≈ 1.80 and 2.17), yet both joints pass
+    // the level rule: A's level stays at its shell's 0.28 in |θ_r| ≤ 0.05 (0.28·1.80² < 1), and
+    // B dwells in |θ_r| ≤ 0.1 until its level is below 1/2.17² ≈ 0.212.
     assert_eq!(best.joints.len(), 2);
-    assert!(best.joints.iter().all(|j| !j.can_switch && j.inclusion_ratio > 1.0), "{:?}", best.joints);
-    assert!(!best.certified);
-    // check-plan reads the position plane only: it refuses the plan rather than misread it.
-    let e = funnel_rrt::check_plan(plan, &funnel_rrt::CheckOptions::default()).unwrap_err();
-    assert!(e.to_string().contains("position plane"), "{e}");
+    for j in &best.joints {
+        assert!(j.inclusion_ratio > 1.7, "{j:?}");
+        assert!(j.can_switch && j.level_after < 1.0, "{j:?}");
+        assert!((j.level_after - j.level_before * j.inclusion_ratio.powi(2)).abs() < 1e-9, "{j:?}");
+    }
+    assert!(best.certified);
+    // check-plan, from the file alone, re-derives the same: consistent, and no run exceeds the
+    // level bound the rule relies on.
+    let r = funnel_rrt::check_plan(plan, &funnel_rrt::CheckOptions { trials: 200, ..Default::default() }).unwrap();
+    assert!(r.passed(), "{:?}", r.problems);
+    assert!(r.start_level.is_some_and(|l| l > 0.0 && l < 1.0), "{:?}", r.start_level);
+    // The same plan with its generators' shells removed: the joints are not sound, and the
+    // checker says so.
+    let mut stripped = plan.clone();
+    stripped.generators.iter_mut().for_each(|g| g.certificate.shells.clear());
+    let r = funnel_rrt::check_plan(&stripped, &funnel_rrt::CheckOptions { trials: 0, ..Default::default() }).unwrap();
+    assert!(!r.passed() && r.problems.iter().any(|m| m.contains("not sound")), "{:?}", r.problems);
     // The same schedule solved directly gives the same plan, and one QP (one admissible side).
     let again = p.solve(&best.schedule, &opts);
     assert_eq!(again.qps, 1);
@@ -145,15 +165,36 @@ fn the_sequence_search_finds_the_evasive_manoeuvre() {
     let p = problem();
     let s = search_sequences(&p, 3, &TrajoptOptions::default()).unwrap();
     let feasible: Vec<&Vec<usize>> = s.sequences.iter().filter(|(_, ok)| *ok).map(|(q, _)| q).collect();
-    assert_eq!(feasible, vec![&vec![0, 1, 0]], "{:?}", s.sequences);
+    // A must start (B alone cannot climb above the obstacle in time, from rest); the cheapest
+    // plan stays in B to the goal.
+    assert_eq!(feasible, vec![&vec![0, 1], &vec![0, 1, 0]], "{:?}", s.sequences);
     let best = s.best.unwrap();
-    assert_eq!(best.schedule.sequence, vec![0, 1, 0]);
+    assert_eq!(best.schedule.sequence, vec![0, 1]);
+    assert!(best.certified);
     recheck(best.plan.as_ref().unwrap());
     // Four generators are refused (the enumeration is for a handful).
     let mut four = generators();
     four.extend(generators());
     let p4 = TrajoptProblem::new(Scene::from_json(&scene_text()).unwrap(), four, &TrajoptOptions::default()).unwrap();
     assert!(matches!(search_sequences(&p4, 3, &TrajoptOptions::default()), Err(PlanningError::Option { .. })));
+}
+
+#[test]
+fn without_shells_switching_back_is_refused_with_the_reason() {
+    let p = TrajoptProblem::new(
+        Scene::from_json(&scene_text()).unwrap(),
+        generators_without_shells(),
+        &TrajoptOptions::default(),
+    )
+    .unwrap();
+    let r = p.solve(&Schedule { sequence: vec![0, 1, 0], switch_steps: vec![7, 150] }, &TrajoptOptions::default());
+    assert!(
+        matches!(&r.status, TrajoptStatus::Refused(m) if m.contains("funnel dwell") && m.contains("inclusion ratio")),
+        "{:?}",
+        r.status
+    );
+    let s = search_switch_times(&p, &[0, 1, 0], &TrajoptOptions::default());
+    assert_eq!(s.status(), TrajoptStatus::Infeasible);
 }
 
 #[test]

@@ -394,7 +394,7 @@ impl FunnelGenerator {
             return bad(format!("K has {} variables; at most {MAX_EVAL_VARS} are supported", k_vars.len()));
         }
         for (i, sh) in self.certificate.shells.iter().enumerate() {
-            if !(sh.level > 0.0 && sh.level < 1.0) || !(sh.rate.is_finite() && sh.rate > 0.0) {
+            if !(sh.level > 0.0 && sh.level < 1.0 && sh.rate.is_finite() && sh.rate > 0.0) {
                 return bad(format!(
                     "shell {i}: level must be in (0, 1) and rate positive, got level {} and rate {}",
                     sh.level, sh.rate

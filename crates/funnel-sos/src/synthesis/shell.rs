@@ -27,10 +27,10 @@ use super::alternation::MARGIN_CAP;
 use super::problem::{add_with_boxes, Formulation, Objective, RegionParams};
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SosError};
-use crate::AffinePolynomial;
 use crate::program::SosProgram;
 use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
+use crate::AffinePolynomial;
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellDecrease, System, TimePolynomial};
 use std::time::{Duration, Instant};
@@ -59,7 +59,7 @@ fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimeP
             lo = lo.max(iv.lo);
             hi = hi.min(iv.hi);
         }
-        if !(lo <= hi) {
+        if lo > hi || lo.is_nan() || hi.is_nan() {
             return Err(SosError::Malformed(format!(
                 "the shell's box for `{}` does not meet the generator's region [{}, {}]",
                 b.name,
@@ -101,7 +101,9 @@ pub fn certify_shell(
     }
     let ref_vars: Vec<&String> = g.ref_state_vars.iter().chain(&g.ref_input_vars).collect();
     if let Some(x) = bx.names().find(|n| !ref_vars.iter().any(|r| r == n)) {
-        return Err(SosError::Malformed(format!("the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}")));
+        return Err(SosError::Malformed(format!(
+            "the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}"
+        )));
     }
     let region = shell_region(g, bx)?;
     // Taylor remainders and lumped terms bounded over the shell's references only (the
@@ -135,22 +137,22 @@ pub fn certify_shell(
     let objective = Objective::new(&mut prog)?;
     let v = AffinePolynomial::from(&((1.0 / g.beta) * &g.v));
     // The formulation's dynamics already hold the feed-forward u_r of each input that has one.
-    let k: Vec<AffinePolynomial> = g
-        .k
-        .iter()
-        .zip(&f.feedforward)
-        .map(|(kj, ff)| match ff {
-            Some(u) => AffinePolynomial::from(&(kj - &Polynomial::var(u))),
-            None => AffinePolynomial::from(kj),
-        })
-        .collect();
+    let k: Vec<AffinePolynomial> =
+        g.k.iter()
+            .zip(&f.feedforward)
+            .map(|(kj, ff)| match ff {
+                Some(u) => AffinePolynomial::from(&(kj - &Polynomial::var(u))),
+                None => AffinePolynomial::from(kj),
+            })
+            .collect();
     let vdot = f.vdot(&v, &k)?;
     let mv = Formulation::refs(&f.mvars);
     let s_in = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
     let s_out = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
     let above_c = &v - &AffinePolynomial::from(level);
     let below_1 = &AffinePolynomial::from(1.0) - &v;
-    let cond = &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?) - &s_out.try_mul(&below_1)?;
+    let cond =
+        &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?) - &s_out.try_mul(&below_1)?;
     let boxes = rp.boxes(&f, &f.mvars)?;
     add_with_boxes(&mut prog, &f, "shell decrease", cond, &boxes, &f.mvars, spec.degree_multiplier, false)?;
     let mut solver = SosSolver::new(&prog, settings.clone())?;
@@ -167,7 +169,7 @@ pub fn certify_shell(
     };
     let gamma = first.value(objective.gamma);
     out.best_rate = Some(-gamma);
-    if !(gamma < 0.0) {
+    if gamma >= 0.0 || gamma.is_nan() {
         out.reason = format!(
             "V̂ does not decrease on the shell {level} ≤ V̂/β ≤ 1 for every reference in the box (best dV̂/dt ≤ {gamma:+.3e}·β): \
              the error's steady offset reaches the shell; raise the level or shrink the box"
@@ -187,7 +189,10 @@ pub fn certify_shell(
     out.time = started.elapsed();
     if !cert.certified() {
         out.reason = match cert.certificate().failure() {
-            Some(fail) => format!("the certificate check failed at `{}` (margin {:.3e}): {}", fail.constraint, fail.margin, fail.cause),
+            Some(fail) => format!(
+                "the certificate check failed at `{}` (margin {:.3e}): {}",
+                fail.constraint, fail.margin, fail.cause
+            ),
             None => "the certificate check failed".into(),
         };
         return Ok(out);

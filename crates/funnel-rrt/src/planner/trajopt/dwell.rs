@@ -76,7 +76,8 @@ pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> 
             ));
         }
         let target = (1.0 - 2.0 * SWITCH_MARGIN) / (rho * rho);
-        let shells: Vec<&ShellDecrease> = p.generators[ga].certificate.shells.iter().filter(|s| s.is_certified()).collect();
+        let shells: Vec<&ShellDecrease> =
+            p.generators[ga].certificate.shells.iter().filter(|s| s.is_certified()).collect();
         let mut regions: Vec<&Region> = Vec::new();
         for sh in &shells {
             if !regions.contains(&&sh.region) {

@@ -817,16 +817,16 @@ impl TrajoptProblem {
         }
         for d in windows {
             let chord = &self.limits[d.generator].chord;
-            for k in d.k0..=d.k1 {
-                for (i, xi) in states[k].iter().enumerate() {
+            for (k, x) in states.iter().enumerate().take(d.k1 + 1).skip(d.k0) {
+                for (i, xi) in x.iter().enumerate() {
                     let bounded = d.state_lo[i].is_finite() || d.state_hi[i].is_finite();
                     if bounded && !(d.state_lo[i] + chord[i] <= *xi && *xi <= d.state_hi[i] - chord[i]) {
                         v.push(format!("sample {k}: state {i} = {xi} outside the dwell box less {}", chord[i]));
                     }
                 }
             }
-            for k in d.k0..d.k1 {
-                for (j, u) in inputs[k].iter().enumerate() {
+            for (k, uk) in inputs.iter().enumerate().take(d.k1).skip(d.k0) {
+                for (j, u) in uk.iter().enumerate() {
                     if !(d.input_lo[j] <= *u && *u <= d.input_hi[j]) {
                         v.push(format!("step {k}: input {j} = {u} outside the dwell box"));
                     }

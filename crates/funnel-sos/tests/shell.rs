@@ -1,0 +1,81 @@
+//! The shell-decrease certificate (`funnel_sos::synthesis::shell`) on the pendulum's θ_r ≤ 0.9
+//! generator (tests/fixtures/pendulum_theta09.json): a certified shell holds on the true
+//! closed loop at sampled points, and where the error's steady offset reaches the shell no
+//! certificate is reported.
+
+use funnel_core::generator::SosCheckLevel;
+use funnel_core::{FunnelGenerator, NamedBox};
+use funnel_sos::synthesis::shell::certify_shell;
+use funnel_sos::synthesis::SynthesisSpec;
+use funnel_sos::SosSettings;
+use rand::{Rng, SeedableRng};
+use std::path::Path;
+
+fn generator() -> FunnelGenerator {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/pendulum_theta09.json");
+    FunnelGenerator::load(&root).unwrap()
+}
+
+#[test]
+fn a_certified_shell_holds_on_the_true_closed_loop() {
+    let g = generator();
+    let system = g.system().unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let bx = NamedBox::new().with("theta_r", -0.1, 0.1).unwrap();
+    let r = certify_shell(&system, &spec, &g, 0.5, &bx, &SosSettings::default()).unwrap();
+    let shell = r.shell.expect("certified");
+    assert!(shell.is_certified() && shell.check == SosCheckLevel::Rigorous);
+    assert!(shell.rate > 0.0 && shell.rate <= r.best_rate.unwrap() + 1e-12, "{shell:?}");
+    // Sampled: dV̂/dt on the true pendulum (no Taylor model) at random errors of the shell
+    // 0.5 ≤ V̂ ≤ 1, references in the box and the region, is at most −rate. The SOS bound covers
+    // every remainder, so the sampled maximum must not exceed it at all.
+    let ev = g.evaluator().unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let ur_max = g.region.bounds_at(2, 0.0).1;
+    let mut worst = f64::NEG_INFINITY;
+    for _ in 0..20_000 {
+        let dir = [rng.gen_range(-1.0..1.0f64), rng.gen_range(-1.0..1.0f64)];
+        let e1 = funnel_core::boundary_point(&ev, &[0.0, 0.0], &dir).unwrap();
+        let s = rng.gen_range(0.5f64..1.0).sqrt();
+        let e = [e1[0] * s, e1[1] * s];
+        let xr = [rng.gen_range(-0.1..0.1), rng.gen_range(-1.0..1.0)];
+        let ur = [rng.gen_range(-ur_max..ur_max)];
+        let x = [xr[0] + e[0], xr[1] + e[1]];
+        let mut u = [0.0];
+        ev.feedback(0.0, &e, &xr, &ur, &mut u).unwrap();
+        let mut edot = [0.0; 2];
+        system.error_derivative(&x, &xr, &u, &[], &ur, &mut edot);
+        // ∇V̂·ė by central differences (V̂ is quadratic: exact up to rounding).
+        let h = 1e-6;
+        let grad: Vec<f64> = (0..2)
+            .map(|i| {
+                let (mut a, mut b) = (e, e);
+                a[i] += h;
+                b[i] -= h;
+                (ev.value(0.0, &a, &xr).unwrap() - ev.value(0.0, &b, &xr).unwrap()) / (2.0 * h)
+            })
+            .collect();
+        worst = worst.max(grad[0] * edot[0] + grad[1] * edot[1]);
+    }
+    assert!(worst <= -shell.rate * g.beta, "sampled max dV/dt {worst} above −rate {}", -shell.rate);
+}
+
+#[test]
+fn no_shell_where_the_offset_reaches_it_and_bad_requests_are_refused() {
+    let g = generator();
+    let system = g.system().unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    // Over the whole region (|θ_r| ≤ 0.9) the steady error reaches V̂ ≈ 0.7β: nothing below it
+    // can shrink.
+    let r = certify_shell(&system, &spec, &g, 0.2, &NamedBox::new(), &SosSettings::default()).unwrap();
+    assert!(r.shell.is_none());
+    assert!(r.reason.contains("steady offset"), "{}", r.reason);
+    for (level, bx, why) in [
+        (1.5, NamedBox::new(), "(0, 1)"),
+        (0.5, NamedBox::new().with("e_theta", -0.1, 0.1).unwrap(), "not a reference variable"),
+        (0.5, NamedBox::new().with("theta_r", 2.0, 3.0).unwrap(), "does not meet"),
+    ] {
+        let e = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default()).unwrap_err().to_string();
+        assert!(e.contains(why), "{why}: {e}");
+    }
+}

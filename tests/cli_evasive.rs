@@ -1,0 +1,102 @@
+//! The pendulum's evasive manoeuvre from the shell: `funnel dwell` adds certified shells to a
+//! generator, `funnel plan` on a scene in state coordinates runs trajectory optimisation with
+//! switching back made sound by them, and `funnel check-plan` passes the plan; without shells
+//! the same sequence has no sound plan.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn funnel(args: &[&str]) -> (i32, String, String) {
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("funnel-evasive-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+const SCENE: &str = "examples/scenes/pendulum_evasive.json";
+
+#[test]
+fn dwell_adds_certified_shells_and_refuses_bad_levels() {
+    let out = tmp("a.json");
+    let (code, text, err) = funnel(&[
+        "dwell",
+        "tests/fixtures/pendulum_theta05.json",
+        "--level",
+        "0.3",
+        "--box",
+        "theta_r=-0.05:0.05",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("check rigorous") && text.contains("(1 shells)"), "{text}");
+    let g = funnel_core::FunnelGenerator::load(&out).unwrap();
+    assert_eq!(g.certificate.shells.len(), 1);
+    assert!(g.certificate.shells[0].is_certified());
+    // A level no shell reaches over the whole region: exit 3, the reason, the file still written
+    // (with the shells that did certify: none).
+    let none = tmp("none.json");
+    let (code, text, _) =
+        funnel(&["dwell", "tests/fixtures/pendulum_theta05.json", "--level", "0.2", "-o", none.to_str().unwrap()]);
+    assert_eq!(code, 3, "{text}");
+    assert!(text.contains("no certificate") && text.contains("steady offset"), "{text}");
+    for (args, why) in [
+        (vec!["--level", "1.2"], "(0, 1)"),
+        (vec!["--level", "0.5", "--box", "q=0:1"], "not a reference variable"),
+        (vec!["--level", "0.5", "--box", "theta_r=1"], "VAR=LO:HI"),
+    ] {
+        let mut a = vec!["dwell", "tests/fixtures/pendulum_theta05.json", "-o", none.to_str().unwrap()];
+        a.extend(args);
+        let (code, _, err) = funnel(&a);
+        assert_eq!(code, 1, "{why}: {err}");
+        assert!(err.contains(why), "{why}: {err}");
+    }
+}
+
+#[test]
+fn the_evasive_manoeuvre_is_planned_certified_and_checked() {
+    let plan = tmp("evasive.json");
+    let (code, text, err) = funnel(&[
+        "plan",
+        SCENE,
+        "-g",
+        "tests/fixtures/pendulum_theta05_dwell.json",
+        "-g",
+        "tests/fixtures/pendulum_theta09_dwell.json",
+        "--sequence",
+        "0,1,0",
+        "-o",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("certified         yes") && text.matches(": sound").count() == 2, "{text}");
+    let (code, text, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--trials", "200"]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("funnel escapes    0") && text.contains("result            PASS"), "{text}");
+    // The pictures of state-coordinate plans are not drawn yet: refused before any work.
+    let (code, _, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--svg", tmp("x.svg").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("state coordinates"), "{err}");
+    // Without shells, the sequence has no sound schedule: exit 5.
+    let (code, text, _) = funnel(&[
+        "plan",
+        SCENE,
+        "-g",
+        "tests/fixtures/pendulum_theta05.json",
+        "-g",
+        "tests/fixtures/pendulum_theta09.json",
+        "--sequence",
+        "0,1,0",
+    ]);
+    assert_eq!(code, 5, "{text}");
+    assert!(text.contains("NO PLAN"), "{text}");
+}
