@@ -82,10 +82,15 @@ fn the_evasive_manoeuvre_is_planned_certified_and_checked() {
     let (code, text, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--trials", "200"]);
     assert_eq!(code, 0, "{text}{err}");
     assert!(text.contains("funnel escapes    0") && text.contains("result            PASS"), "{text}");
-    // The pictures of state-coordinate plans are not drawn yet: refused before any work.
-    let (code, _, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--svg", tmp("x.svg").to_str().unwrap()]);
-    assert_eq!(code, 1);
-    assert!(err.contains("state coordinates"), "{err}");
+    // The picture: time across, θ up; the funnel's intervals, the obstacle, the kept runs.
+    let svg = tmp("evasive.svg");
+    let (code, _, err) =
+        funnel(&["check-plan", plan.to_str().unwrap(), "--trials", "40", "--svg", svg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let funnel_group = text.split("<g id=\"funnel\"").nth(1).unwrap().split("</g>").next().unwrap();
+    assert_eq!(funnel_group.matches("<ellipse").count(), 161, "one interval per sample (160 steps)");
+    assert!(text.contains("<g id=\"runs\""));
     // Without shells, the sequence has no sound schedule: exit 5.
     let (code, text, _) = funnel(&[
         "plan",

@@ -79,11 +79,6 @@ pub fn run(a: &CheckPlanArgs) -> Result<bool> {
         crate::args::check_output(out, &[a.plan.as_path()])?;
     }
     let p = Plan::load(&a.plan)?;
-    if let (Some(c), true) = (&p.scene.coords, a.svg.is_some() || a.mcap.is_some()) {
-        anyhow::bail!(
-            "--svg and --mcap draw the position plane; this plan's scene is in state coordinates {c:?}, which the pictures do not draw yet"
-        );
-    }
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
     let r =
         check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;

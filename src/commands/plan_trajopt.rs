@@ -13,9 +13,9 @@ pub const EXIT_NOT_CERTIFIED: u8 = 4;
 
 /// Runs trajectory optimisation for `funnel plan`.
 pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
-    if a.runs.is_some() || a.check_trials > 0 || a.svg.is_some() || a.mcap.is_some() {
+    if a.runs.is_some() || a.check_trials > 0 {
         bail!(
-            "--runs, --check-trials, --svg and --mcap are for position-plane scenes; for a scene with `coords`, plan with -o and then run `funnel check-plan`"
+            "--runs and --check-trials are for the RRT; for a scene with `coords`, plan with -o and then run `funnel check-plan PLAN --trials N`"
         );
     }
     let gens = a.generators.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
@@ -97,6 +97,15 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
         p.save(out)?;
         if !a.json {
             println!("wrote {}", out.display());
+        }
+    }
+    if let Some(p) = &best.plan {
+        let view = funnel_rrt::export::PlanView::of(p)?;
+        if let Some(svg) = &a.svg {
+            funnel_rrt::export::write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+        }
+        if let Some(m) = &a.mcap {
+            funnel_rrt::export::write_mcap(&view, m)?;
         }
     }
     Ok(if best.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })

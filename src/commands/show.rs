@@ -123,6 +123,33 @@ pub fn run(a: &ShowArgs) -> Result<()> {
         None => println!("  Monte Carlo       not run (funnel verify runs it)"),
     }
     println!("  certified         {}", if c.is_certified() { "yes" } else { "NO" });
+    if c.shells.is_empty() {
+        println!("  shells            none (funnel dwell adds them: the dwell times of switching back)");
+    }
+    for sh in &c.shells {
+        let bx: Vec<String> = sh
+            .region
+            .bounds()
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let (lo, hi) = sh.region.bounds_at(i, 0.0);
+                format!("{} ∈ {}", b.name, interval_text(lo, hi))
+            })
+            .collect();
+        println!(
+            "  shell             dV̂/dt ≤ −{:.4e}·β on {} ≤ V̂/β ≤ 1 for {} ({} check, {}); dwell from the boundary {:.3} s",
+            sh.rate,
+            sh.level,
+            if bx.is_empty() { "the whole region".to_string() } else { bx.join(", ") },
+            match sh.check {
+                funnel_core::generator::SosCheckLevel::Rigorous => "rigorous",
+                funnel_core::generator::SosCheckLevel::FloatingPoint => "floating-point",
+            },
+            if sh.is_certified() { "certified" } else { "NOT certified" },
+            sh.dwell_time(1.0)
+        );
+    }
     let unknown: Vec<&String> = g.extra.keys().chain(c.extra.keys()).collect();
     if !unknown.is_empty() {
         println!("  fields this version does not read (kept on save): {unknown:?}");

@@ -214,7 +214,7 @@ fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), Plan
 }
 
 /// The system of the plan's generators, all checked to be for the same system.
-fn plan_system(plan: &Plan) -> Result<System, PlanError> {
+pub(crate) fn plan_system(plan: &Plan) -> Result<System, PlanError> {
     let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
     for (i, g) in plan.generators.iter().enumerate() {
         let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;

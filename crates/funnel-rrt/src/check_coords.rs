@@ -25,6 +25,7 @@
 //! and as a goal miss when its final `(t, x_i)` is outside the goal box.
 
 use crate::check::{region_point, CheckOptions, CheckReport, REFERENCE_TOLERANCE};
+use crate::collision::Ellipse;
 use crate::model::LinearModel;
 use crate::plan::{Plan, PlanError};
 use crate::scene::{Coord, Shape};
@@ -242,8 +243,8 @@ pub(crate) fn check_coords(
 }
 
 /// One closed-loop run: escaped (the level bound), collided, missed the goal, the largest
-/// level over the bound.
-type RunOutcome = (bool, bool, bool, f64);
+/// level over the bound, and its `(t, [t, x_i])` points when it is kept for a picture.
+type RunOutcome = (bool, bool, bool, f64, Option<Vec<(f64, [f64; 2])>>);
 
 /// The level bound at plan time `t`: the larger of the bounds at the samples around it (the
 /// bound holds at samples; between them the level can be at most the larger, since the bound
@@ -326,6 +327,7 @@ fn simulate(
         )
         .map_err(|e| PlanError(e.to_string()))?;
         let (mut escaped, mut collided, mut worst) = (false, false, 0.0f64);
+        let mut points = (trial < opts.keep_runs as u64).then(Vec::new);
         let mut e = vec![0.0; n];
         for k in 0..traj.len() {
             let t = traj.times[k];
@@ -342,6 +344,11 @@ fn simulate(
             let y = x[coord];
             collided |=
                 !(ws[1] <= y && y <= ws[3]) || boxes.iter().any(|b| b[0] <= t && t <= b[2] && b[1] <= y && y <= b[3]);
+            if let Some(p) = points.as_mut() {
+                if k % 10 == 0 || k + 1 == traj.len() {
+                    p.push((t, [t, y]));
+                }
+            }
         }
         let last = traj.state(traj.len() - 1);
         // The run ends with the plan (its end time summed from the steps, so within rounding).
@@ -349,7 +356,7 @@ fn simulate(
         let tol = 1e-9 * (1.0 + t_end.abs());
         let missed =
             !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= last[coord] && last[coord] <= goal[3]);
-        Ok((escaped, collided, missed, worst))
+        Ok((escaped, collided, missed, worst, points))
     };
     let outcomes: Vec<Result<Vec<RunOutcome>, PlanError>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads as u64)
@@ -375,7 +382,10 @@ fn simulate(
     });
     report.trials = opts.trials;
     for o in outcomes {
-        for (escaped, collided, missed, worst) in o? {
+        for (escaped, collided, missed, worst, points) in o? {
+            if let Some(p) = points {
+                report.runs.push(p);
+            }
             report.funnel_escapes += escaped as u64;
             report.collisions += collided as u64;
             report.goal_misses += missed as u64;
@@ -383,6 +393,38 @@ fn simulate(
         }
     }
     Ok(())
+}
+
+/// The picture of a plan in `(t, x_i)`: at every reference sample, the funnel's interval of
+/// `x_i` drawn as an ellipse of semi-axes `(h/2, w)` centred at `(t, x_{r,i} + c)` (so
+/// consecutive samples overlap into the tube), and the reference `(t, x_{r,i})`.
+#[allow(clippy::type_complexity)]
+pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>, Vec<(f64, [f64; 2])>)>, PlanError> {
+    plan.validate()?;
+    let system = crate::check::plan_system(plan)?;
+    let Some(coord) = time_and_state(plan, &system)? else { return Ok(None) };
+    let evaluators: Vec<FunnelEvaluator> = plan
+        .generators
+        .iter()
+        .map(|g| g.evaluator().map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<_, _>>()?;
+    let mut sections = Vec::new();
+    let mut reference = Vec::new();
+    for (t, k, j) in plan.samples() {
+        let s = &plan.segments[k];
+        let xr = &s.states[j];
+        reference.push((t, [t, xr[coord]]));
+        let e = evaluators[s.generator]
+            .project(s.clock0 + s.dt * j as f64, xr, &[coord])
+            .map_err(|e| PlanError(e.to_string()))?;
+        let half = 0.5 * s.dt;
+        if let Some(el) =
+            Ellipse::new([t, xr[coord] + e.center[0]], [[half * half, 0.0], [0.0, e.shape[(0, 0)].max(0.0)]])
+        {
+            sections.push((t, el));
+        }
+    }
+    Ok(Some((sections, reference)))
 }
 
 /// The coordinate index of a `["t", x_i]` scene, or why the checker cannot read it.

@@ -37,7 +37,13 @@ pub struct PlanView<'a> {
 impl<'a> PlanView<'a> {
     /// The picture of a plan as it stands: its funnel cross-sections along the reference
     /// ([`crate::check::plan_sections`]) and the reference positions; no tree and no runs.
+    ///
+    /// A scene in state coordinates (`coords = ["t", x_i]`) is drawn in its own plane: time
+    /// across, `x_i` up, the funnel's interval of `x_i` at each sample.
     pub fn of(plan: &'a Plan) -> Result<Self, crate::plan::PlanError> {
+        if let Some((sections, reference)) = crate::check_coords::coords_picture(plan)? {
+            return Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new() });
+        }
         let sections = crate::check::plan_sections(plan)?;
         let reference = plan
             .samples()

@@ -97,6 +97,17 @@ pub fn plan_svg(view: &PlanView) -> String {
         n(px)
     );
 
+    // Everything in the scene is clipped to the workspace: an obstacle may extend past it (a
+    // box to θ = −10 in a (t, θ) scene, a wall past the border).
+    let _ = writeln!(
+        s,
+        r#"<clipPath id="workspace-clip"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
+        n(x0),
+        n(-y1),
+        n(w),
+        n(h)
+    );
+    let _ = writeln!(s, r#"<g id="scene" clip-path="url(#workspace-clip)">"#);
     // The tree, faint and underneath everything else.
     if !view.tree.is_empty() {
         let _ = writeln!(
@@ -196,6 +207,7 @@ pub fn plan_svg(view: &PlanView) -> String {
         );
     }
 
+    s.push_str("</g>\n");
     // Labels of the time windows, above each windowed obstacle.
     if !timed.is_empty() {
         let _ = writeln!(s, r#"<g id="labels" fill="{TEXT}" font-size="{}" text-anchor="middle">"#, n(10.0 * px));
@@ -248,10 +260,18 @@ pub fn write_svg(view: &PlanView, path: &Path) -> std::io::Result<()> {
 fn caption(view: &PlanView) -> String {
     let p = view.plan;
     let st = &p.stats;
-    let mut c = format!(
-        "{} · duration {:.3} s · planning {:.1} ms · {} nodes · {} collision checks · {} iterations",
-        p.system, p.duration, st.planning_ms, st.nodes, st.collision_checks, st.iterations
-    );
+    let mut c = format!("{} · duration {:.3} s · planning {:.1} ms", p.system, p.duration, st.planning_ms);
+    if st.planner == "trajopt" {
+        // One QP per schedule: the tree's numbers mean nothing here; the generator sequence does.
+        let seq: Vec<String> = p.segments.iter().map(|s| p.generators[s.generator].name.clone()).collect();
+        let _ = write!(c, " · {} stretches ({}) · planner trajopt", p.segments.len(), seq.join(" → "));
+        if let Some(cd) = &p.scene.coords {
+            let _ = write!(c, " · axes {} across, {} up", cd[0], cd[1]);
+        }
+        return c;
+    }
+    let _ =
+        write!(c, " · {} nodes · {} collision checks · {} iterations", st.nodes, st.collision_checks, st.iterations);
     if !st.planner.is_empty() {
         let _ = write!(c, " · planner {}", st.planner);
     }
