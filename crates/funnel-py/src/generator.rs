@@ -348,6 +348,60 @@ impl FunnelGenerator {
         })
     }
 
+    /// A copy with one more certified shell decrease (as `funnel dwell`, docs/GUIDE.md §5):
+    /// `dV̂/dt ≤ −r·β` on `level·β ≤ V̂ ≤ β` for the references in the generator's region and in
+    /// `box` (a dict `{"theta_r": (-0.1, 0.1), …}` over reference variables; `None`: the whole
+    /// region). The shells give the dwell times that make switching back between generators
+    /// sound (`optimize`, `Plan.check`). Raises `FunnelError` with the reason when no positive
+    /// rate is certified at that level (the error's steady offset reaches it: raise the level
+    /// or shrink the box), for a level outside (0, 1), a box over another variable, a
+    /// time-varying or uncertified generator. Runs without holding the GIL (one SDP, well under
+    /// a second for the pendulum).
+    #[pyo3(signature = (level, r#box = None))]
+    fn with_shell(&self, py: Python<'_>, level: &Bound<'_, PyAny>, r#box: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let level = args::float("level", level)?;
+        let mut bx = funnel_core::NamedBox::new();
+        if let Some(b) = r#box.filter(|b| !b.is_none()) {
+            let d = b
+                .downcast::<pyo3::types::PyDict>()
+                .map_err(|_| fail(format!("box must be a dict {{name: (lo, hi)}}, got {}", args::type_name(b))))?;
+            for (k, v) in d.iter() {
+                let name: String = k
+                    .extract()
+                    .map_err(|_| fail(format!("box keys must be variable names, got {}", args::type_name(&k))))?;
+                let (lo, hi): (Bound<'_, PyAny>, Bound<'_, PyAny>) = v
+                    .extract()
+                    .map_err(|_| fail(format!("box[{name:?}] must be a pair (lo, hi), got {}", args::type_name(&v))))?;
+                let (lo, hi) =
+                    (args::float(&format!("box[{name:?}][0]"), &lo)?, args::float(&format!("box[{name:?}][1]"), &hi)?);
+                bx = bx.with(&name, lo, hi).map_err(err)?;
+            }
+        }
+        if !self.data.certificate.is_certified() {
+            return Err(fail("the generator is not certified; a shell of an uncertified funnel proves nothing"));
+        }
+        let spec = funnel_sos::synthesis::SynthesisSpec::from_system(&self.system).map_err(err)?;
+        let r = py
+            .allow_threads(|| {
+                funnel_sos::synthesis::shell::certify_shell(
+                    &self.system,
+                    &spec,
+                    &self.data,
+                    level,
+                    &bx,
+                    &funnel_sos::SosSettings::default(),
+                )
+            })
+            .map_err(err)?;
+        let Some(shell) = r.shell else {
+            return Err(fail(format!("no shell certified at level {level}: {}", r.reason)));
+        };
+        let mut data = self.data.clone();
+        data.certificate.shells.retain(|o| !(o.level == shell.level && o.region == shell.region));
+        data.certificate.shells.push(shell);
+        Self::wrap(data)
+    }
+
     /// Pickling: rebuilt from the JSON text.
     fn __reduce__(slf: &Bound<'_, Self>) -> PyResult<(PyObject, (String,))> {
         let ctor = slf.py().get_type::<FunnelGenerator>().getattr("from_json")?.unbind();

@@ -3,7 +3,8 @@
 Offline, :func:`synthesize` finds a funnel generator for a :class:`System` by sum-of-squares
 programming; online, :func:`plan` plans in a :class:`Scene` with one or more
 :class:`FunnelGenerator` objects and returns a :class:`Plan` whose funnels are certified, which
-:meth:`Plan.check` re-checks on the true system. :func:`synthesize_many` runs many syntheses on
+:meth:`Plan.check` re-checks on the true system; :func:`optimize` plans by trajectory
+optimisation in scenes in state coordinates (the pendulum's evasive manoeuvre). :func:`synthesize_many` runs many syntheses on
 any ``concurrent.futures`` executor, a Dask cluster's included; :mod:`funnelgen.plot` draws
 plans, funnels and regions with matplotlib (the ``funnelgen[plot]`` extra).
 
@@ -24,8 +25,10 @@ from ._funnelgen import (
     SdpRecord,
     SynthesisResult,
     System,
+    TrajoptResult,
     VerifyReport,
     __version__,
+    optimize,
     plan,
     plan_many,
     synthesize,
@@ -45,8 +48,10 @@ __all__ = [
     "SdpRecord",
     "SynthesisResult",
     "System",
+    "TrajoptResult",
     "VerifyReport",
     "__version__",
+    "optimize",
     "plan",
     "plan_many",
     "synthesize",

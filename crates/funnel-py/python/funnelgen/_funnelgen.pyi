@@ -135,6 +135,9 @@ class FunnelGenerator:
     def project(self, x_r: ArrayLike, coords: Sequence[int], t: float = 0.0) -> tuple[FloatArray, FloatArray]: ...
     def world_ellipse(self, x_r: ArrayLike, states: Sequence[int], t: float = 0.0) -> tuple[FloatArray, FloatArray]: ...
     def verify(self, trials: int = 1000, seed: int = 1, duration: float = 3.0) -> VerifyReport: ...
+    def with_shell(
+        self, level: float, box: Optional[Mapping[str, tuple[float, float]]] = None
+    ) -> FunnelGenerator: ...
 
 class SdpRecord:
     """One SDP of a synthesis, as its log line: which step, at which region scale, the result."""
@@ -207,6 +210,7 @@ class CheckReport:
     collisions: int
     goal_misses: int
     max_level: float
+    start_level: Optional[float]
     seconds: float
     runs: list[FloatArray]
 
@@ -279,6 +283,30 @@ def plan_many(
     allow_uncertified: bool = False,
     **options: Any,
 ) -> list[PlanOutcome]: ...
+
+class TrajoptResult:
+    """What ``optimize`` found: the best plan or None, whether its switches are sound, the search's counts."""
+
+    plan: Optional[Plan]
+    certified: bool
+    sequence: Optional[list[int]]
+    switch_steps: Optional[list[int]]
+    cost: Optional[float]
+    qp_time: Optional[float]
+    joints: list[dict[str, Any]]
+    sequences: list[tuple[list[int], bool]]
+    schedules: int
+    qps: int
+    seconds: float
+
+def optimize(
+    scene: Scene,
+    generators: Union[FunnelGenerator, Sequence[FunnelGenerator]],
+    *,
+    sequence: Optional[Sequence[int]] = None,
+    dt: Optional[float] = None,
+    steps: Optional[int] = None,
+) -> TrajoptResult: ...
 
 class Planner:
     """A planning problem checked once and planned many times (OMPL's ``SimpleSetup``)."""

@@ -34,9 +34,14 @@ pub(crate) struct CheckReport {
     /// Runs that did not end in the goal.
     #[pyo3(get)]
     goal_misses: u64,
-    /// Largest `V̂/β` over all runs and samples.
+    /// Largest `V̂/β` over all runs and samples; for a scene in state coordinates, the largest
+    /// ratio of `V̂/β` to the switching rule's level bound.
     #[pyo3(get)]
     max_level: f64,
+    /// For a scene in state coordinates: the level of the first funnel the runs start on and
+    /// inside (the largest the switching rule accepts); None otherwise.
+    #[pyo3(get)]
+    start_level: Option<f64>,
     /// Wall-clock seconds.
     #[pyo3(get)]
     seconds: f64,
@@ -45,7 +50,7 @@ pub(crate) struct CheckReport {
 }
 
 /// Everything of a report, for pickling.
-type State = (Vec<String>, f64, u64, u64, u64, u64, u64, f64, f64, Vec<Run>);
+type State = (Vec<String>, f64, u64, u64, u64, u64, u64, f64, Option<f64>, f64, Vec<Run>);
 
 impl CheckReport {
     pub(super) fn new(r: funnel_rrt::CheckReport) -> Self {
@@ -58,6 +63,7 @@ impl CheckReport {
             collisions: r.collisions,
             goal_misses: r.goal_misses,
             max_level: r.max_level,
+            start_level: r.start_level,
             seconds: r.seconds,
             runs: r.runs,
         }
@@ -92,6 +98,7 @@ impl CheckReport {
             s.collisions,
             s.goal_misses,
             s.max_level,
+            s.start_level,
             s.seconds,
             s.runs.clone(),
         );
@@ -110,6 +117,7 @@ impl CheckReport {
             collisions,
             goal_misses,
             max_level,
+            start_level,
             seconds,
             runs,
         ) = state;
@@ -122,6 +130,7 @@ impl CheckReport {
             collisions,
             goal_misses,
             max_level,
+            start_level,
             seconds,
             runs,
         }

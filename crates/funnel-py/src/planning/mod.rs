@@ -1,4 +1,4 @@
-//! Planning from Python: `Scene`, `Plan`, `PlanOutcome`, `CheckReport`, `plan` and `plan_many`
+//! Planning from Python: `Scene`, `Plan`, `PlanOutcome`, `CheckReport`, `plan`, `plan_many`, `optimize` and `TrajoptResult`
 //! (docs/GUIDE.md §5), over `funnel_rrt` exactly as the `funnel plan` and `funnel check-plan`
 //! commands use it.
 //!
@@ -7,10 +7,12 @@
 //!   its pictures;
 //! * [`planner`]: the funnel-tree RRT without the GIL, stopped by Ctrl-C;
 //! * [`check`]: the re-check's report;
+//! * [`optimize`]: trajectory optimisation for linear reference models (`coords` scenes);
 //! * [`args`]: arguments read by hand, so that every wrong one is a `FunnelError`.
 
 mod args;
 mod check;
+mod optimize;
 mod plan;
 mod planner;
 mod scene;
@@ -26,5 +28,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<check::CheckReport>()?;
     m.add_function(wrap_pyfunction!(planner::plan, m)?)?;
     m.add_function(wrap_pyfunction!(planner::plan_many, m)?)?;
+    m.add_class::<optimize::TrajoptResult>()?;
+    m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
     Ok(())
 }

@@ -1,0 +1,82 @@
+"""Trajectory optimisation from Python (``funnelgen.optimize``) and shells
+(``FunnelGenerator.with_shell``): the pendulum's evasive manoeuvre, certified with the shelled
+fixtures and not without them, and re-checked on the true pendulum; bad arguments raise
+``FunnelError`` naming the problem (docs/GUIDE.md §5)."""
+
+import pickle
+from pathlib import Path
+
+import pytest
+
+import funnelgen as fg
+
+ROOT = Path(__file__).resolve().parents[2]
+FIX = ROOT / "tests" / "fixtures"
+SCENE = ROOT / "examples" / "scenes" / "pendulum_evasive.json"
+
+
+def shelled() -> list[fg.FunnelGenerator]:
+    return [fg.FunnelGenerator.load(FIX / f"pendulum_theta0{k}_dwell.json") for k in (5, 9)]
+
+
+def plain() -> list[fg.FunnelGenerator]:
+    return [fg.FunnelGenerator.load(FIX / f"pendulum_theta0{k}.json") for k in (5, 9)]
+
+
+def test_the_evasive_manoeuvre_is_certified_and_checked() -> None:
+    scene = fg.Scene.load(SCENE)
+    r = fg.optimize(scene, shelled(), sequence=[0, 1, 0])
+    assert r.certified and r.plan is not None
+    assert r.sequence == [0, 1, 0] and len(r.switch_steps or []) == 2
+    assert r.qp_time is not None and r.qp_time > 0 and r.cost is not None and r.cost > 0
+    assert len(r.joints) == 2
+    for j in r.joints:
+        # Neither whole funnel lies inside the other; the level rule still passes.
+        assert j["inclusion_ratio"] > 1.7 and j["passes"]
+        assert j["level_after"] == pytest.approx(j["level_before"] * j["inclusion_ratio"] ** 2, rel=1e-9)
+    report = r.plan.check(trials=50)
+    assert report.passed, report.problems
+    assert report.start_level is not None and 0.0 < report.start_level < 1.0
+    assert pickle.loads(pickle.dumps(report)).start_level == report.start_level
+    # The search over sequences: A must start; A → B and A → B → A are feasible.
+    every = fg.optimize(scene, shelled())
+    assert [s for s, ok in every.sequences if ok] == [[0, 1], [0, 1, 0]]
+    assert every.certified and every.sequence == [0, 1]
+
+
+def test_without_shells_switching_back_has_no_sound_plan() -> None:
+    r = fg.optimize(fg.Scene.load(SCENE), plain(), sequence=[0, 1, 0])
+    assert r.plan is None and not r.certified and r.joints == []
+
+
+def test_with_shell_adds_a_certified_shell() -> None:
+    b = plain()[1]
+    g = b.with_shell(0.5, {"theta_r": (-0.1, 0.1)})
+    shells = g.certificate["shells"]
+    assert len(shells) == 1 and shells[0]["check"] == "rigorous" and shells[0]["rate"] > 0
+    assert "shells" not in b.certificate  # a copy; the original is unchanged
+    with pytest.raises(fg.FunnelError, match="steady offset"):
+        b.with_shell(0.2)
+    for level, box, why in [
+        (1.5, None, r"\(0, 1\)"),
+        (0.5, {"q": (0, 1)}, "not a reference variable"),
+        (0.5, {"theta_r": (1, 0)}, "theta_r"),
+        (0.5, ["theta_r"], "dict"),
+        ("x", None, "level"),
+    ]:
+        with pytest.raises(fg.FunnelError, match=why):
+            b.with_shell(level, box)  # type: ignore[arg-type]
+
+
+def test_bad_arguments_raise_funnel_error() -> None:
+    scene = fg.Scene.load(SCENE)
+    with pytest.raises(fg.FunnelError, match="2 generators"):
+        fg.optimize(scene, shelled(), sequence=[0, 5])
+    with pytest.raises(fg.FunnelError, match="empty"):
+        fg.optimize(scene, shelled(), sequence=[])
+    with pytest.raises(fg.FunnelError, match="coords"):
+        fg.optimize(fg.Scene.load(ROOT / "examples" / "scenes" / "reach_avoid.json"), shelled())
+    with pytest.raises(fg.FunnelError, match="dt"):
+        fg.optimize(scene, shelled(), dt=-1.0)
+    with pytest.raises(fg.FunnelError):
+        fg.optimize(scene, shelled(), steps="many")  # type: ignore[arg-type]
