@@ -193,7 +193,7 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
 }
 
 /// The `q`-quantile of sorted values (nearest rank).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
+pub(crate) fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }

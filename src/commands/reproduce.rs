@@ -77,10 +77,20 @@ pub struct ReproduceArgs {
     /// Only the tasks whose name contains this text.
     #[arg(long)]
     pub only: Option<String>,
+    /// The planning results instead (reach-avoid, the pendulum's evasive manoeuvre), on the
+    /// generators in --out (synthesised there when missing).
+    #[arg(long)]
+    pub planning: bool,
+    /// With --planning: reach-avoid seeds 1..=N.
+    #[arg(long, default_value_t = 100)]
+    pub seeds: u64,
 }
 
 /// Runs every task; returns false if a certified generator failed its check.
 pub fn run(a: &ReproduceArgs) -> Result<bool> {
+    if a.planning {
+        return super::reproduce_planning::run(a);
+    }
     let tasks: Vec<&Task> =
         TASKS.iter().filter(|t| a.only.as_ref().is_none_or(|o| t.name.contains(o.as_str()))).collect();
     for task in &tasks {

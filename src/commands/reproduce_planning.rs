@@ -1,0 +1,174 @@
+//! `funnel reproduce --planning`: the paper's planning results that the project reproduces,
+//! on the generators `funnel reproduce` synthesises (synthesised here when their files are
+//! missing from the output folder), and the table docs/REPRODUCTION.md quotes:
+//!
+//! * reach-avoid with the funnel-tree RRT and the vehicle manoeuvring generator: 100 seeds
+//!   (`--seeds`),
+//!   every plan re-checked with closed-loop runs;
+//! * the pendulum's evasive manoeuvre by trajectory optimisation: each generator alone, the
+//!   sequence A → B → A with the shells that make switching back sound (certified here by
+//!   `funnel_sos::synthesis::shell`, as `funnel dwell` does), re-checked with closed-loop runs.
+
+use super::reproduce::ReproduceArgs;
+use super::synth::synthesize_with_progress;
+use anyhow::{bail, Context, Result};
+use funnel_core::{FunnelGenerator, NamedBox, System};
+use funnel_rrt::{
+    check_plan, search_switch_times, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene, TrajoptOptions,
+    TrajoptProblem, TrajoptStatus,
+};
+use funnel_sos::synthesis::shell::certify_shell;
+use funnel_sos::synthesis::SynthesisSpec;
+use funnel_sos::SosSettings;
+use std::time::Instant;
+
+const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
+const EVASIVE: &str = include_str!("../../examples/scenes/pendulum_evasive.json");
+
+/// Shells added to the pendulum generators (the levels and boxes of tests/fixtures/README.md).
+const SHELLS: [(&str, &[f64], f64); 2] =
+    [("pendulum", &[0.3, 0.28], 0.05), ("pendulum_theta09", &[0.9, 0.7, 0.5, 0.4, 0.3, 0.21], 0.1)];
+
+/// The generator `stem` of `funnel reproduce` from its folder, synthesised (and saved) when
+/// missing. Only certified generators are used.
+fn generator(a: &ReproduceArgs, stem: &str, spec_text: &str) -> Result<FunnelGenerator> {
+    let path = a.out.join(format!("{stem}.json"));
+    if path.exists() {
+        let g = FunnelGenerator::load(&path)?;
+        if !g.certificate.is_certified() {
+            bail!("{} is not certified; run `funnel reproduce` again", path.display());
+        }
+        return Ok(g);
+    }
+    crate::args::check_output(&path, &[])?;
+    eprintln!("== synthesising {stem} (not in {})", a.out.display());
+    let system = System::from_toml_str(spec_text)?;
+    let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+    let r = synthesize_with_progress(&system, &spec, false)?;
+    let g = r.generator.with_context(|| format!("{stem}: no certificate"))?;
+    crate::args::save_generator(&g, &path)?;
+    Ok(g)
+}
+
+/// The planning rows; returns false if a plan that should pass its check did not.
+pub fn run(a: &ReproduceArgs) -> Result<bool> {
+    let mut rows: Vec<[String; 3]> = Vec::new();
+    let mut all = true;
+    let trials = a.trials;
+
+    // Reach-avoid, 100 seeds.
+    let bicycle = generator(a, "bicycle", include_str!("../../examples/bicycle.toml"))?;
+    let problem = Problem::new(Scene::from_json(REACH_AVOID)?, vec![bicycle], ProblemOptions::default())?;
+    let (mut found, mut passed, mut ms, mut dur) = (0, 0, Vec::new(), Vec::new());
+    let check_trials = 200;
+    let started = Instant::now();
+    if a.seeds == 0 {
+        bail!("--seeds needs at least one seed");
+    }
+    for seed in 1..=a.seeds {
+        let o = funnel_rrt::plan(&problem, &PlannerOptions { seed, ..PlannerOptions::default() })?;
+        ms.push(o.stats.planning_ms);
+        if let Some(p) = &o.plan {
+            found += 1;
+            dur.push(p.duration);
+            let r = check_plan(p, &CheckOptions { trials: check_trials, seed, ..CheckOptions::default() })?;
+            passed += r.passed() as u32;
+        }
+    }
+    all &= u64::from(passed) == a.seeds;
+    ms.sort_by(f64::total_cmp);
+    dur.sort_by(f64::total_cmp);
+    let q = super::plan::quantile;
+    rows.push([
+        format!("reach-avoid, funnel-tree RRT (examples/scenes/reach_avoid.json), {} seeds", a.seeds),
+        "\"less than 10 s in MATLAB in all of 10 runs\"".into(),
+        format!(
+            "{found}/{n} found, planning median {:.2} ms, p90 {:.2} ms; duration median {:.2} s; {passed}/{n} pass check-plan ({check_trials} runs each); {:.1} s in all",
+            q(&ms, 0.5),
+            q(&ms, 0.9),
+            q(&dur, 0.5),
+            started.elapsed().as_secs_f64(),
+            n = a.seeds
+        ),
+    ]);
+
+    // The evasive manoeuvre.
+    let mut pendulums = Vec::new();
+    for (stem, levels, half) in SHELLS {
+        let text = match stem {
+            "pendulum" => include_str!("../../examples/pendulum.toml"),
+            _ => include_str!("../../examples/pendulum_theta09.toml"),
+        };
+        let mut g = generator(a, stem, text)?;
+        let system = g.system()?;
+        let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+        let bx = NamedBox::new().with("theta_r", -half, half)?;
+        for &level in levels {
+            let r = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default())?;
+            match r.shell {
+                Some(s) => g.certificate.shells.push(s),
+                None => eprintln!("{stem}: no shell at level {level}: {}", r.reason),
+            }
+        }
+        pendulums.push(g);
+    }
+    let shells: Vec<String> = pendulums.iter().map(|g| g.certificate.shells.len().to_string()).collect();
+    let opts = TrajoptOptions::default();
+    let problem = TrajoptProblem::new(Scene::from_json(EVASIVE)?, pendulums, &opts)?;
+    let mut alone = Vec::new();
+    for g in 0..2 {
+        let r = problem.solve(&funnel_rrt::Schedule { sequence: vec![g], switch_steps: vec![] }, &opts);
+        alone.push(format!("{:?}", r.status));
+        all &= r.status == TrajoptStatus::Infeasible;
+    }
+    let s = search_switch_times(&problem, &[0, 1, 0], &opts);
+    let ours = match &s.best {
+        None => {
+            all = false;
+            "A → B → A infeasible".to_string()
+        }
+        Some(b) => {
+            let plan = b.plan.as_ref().expect("solved");
+            let r = check_plan(plan, &CheckOptions { trials, ..CheckOptions::default() })?;
+            all &= b.certified && r.passed();
+            let joints: Vec<String> = b
+                .joints
+                .iter()
+                .map(|j| {
+                    format!(
+                        "{:.3} → {:.3} ({})",
+                        j.level_before,
+                        j.level_after,
+                        if j.can_switch { "sound" } else { "FAILS" }
+                    )
+                })
+                .collect();
+            format!(
+                "A alone {}, B alone {}; A → B → A solved (switch steps {:?}, QP {:.1} ms, search {:.2} s), levels at the joints {}; certified {}; check-plan {} ({} runs: {} above the level bound, {} collisions, {} goal misses)",
+                alone[0],
+                alone[1],
+                b.schedule.switch_steps,
+                b.solve_time * 1e3,
+                s.wall_ms * 1e-3,
+                joints.join(", "),
+                if b.certified { "yes" } else { "NO" },
+                if r.passed() { "PASS" } else { "FAIL" },
+                r.trials,
+                r.funnel_escapes,
+                r.collisions,
+                r.goal_misses
+            )
+        }
+    };
+    rows.push([
+        format!("pendulum evasive manoeuvre, trajectory optimisation (examples/scenes/pendulum_evasive.json; {} + {} shells)", shells[0], shells[1]),
+        "θ_r ≤ 0.9 funnel for the excursion, θ_r ≤ 0.5 for the return (Fig. 4)".into(),
+        ours,
+    ]);
+    println!("| planning task | paper | ours |");
+    println!("| --- | --- | --- |");
+    for row in &rows {
+        println!("| {} |", row.join(" | "));
+    }
+    Ok(all)
+}
