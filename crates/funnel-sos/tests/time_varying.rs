@@ -50,6 +50,49 @@ fn scalar_time_varying_synthesis_certifies_and_verifies() {
     assert_eq!(report.result.tracking_escapes, 0);
 }
 
+/// A shell decrease of a time-varying generator (`funnel_sos::synthesis::shell`): `∂V̂/∂t`
+/// joins `V̇` and the condition holds at both ends of the horizon, so at every clock. On the
+/// scalar task the disturbance keeps the error near the boundary, so only a high level
+/// certifies; the rate holds at sampled points of the true closed loop at both ends of the
+/// horizon and in between.
+#[test]
+fn a_time_varying_generator_gets_a_shell_that_holds_at_every_clock() {
+    use funnel_sos::synthesis::shell::certify_shell;
+    let system = System::from_toml_str(SCALAR_TV).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let g = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap().generator.unwrap();
+    // The funnel is tight: the disturbance's offset reaches V̂ ≈ 0.9β (0.9 gets no certificate).
+    let r = certify_shell(&system, &spec, &g, 0.95, &funnel_core::NamedBox::new(), &Default::default()).unwrap();
+    let shell = r.shell.unwrap_or_else(|| panic!("{}", r.reason));
+    assert!(shell.is_certified() && shell.rate > 0.0);
+    let ev = g.evaluator().unwrap();
+    let (dmax, horizon) = (0.3, 1.0);
+    for i in 0..=20 {
+        let t = horizon * i as f64 / 20.0;
+        let ur_max = 0.6 * (1.0 - 0.5 * t);
+        for j in 0..=40 {
+            // Errors on the shell 0.95 ≤ V̂ ≤ 1 (V̂ = p(t) e²), both signs; every u_r and d corner.
+            let s = 0.95f64.sqrt() + (1.0 - 0.95f64.sqrt()) * (j % 21) as f64 / 20.0;
+            let e1 = (1.0 / ev.value(t, &[1.0], &[0.0]).unwrap()).sqrt();
+            let e = if j > 20 { -s * e1 } else { s * e1 };
+            for ur in [-ur_max, 0.0, ur_max] {
+                for d in [-dmax, dmax] {
+                    let mut u = [0.0];
+                    ev.feedback(t, &[e], &[0.0], &[ur], &mut u).unwrap();
+                    let edot = u[0].clamp(-1.0, 1.0) + d - ur;
+                    let h = 1e-6;
+                    let dvde =
+                        (ev.value(t, &[e + h], &[0.0]).unwrap() - ev.value(t, &[e - h], &[0.0]).unwrap()) / (2.0 * h);
+                    let dvdt =
+                        (ev.value(t + h, &[e], &[0.0]).unwrap() - ev.value(t - h, &[e], &[0.0]).unwrap()) / (2.0 * h);
+                    let vdot = dvde * edot + dvdt;
+                    assert!(vdot <= -shell.rate * g.beta + 1e-6, "t = {t}, e = {e}, u_r = {ur}, d = {d}: {vdot}");
+                }
+            }
+        }
+    }
+}
+
 /// The paper's stopping task (docs/REPRODUCTION.md, `examples/bicycle_stopping.toml`): horizon T = 1,
 /// `v_r ∈ [1, 2](1 − t)`, `u_r1 ∈ [−2, −1]`, `u_r2 ∈ [−0.5, 0.5](1 − t)`: certified on the whole
 /// region, with both ends of the horizon checked, and no escape in the true closed loop.

@@ -120,7 +120,8 @@ pub struct Certificate {
 
 /// A certified decrease of `V̂` on a shell of the funnel: for every reference in the
 /// generator's region that also lies in `region` (a box over some reference variables), every
-/// error with `c·β ≤ V̂ ≤ β` and every admissible remainder and disturbance,
+/// error with `c·β ≤ V̂ ≤ β`, every admissible remainder and disturbance (and, for a
+/// time-varying generator, every clock `t ∈ [0, T]`),
 ///
 /// ```text
 /// dV̂/dt ≤ −r·β        (c = level, r = rate),

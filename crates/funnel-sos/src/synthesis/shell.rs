@@ -5,7 +5,9 @@
 //! ```
 //!
 //! for a level `c ∈ (0, 1)` and a box `B` of references (a sub-box of the generator's region
-//! `R^s`). `V̂` and `K̂` are fixed, so this is one SDP in the multipliers (the same formulation
+//! `R^s`; for a time-varying generator, at every clock `t ∈ [0, T]`, with `∂V̂/∂t` in `V̇` and
+//! the condition imposed at `t = 0` and `t = T` like synthesis does, since it is affine in `t`).
+//! `V̂` and `K̂` are fixed, so this is one SDP in the multipliers (the same formulation
 //! of the error dynamics, remainders and boxes as synthesis, [`super::problem`]):
 //!
 //! ```text
@@ -50,21 +52,28 @@ pub struct ShellOutcome {
 }
 
 /// The box the shell program covers: the generator's region, intersected with `bx` on the
-/// variables `bx` names.
+/// variables `bx` names (which must have constant bounds: a time-varying bound is kept as it
+/// is, and a box over it is refused).
 fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimePolynomial, TimePolynomial)>> {
     let mut out = Vec::new();
     for (k, b) in g.region.bounds().iter().enumerate() {
-        let (mut lo, mut hi) = g.region.bounds_at(k, 0.0);
-        if let Some(iv) = bx.get(&b.name) {
-            lo = lo.max(iv.lo);
-            hi = hi.min(iv.hi);
+        let constant = b.lower.is_constant() && b.upper.is_constant();
+        let Some(iv) = bx.get(&b.name) else {
+            out.push((b.name.clone(), b.lower.clone(), b.upper.clone()));
+            continue;
+        };
+        if !constant {
+            return Err(SosError::Malformed(format!(
+                "the shell's box bounds `{}`, whose region bound varies with t; box only variables with constant bounds",
+                b.name
+            )));
         }
+        let (rlo, rhi) = g.region.bounds_at(k, 0.0);
+        let (lo, hi) = (rlo.max(iv.lo), rhi.min(iv.hi));
         if lo > hi || lo.is_nan() || hi.is_nan() {
             return Err(SosError::Malformed(format!(
-                "the shell's box for `{}` does not meet the generator's region [{}, {}]",
-                b.name,
-                g.region.bounds_at(k, 0.0).0,
-                g.region.bounds_at(k, 0.0).1
+                "the shell's box for `{}` does not meet the generator's region [{rlo}, {rhi}]",
+                b.name
             )));
         }
         out.push((b.name.clone(), TimePolynomial::constant(lo), TimePolynomial::constant(hi)));
@@ -77,8 +86,9 @@ fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimeP
 /// the generator was synthesised from ([`FunnelGenerator::system`] and its `[synthesis]`
 /// table): the error dynamics, Taylor remainders and lumping must be the same.
 ///
-/// Refuses (an error) a time-varying generator, a level outside `(0, 1)`, a box over a variable
-/// that is not a reference variable or that misses the region, a generator of another system.
+/// Refuses (an error) a level outside `(0, 1)`, a box over a variable that is not a reference
+/// variable, whose bound varies with `t`, or that misses the region, a generator of another
+/// system.
 /// "No positive rate" is a successful outcome with `shell = None` and the reason.
 pub fn certify_shell(
     system: &System,
@@ -91,11 +101,6 @@ pub fn certify_shell(
     let started = Instant::now();
     let g = generator;
     g.validate()?;
-    if g.time_varying {
-        return Err(SosError::Malformed(
-            "a shell decrease is certified for time-invariant generators only (a time-varying funnel changes its levels with t)".into(),
-        ));
-    }
     if !(level > 0.0 && level < 1.0) {
         return Err(SosError::Malformed(format!("the shell's level must be in (0, 1) (a fraction of β), got {level}")));
     }
@@ -109,14 +114,14 @@ pub fn certify_shell(
     // Taylor remainders and lumped terms bounded over the shell's references only (the
     // condition claims nothing outside them): a smaller domain, tighter remainders.
     let mut local = spec.clone();
-    for (name, lo, hi) in &region {
+    for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
         if let Some(i) = local.ref_vars.iter().position(|v| v == name) {
             local.region_max[i] = Some(funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
             local.region_expand[i] = None;
         }
     }
     let domain = local.region_at(local.p_max);
-    for (name, lo, hi) in &region {
+    for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
         let covered = domain.get(name).is_some_and(|iv| iv.lo <= lo.eval(0.0) && hi.eval(0.0) <= iv.hi);
         if !covered {
             return Err(SosError::Malformed(format!(
