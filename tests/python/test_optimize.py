@@ -80,3 +80,24 @@ def test_bad_arguments_raise_funnel_error() -> None:
         fg.optimize(scene, shelled(), dt=-1.0)
     with pytest.raises(fg.FunnelError):
         fg.optimize(scene, shelled(), steps="many")  # type: ignore[arg-type]
+
+
+def test_a_state_coordinate_plan_is_drawn_in_its_plane(tmp_path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from funnelgen import plot
+
+    r = fg.optimize(fg.Scene.load(SCENE), shelled(), sequence=[0, 1, 0])
+    assert r.plan is not None
+    times, centres, shapes = r.plan.sections()
+    # One interval per sample, centred at (t, θ_r + c): the time column is plan time.
+    assert len(times) == 161 and (centres[:, 0] == times).all()
+    assert shapes[:, 0, 0] == pytest.approx((0.025) ** 2)
+    ax = plot.plot_plan(r.plan, runs=r.plan.check(trials=5, keep_runs=5))
+    assert ax.get_xlabel() == "t" and ax.get_ylabel() == "theta"
+    (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == "reference"]
+    assert line.get_xdata() == pytest.approx(r.plan.times)
+    assert r.plan.svg().count("<ellipse") >= 161
+    r.plan.to_mcap(tmp_path / "evasive.mcap")
+    assert (tmp_path / "evasive.mcap").stat().st_size > 0

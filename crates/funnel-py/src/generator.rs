@@ -154,6 +154,12 @@ impl FunnelGenerator {
         self.data.error_vars.clone()
     }
 
+    /// The true system's state variable names (the columns of `x`; a scene's `coords` name them).
+    #[getter]
+    fn state_vars(&self) -> Vec<String> {
+        self.data.state_vars.clone()
+    }
+
     /// Reference state variable names (the columns of `x_r`).
     #[getter]
     fn ref_state_vars(&self) -> Vec<String> {

@@ -516,8 +516,13 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
     Ok(())
 }
 
-/// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`.
+/// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`: in
+/// the position plane, or for a scene in state coordinates `(t, x_i)` the funnel's interval of
+/// `x_i` at each sample as an ellipse of semi-axes `(h/2, w)` centred at `(t, x_{r,i} + c)`.
 pub fn plan_sections(plan: &Plan) -> Result<Vec<(f64, Ellipse)>, PlanError> {
+    if let Some((sections, _)) = crate::check_coords::coords_picture(plan)? {
+        return Ok(sections);
+    }
     let (_, sections) = system_and_sections(plan)?;
     Ok(plan
         .samples()

@@ -163,14 +163,20 @@ def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -
                 textcoords="offset points",
             )
     ax.add_patch(_shape_patch(scene.goal, gid="goal", label="goal", **_GOAL))
-    if start:
+    coords = scene.coords
+    if start and coords is None:
         s = scene.start
         ax.plot([float(s[0])], [float(s[1])], marker="o", color="black", linestyle="none", gid="start", label="start")
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    if coords is None:
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    else:
+        # A scene in state coordinates, e.g. (t, θ): the axes have different units.
+        ax.set_xlabel(coords[0])
+        ax.set_ylabel(coords[1])
     return ax
 
 
@@ -260,8 +266,7 @@ def plot_plan(
         _, centres, shapes = plan.sections()
         for n, k in enumerate(section_indices(len(centres), every)):
             ax.add_patch(ellipse_patch(centres[k], shapes[k], gid="funnel", label="funnel" if n == 0 else None, **_FUNNEL))
-    x = plan.states
-    ax.plot(x[:, 0], x[:, 1], color="tab:blue", linewidth=1.5, gid="reference", label="reference")
+    ax.plot(*_reference_xy(plan), color="tab:blue", linewidth=1.5, gid="reference", label="reference")
     for n, r in enumerate(_run_arrays(runs)):
         ax.plot(
             r[:, 0], r[:, 1], color="tab:red", linewidth=0.6, alpha=0.7, gid="run", label="closed loop" if n == 0 else None
@@ -270,6 +275,20 @@ def plot_plan(
     if legend:
         ax.legend(loc="best", fontsize="small")
     return ax
+
+
+def _reference_xy(plan: Plan) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The reference in the scene's plane: the position ``(x, y)``, or the scene's ``coords``
+    (``"t"`` is plan time, any other name a reference state)."""
+    coords = plan.scene.coords
+    if coords is None:
+        return plan.states[:, 0], plan.states[:, 1]
+    names = plan.generators[0].state_vars
+
+    def column(c: str) -> npt.NDArray[np.float64]:
+        return plan.times if c == "t" else plan.states[:, names.index(c)]
+
+    return column(coords[0]), column(coords[1])
 
 
 def _reference_states(generator: FunnelGenerator, n: int, vary: Optional[str]) -> tuple[npt.NDArray[np.float64], list[str]]:
