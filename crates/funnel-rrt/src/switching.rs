@@ -235,6 +235,10 @@ mod tests {
 
     /// A double-integrator-shaped generator with `V̂ = p00 e_x² + 2 p01 e_x e_v + p11 e_v² + lin·e_x`.
     fn generator(p: [f64; 3], lin: f64, beta: f64) -> FunnelEvaluator {
+        generator_data(p, lin, beta).evaluator().unwrap()
+    }
+
+    fn generator_data(p: [f64; 3], lin: f64, beta: f64) -> FunnelGenerator {
         let ex = Polynomial::var("e_x");
         let evv = Polynomial::var("e_v");
         let v = &(&(&(p[0] * &ex.pow(2)) + &(&((2.0 * p[1]) * &ex) * &evv)) + &(p[2] * &evv.pow(2))) + &(lin * &ex);
@@ -261,7 +265,81 @@ mod tests {
             certificate: Certificate::default(),
             extra: Default::default(),
         };
-        g.evaluator().unwrap()
+        g
+    }
+
+    /// A shell of level `c` and rate `r` for references with `x_r ∈ [lo, hi]`.
+    fn shell(c: f64, r: f64, lo: f64, hi: f64) -> ShellDecrease {
+        ShellDecrease {
+            level: c,
+            rate: r,
+            region: Region::constant(&NamedBox::new().with("x_r", lo, hi).unwrap()),
+            check: funnel_core::generator::SosCheckLevel::Rigorous,
+            sos_margins: vec![1e-3],
+        }
+    }
+
+    #[test]
+    fn the_level_bound_falls_in_a_shell_box_and_resets_outside_it() {
+        // A: the disc of radius 1/2 (P = 4I); B: semi-axes 1 in e_x and 1/4 in e_v
+        // (P = diag(1, 16)). A pokes out of B along e_v (ρ = 2), so A → B needs ℓ_A ≤ 1/4.
+        let mut a = generator_data([4.0, 0.0, 4.0], 0.0, 1.0);
+        a.certificate.shells = vec![shell(0.2, 0.5, -1.0, 1.0)];
+        let b = generator_data([1.0, 0.0, 16.0], 0.0, 1.0);
+        let (ea, eb) = (a.evaluator().unwrap(), b.evaluator().unwrap());
+        assert!(ea.is_quadratic_form() && eb.is_quadratic_form());
+        let rho = inclusion_ratio(&ea, 0.0, &eb, 0.0, &[0.0, 0.0]).unwrap();
+        assert!((rho - 2.0).abs() < 1e-12, "{rho}");
+        let path = |xs: &[f64]| -> Vec<Vec<f64>> { xs.iter().map(|&x| vec![x, 0.0]).collect() };
+        // Inside the box from level 1: 1 → 0.95 → 0.90 … down to the level 0.2, then held.
+        let states = path(&[0.0; 21]);
+        let inputs = vec![vec![0.0]; 20];
+        fn stretch<'a>(
+            g: &'a FunnelGenerator,
+            e: &'a FunnelEvaluator,
+            st: &'a [Vec<f64>],
+            u: &'a [Vec<f64>],
+        ) -> LevelStretch<'a> {
+            LevelStretch {
+                generator: g,
+                evaluator: e,
+                clock0: 0.0,
+                dt: 0.1,
+                states: st,
+                inputs: u,
+                between: &[0.0, 0.0],
+            }
+        }
+        let bst = path(&[0.0, 0.0]);
+        let bu = vec![vec![0.0]];
+        let r = track_levels(&[stretch(&a, &ea, &states, &inputs), stretch(&b, &eb, &bst, &bu)], 1.0).unwrap();
+        let l = &r.levels[0];
+        assert!((l[1] - 0.95).abs() < 1e-12 && (l[16] - 0.2).abs() < 1e-12 && (l[20] - 0.2).abs() < 1e-12, "{l:?}");
+        // At the joint: 0.2 · 2² = 0.8 ≤ 1, sound; B starts at 0.8.
+        let j = &r.joints[0];
+        assert!(j.passes && (j.level_after - 0.8).abs() < 1e-12, "{j:?}");
+        assert!((r.levels[1][0] - 0.8).abs() < 1e-12);
+        // One step outside the box at the end: the bound is 1 again, and the switch fails.
+        let mut out = path(&[0.0; 21]);
+        out[20][0] = 2.0;
+        let r = track_levels(&[stretch(&a, &ea, &out, &inputs), stretch(&b, &eb, &bst, &bu)], 1.0).unwrap();
+        assert_eq!(r.levels[0][20], 1.0);
+        assert!(!r.passes() && (r.joints[0].level_after - 4.0).abs() < 1e-12);
+        // The chord margin counts: a sample 0.05 inside the box with a margin of 0.1 is outside.
+        let mut edge = path(&[0.0; 21]);
+        edge[19][0] = 0.95;
+        let wide = [0.1, 0.0];
+        let s_edge = LevelStretch { between: &wide, ..stretch(&a, &ea, &edge, &inputs) };
+        let r = track_levels(&[s_edge, stretch(&b, &eb, &bst, &bu)], 1.0).unwrap();
+        assert_eq!(r.levels[0][19], 1.0, "the step into the sample at the edge");
+        // From the start at level 0 the bound never exceeds the shell's level in the box.
+        let r = track_levels(&[stretch(&a, &ea, &states, &inputs)], 0.0).unwrap();
+        assert!(r.levels[0][1..].iter().all(|&l| (l - 0.2).abs() < 1e-12));
+        // A shell that is not certified is ignored; a start outside the funnel is an error.
+        a.certificate.shells[0].sos_margins = vec![-1.0];
+        let r = track_levels(&[stretch(&a, &ea, &states, &inputs)], 0.0).unwrap();
+        assert!(r.levels[0][1..].iter().all(|&l| l == 1.0));
+        assert!(track_levels(&[stretch(&a, &ea, &states, &inputs)], 1.5).is_err());
     }
 
     #[test]
