@@ -127,22 +127,7 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
         return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
     }
-    if plan.scene.coords.is_some() {
-        let system = plan_system(plan)?;
-        if plan.start.len() != system.n_states() {
-            return Err(PlanError(format!(
-                "start has {} entries, the system `{}` {} states",
-                plan.start.len(),
-                system.name,
-                system.n_states()
-            )));
-        }
-        if let Some(coord) = crate::check_coords::time_and_state(plan, &system)? {
-            check_limits(plan, opts)?;
-            return crate::check_coords::check_coords(plan, &system, coord, opts);
-        }
-    }
-    let (system, sections) = system_and_sections(plan)?;
+    let system = plan_system(plan)?;
     if plan.start.len() != system.n_states() {
         return Err(PlanError(format!(
             "start has {} entries, the system `{}` {} states",
@@ -151,6 +136,11 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
             system.n_states()
         )));
     }
+    if let Some(coord) = crate::check_coords::time_and_state(plan, &system)? {
+        check_limits(plan, opts)?;
+        return crate::check_coords::check_coords(plan, &system, coord, opts);
+    }
+    let (system, sections) = system_and_sections(plan)?;
     let d = Derived {
         car: CarModel::detect(&system),
         validity: ValidityChecker::new(&plan.scene),
@@ -404,11 +394,6 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
     let evaluators: Vec<_> = d.sections.iter().map(|s| s.evaluator().clone()).collect();
     let xr0 = plan.segments[0].states[0].clone();
     let first = &evaluators[plan.segments[0].generator];
-    let threads = match opts.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .max(1);
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
         let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
         rng.set_stream(trial);
@@ -476,7 +461,33 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
         out.missed_goal = !plan.scene.goal.contains([last[0], last[1]]);
         Ok(out)
     };
-    let outcomes: Vec<Result<Vec<(u64, RunOutcome)>, PlanError>> = std::thread::scope(|s| {
+    let all = run_trials(opts, run)?;
+    report.trials = opts.trials;
+    for o in all {
+        report.funnel_escapes += o.escaped as u64;
+        report.collisions += o.collided as u64;
+        report.goal_misses += o.missed_goal as u64;
+        report.max_level = report.max_level.max(o.max_level);
+        if let Some(p) = o.positions {
+            report.runs.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Runs `run(trial)` for every trial `0..opts.trials` on `opts.threads` workers (0: all
+/// cores), stopping before the next run when the cancel flag is raised; the outcomes in trial
+/// order. Both checkers' closed-loop runs go through it.
+pub(crate) fn run_trials<T: Send>(
+    opts: &CheckOptions,
+    run: impl Fn(u64) -> Result<T, PlanError> + Sync,
+) -> Result<Vec<T>, PlanError> {
+    let threads = match opts.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
+    .max(1);
+    let outcomes: Vec<Result<Vec<(u64, T)>, PlanError>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads as u64)
             .map(|w| {
                 let run = &run;
@@ -503,17 +514,7 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
         all.extend(o?);
     }
     all.sort_by_key(|(i, _)| *i);
-    report.trials = opts.trials;
-    for (_, o) in all {
-        report.funnel_escapes += o.escaped as u64;
-        report.collisions += o.collided as u64;
-        report.goal_misses += o.missed_goal as u64;
-        report.max_level = report.max_level.max(o.max_level);
-        if let Some(p) = o.positions {
-            report.runs.push(p);
-        }
-    }
-    Ok(())
+    Ok(all.into_iter().map(|(_, o)| o).collect())
 }
 
 /// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`: in

@@ -283,11 +283,6 @@ fn simulate(
     let xr0 = plan.segments[0].states[0].clone();
     let first = &evaluators[plan.segments[0].generator];
     let ws = plan.scene.workspace;
-    let threads = match opts.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .max(1);
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
         let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
         rng.set_stream(trial);
@@ -358,39 +353,16 @@ fn simulate(
             !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= last[coord] && last[coord] <= goal[3]);
         Ok((escaped, collided, missed, worst, points))
     };
-    let outcomes: Vec<Result<Vec<RunOutcome>, PlanError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..threads as u64)
-            .map(|w| {
-                let run = &run;
-                s.spawn(move || {
-                    (w..opts.trials)
-                        .step_by(threads)
-                        .map(|i| {
-                            if opts.cancel.as_ref().is_some_and(funnel_core::CancelFlag::is_cancelled) {
-                                return Err(PlanError("the check was interrupted".into()));
-                            }
-                            run(i)
-                        })
-                        .collect::<Result<Vec<_>, _>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into()))))
-            .collect()
-    });
+    let outcomes = crate::check::run_trials(opts, run)?;
     report.trials = opts.trials;
-    for o in outcomes {
-        for (escaped, collided, missed, worst, points) in o? {
-            if let Some(p) = points {
-                report.runs.push(p);
-            }
-            report.funnel_escapes += escaped as u64;
-            report.collisions += collided as u64;
-            report.goal_misses += missed as u64;
-            report.max_level = report.max_level.max(worst);
+    for (escaped, collided, missed, worst, points) in outcomes {
+        if let Some(p) = points {
+            report.runs.push(p);
         }
+        report.funnel_escapes += escaped as u64;
+        report.collisions += collided as u64;
+        report.goal_misses += missed as u64;
+        report.max_level = report.max_level.max(worst);
     }
     Ok(())
 }

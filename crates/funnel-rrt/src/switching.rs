@@ -242,7 +242,7 @@ mod tests {
         let ex = Polynomial::var("e_x");
         let evv = Polynomial::var("e_v");
         let v = &(&(&(p[0] * &ex.pow(2)) + &(&((2.0 * p[1]) * &ex) * &evv)) + &(p[2] * &evv.pow(2))) + &(lin * &ex);
-        let g = FunnelGenerator {
+        FunnelGenerator {
             format: GENERATOR_FORMAT.into(),
             name: "t".into(),
             system: SystemRef { name: "double_integrator".into(), spec: String::new() },
@@ -264,8 +264,7 @@ mod tests {
             tracking_bounds: vec![None, None],
             certificate: Certificate::default(),
             extra: Default::default(),
-        };
-        g
+        }
     }
 
     /// A shell of level `c` and rate `r` for references with `x_r ∈ [lo, hi]`.
