@@ -49,6 +49,20 @@ fn dwell_adds_certified_shells_and_refuses_bad_levels() {
         funnel(&["dwell", "tests/fixtures/pendulum_theta05.json", "--level", "0.2", "-o", none.to_str().unwrap()]);
     assert_eq!(code, 3, "{text}");
     assert!(text.contains("no certificate") && text.contains("steady offset"), "{text}");
+    // The lowest level the bisection certifies for a box: one shell, below the fixture's 0.3.
+    let low = tmp("low.json");
+    let (code, text, err) = funnel(&[
+        "dwell",
+        "tests/fixtures/pendulum_theta09.json",
+        "--lowest",
+        "--box",
+        "theta_r=-0.1:0.1",
+        "-o",
+        low.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let g = funnel_core::FunnelGenerator::load(&low).unwrap();
+    assert!(g.certificate.shells.len() == 1 && g.certificate.shells[0].level < 0.3, "{text}");
     for (args, why) in [
         (vec!["--level", "1.2"], "(0, 1)"),
         (vec!["--level", "0.5", "--box", "q=0:1"], "not a reference variable"),

@@ -17,7 +17,17 @@ fn the_planning_rows_are_reproduced() {
         std::fs::copy(root.join("tests/fixtures").join(from), dir.join(to)).unwrap();
     }
     let out = Command::new(env!("CARGO_BIN_EXE_funnel"))
-        .args(["reproduce", "--planning", "--seeds", "3", "--trials", "100", "--out", dir.to_str().unwrap()])
+        .args([
+            "reproduce",
+            "--planning",
+            "--seeds",
+            "3",
+            "--trials",
+            "100",
+            "--no-library",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
         .current_dir(root)
         .output()
         .unwrap();

@@ -18,8 +18,12 @@ pub struct DwellArgs {
     /// place unless `-o` is given.
     pub generator: PathBuf,
     /// The shell's inner level `c ∈ (0, 1)`, a fraction of β (repeat for several shells).
-    #[arg(long, required = true, num_args = 1)]
+    #[arg(long, num_args = 1, required_unless_present = "lowest")]
     pub level: Vec<f64>,
+    /// Find the lowest level with a certificate for the box by bisection (to within 1/64) and
+    /// add that shell (instead of --level).
+    #[arg(long, conflicts_with = "level")]
+    pub lowest: bool,
     /// The references the shell holds for, as VAR=LO:HI over reference variables (repeatable;
     /// variables not named keep the generator's region), e.g. theta_r=-0.35:0.35.
     #[arg(long = "box", value_name = "VAR=LO:HI")]
@@ -46,7 +50,17 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
         bail!("the generator is not certified; a shell of an uncertified funnel proves nothing");
     }
     let mut all = true;
-    for &level in &a.level {
+    let mut levels = a.level.clone();
+    if a.lowest {
+        match funnel_sos::synthesis::shell::lowest_level(&system, &spec, &g, &bx, 6, &SosSettings::default())? {
+            Some(r) => levels.push(r.shell.as_ref().map_or(1.0, |s| s.level)),
+            None => {
+                println!("no level in (0, 1) gets a certificate for this box (tried down from 1/2 by bisection)");
+                all = false;
+            }
+        }
+    }
+    for &level in &levels {
         let r = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default())
             .with_context(|| format!("the shell at level {level}"))?;
         match r.shell {

@@ -7,6 +7,7 @@ pub mod model;
 pub mod plan;
 pub mod plan_trajopt;
 pub mod reproduce;
+pub mod reproduce_library;
 pub mod reproduce_planning;
 pub mod show;
 pub mod synth;

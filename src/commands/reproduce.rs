@@ -81,6 +81,9 @@ pub struct ReproduceArgs {
     /// generators in --out (synthesised there when missing).
     #[arg(long)]
     pub planning: bool,
+    /// With --planning: leave out the funnel-library comparison (its 2079 cases take minutes).
+    #[arg(long)]
+    pub no_library: bool,
     /// With --planning: reach-avoid seeds 1..=N.
     #[arg(long, default_value_t = 100)]
     pub seeds: u64,

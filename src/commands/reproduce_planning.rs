@@ -58,7 +58,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
 
     // Reach-avoid, 100 seeds.
     let bicycle = generator(a, "bicycle", include_str!("../../examples/bicycle.toml"))?;
-    let problem = Problem::new(Scene::from_json(REACH_AVOID)?, vec![bicycle], ProblemOptions::default())?;
+    let problem = Problem::new(Scene::from_json(REACH_AVOID)?, vec![bicycle.clone()], ProblemOptions::default())?;
     let (mut found, mut passed, mut ms, mut dur) = (0, 0, Vec::new(), Vec::new());
     let check_trials = 200;
     let started = Instant::now();
@@ -165,6 +165,29 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         "θ_r ≤ 0.9 funnel for the excursion, θ_r ≤ 0.5 for the return (Fig. 4)".into(),
         ours,
     ]);
+    if !a.no_library {
+        eprintln!("== the funnel-library comparison (2079 cases)");
+        let r = super::reproduce_library::run(&bicycle)?;
+        let levels: Vec<String> = r.levels.iter().map(|(v, c)| format!("{v}: {c:.3}")).collect();
+        rows.push([
+            "funnel-library comparison (Fig. 5): 21 × 11 target centres over [−5, 5] × [1, 6], 9 initial speeds over [0.5, 2.5]".into(),
+            "one generator solves every case; a library needs at least 200 funnels".into(),
+            format!(
+                "{} cases, {} impossible for both (the start's funnel meets a wall); one generator + RRT: {}/{} solved, median {:.2} ms per case; library (the planner's references, each with the smallest certified shell level of its own box, v₀: c = {}): {} cases coverable, greedy cover of them with {} references (each covers v₀ ± {:.3} at most, so a continuous v₀ needs ≥ {} speed bins); {:.0} s in all",
+                r.cases,
+                r.impossible,
+                r.generator_solved,
+                r.cases - r.impossible,
+                r.generator_median_ms,
+                levels.join(", "),
+                r.library_coverable,
+                r.library_size,
+                r.speed_half_width,
+                (2.0 / (2.0 * r.speed_half_width)).ceil(),
+                r.seconds
+            ),
+        ]);
+    }
     println!("| planning task | paper | ours |");
     println!("| --- | --- | --- |");
     for row in &rows {

@@ -222,3 +222,29 @@ pub fn certify_shell(
     out.shell = Some(shell);
     Ok(out)
 }
+
+/// The lowest level with a certified shell for the box, by bisection over `(0, 1)` in `steps`
+/// halvings (to within `2^−steps`), and its outcome; `None` when no level tried certifies.
+/// Each step is one [`certify_shell`] (two SDPs when it certifies).
+pub fn lowest_level(
+    system: &System,
+    spec: &SynthesisSpec,
+    generator: &FunnelGenerator,
+    bx: &NamedBox,
+    steps: u32,
+    settings: &SosSettings,
+) -> Result<Option<ShellOutcome>> {
+    let (mut ok, mut bad) = (1.0f64, 0.0f64);
+    let mut best = None;
+    for _ in 0..steps {
+        let mid = 0.5 * (ok + bad);
+        let r = certify_shell(system, spec, generator, mid, bx, settings)?;
+        if r.shell.is_some() {
+            ok = mid;
+            best = Some(r);
+        } else {
+            bad = mid;
+        }
+    }
+    Ok(best)
+}
