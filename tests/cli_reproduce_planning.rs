@@ -38,3 +38,48 @@ fn the_planning_rows_are_reproduced() {
     assert!(text.contains("certified yes") && text.contains("check-plan PASS (100 runs: 0 above"), "{text}");
     assert_eq!(text.matches("(sound)").count(), 2, "{text}");
 }
+
+/// The library comparison on the coarse grid (6 targets × 2 speeds): the generator and the RRT
+/// solve every case, each library reference covers only its own start speed (its funnel is
+/// smaller than the generator's: c < 1 for both speeds), so the library needs at least one
+/// reference per speed and target group and never more than the candidates.
+#[test]
+fn the_library_comparison_runs_on_a_coarse_grid() {
+    let dir = std::env::temp_dir().join(format!("funnel-repro-library-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (from, to) in [
+        ("pendulum_theta05.json", "pendulum.json"),
+        ("pendulum_theta09.json", "pendulum_theta09.json"),
+        ("bicycle.json", "bicycle.json"),
+    ] {
+        std::fs::copy(root.join("tests/fixtures").join(from), dir.join(to)).unwrap();
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_funnel"))
+        .args([
+            "reproduce",
+            "--planning",
+            "--seeds",
+            "1",
+            "--trials",
+            "10",
+            "--coarse-library",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let row = text.lines().find(|l| l.contains("funnel-library comparison")).expect("the library row");
+    assert!(row.contains("12 cases, 0 impossible") && row.contains("12/12 solved"), "{row}");
+    let levels: Vec<f64> = ["1: ", "1.5: "]
+        .iter()
+        .map(|k| row.split(k).nth(1).unwrap().split(|c| c == ',' || c == ')').next().unwrap().trim().parse().unwrap())
+        .collect();
+    assert!(levels.iter().all(|&c| c > 0.0 && c < 1.0), "{levels:?}");
+    let size: usize =
+        row.split("greedy cover of them with ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!((2..=12).contains(&size), "{row}");
+}

@@ -84,6 +84,10 @@ pub struct ReproduceArgs {
     /// With --planning: leave out the funnel-library comparison (its 2079 cases take minutes).
     #[arg(long)]
     pub no_library: bool,
+    /// With --planning: the library comparison on a coarse grid (6 targets × 2 speeds) instead
+    /// of the paper's 2079 cases.
+    #[arg(long, conflicts_with = "no_library")]
+    pub coarse_library: bool,
     /// With --planning: reach-avoid seeds 1..=N.
     #[arg(long, default_value_t = 100)]
     pub seeds: u64,

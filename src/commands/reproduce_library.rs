@@ -41,18 +41,44 @@ struct Case {
     v0: f64,
 }
 
-/// The grid of cases: centres every 0.5 m over `[−5, 5] × [1, 6]`, speeds every 0.25 m/s over
-/// `[0.5, 2.5]`: 21 · 11 · 9 = 2079.
-fn cases() -> Vec<Case> {
-    let mut out = Vec::new();
-    for i in 0..=20 {
-        for j in 0..=10 {
-            for k in 0..=8 {
-                out.push(Case { cx: -5.0 + 0.5 * i as f64, cy: 1.0 + 0.5 * j as f64, v0: 0.5 + 0.25 * k as f64 });
-            }
+/// The grid of cases: target centres × initial speeds.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    /// Centres' x.
+    pub xs: Vec<f64>,
+    /// Centres' y.
+    pub ys: Vec<f64>,
+    /// Initial speeds.
+    pub speeds: Vec<f64>,
+}
+
+impl Grid {
+    /// The comparison's grid: centres every 0.5 m over `[−5, 5] × [1, 6]`, speeds every
+    /// 0.25 m/s over `[0.5, 2.5]`: 21 · 11 · 9 = 2079 cases.
+    pub fn paper() -> Self {
+        Grid {
+            xs: (0..=20).map(|i| -5.0 + 0.5 * i as f64).collect(),
+            ys: (0..=10).map(|j| 1.0 + 0.5 * j as f64).collect(),
+            speeds: (0..=8).map(|k| 0.5 + 0.25 * k as f64).collect(),
         }
     }
-    out
+
+    /// A coarse grid for a quick look (and the test suite): 3 · 2 centres, 2 speeds.
+    pub fn coarse() -> Self {
+        Grid { xs: vec![-2.0, 0.0, 2.0], ys: vec![3.0, 5.0], speeds: vec![1.0, 1.5] }
+    }
+
+    fn cases(&self) -> Vec<Case> {
+        let mut out = Vec::new();
+        for &cx in &self.xs {
+            for &cy in &self.ys {
+                for &v0 in &self.speeds {
+                    out.push(Case { cx, cy, v0 });
+                }
+            }
+        }
+        out
+    }
 }
 
 /// The scene of a case: the pocket `G` between two 0.6 m walls under a 0.6 m cap; `None` when
@@ -102,10 +128,10 @@ fn smallest_level(g: &FunnelGenerator, bx: &NamedBox) -> Result<f64> {
     Ok(lowest_level(&system, &spec, g, bx, 6, &SosSettings::default())?.and_then(|r| r.shell).map_or(1.0, |s| s.level))
 }
 
-/// Runs the comparison with the vehicle manoeuvring generator.
-pub fn run(bicycle: &FunnelGenerator) -> Result<LibraryReport> {
+/// Runs the comparison with the vehicle manoeuvring generator on `grid`.
+pub fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryReport> {
     let started = Instant::now();
-    let all = cases();
+    let all = grid.cases();
     // (a) One generator with the planner, on both cores.
     let opts = PlannerOptions { cruise_speed: Some(V_STAR), ..PlannerOptions::default() };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).max(1);
@@ -158,7 +184,7 @@ pub fn run(bicycle: &FunnelGenerator) -> Result<LibraryReport> {
         .map(|(i, _)| bicycle.region.bounds_at(i, 0.0).1)
         .unwrap_or(0.0);
     // One bisection per initial speed, the speeds split over the cores.
-    let speeds: Vec<f64> = (0..=8).map(|k| 0.5 + 0.25 * k as f64).collect();
+    let speeds = grid.speeds.clone();
     let level_for = |v0: f64| -> Result<(f64, f64)> {
         let bx = NamedBox::new()
             .with("v_r", v0.min(V_STAR), v0.max(V_STAR))?

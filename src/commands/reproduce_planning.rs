@@ -166,11 +166,22 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         ours,
     ]);
     if !a.no_library {
-        eprintln!("== the funnel-library comparison (2079 cases)");
-        let r = super::reproduce_library::run(&bicycle)?;
+        use super::reproduce_library::Grid;
+        let grid = if a.coarse_library { Grid::coarse() } else { Grid::paper() };
+        eprintln!("== the funnel-library comparison ({} cases)", grid.xs.len() * grid.ys.len() * grid.speeds.len());
+        let r = super::reproduce_library::run(&bicycle, &grid)?;
+        let span = |v: &[f64]| format!("[{}, {}]", v[0], v[v.len() - 1]);
         let levels: Vec<String> = r.levels.iter().map(|(v, c)| format!("{v}: {c:.3}")).collect();
         rows.push([
-            "funnel-library comparison (Fig. 5): 21 × 11 target centres over [−5, 5] × [1, 6], 9 initial speeds over [0.5, 2.5]".into(),
+            format!(
+                "funnel-library comparison (Fig. 5): {} × {} target centres over {} × {}, {} initial speeds over {}",
+                grid.xs.len(),
+                grid.ys.len(),
+                span(&grid.xs),
+                span(&grid.ys),
+                grid.speeds.len(),
+                span(&grid.speeds)
+            ),
             "one generator solves every case; a library needs at least 200 funnels".into(),
             format!(
                 "{} cases, {} impossible for both (the start's funnel meets a wall); one generator + RRT: {}/{} solved, median {:.2} ms per case; library (the planner's references, each with the smallest certified shell level of its own box, v₀: c = {}): {} cases coverable, greedy cover of them with {} references (each covers v₀ ± {:.3} at most, so a continuous v₀ needs ≥ {} speed bins); {:.0} s in all",
