@@ -76,7 +76,7 @@ fn the_library_comparison_runs_on_a_coarse_grid() {
     assert!(row.contains("12 cases, 0 impossible") && row.contains("12/12 solved"), "{row}");
     let levels: Vec<f64> = ["1: ", "1.5: "]
         .iter()
-        .map(|k| row.split(k).nth(1).unwrap().split(|c| c == ',' || c == ')').next().unwrap().trim().parse().unwrap())
+        .map(|k| row.split(k).nth(1).unwrap().split([',', ')']).next().unwrap().trim().parse().unwrap())
         .collect();
     assert!(levels.iter().all(|&c| c > 0.0 && c < 1.0), "{levels:?}");
     let size: usize =
