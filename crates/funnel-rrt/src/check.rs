@@ -29,12 +29,7 @@ use crate::section::FunnelSection;
 use crate::switching::can_switch;
 use crate::validity::{swept_margin, Validity, ValidityChecker};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
-use funnel_core::{
-    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelGenerator, Integrator, ReferenceInputs,
-    System,
-};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use funnel_core::{FunnelGenerator, System};
 
 /// Largest difference allowed between a stored reference state and the re-integrated one.
 pub const REFERENCE_TOLERANCE: f64 = 1e-6;
@@ -116,8 +111,6 @@ struct Derived {
     car: Option<CarModel>,
     validity: ValidityChecker,
     goal: GoalRegion,
-    /// Plan time at each segment's start (for looking segments up by time).
-    starts: Vec<f64>,
 }
 
 /// Re-checks `plan` and simulates the true system along it.
@@ -145,7 +138,6 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         car: CarModel::detect(&system),
         validity: ValidityChecker::new(&plan.scene),
         goal: GoalRegion::new(plan.scene.goal.clone()),
-        starts: plan.segments.iter().map(|s| s.t0).collect(),
         system,
         sections,
     };
@@ -366,13 +358,6 @@ fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     }
 }
 
-/// `(segment, clock)` in force at plan time `t`: the segment with the largest start ≤ `t`.
-fn segment_at(d: &Derived, plan: &Plan, t: f64) -> (usize, f64) {
-    let k = d.starts.partition_point(|&s| s <= t).saturating_sub(1);
-    let s = &plan.segments[k];
-    (k, s.clock0 + (t - s.t0).max(0.0))
-}
-
 /// True if the true position `p` is off every obstacle present at `t` and inside the workspace.
 fn position_free(plan: &Plan, p: [f64; 2], t: f64) -> bool {
     Shape::Box(plan.scene.workspace).contains(p)
@@ -388,51 +373,14 @@ struct RunOutcome {
 }
 
 fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckReport) -> Result<(), PlanError> {
-    let pieces: Vec<(f64, Vec<f64>)> =
-        plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
-    let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
     let evaluators: Vec<_> = d.sections.iter().map(|s| s.evaluator().clone()).collect();
-    let xr0 = plan.segments[0].states[0].clone();
-    let first = &evaluators[plan.segments[0].generator];
+    let runs = crate::check_runs::Runs::new(plan, &d.system, &evaluators)?;
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-        rng.set_stream(trial);
         let sys = &d.system;
         let n = sys.n_states();
         // Trial 0 starts at the true start; the others on the first funnel's boundary or
         // inside it, along a random direction.
-        let x0 = if trial == 0 {
-            plan.start.clone()
-        } else {
-            let dir: Vec<f64> = (0..first.num_errors()).map(|_| gaussian(&mut rng)).collect();
-            let mut e0 = boundary_point(first, &xr0, &dir).map_err(|e| PlanError(e.to_string()))?;
-            if trial.is_multiple_of(2) {
-                let s: f64 = rng.gen_range(0.0..1.0);
-                e0.iter_mut().for_each(|e| *e *= s);
-            }
-            let mut x = vec![0.0; n];
-            sys.state_from_error(&e0, &xr0, &mut x);
-            x
-        };
-        let dist = DisturbanceSchedule::random(&mut rng, &sys.disturbance_bounds, plan.duration, (0.1, 0.6));
-        let mut e = vec![0.0; n];
-        let mut feedback = |t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
-            let (k, clock) = segment_at(d, plan, t);
-            sys.error(x, xr, &mut e);
-            // Dimensions were validated with the generators.
-            let _ = evaluators[plan.segments[k].generator].feedback(clock, &e, xr, ur, u);
-        };
-        let mut disturbance = |t: f64, _x: &[f64], dd: &mut [f64]| dist.at(t, dd);
-        let traj = simulate_closed_loop(
-            sys,
-            &x0,
-            &xr0,
-            &reference,
-            &mut feedback,
-            &mut disturbance,
-            Integrator::Rk4 { dt: opts.dt },
-        )
-        .map_err(|e| PlanError(e.to_string()))?;
+        let traj = runs.run(trial, 1.0, opts)?;
         let mut out = RunOutcome {
             escaped: false,
             collided: false,
@@ -444,8 +392,7 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
         for k in 0..traj.len() {
             let t = traj.times[k];
             let (x, xr) = (traj.state(k), traj.ref_state(k));
-            let (seg, clock) = segment_at(d, plan, t);
-            let ev = &evaluators[plan.segments[seg].generator];
+            let (ev, clock) = runs.evaluator_at(t);
             sys.error(x, xr, &mut e);
             let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
             out.max_level = out.max_level.max(level);

@@ -31,12 +31,7 @@ use crate::plan::{Plan, PlanError};
 use crate::scene::{Coord, Shape};
 use crate::switching::{track_levels, LevelReport, LevelStretch};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
-use funnel_core::{
-    boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelEvaluator, Integrator, ReferenceInputs,
-    System,
-};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use funnel_core::{FunnelEvaluator, System};
 
 /// Bisection steps for the start level `ℓ₀`.
 const START_LEVEL_STEPS: usize = 40;
@@ -275,64 +270,22 @@ fn simulate(
     opts: &CheckOptions,
     report: &mut CheckReport,
 ) -> Result<(), PlanError> {
-    let pieces: Vec<(f64, Vec<f64>)> =
-        plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
-    let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
-    let starts: Vec<f64> = plan.segments.iter().map(|s| s.t0).collect();
-    let segment_at = |t: f64| starts.partition_point(|&s| s <= t).saturating_sub(1);
-    let xr0 = plan.segments[0].states[0].clone();
-    let first = &evaluators[plan.segments[0].generator];
+    let runs = crate::check_runs::Runs::new(plan, sys, evaluators)?;
     let ws = plan.scene.workspace;
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
-        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-        rng.set_stream(trial);
         let n = sys.n_states();
-        let x0 = if trial == 0 {
-            plan.start.clone()
-        } else {
-            let dir: Vec<f64> = (0..first.num_errors()).map(|_| gaussian(&mut rng)).collect();
-            let mut e0 = boundary_point(first, &xr0, &dir).map_err(|e| PlanError(e.to_string()))?;
-            // On {V̂ ≤ ℓ₀β} (a quadratic form's sublevel set is the funnel scaled by √ℓ₀), or inside.
-            let mut s = l0.sqrt();
-            if trial.is_multiple_of(2) {
-                s *= rng.gen_range(0.0..1.0);
-            }
-            e0.iter_mut().for_each(|e| *e *= s);
-            let mut x = vec![0.0; n];
-            sys.state_from_error(&e0, &xr0, &mut x);
-            x
-        };
-        let dist = DisturbanceSchedule::random(&mut rng, &sys.disturbance_bounds, plan.duration, (0.1, 0.6));
-        let mut e = vec![0.0; n];
-        let mut feedback = |t: f64, x: &[f64], xr: &[f64], ur: &[f64], u: &mut [f64]| {
-            let k = segment_at(t);
-            let s = &plan.segments[k];
-            sys.error(x, xr, &mut e);
-            let _ = evaluators[s.generator].feedback(s.clock0 + (t - s.t0).max(0.0), &e, xr, ur, u);
-        };
-        let mut disturbance = |t: f64, _x: &[f64], dd: &mut [f64]| dist.at(t, dd);
-        let traj = simulate_closed_loop(
-            sys,
-            &x0,
-            &xr0,
-            &reference,
-            &mut feedback,
-            &mut disturbance,
-            Integrator::Rk4 { dt: opts.dt },
-        )
-        .map_err(|e| PlanError(e.to_string()))?;
+        // On and inside {V̂ ≤ ℓ₀β} (a quadratic form's sublevel set is the funnel scaled by √ℓ₀).
+        let traj = runs.run(trial, l0, opts)?;
         let (mut escaped, mut collided, mut worst) = (false, false, 0.0f64);
         let mut points = (trial < opts.keep_runs as u64).then(Vec::new);
         let mut e = vec![0.0; n];
         for k in 0..traj.len() {
             let t = traj.times[k];
             let (x, xr) = (traj.state(k), traj.ref_state(k));
-            let seg = segment_at(t);
-            let s = &plan.segments[seg];
-            let ev = &evaluators[s.generator];
+            let (seg, clock) = runs.segment_at(t);
+            let ev = &evaluators[plan.segments[seg].generator];
             sys.error(x, xr, &mut e);
-            let level =
-                ev.value(s.clock0 + (t - s.t0).max(0.0), &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
             let bound = bound_at(plan, levels, seg, t).max(1e-12);
             worst = worst.max(level / bound);
             escaped |= level > bound + 1e-6;
