@@ -64,6 +64,20 @@ def test_library_on_dask(tmp_path):
         assert funnelgen.FunnelGenerator.load(str(g)).certified
 
 
+def test_evasive(tmp_path):
+    out = tmp_path / "evasive"
+    stdout = run_example("evasive.py", out)
+    assert "without shells: no sound plan" in stdout
+    assert stdout.count(": sound") == 2 and "passed True" in stdout
+    plan = json.loads(non_empty(out / "evasive.plan.json").read_text())
+    assert plan["format"] == "funnelgen.plan/1" and plan["scene"]["coords"] == ["t", "theta"]
+    assert len(plan["segments"]) == 3
+    assert all(g["certificate"]["shells"] for g in plan["generators"])
+    assert non_empty(out / "evasive.svg").read_text().rstrip().endswith("</svg>")
+    if (out / "evasive.png").exists():
+        assert (out / "evasive.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def run_mypy(*targets, tmp_path):
     pytest.importorskip("mypy")
     run = subprocess.run(
