@@ -1,14 +1,17 @@
 //! `funnel reproduce --planning` on the committed generator files (copied into its output
 //! folder, so nothing is synthesised): a few reach-avoid seeds and the evasive manoeuvre, whose
-//! row must say both generators alone are infeasible and the sequence certified and checked.
+//! row must say both generators alone are infeasible and the sequence certified and checked;
+//! and the library comparison on its coarse grid.
 
+use std::path::Path;
 use std::process::Command;
 
-#[test]
-fn the_planning_rows_are_reproduced() {
-    let dir = std::env::temp_dir().join(format!("funnel-repro-planning-{}", std::process::id()));
+/// Runs `funnel reproduce --planning ARGS --out DIR`, DIR holding the committed generators
+/// under the names `funnel reproduce` writes; its stdout (the command must succeed).
+fn reproduce(tag: &str, args: &[&str]) -> String {
+    let dir = std::env::temp_dir().join(format!("funnel-repro-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for (from, to) in [
         ("pendulum_theta05.json", "pendulum.json"),
         ("pendulum_theta09.json", "pendulum_theta09.json"),
@@ -17,22 +20,20 @@ fn the_planning_rows_are_reproduced() {
         std::fs::copy(root.join("tests/fixtures").join(from), dir.join(to)).unwrap();
     }
     let out = Command::new(env!("CARGO_BIN_EXE_funnel"))
-        .args([
-            "reproduce",
-            "--planning",
-            "--seeds",
-            "3",
-            "--trials",
-            "100",
-            "--no-library",
-            "--out",
-            dir.to_str().unwrap(),
-        ])
+        .args(["reproduce", "--planning"])
+        .args(args)
+        .args(["--out", dir.to_str().unwrap()])
         .current_dir(root)
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    text
+}
+
+#[test]
+fn the_planning_rows_are_reproduced() {
+    let text = reproduce("planning", &["--seeds", "3", "--trials", "100", "--no-library"]);
     assert!(text.contains("3/3 found") && text.contains("3/3 pass check-plan"), "{text}");
     assert!(text.contains("A alone Infeasible, B alone Infeasible"), "{text}");
     assert!(text.contains("certified yes") && text.contains("check-plan PASS (100 runs: 0 above"), "{text}");
@@ -45,33 +46,7 @@ fn the_planning_rows_are_reproduced() {
 /// reference per speed and target group and never more than the candidates.
 #[test]
 fn the_library_comparison_runs_on_a_coarse_grid() {
-    let dir = std::env::temp_dir().join(format!("funnel-repro-library-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    for (from, to) in [
-        ("pendulum_theta05.json", "pendulum.json"),
-        ("pendulum_theta09.json", "pendulum_theta09.json"),
-        ("bicycle.json", "bicycle.json"),
-    ] {
-        std::fs::copy(root.join("tests/fixtures").join(from), dir.join(to)).unwrap();
-    }
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel"))
-        .args([
-            "reproduce",
-            "--planning",
-            "--seeds",
-            "1",
-            "--trials",
-            "10",
-            "--coarse-library",
-            "--out",
-            dir.to_str().unwrap(),
-        ])
-        .current_dir(root)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let text = reproduce("library", &["--seeds", "1", "--trials", "10", "--coarse-library"]);
     let row = text.lines().find(|l| l.contains("funnel-library comparison")).expect("the library row");
     assert!(row.contains("12 cases, 0 impossible") && row.contains("12/12 solved"), "{row}");
     let levels: Vec<f64> = ["1: ", "1.5: "]

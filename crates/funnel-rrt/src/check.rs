@@ -225,6 +225,30 @@ pub(crate) fn region_point(g: &FunnelGenerator, xr: &[f64], ur: &[f64], out: &mu
     }
 }
 
+/// Whether the reference state `y` with the held input `u` is admissible for `g` at `clock`
+/// (clamped to a time-varying generator's horizon), with a relative slack of `1e-9` for the
+/// rounding of the re-integration; `pt` is scratch.
+pub(crate) fn admissible(g: &FunnelGenerator, y: &[f64], u: &[f64], clock: f64, pt: &mut Vec<f64>) -> bool {
+    region_point(g, y, u, pt);
+    let tol = 1e-9 * (1.0 + pt.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    g.region.contains(clock.min(g.horizon.unwrap_or(f64::INFINITY)), pt, tol)
+}
+
+/// Compares the re-integrated end `y` of step `j` of segment `k` with the stored state:
+/// records the difference in `reference_error` and, past [`REFERENCE_TOLERANCE`], the problem.
+/// True when it is past.
+pub(crate) fn reference_mismatch(report: &mut CheckReport, k: usize, j: usize, y: &[f64], stored: &[f64]) -> bool {
+    let err = y.iter().zip(stored).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    report.reference_error = report.reference_error.max(err);
+    if err > REFERENCE_TOLERANCE {
+        report.problems.push(format!(
+            "segment {k}, step {j}: states[{}] differs from the reference model's solution by {err:.3e} (tolerance {REFERENCE_TOLERANCE:e})",
+            j + 1
+        ));
+    }
+    err > REFERENCE_TOLERANCE
+}
+
 /// Reference consistency, admissibility and the funnel against the scene, at sub-steps.
 fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     const SUB: usize = 16;
@@ -247,9 +271,7 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
             let mut held = ReferenceOde { system: &d.system, u_r: u.clone() };
             for s in 0..=SUB {
                 let clock = clock0 + h * s as f64;
-                region_point(g, &y, u, &mut pt);
-                let tol = 1e-9 * (1.0 + pt.iter().fold(0.0f64, |m, v| m.max(v.abs())));
-                if !g.region.contains(clock.min(g.horizon.unwrap_or(f64::INFINITY)), &pt, tol) {
+                if !admissible(g, &y, u, clock, &mut pt) {
                     report.problems.push(format!(
                         "segment {k}, step {j}: the reference {y:?} with input {u:?} leaves generator `{}`'s region at clock {clock}",
                         g.name
@@ -296,13 +318,7 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                     rk4_step(&mut held, 0.0, &mut y, h, &mut ws);
                 }
             }
-            let err = y.iter().zip(&seg.states[j + 1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            report.reference_error = report.reference_error.max(err);
-            if err > REFERENCE_TOLERANCE {
-                report.problems.push(format!(
-                    "segment {k}, step {j}: states[{}] differs from the reference model's solution by {err:.3e} (tolerance {REFERENCE_TOLERANCE:e})",
-                    j + 1
-                ));
+            if reference_mismatch(report, k, j, &y, &seg.states[j + 1]) {
                 return;
             }
         }

@@ -24,10 +24,11 @@
 //! funnel), as a collision when its true `(t, x_i)` meets an obstacle or leaves the workspace,
 //! and as a goal miss when its final `(t, x_i)` is outside the goal box.
 
-use crate::check::{region_point, CheckOptions, CheckReport, REFERENCE_TOLERANCE};
+use crate::check::{admissible, reference_mismatch, CheckOptions, CheckReport};
 use crate::collision::Ellipse;
 use crate::model::LinearModel;
 use crate::plan::{Plan, PlanError};
+use crate::reference_box::ReferenceBox;
 use crate::scene::{Coord, Shape};
 use crate::switching::{track_levels, LevelReport, LevelStretch};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
@@ -95,9 +96,7 @@ pub(crate) fn check_coords(
             for s in 0..=SUB {
                 let clock = seg.clock0 + seg.dt * j as f64 + hs * s as f64;
                 let t = seg.t0 + seg.dt * j as f64 + hs * s as f64;
-                region_point(g, &y, u, &mut pt);
-                let tol = 1e-9 * (1.0 + pt.iter().fold(0.0f64, |m, v| m.max(v.abs())));
-                if !g.region.contains(clock.min(g.horizon.unwrap_or(f64::INFINITY)), &pt, tol) {
+                if !admissible(g, &y, u, clock, &mut pt) {
                     report.problems.push(format!(
                         "segment {k}, step {j}: the reference {y:?} with input {u:?} leaves generator `{}`'s region",
                         g.name
@@ -134,34 +133,19 @@ pub(crate) fn check_coords(
                     y = next;
                 }
             }
-            let err = y.iter().zip(&seg.states[j + 1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            report.reference_error = report.reference_error.max(err);
-            if err > REFERENCE_TOLERANCE {
-                report.problems.push(format!(
-                    "segment {k}, step {j}: states[{}] differs from the reference model's solution by {err:.3e}",
-                    j + 1
-                ));
+            if reference_mismatch(&mut report, k, j, &y, &seg.states[j + 1]) {
                 break 'segments;
             }
         }
     }
 
     // Switching: the level rule.
-    let m = model.m();
     let chords: Vec<Vec<f64>> = plan
         .generators
         .iter()
         .enumerate()
         .map(|(gi, g)| {
-            let (mut lo, mut hi) = (vec![f64::NEG_INFINITY; n + m], vec![f64::INFINITY; n + m]);
-            for (bi, b) in g.region.bounds().iter().enumerate() {
-                let (l, h) = g.region.bounds_at(bi, 0.0);
-                if let Some(i) = g.ref_state_vars.iter().position(|v| *v == b.name) {
-                    (lo[i], hi[i]) = (l, h);
-                } else if let Some(i) = g.ref_input_vars.iter().position(|v| *v == b.name) {
-                    (lo[n + i], hi[n + i]) = (l, h);
-                }
-            }
+            let (lo, hi) = ReferenceBox::of(g, &g.region).stacked();
             let dt = plan.segments.iter().find(|s| s.generator == gi).map_or(0.0, |s| s.dt);
             model.chord_margins(&lo, &hi, dt)
         })

@@ -19,6 +19,7 @@ pub mod model;
 pub mod plan;
 pub mod planner;
 pub mod problem;
+mod reference_box;
 pub mod scene;
 pub mod section;
 pub mod switching;

@@ -170,16 +170,20 @@ pub fn shell_holds(s: &LevelStretch, shell: &ShellDecrease, k: usize) -> bool {
     })
 }
 
+/// The level bound after a step of `h` seconds from `level` with the reference in the boxes of
+/// `shells` (all of them apply): the best of `max(c, ℓ − r·h)`, or 1 when none applies.
+pub fn best_level_after<'a>(shells: impl IntoIterator<Item = &'a ShellDecrease>, level: f64, h: f64) -> f64 {
+    shells.into_iter().map(|sh| sh.level_after(level, h)).fold(1.0, f64::min)
+}
+
 /// The level bound after step `k` of a stretch from `level`: the best certified shell whose
 /// box holds the step's reference, or 1 when none does.
 pub fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
-    s.generator
-        .certificate
-        .shells
-        .iter()
-        .filter(|sh| sh.is_certified() && shell_holds(s, sh, k))
-        .map(|sh| sh.level_after(level, s.dt))
-        .fold(1.0, f64::min)
+    best_level_after(
+        s.generator.certificate.shells.iter().filter(|sh| sh.is_certified() && shell_holds(s, sh, k)),
+        level,
+        s.dt,
+    )
 }
 
 /// The level rule along a plan (see the module doc): the level bound of every sample from

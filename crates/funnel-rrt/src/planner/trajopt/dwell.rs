@@ -17,7 +17,8 @@
 //! better (more of its steps may lie in a box than the window asks).
 
 use super::{Schedule, TrajoptProblem};
-use crate::switching::{inclusion_ratio, SWITCH_MARGIN};
+use crate::reference_box::ReferenceBox;
+use crate::switching::{best_level_after, inclusion_ratio, SWITCH_MARGIN};
 use funnel_core::{Region, ShellDecrease};
 
 /// Samples `k0..=k1` (and the inputs of steps `k0..k1`) inside a box.
@@ -36,7 +37,7 @@ pub(crate) struct DwellBox {
 /// The level bound after `steps` steps from `level`, every step's reference in the box of
 /// `shells` (all certified, one region).
 fn level_in_box(shells: &[&ShellDecrease], level: f64, steps: usize, h: f64) -> f64 {
-    (0..steps).fold(level, |l, _| shells.iter().map(|s| s.level_after(l, h)).fold(1.0, f64::min))
+    (0..steps).fold(level, |l, _| best_level_after(shells.iter().copied(), l, h))
 }
 
 /// The steps from `level` until the bound is at most `target`, if it ever gets there.
@@ -46,14 +47,14 @@ fn steps_to(shells: &[&ShellDecrease], level: f64, target: f64, h: f64, max: usi
         if l <= target {
             return Some(k);
         }
-        l = shells.iter().map(|s| s.level_after(l, h)).fold(1.0, f64::min);
+        l = best_level_after(shells.iter().copied(), l, h);
     }
     None
 }
 
 /// The dwell windows of a schedule (see the module doc), or why it cannot switch soundly.
 pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> Result<Vec<DwellBox>, String> {
-    let (n, m) = (p.model.n(), p.model.m());
+    let n = p.model.n();
     let mut bounds = vec![0];
     bounds.extend(&s.switch_steps);
     bounds.push(p.n_steps);
@@ -109,29 +110,24 @@ pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> 
             ));
         };
         let g = &p.generators[ga];
-        let mut dbx = DwellBox {
+        let rb = ReferenceBox::of(g, region);
+        if let Some(i) = (0..n)
+            .find(|&i| (rb.state_lo[i].is_finite() || rb.state_hi[i].is_finite()) && !p.limits[ga].chord[i].is_finite())
+        {
+            return Err(format!(
+                "generator {ga}'s shell box bounds `{}`, whose second derivative its region does not bound: the reference could leave the box between samples",
+                g.ref_state_vars[i]
+            ));
+        }
+        let dbx = DwellBox {
             k0,
             k1: b,
             generator: ga,
-            state_lo: vec![f64::NEG_INFINITY; n],
-            state_hi: vec![f64::INFINITY; n],
-            input_lo: vec![f64::NEG_INFINITY; m],
-            input_hi: vec![f64::INFINITY; m],
+            state_lo: rb.state_lo,
+            state_hi: rb.state_hi,
+            input_lo: rb.input_lo,
+            input_hi: rb.input_hi,
         };
-        for (bi, rb) in region.bounds().iter().enumerate() {
-            let (lo, hi) = region.bounds_at(bi, 0.0);
-            if let Some(i) = g.ref_state_vars.iter().position(|v| *v == rb.name) {
-                if !p.limits[ga].chord[i].is_finite() {
-                    return Err(format!(
-                        "generator {ga}'s shell box bounds `{}`, whose second derivative its region does not bound: the reference could leave the box between samples",
-                        rb.name
-                    ));
-                }
-                (dbx.state_lo[i], dbx.state_hi[i]) = (lo, hi);
-            } else if let Some(u) = g.ref_input_vars.iter().position(|v| *v == rb.name) {
-                (dbx.input_lo[u], dbx.input_hi[u]) = (lo, hi);
-            }
-        }
         out.push(dbx);
         level = end * rho * rho;
     }

@@ -71,6 +71,7 @@ pub mod search;
 use crate::model::{Discretisation, LinearModel};
 use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
 use crate::problem::PlanningError;
+use crate::reference_box::ReferenceBox;
 use crate::scene::{Coord, Scene, Shape};
 use crate::switching;
 use clarabel::solver::SolverStatus;
@@ -414,29 +415,19 @@ impl TrajoptProblem {
                 ));
             }
             let ev = g.evaluator().map_err(|e| gen_err(i, g, e.to_string()))?;
+            let rb = ReferenceBox::of(g, &g.region);
+            let (lo, hi) = rb.stacked();
             let mut l = Limits {
-                state_lo: vec![f64::NEG_INFINITY; n],
-                state_hi: vec![f64::INFINITY; n],
-                input_lo: vec![f64::NEG_INFINITY; m],
-                input_hi: vec![f64::INFINITY; m],
+                state_lo: rb.state_lo,
+                state_hi: rb.state_hi,
+                input_lo: rb.input_lo,
+                input_hi: rb.input_hi,
                 between_samples: vec![0.0; n],
                 chord: vec![f64::INFINITY; n],
                 rate: 0.0,
                 off_lo: 0.0,
                 off_hi: 0.0,
             };
-            for (k, b) in g.region.bounds().iter().enumerate() {
-                let (lo, hi) = g.region.bounds_at(k, 0.0);
-                if let Some(s) = g.ref_state_vars.iter().position(|v| *v == b.name) {
-                    (l.state_lo[s], l.state_hi[s]) = (lo, hi);
-                } else if let Some(u) = g.ref_input_vars.iter().position(|v| *v == b.name) {
-                    (l.input_lo[u], l.input_hi[u]) = (lo, hi);
-                }
-            }
-            let (lo, hi): (Vec<f64>, Vec<f64>) = (
-                l.state_lo.iter().chain(&l.input_lo).copied().collect(),
-                l.state_hi.iter().chain(&l.input_hi).copied().collect(),
-            );
             for s in 0..n {
                 let acc = abs_bound((0..n).map(|j| a2[(s, j)]).chain((0..m).map(|j| ab[(s, j)])), &lo, &hi);
                 let restricted = l.state_lo[s].is_finite() || l.state_hi[s].is_finite();
