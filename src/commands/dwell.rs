@@ -1,12 +1,14 @@
 //! `funnel dwell`: certifies that `V̂` decreases on a shell `c·β ≤ V̂ ≤ β` of a generator's
-//! funnel for the references in a box, and writes the shell into the generator's certificate
+//! funnel for the references in a box (with `--growth`, a bound on its growth where it does
+//! not decrease), and writes the shell into the generator's certificate
 //! (`funnel_sos::synthesis::shell`). Planners use it for the dwell time that makes switching
-//! back between two generators sound (docs/GUIDE.md §5).
+//! back between two generators sound, and growth bounds for short stretches that must end low
+//! (docs/GUIDE.md §5).
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use funnel_core::{FunnelGenerator, NamedBox};
-use funnel_sos::synthesis::shell::certify_shell;
+use funnel_sos::synthesis::shell::{certify_shell_claim, ShellClaim};
 use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
 use std::path::PathBuf;
@@ -28,6 +30,10 @@ pub struct DwellArgs {
     /// variables not named keep the generator's region), e.g. theta_r=-0.35:0.35.
     #[arg(long = "box", value_name = "VAR=LO:HI")]
     pub bounds: Vec<String>,
+    /// Where `V̂` does not decrease on a shell, certify a bound on its growth instead
+    /// (`dV̂/dt ≤ g·β`, g ≥ 0): a short stretch from a low level then ends at a known level.
+    #[arg(long, conflicts_with = "lowest")]
+    pub growth: bool,
     /// Write the generator with its shells here instead of in place.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -61,20 +67,21 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
         }
     }
     for &level in &levels {
-        let r = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default())
+        let claim = if a.growth { ShellClaim::DecreaseOrGrowth } else { ShellClaim::Decrease };
+        let r = certify_shell_claim(&system, &spec, &g, level, &bx, claim, &SosSettings::default())
             .with_context(|| format!("the shell at level {level}"))?;
         match r.shell {
             Some(s) => {
                 println!(
-                    "level {level}: dV̂/dt ≤ −{:.4e}·β on {level} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); dwell from the boundary {:.3} s",
-                    s.rate,
+                    "level {level}: {} on {level} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); {}",
+                    shell_rate_text(&s),
                     match s.check {
                         funnel_core::generator::SosCheckLevel::Rigorous => "rigorous",
                         funnel_core::generator::SosCheckLevel::FloatingPoint => "floating-point",
                     },
                     s.sos_margins.len(),
                     r.time.as_secs_f64(),
-                    s.dwell_time(1.0)
+                    shell_dwell_text(&s)
                 );
                 g.certificate.shells.retain(|o| !(o.level == s.level && o.region == s.region));
                 g.certificate.shells.push(s);
@@ -89,4 +96,22 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
     println!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)
+}
+
+/// The claim of a shell: `dV̂/dt ≤ −r·β` for a decrease, `dV̂/dt ≤ +g·β (a growth bound)`.
+pub(crate) fn shell_rate_text(s: &funnel_core::ShellRate) -> String {
+    if s.is_decrease() {
+        format!("dV̂/dt ≤ −{:.4e}·β", s.rate)
+    } else {
+        format!("dV̂/dt ≤ +{:.4e}·β (a growth bound)", -s.rate)
+    }
+}
+
+/// The dwell a shell gives from the funnel's boundary, or why it gives none.
+pub(crate) fn shell_dwell_text(s: &funnel_core::ShellRate) -> String {
+    if s.is_decrease() {
+        format!("dwell from the boundary {:.3} s", s.dwell_time(1.0))
+    } else {
+        format!("no dwell: from level {} the level rises by at most {:.4} per second", s.level, -s.rate)
+    }
 }

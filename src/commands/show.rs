@@ -138,8 +138,8 @@ pub fn run(a: &ShowArgs) -> Result<()> {
             })
             .collect();
         println!(
-            "  shell             dV̂/dt ≤ −{:.4e}·β on {} ≤ V̂/β ≤ 1 for {} ({} check, {}); dwell from the boundary {:.3} s",
-            sh.rate,
+            "  shell             {} on {} ≤ V̂/β ≤ 1 for {} ({} check, {}); {}",
+            super::dwell::shell_rate_text(sh),
             sh.level,
             if bx.is_empty() { "the whole region".to_string() } else { bx.join(", ") },
             match sh.check {
@@ -147,7 +147,7 @@ pub fn run(a: &ShowArgs) -> Result<()> {
                 funnel_core::generator::SosCheckLevel::FloatingPoint => "floating-point",
             },
             if sh.is_certified() { "certified" } else { "NOT certified" },
-            sh.dwell_time(1.0)
+            super::dwell::shell_dwell_text(sh)
         );
     }
     let unknown: Vec<&String> = g.extra.keys().chain(c.extra.keys()).collect();

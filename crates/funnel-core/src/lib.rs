@@ -25,7 +25,7 @@ pub use cancel::CancelFlag;
 pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
-pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, ShellDecrease, SystemRef};
+pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, ShellRate, SystemRef};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use region::{Region, RegionBound, TimePolynomial};

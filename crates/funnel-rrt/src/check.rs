@@ -10,26 +10,31 @@
 //! * **the funnel against the scene** at four sub-samples per step, each cross-section grown by
 //!   its own swept margin (see [`crate::validity`]) and tested against the workspace and the
 //!   obstacles present within half a sub-step;
-//! * **switching** at every joint where the generator changes;
+//! * **switching**: the level rule ([`crate::switching::track_levels`]) at every joint where the
+//!   generator changes, with the car's between-samples margins
+//!   ([`crate::model::CarModel::chord_margins`]) for the shells' boxes;
 //! * **the goal**: the final cross-section inside the goal region; **the start**: the true
 //!   start inside the first funnel.
 //!
 //! Then it simulates the **true** system (exact dynamics, inputs clipped to their limits) in
 //! closed loop with each segment's `K̂`, from the true start and from states on and inside the
-//! first funnel's boundary, under worst-case (constant vertex), bang-bang and random
-//! disturbances, and counts runs that leave a funnel, whose true position meets an obstacle
-//! present at the time or leaves the workspace, or that end outside the goal.
+//! boundary of `{V̂ ≤ ℓ₀β}` of the first funnel (`ℓ₀` the largest start level the level rule
+//! accepts: 1, the whole funnel, unless a joint needs less), under random disturbance
+//! schedules, and counts runs whose level `V̂/β` exceeds the rule's level bound (1 where no
+//! shell applies: leaving the funnel), whose true position meets an obstacle present at the
+//! time or leaves the workspace, or that end outside the goal.
 
+use crate::check_levels;
 use crate::collision::Ellipse;
 use crate::goal::GoalRegion;
 use crate::model::CarModel;
 use crate::plan::{Plan, PlanError};
 use crate::scene::Shape;
 use crate::section::FunnelSection;
-use crate::switching::can_switch;
+use crate::switching::LevelReport;
 use crate::validity::{swept_margin, Validity, ValidityChecker};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
-use funnel_core::{FunnelGenerator, System};
+use funnel_core::{FunnelEvaluator, FunnelGenerator, System};
 
 /// Largest difference allowed between a stored reference state and the re-integrated one.
 pub const REFERENCE_TOLERANCE: f64 = 1e-6;
@@ -84,12 +89,13 @@ pub struct CheckReport {
     pub collisions: u64,
     /// Runs that did not end in the goal.
     pub goal_misses: u64,
-    /// Largest `V̂/β` over all runs and samples; for a scene in state coordinates, the largest
-    /// ratio of `V̂/β` to the switching rule's level bound ([`crate::switching::track_levels`]).
+    /// Largest ratio over all runs and samples of `V̂/β` to the level rule's bound
+    /// ([`crate::switching::track_levels`]; the bound is 1 where no shell applies, so this is
+    /// `V̂/β` itself for a plan without shells).
     pub max_level: f64,
-    /// For a scene in state coordinates: the level `ℓ₀` of the first funnel the runs start on
-    /// and inside (the largest the switching rule accepts); `None` otherwise (the runs start on
-    /// and inside the whole first funnel).
+    /// The level `ℓ₀` of the first funnel the runs start on and inside (the largest the level
+    /// rule accepts), for a scene in state coordinates always and otherwise when it is below 1;
+    /// `None`: the runs start on and inside the whole first funnel.
     pub start_level: Option<f64>,
     /// Positions of the kept runs, `(plan time, [x, y])`.
     pub runs: Vec<Vec<(f64, [f64; 2])>>,
@@ -108,6 +114,9 @@ impl CheckReport {
 struct Derived {
     system: System,
     sections: Vec<FunnelSection>,
+    evaluators: Vec<FunnelEvaluator>,
+    /// Per generator, the reference's between-samples margins at its segments' step.
+    chords: Vec<Vec<f64>>,
     car: Option<CarModel>,
     validity: ValidityChecker,
     goal: GoalRegion,
@@ -134,8 +143,23 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         return crate::check_coords::check_coords(plan, &system, coord, opts);
     }
     let (system, sections) = system_and_sections(plan)?;
+    let car = CarModel::detect(&system);
+    let chords = plan
+        .generators
+        .iter()
+        .enumerate()
+        .map(|(gi, g)| {
+            let dt = plan.segments.iter().filter(|s| s.generator == gi).map(|s| s.dt).fold(0.0, f64::max);
+            match car {
+                Some(c) => c.chord_margins(&system, &g.region, dt),
+                None => vec![f64::INFINITY; system.reference.states.len()],
+            }
+        })
+        .collect();
     let d = Derived {
-        car: CarModel::detect(&system),
+        evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
+        chords,
+        car,
         validity: ValidityChecker::new(&plan.scene),
         goal: GoalRegion::new(plan.scene.goal.clone()),
         system,
@@ -145,8 +169,16 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     let mut report = CheckReport::default();
     check_reference(plan, &d, &mut report);
     check_endpoints(plan, &d, &mut report);
+    let stretches = check_levels::stretches(plan, &d.evaluators, &d.chords);
+    let start_level = check_levels::start_level(plan, &d.system, &d.evaluators)?;
+    check_levels::check_joints(&stretches, start_level, &mut report.problems)?;
     if opts.trials > 0 {
-        simulate(plan, &d, opts, &mut report)?;
+        let l0 = check_levels::largest_start_level(&stretches, start_level);
+        if l0 < 1.0 {
+            report.start_level = Some(l0);
+        }
+        let bound = crate::switching::track_levels(&stretches, l0).map_err(|e| PlanError(e.to_string()))?;
+        simulate(plan, &d, &bound, l0, opts, &mut report)?;
     }
     report.seconds = start.elapsed().as_secs_f64();
     Ok(report)
@@ -325,7 +357,8 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     }
 }
 
-/// Switching at joints, the goal, the start.
+/// Admissibility at joints and the goal (switching and the start are the level rule's,
+/// [`check_levels::check_joints`]).
 fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     let mut pt = Vec::new();
     for (k, w) in plan.segments.windows(2).enumerate() {
@@ -333,10 +366,8 @@ fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
         if a.generator == b.generator {
             continue;
         }
-        let (ga, gb) = (&plan.generators[a.generator], &plan.generators[b.generator]);
-        let xr = &b.states[0];
-        let clock_a = a.clock0 + a.dt * a.steps() as f64;
-        region_point(gb, xr, &b.inputs[0], &mut pt);
+        let gb = &plan.generators[b.generator];
+        region_point(gb, &b.states[0], &b.inputs[0], &mut pt);
         if !gb.region.contains(b.clock0, &pt, 1e-9) {
             report.problems.push(format!(
                 "joint {}: the reference is not admissible for generator `{}`",
@@ -344,33 +375,12 @@ fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                 gb.name
             ));
         }
-        match can_switch(
-            d.sections[a.generator].evaluator(),
-            clock_a,
-            d.sections[b.generator].evaluator(),
-            b.clock0,
-            xr,
-        ) {
-            Ok(true) => {}
-            Ok(false) => {
-                report.problems.push(format!("joint {}: `{}`'s funnel is not inside `{}`'s", k + 1, ga.name, gb.name))
-            }
-            Err(e) => report.problems.push(format!("joint {}: switching test failed: {e}", k + 1)),
-        }
     }
     let last = plan.segments.last().expect("validated: non-empty");
     let xr = last.states.last().expect("validated");
     let clock = last.clock0 + last.dt * last.steps() as f64;
     if !d.sections[last.generator].at(clock, xr).is_some_and(|e| d.goal.reached(&e)) {
         report.problems.push("the final funnel is not inside the goal region".into());
-    }
-    let first = &plan.segments[0];
-    let inside = d.sections[first.generator]
-        .evaluator()
-        .contains_state(&d.system, first.clock0, &plan.start, &first.states[0])
-        .unwrap_or(false);
-    if !inside {
-        report.problems.push("the true start is not inside the first funnel".into());
     }
 }
 
@@ -388,15 +398,21 @@ struct RunOutcome {
     positions: Option<Vec<(f64, [f64; 2])>>,
 }
 
-fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckReport) -> Result<(), PlanError> {
-    let evaluators: Vec<_> = d.sections.iter().map(|s| s.evaluator().clone()).collect();
-    let runs = crate::check_runs::Runs::new(plan, &d.system, &evaluators)?;
+fn simulate(
+    plan: &Plan,
+    d: &Derived,
+    levels: &LevelReport,
+    l0: f64,
+    opts: &CheckOptions,
+    report: &mut CheckReport,
+) -> Result<(), PlanError> {
+    let runs = crate::check_runs::Runs::new(plan, &d.system, &d.evaluators)?;
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
         let sys = &d.system;
         let n = sys.n_states();
-        // Trial 0 starts at the true start; the others on the first funnel's boundary or
-        // inside it, along a random direction.
-        let traj = runs.run(trial, 1.0, opts)?;
+        // Trial 0 starts at the true start; the others on the boundary of {V̂ ≤ ℓ₀β} of the
+        // first funnel or inside it, along a random direction.
+        let traj = runs.run(trial, l0, opts)?;
         let mut out = RunOutcome {
             escaped: false,
             collided: false,
@@ -408,11 +424,13 @@ fn simulate(plan: &Plan, d: &Derived, opts: &CheckOptions, report: &mut CheckRep
         for k in 0..traj.len() {
             let t = traj.times[k];
             let (x, xr) = (traj.state(k), traj.ref_state(k));
-            let (ev, clock) = runs.evaluator_at(t);
+            let (seg, clock) = runs.segment_at(t);
+            let ev = &d.evaluators[plan.segments[seg].generator];
             sys.error(x, xr, &mut e);
             let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
-            out.max_level = out.max_level.max(level);
-            out.escaped |= level > 1.0 + 1e-6;
+            let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
+            out.max_level = out.max_level.max(level / bound);
+            out.escaped |= level > bound + 1e-6;
             out.collided |= !position_free(plan, [x[0], x[1]], t);
             if let Some(p) = out.positions.as_mut() {
                 if k % 10 == 0 || k + 1 == traj.len() {

@@ -25,17 +25,15 @@
 //! and as a goal miss when its final `(t, x_i)` is outside the goal box.
 
 use crate::check::{admissible, reference_mismatch, CheckOptions, CheckReport};
+use crate::check_levels;
 use crate::collision::Ellipse;
 use crate::model::LinearModel;
 use crate::plan::{Plan, PlanError};
 use crate::reference_box::ReferenceBox;
 use crate::scene::{Coord, Shape};
-use crate::switching::{track_levels, LevelReport, LevelStretch};
+use crate::switching::{track_levels, LevelReport};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
 use funnel_core::{FunnelEvaluator, System};
-
-/// Bisection steps for the start level `ℓ₀`.
-const START_LEVEL_STEPS: usize = 40;
 
 /// A box `[t0, lo, t1, hi]` with its time window applied.
 fn active_box(o: &crate::scene::Obstacle) -> Option<[f64; 4]> {
@@ -150,38 +148,9 @@ pub(crate) fn check_coords(
             model.chord_margins(&lo, &hi, dt)
         })
         .collect();
-    let stretches: Vec<LevelStretch> = plan
-        .segments
-        .iter()
-        .map(|s| LevelStretch {
-            generator: &plan.generators[s.generator],
-            evaluator: &evaluators[s.generator],
-            clock0: s.clock0,
-            dt: s.dt,
-            states: &s.states,
-            inputs: &s.inputs,
-            between: &chords[s.generator],
-        })
-        .collect();
-    let first = &evaluators[plan.segments[0].generator];
-    let mut e0 = vec![0.0; n];
-    system.error(&plan.start, &plan.segments[0].states[0], &mut e0);
-    let start_level =
-        first.value(plan.segments[0].clock0, &e0, &plan.segments[0].states[0]).map_err(|e| PlanError(e.to_string()))?
-            / first.beta();
-    let levels = track_levels(&stretches, start_level.min(1.0)).map_err(|e| PlanError(e.to_string()))?;
-    for j in levels.joints.iter().filter(|j| !j.passes) {
-        report.problems.push(format!(
-            "joint {}: the old funnel's level bound {:.4} needs level {:.4} of the new one (inclusion ratio {:.3}): the switch is not sound",
-            j.stretch + 1,
-            j.level_before,
-            j.level_after,
-            j.inclusion_ratio
-        ));
-    }
-    if start_level > 1.0 {
-        report.problems.push("the true start is not inside the first funnel".into());
-    }
+    let stretches = check_levels::stretches(plan, &evaluators, &chords);
+    let start_level = check_levels::start_level(plan, system, &evaluators)?;
+    check_levels::check_joints(&stretches, start_level, &mut report.problems)?;
     // The goal.
     let last = plan.segments.last().expect("validated: non-empty");
     let xr = last.states.last().expect("validated");
@@ -195,24 +164,8 @@ pub(crate) fn check_coords(
     }
 
     if opts.trials > 0 {
-        // ℓ₀: the largest start level the rule accepts (bisection; the rule is monotone in it).
-        let passes = |l: f64| track_levels(&stretches, l).is_ok_and(|r| r.passes());
-        let l0 = if passes(1.0) {
-            1.0
-        } else if !passes(start_level.min(1.0)) {
-            start_level.min(1.0)
-        } else {
-            let (mut ok, mut bad) = (start_level.min(1.0), 1.0);
-            for _ in 0..START_LEVEL_STEPS {
-                let mid = 0.5 * (ok + bad);
-                if passes(mid) {
-                    ok = mid;
-                } else {
-                    bad = mid;
-                }
-            }
-            ok
-        };
+        // ℓ₀: the largest start level the rule accepts.
+        let l0 = check_levels::largest_start_level(&stretches, start_level);
         report.start_level = Some(l0);
         let bound = track_levels(&stretches, l0).map_err(|e| PlanError(e.to_string()))?;
         simulate(plan, system, coord, &evaluators, &bound, l0, &boxes, goal, opts, &mut report)?;
@@ -224,22 +177,6 @@ pub(crate) fn check_coords(
 /// One closed-loop run: escaped (the level bound), collided, missed the goal, the largest
 /// level over the bound, and its `(t, [t, x_i])` points when it is kept for a picture.
 type RunOutcome = (bool, bool, bool, f64, Option<Vec<(f64, [f64; 2])>>);
-
-/// The level bound at plan time `t`: the larger of the bounds at the samples around it (the
-/// bound holds at samples; between them the level can be at most the larger, since the bound
-/// of the later sample covers the whole step).
-fn bound_at(plan: &Plan, levels: &LevelReport, seg: usize, t: f64) -> f64 {
-    let s = &plan.segments[seg];
-    let l = &levels.levels[seg];
-    let x = ((t - s.t0) / s.dt).max(0.0);
-    let k = (x.floor() as usize).min(l.len() - 1);
-    let k1 = (k + 1).min(l.len() - 1);
-    if x == x.floor() {
-        l[k]
-    } else {
-        l[k].max(l[k1])
-    }
-}
 
 #[allow(clippy::too_many_arguments)]
 fn simulate(
@@ -270,7 +207,7 @@ fn simulate(
             let ev = &evaluators[plan.segments[seg].generator];
             sys.error(x, xr, &mut e);
             let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
-            let bound = bound_at(plan, levels, seg, t).max(1e-12);
+            let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
             worst = worst.max(level / bound);
             escaped |= level > bound + 1e-6;
             let y = x[coord];

@@ -11,6 +11,7 @@
 
 pub mod check;
 mod check_coords;
+mod check_levels;
 mod check_runs;
 pub mod collision;
 pub mod export;

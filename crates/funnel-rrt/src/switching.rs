@@ -25,7 +25,7 @@
 //!
 //! * it starts at the start's level (0 when the plan starts at the true start);
 //! * over a step whose reference stays in the box of a certified shell decrease
-//!   ([`ShellDecrease`]: `dV̂/dt ≤ −r·β` on `c·β ≤ V̂ ≤ β`), `ℓ ← max(c, ℓ − r·h)`, taking the
+//!   ([`ShellRate`]: `dV̂/dt ≤ −r·β` on `c·β ≤ V̂ ≤ β`), `ℓ ← max(c, ℓ − r·h)`, taking the
 //!   best of the shells that hold; over a step where none holds, `ℓ ← 1` (only the whole
 //!   funnel is invariant);
 //! * at a joint A → B, for quadratic forms `V̂ = eᵀPe`, `{V̂_A ≤ ℓβ_A} = √ℓ·E_A`, so B's level
@@ -37,7 +37,7 @@
 //! between-samples margin `m_i` of each state (`|x_r,i(t) − chord| ≤ m_i`; for a `C²`
 //! reference with `|ẍ_r,i| ≤ M_i`, `m_i = M_i h²/8`) and the held input does.
 
-use funnel_core::{CoreError, FunnelEvaluator, FunnelGenerator, ShellDecrease};
+use funnel_core::{CoreError, FunnelEvaluator, FunnelGenerator, ShellRate};
 
 /// Relative margin the inclusion must hold by, so that rounding cannot accept a switch that
 /// fails by a hair.
@@ -155,7 +155,7 @@ impl LevelReport {
 }
 
 /// Whether the reference of step `k` of a stretch stays in `shell`'s box (see the module doc).
-pub fn shell_holds(s: &LevelStretch, shell: &ShellDecrease, k: usize) -> bool {
+pub fn shell_holds(s: &LevelStretch, shell: &ShellRate, k: usize) -> bool {
     let g = s.generator;
     shell.region.bounds().iter().enumerate().all(|(bi, b)| {
         let (lo, hi) = shell.region.bounds_at(bi, 0.0);
@@ -172,7 +172,7 @@ pub fn shell_holds(s: &LevelStretch, shell: &ShellDecrease, k: usize) -> bool {
 
 /// The level bound after a step of `h` seconds from `level` with the reference in the boxes of
 /// `shells` (all of them apply): the best of `max(c, ℓ − r·h)`, or 1 when none applies.
-pub fn best_level_after<'a>(shells: impl IntoIterator<Item = &'a ShellDecrease>, level: f64, h: f64) -> f64 {
+pub fn best_level_after<'a>(shells: impl IntoIterator<Item = &'a ShellRate>, level: f64, h: f64) -> f64 {
     shells.into_iter().map(|sh| sh.level_after(level, h)).fold(1.0, f64::min)
 }
 
@@ -189,7 +189,8 @@ pub fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
 /// The level rule along a plan (see the module doc): the level bound of every sample from
 /// `start_level` (the true start's `V̂/β` under the first generator), and the test at every
 /// joint, at the reference where the stretches meet (the last sample of one, the first of the
-/// next). Shells of generators whose `V̂` is not a quadratic form are still used along a
+/// next). Where the same generator goes on (the same `&FunnelGenerator`, at the clock it
+/// reached if it is time-varying) there is no joint: the level carries over. Shells of generators whose `V̂` is not a quadratic form are still used along a
 /// stretch; at their joints only the whole-funnel test applies ([`entry_level`]).
 pub fn track_levels(stretches: &[LevelStretch], start_level: f64) -> Result<LevelReport, CoreError> {
     let mut report = LevelReport { joints: vec![], levels: vec![] };
@@ -216,6 +217,13 @@ pub fn track_levels(stretches: &[LevelStretch], start_level: f64) -> Result<Leve
         if let Some(next) = stretches.get(j + 1) {
             let xr = s.states.last().expect("non-empty");
             let t_a = s.clock0 + s.inputs.len() as f64 * s.dt;
+            // The same generator going on (a time-varying one at the clock it reached) is no
+            // switch: the same funnel, the same level.
+            let same = std::ptr::eq(s.generator, next.generator)
+                && (!s.generator.time_varying || (next.clock0 - t_a).abs() <= 1e-9 * (1.0 + t_a.abs()));
+            if same {
+                continue;
+            }
             let rho = inclusion_ratio(s.evaluator, t_a, next.evaluator, next.clock0, xr)?;
             let after = entry_level(s.evaluator, t_a, level, next.evaluator, next.clock0, xr)?;
             report.joints.push(JointLevel {
@@ -272,8 +280,8 @@ mod tests {
     }
 
     /// A shell of level `c` and rate `r` for references with `x_r ∈ [lo, hi]`.
-    fn shell(c: f64, r: f64, lo: f64, hi: f64) -> ShellDecrease {
-        ShellDecrease {
+    fn shell(c: f64, r: f64, lo: f64, hi: f64) -> ShellRate {
+        ShellRate {
             level: c,
             rate: r,
             region: Region::constant(&NamedBox::new().with("x_r", lo, hi).unwrap()),

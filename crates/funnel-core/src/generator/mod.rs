@@ -108,36 +108,43 @@ pub struct Certificate {
     pub check: Option<SosCheckLevel>,
     /// The Monte Carlo check, once `funnel verify` has run.
     pub monte_carlo: Option<MonteCarloResult>,
-    /// Certified decreases of `V̂` on shells of the funnel ([`ShellDecrease`]), which give the
-    /// dwell times that make switching back between generators sound; empty when none was
-    /// computed (`funnel dwell` adds them).
+    /// Certified rates of `V̂` on shells of the funnel ([`ShellRate`]): decreases, which give
+    /// the dwell times that make switching back between generators sound, and growth bounds;
+    /// empty when none was computed (`funnel dwell` adds them).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub shells: Vec<ShellDecrease>,
+    pub shells: Vec<ShellRate>,
     /// Fields this version does not know, kept as they were.
     #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
-/// A certified decrease of `V̂` on a shell of the funnel: for every reference in the
-/// generator's region that also lies in `region` (a box over some reference variables), every
-/// error with `c·β ≤ V̂ ≤ β`, every admissible remainder and disturbance (and, for a
-/// time-varying generator, every clock `t ∈ [0, T]`),
+/// A certified rate of `V̂` on a shell of the funnel: for every reference in the generator's
+/// region that also lies in `region` (a box over some reference variables), every error with
+/// `c·β ≤ V̂ ≤ β`, every admissible remainder and disturbance (and, for a time-varying
+/// generator, every clock `t ∈ [0, T]`),
 ///
 /// ```text
 /// dV̂/dt ≤ −r·β        (c = level, r = rate),
 /// ```
 ///
 /// proved by the SOS certificate `−r − V̇/β − σ₁(V̂/β − c) − σ₂(1 − V̂/β) − Σ μ_k g_k` SOS
-/// with `σ₁, σ₂, μ_k` SOS. So while the reference stays in `region`, a state that starts at
-/// level `ℓ = V̂/β ≤ 1` is at level `max(c, ℓ − r·τ)` or below after `τ` seconds, and
-/// `{V̂ ≤ c·β}` is invariant: after the **dwell time** `(ℓ − c)/r` the state is in the smaller
-/// funnel `{V̂ ≤ c·β}`, which may fit inside another generator's funnel where the whole one
-/// does not.
+/// with `σ₁, σ₂, μ_k` SOS.
+///
+/// * A **decrease** (`r > 0`): while the reference stays in `region`, a state that starts at
+///   level `ℓ = V̂/β ≤ 1` is at level `max(c, ℓ − r·τ)` or below after `τ` seconds, and
+///   `{V̂ ≤ c·β}` is invariant: after the **dwell time** `(ℓ − c)/r` the state is in the smaller
+///   funnel `{V̂ ≤ c·β}`, which may fit inside another generator's funnel where the whole one
+///   does not.
+/// * A **growth bound** (`r ≤ 0`): the level grows at most at the rate `|r|`, so from `ℓ` it is
+///   at most `min(1, max(c, ℓ) + |r|·τ)` after `τ` seconds. A stretch that starts low and is
+///   short then ends low, although nothing shrinks — how a funnel with no decrease anywhere
+///   (the vehicle accelerating from rest) can still hand over to a funnel that does not hold
+///   it whole.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ShellDecrease {
+pub struct ShellRate {
     /// The inner level `c ∈ (0, 1)`, a fraction of `β`.
     pub level: f64,
-    /// The rate `r > 0`: `dV̂/dt ≤ −r·β` on the shell.
+    /// The rate `r`: `dV̂/dt ≤ −r·β` on the shell (`r > 0` a decrease, `r ≤ 0` a growth bound).
     pub rate: f64,
     /// The references it holds for (with the generator's region): a constant box over some
     /// reference states and inputs.
@@ -148,17 +155,33 @@ pub struct ShellDecrease {
     pub sos_margins: Vec<f64>,
 }
 
-impl ShellDecrease {
-    /// The level bound `max(c, ℓ − r·τ)` after `τ ≥ 0` seconds with the reference in the
-    /// shell's region, from a level `ℓ ≤ 1`.
+impl ShellRate {
+    /// The level bound after `τ ≥ 0` seconds with the reference in the shell's region, from a
+    /// level `ℓ ≤ 1`: `max(c, ℓ − r·τ)` for a decrease, `min(1, max(c, ℓ) − r·τ)` for a growth
+    /// bound.
     pub fn level_after(&self, level: f64, tau: f64) -> f64 {
-        self.level.max(level - self.rate * tau)
+        if self.is_decrease() {
+            self.level.max(level - self.rate * tau)
+        } else {
+            (self.level.max(level) - self.rate * tau).min(1.0)
+        }
+    }
+
+    /// True for a decrease (`r > 0`), false for a growth bound.
+    pub fn is_decrease(&self) -> bool {
+        self.rate > 0.0
     }
 
     /// The dwell time `(ℓ − c)/r` (0 if `ℓ ≤ c`) that brings a state at level `ℓ` into
-    /// `{V̂ ≤ c·β}`.
+    /// `{V̂ ≤ c·β}`; infinite for a growth bound when `ℓ > c`.
     pub fn dwell_time(&self, level: f64) -> f64 {
-        ((level - self.level) / self.rate).max(0.0)
+        if level <= self.level {
+            0.0
+        } else if self.is_decrease() {
+            (level - self.level) / self.rate
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// Whether the certificate is a proof: the rigorous check passed on every constraint, and
@@ -168,7 +191,6 @@ impl ShellDecrease {
             && self.level > 0.0
             && self.level < 1.0
             && self.rate.is_finite()
-            && self.rate > 0.0
             && !self.sos_margins.is_empty()
             && self.sos_margins.iter().all(|m| *m > 0.0)
     }
@@ -395,9 +417,9 @@ impl FunnelGenerator {
             return bad(format!("K has {} variables; at most {MAX_EVAL_VARS} are supported", k_vars.len()));
         }
         for (i, sh) in self.certificate.shells.iter().enumerate() {
-            if !(sh.level > 0.0 && sh.level < 1.0 && sh.rate.is_finite() && sh.rate > 0.0) {
+            if !(sh.level > 0.0 && sh.level < 1.0 && sh.rate.is_finite()) {
                 return bad(format!(
-                    "shell {i}: level must be in (0, 1) and rate positive, got level {} and rate {}",
+                    "shell {i}: level must be in (0, 1) and rate finite, got level {} and rate {}",
                     sh.level, sh.rate
                 ));
             }

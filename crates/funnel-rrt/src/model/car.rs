@@ -95,6 +95,25 @@ impl CarModel {
         x[iv] = v + a * h;
     }
 
+    /// How far each reference state can leave the chord between two samples `h` apart under a
+    /// held input, for references in `region` (over its whole horizon): `M_i h²/8` with `M_i`
+    /// a bound on `|ẍ_{r,i}|` — `|a| + v²|u_steer|/l` for `x_r` and `y_r`, `|a||u_steer|/l` for
+    /// `θ_r` (the input is held, so `u̇ = 0`), 0 for `v_r` (affine in time). Infinite where the
+    /// region leaves a needed variable unbounded. In the reference-state order.
+    pub fn chord_margins(&self, system: &System, region: &Region, h: f64) -> Vec<f64> {
+        let hull = region.hull();
+        let mag = |name: &str| hull.get(name).map_or(f64::INFINITY, |iv| iv.lo.abs().max(iv.hi.abs()));
+        let a = mag(&system.reference.inputs[self.input[0]]);
+        let u = mag(&system.reference.inputs[self.input[1]]);
+        let v = mag(&system.reference.states[self.state[3]]);
+        let grow = |m: f64| if m.is_nan() { f64::INFINITY } else { m * h * h / 8.0 };
+        let mut out = vec![0.0; 4];
+        out[self.state[0]] = grow(a + v * v * u / self.length);
+        out[self.state[1]] = grow(a + v * v * u / self.length);
+        out[self.state[2]] = grow(a * u / self.length);
+        out
+    }
+
     /// Bounds on the reference's speed `|ṗ_r|` and turn rate `|θ̇_r|` over a held-input step
     /// from `x`: the speed is affine in time, so its largest magnitude is at an end.
     #[inline]

@@ -16,9 +16,13 @@
 //!
 //! minimising `γ`; a negative optimum `γ*` gives the rate `r = −γ*/2` through the certificate
 //! solve at `γ = γ*/2` (the Gram margin maximised, then the rigorous check, as for the
-//! generator itself). The result, a [`ShellDecrease`], makes switching back between
+//! generator itself). The result, a [`ShellRate`], makes switching back between
 //! generators sound (docs/GUIDE.md §5): while the reference stays in `B`, a state in the
 //! funnel reaches `{V̂ ≤ c·β}` within `(1 − c)/r` seconds and stays there.
+//!
+//! Where nothing decreases (`γ* ≥ 0`), [`ShellClaim::DecreaseOrGrowth`] certifies the growth
+//! bound `dV̂/dt ≤ γ_c·β` instead, at `γ_c = γ* + max(γ*/4, 0.01)` (the slack the Gram margin
+//! needs): a stretch that starts at a low level and is short ends at a low level.
 //!
 //! Why a shell and not `dV̂/dt ≤ −αV̂` on the whole funnel: when the reference model is not the
 //! system's (the pendulum's `θ̇ = ω − 0.2 sin θ` against `θ̇_r = ω_r`) the error does not
@@ -34,15 +38,24 @@ use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
 use crate::AffinePolynomial;
 use funnel_core::generator::SosCheckLevel;
-use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellDecrease, System, TimePolynomial};
+use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellRate, System, TimePolynomial};
 use std::time::{Duration, Instant};
+
+/// What a shell certificate may claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShellClaim {
+    /// Only a decrease (`r > 0`): no certificate where `V̂` does not decrease.
+    Decrease,
+    /// A decrease where there is one, else a growth bound (`r ≤ 0`).
+    DecreaseOrGrowth,
+}
 
 /// What [`certify_shell`] found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShellOutcome {
-    /// The certified shell, if the optimum rate is positive and its certificate passed the
-    /// rigorous check.
-    pub shell: Option<ShellDecrease>,
+    /// The certified shell, if the claim holds (for [`ShellClaim::Decrease`]: the optimum rate
+    /// is positive) and its certificate passed the rigorous check.
+    pub shell: Option<ShellRate>,
     /// `−γ*`, the best rate of the first solve (not certified by itself); `None` if it failed.
     pub best_rate: Option<f64>,
     /// Why there is no shell (empty when there is one).
@@ -96,6 +109,20 @@ pub fn certify_shell(
     generator: &FunnelGenerator,
     level: f64,
     bx: &NamedBox,
+    settings: &SosSettings,
+) -> Result<ShellOutcome> {
+    certify_shell_claim(system, spec, generator, level, bx, ShellClaim::Decrease, settings)
+}
+
+/// [`certify_shell`] with the claim chosen: [`ShellClaim::DecreaseOrGrowth`] certifies a growth
+/// bound where `V̂` does not decrease (see the module doc).
+pub fn certify_shell_claim(
+    system: &System,
+    spec: &SynthesisSpec,
+    generator: &FunnelGenerator,
+    level: f64,
+    bx: &NamedBox,
+    claim: ShellClaim,
     settings: &SosSettings,
 ) -> Result<ShellOutcome> {
     let started = Instant::now();
@@ -174,7 +201,7 @@ pub fn certify_shell(
     };
     let gamma = first.value(objective.gamma);
     out.best_rate = Some(-gamma);
-    if gamma >= 0.0 || gamma.is_nan() {
+    if gamma.is_nan() || (gamma >= 0.0 && claim == ShellClaim::Decrease) {
         out.reason = format!(
             "V̂ does not decrease on the shell {level} ≤ V̂/β ≤ 1 for every reference in the box (best dV̂/dt ≤ {gamma:+.3e}·β): \
              the error's steady offset reaches the shell; raise the level or shrink the box"
@@ -182,7 +209,10 @@ pub fn certify_shell(
         out.time = started.elapsed();
         return Ok(out);
     }
-    objective.set_certificate(&mut solver, 0.5 * gamma, MARGIN_CAP)?;
+    // Slack above the optimum, for the Gram margin: half the rate for a decrease, a quarter
+    // of the growth (at least 0.01·β per second) for a growth bound.
+    let gamma_c = if gamma < 0.0 { 0.5 * gamma } else { gamma + (0.25 * gamma).max(0.01) };
+    objective.set_certificate(&mut solver, gamma_c, MARGIN_CAP)?;
     let cert = match solver.solve() {
         Ok(s) => s,
         Err(e) => {
@@ -208,9 +238,9 @@ pub fn certify_shell(
             shell_box.set(name, funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
         }
     }
-    let shell = ShellDecrease {
+    let shell = ShellRate {
         level,
-        rate: -0.5 * gamma,
+        rate: -gamma_c,
         region: Region::constant(&shell_box),
         check: SosCheckLevel::Rigorous,
         sos_margins: cert.certificate().sos.iter().map(|c| c.margin).collect(),

@@ -19,7 +19,7 @@
 use super::{Schedule, TrajoptProblem};
 use crate::reference_box::ReferenceBox;
 use crate::switching::{best_level_after, inclusion_ratio, SWITCH_MARGIN};
-use funnel_core::{Region, ShellDecrease};
+use funnel_core::{Region, ShellRate};
 
 /// Samples `k0..=k1` (and the inputs of steps `k0..k1`) inside a box.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,12 +36,12 @@ pub(crate) struct DwellBox {
 
 /// The level bound after `steps` steps from `level`, every step's reference in the box of
 /// `shells` (all certified, one region).
-fn level_in_box(shells: &[&ShellDecrease], level: f64, steps: usize, h: f64) -> f64 {
+fn level_in_box(shells: &[&ShellRate], level: f64, steps: usize, h: f64) -> f64 {
     (0..steps).fold(level, |l, _| best_level_after(shells.iter().copied(), l, h))
 }
 
 /// The steps from `level` until the bound is at most `target`, if it ever gets there.
-fn steps_to(shells: &[&ShellDecrease], level: f64, target: f64, h: f64, max: usize) -> Option<usize> {
+fn steps_to(shells: &[&ShellRate], level: f64, target: f64, h: f64, max: usize) -> Option<usize> {
     let mut l = level;
     for k in 0..=max {
         if l <= target {
@@ -77,8 +77,7 @@ pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> 
             ));
         }
         let target = (1.0 - 2.0 * SWITCH_MARGIN) / (rho * rho);
-        let shells: Vec<&ShellDecrease> =
-            p.generators[ga].certificate.shells.iter().filter(|s| s.is_certified()).collect();
+        let shells: Vec<&ShellRate> = p.generators[ga].certificate.shells.iter().filter(|s| s.is_certified()).collect();
         let mut regions: Vec<&Region> = Vec::new();
         for sh in &shells {
             if !regions.contains(&&sh.region) {
@@ -88,7 +87,7 @@ pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> 
         let len = b - a;
         let mut best: Option<(usize, usize, f64, &Region)> = None; // (window steps, k0, end level, region)
         for r in regions {
-            let group: Vec<&ShellDecrease> = shells.iter().copied().filter(|s| &s.region == r).collect();
+            let group: Vec<&ShellRate> = shells.iter().copied().filter(|s| &s.region == r).collect();
             let mut candidates = Vec::new();
             if let Some(d) = steps_to(&group, 1.0, target, p.h, len) {
                 candidates.push((d, b - d, level_in_box(&group, 1.0, d, p.h)));
