@@ -1,4 +1,5 @@
-//! `funnel plan`: the funnel-tree RRT on a scene with one or more generators.
+//! `funnel plan`: the funnel-tree RRT on a scene with one or more generators (a scene with
+//! `coords` goes to trajectory optimisation, one with `waypoints` to the waypoint planner).
 //!
 //! Exit codes: 0 a plan was found (every run, with `--runs`); 5 no plan within the limits (the
 //! summary is printed all the same); 4 `--check-trials` found a failing plan; 1 bad input.
@@ -57,7 +58,7 @@ pub struct PlanArgs {
     /// the -g list (e.g. 0,1,0); default: search every sequence of up to three stretches.
     #[arg(long, value_delimiter = ',', value_name = "I,J,…")]
     pub sequence: Option<Vec<usize>>,
-    /// Trajectory optimisation: the time step, seconds.
+    /// Trajectory optimisation: the time step, seconds; the waypoint planner: the largest step.
     #[arg(long, default_value_t = 0.05)]
     pub dt: f64,
     /// Trajectory optimisation: the number of steps (default: the first that ends in the
@@ -96,6 +97,9 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     let scene = Scene::from_json(&text).with_context(|| a.scene.display().to_string())?;
     if scene.coords.is_some() {
         return super::plan_trajopt::run(a, scene);
+    }
+    if !scene.waypoints.is_empty() {
+        return super::plan_waypoints::run(a, scene);
     }
     let problem = problem(a)?;
     match a.runs {

@@ -32,7 +32,7 @@ use crate::plan::{Plan, PlanError};
 use crate::scene::Shape;
 use crate::section::FunnelSection;
 use crate::switching::LevelReport;
-use crate::validity::{swept_margin, Validity, ValidityChecker};
+use crate::validity::{substep_validity, Validity, ValidityChecker};
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
 use funnel_core::{FunnelEvaluator, FunnelGenerator, System};
 
@@ -294,7 +294,6 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     for (k, seg) in plan.segments.iter().enumerate() {
         let g = &plan.generators[seg.generator];
         let section = &d.sections[seg.generator];
-        let reach = section.reach();
         for (j, u) in seg.inputs.iter().enumerate() {
             let h = seg.dt / SUB as f64;
             let mut y = seg.states[j].clone();
@@ -328,22 +327,18 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                         }
                     };
                     let t = t0 + h * s as f64;
-                    let margin = swept_margin(hq, speed, reach.unwrap_or(0.0), turn);
-                    for (tt, yy, clk) in [(t, &y, clock), (t + hq, &yq, clock + hq)] {
-                        report.scene_samples += 1;
-                        let e = section.at(clk, yy).and_then(|e| e.grown(margin));
-                        let v = match e {
-                            Some(e) => d.validity.check(&e, [tt - 0.5 * hq, tt + 0.5 * hq], &mut checks),
-                            None => Validity::OutsideWorkspace,
+                    report.scene_samples += 2;
+                    let ends = [(clock, y.as_slice()), (clock + hq, yq.as_slice())];
+                    let v = substep_validity(section, &d.validity, t, hq, ends, speed, turn, &mut checks);
+                    if v != Validity::Free {
+                        let what = match v {
+                            Validity::Obstacle(i) => format!("meets obstacle {i}"),
+                            _ => "is not inside the workspace".into(),
                         };
-                        if v != Validity::Free {
-                            let what = match v {
-                                Validity::Obstacle(i) => format!("meets obstacle {i}"),
-                                _ => "is not inside the workspace".into(),
-                            };
-                            report.problems.push(format!("segment {k}, step {j}: the funnel at t = {tt:.4} {what}"));
-                            return;
-                        }
+                        report
+                            .problems
+                            .push(format!("segment {k}, step {j}: the funnel over t = {t:.4} … {:.4} {what}", t + hq));
+                        return;
                     }
                 }
                 if s < SUB {

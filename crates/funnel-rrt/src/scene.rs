@@ -130,6 +130,13 @@ pub struct Scene {
     /// by [`Scene::resolve_coords`] when a problem is built; a scene alone cannot know them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coords: Option<[String; 2]>,
+    /// Waypoints for the waypoint planner ([`crate::planner::waypoints`]): reference states the
+    /// plan passes through, in order after the start, each `[x, y]`, `[x, y, θ]` or
+    /// `[x, y, θ, v]` (a heading or speed left out is the planner's to choose: headings from a
+    /// set of candidates, the speed the start's). The last is where the plan ends; the final
+    /// funnel must lie in `goal`. Absent: the file reads and writes as before.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub waypoints: Vec<Vec<f64>>,
 }
 
 /// One axis of a scene's plane, resolved against a system's states.
@@ -165,6 +172,25 @@ impl Scene {
             }
         }
         self.goal.validate("goal")?;
+        if !self.waypoints.is_empty() && self.coords.is_some() {
+            return Err(SceneError(
+                "waypoints live in the position plane; a scene with coords cannot have them".into(),
+            ));
+        }
+        for (i, w) in self.waypoints.iter().enumerate() {
+            if !(2..=4).contains(&w.len()) || w.iter().any(|x| !x.is_finite()) {
+                return Err(SceneError(format!(
+                    "waypoint {i} {w:?}: give [x, y], [x, y, heading] or [x, y, heading, speed], all finite"
+                )));
+            }
+            let p = [w[0], w[1]];
+            if !Shape::Box(self.workspace).contains(p) {
+                return Err(SceneError(format!("waypoint {i} at {p:?} is outside the workspace")));
+            }
+            if let Some(j) = self.obstacles.iter().position(|o| o.time_window.is_none() && o.shape.contains(p)) {
+                return Err(SceneError(format!("waypoint {i} at {p:?} is inside obstacle {j}")));
+            }
+        }
         if let Some([a, b]) = &self.coords {
             if b == TIME_COORD {
                 return Err(SceneError(format!(

@@ -17,7 +17,10 @@
 //! each sample's ellipse grown to contain `E ⊕ B(δ)` ([`Ellipse::grown`]) against the obstacles
 //! present at any time within half a step of the sample covers the whole continuous motion.
 //! The bound needs the cross-section's shape to be fixed in the reference frame (`V̂`
-//! independent of the reference), which [`crate::section::FunnelSection::is_fixed`] reports.
+//! independent of the reference), which [`crate::section::FunnelSection::is_fixed`] reports —
+//! or, for a time-varying `V̂ = eᵀP(t)e` with `P` affine in `t`, a short enough step: between
+//! two clocks `P(t)` is a convex combination of the ends', so `{V̂(t) ≤ β}` lies in the union of
+//! the two ends' funnels, and the reach is the larger of the ends' ([`substep_validity`]).
 
 use crate::collision::{inside_box, Ellipse, ObstacleIndex};
 use crate::scene::Scene;
@@ -37,6 +40,46 @@ pub enum Validity {
 #[inline]
 pub fn swept_margin(h: f64, speed: f64, reach: f64, turn_rate: f64) -> f64 {
     0.5 * h * (speed + reach * turn_rate)
+}
+
+/// The funnel over one sub-step of `h` seconds from plan time `t` against the scene: the
+/// cross-sections at both ends (`(clock, x_r)` each), each grown by the swept margin of the
+/// sub-step with the reference's speed and turn-rate bounds `speed`, `turn`, and the reach of
+/// `section` (for a section that is not fixed, the larger reach of the two ends), against the
+/// obstacles present within `h/2` of each end. The first failing end's outcome, or `Free`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn substep_validity(
+    section: &crate::section::FunnelSection,
+    checker: &ValidityChecker,
+    t: f64,
+    h: f64,
+    ends: [(f64, &[f64]); 2],
+    speed: f64,
+    turn: f64,
+    checks: &mut u64,
+) -> Validity {
+    let es = ends.map(|(clock, xr)| section.at(clock, xr));
+    let reach = section.reach().unwrap_or_else(|| {
+        es.iter().zip(&ends).fold(0.0f64, |m, (e, (_, xr))| match e {
+            Some(e) => {
+                let c = e.center();
+                m.max((c[0] - xr[0]).hypot(c[1] - xr[1]) + e.semi_axes().0)
+            }
+            None => f64::INFINITY,
+        })
+    });
+    let margin = swept_margin(h, speed, reach, turn);
+    for (k, e) in es.iter().enumerate() {
+        let tt = t + h * k as f64;
+        let v = match e.as_ref().and_then(|e| e.grown(margin)) {
+            Some(e) => checker.check(&e, [tt - 0.5 * h, tt + 0.5 * h], checks),
+            None => Validity::OutsideWorkspace,
+        };
+        if v != Validity::Free {
+            return v;
+        }
+    }
+    Validity::Free
 }
 
 /// Funnel cross-sections against a scene: the workspace and an obstacle index.

@@ -87,6 +87,7 @@ fn random_scene(rng: &mut ChaCha8Rng) -> Scene {
         start: vec![rng.gen_range(-3.0..3.0), -6.5, rng.gen_range(-0.5..0.5), 1.0],
         goal: Shape::Box([-1.5, 5.5, 1.5, 7.5]),
         coords: None,
+        waypoints: vec![],
     };
     scene.validate().unwrap();
     scene

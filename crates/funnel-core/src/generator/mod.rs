@@ -555,11 +555,15 @@ impl FunnelEvaluator {
         })
     }
 
-    /// True when `V̂ = eᵀQe` is a quadratic form with constant coefficients (no linear or
-    /// constant term, no `t` or `x_r`): its sublevel sets `{V̂ ≤ ℓβ}` are the funnel scaled by
-    /// `√ℓ` about `e = 0`.
+    /// True when `V̂ = eᵀP(t, x_r)e` is a quadratic form in `e` — every term of degree exactly 2
+    /// in the errors, with coefficients that may depend on `t` and `x_r` (a time-varying
+    /// generator's `P(t)`): at each `(t, x_r)` its sublevel sets `{V̂ ≤ ℓβ}` are the funnel
+    /// scaled by `√ℓ` about `e = 0`.
     pub fn is_quadratic_form(&self) -> bool {
-        self.fixed.as_ref().is_some_and(|f| f.linear.iter().all(|&(_, c)| c == 0.0) && f.constant == 0.0)
+        match &self.fixed {
+            Some(f) => f.linear.iter().all(|&(_, c)| c == 0.0) && f.constant == 0.0,
+            None => self.quadratic.as_ref().is_some_and(|parts| parts.iter().all(|(m, _)| m.iter().sum::<u32>() == 2)),
+        }
     }
 
     /// The level `β`.

@@ -105,6 +105,7 @@ pub(crate) mod test_support {
             start: vec![-3.0, -6.0, 0.0, 1.0],
             goal: Shape::Box([-0.5, 5.5, 0.5, 6.5]),
             coords: None,
+            waypoints: vec![],
         };
         let states: Vec<Vec<f64>> =
             (0..5).map(|k| vec![-3.0 + 0.5 * k as f64, -6.0 + 0.25 * k as f64, 0.4, 1.0]).collect();

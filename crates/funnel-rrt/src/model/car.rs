@@ -14,7 +14,7 @@
 //! (exact; `sinc(z) = sin z / z`).
 
 use dubins_paths::f64::{DubinsPath, PosRot};
-use dubins_paths::SegmentType;
+use dubins_paths::{PathType, SegmentType};
 use funnel_core::{Region, System};
 
 /// Where the car's variables sit in the system's reference states and inputs, and its length.
@@ -220,6 +220,24 @@ pub fn dubins_pieces(from: [f64; 3], to: [f64; 3], kappa_max: f64) -> Option<[(f
         1.0 / kappa_max,
     )
     .ok()?;
+    pieces_of(&path, kappa_max)
+}
+
+/// Every Dubins path (the six words LSL … LRL that exist) from `from` to `to` with turns of
+/// curvature `kappa`, as `(κ, length)` pieces, shortest first: the alternatives a
+/// collision-aware local step tries when the shortest meets an obstacle.
+pub fn dubins_words(from: [f64; 3], to: [f64; 3], kappa: f64) -> Vec<[(f64, f64); 3]> {
+    let (q0, q1) = (to_dubins(from[0], from[1], from[2]), to_dubins(to[0], to[1], to[2]));
+    let mut out: Vec<(f64, [(f64, f64); 3])> = PathType::ALL
+        .iter()
+        .filter_map(|&w| DubinsPath::new(q0, q1, 1.0 / kappa, w).ok())
+        .filter_map(|p| Some((p.length(), pieces_of(&p, kappa)?)))
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out.into_iter().map(|(_, p)| p).collect()
+}
+
+fn pieces_of(path: &DubinsPath, kappa_max: f64) -> Option<[(f64, f64); 3]> {
     let types = path.path_type.to_segment_types();
     let mut out = [(0.0, 0.0); 3];
     for (i, t) in types.iter().enumerate() {

@@ -11,6 +11,7 @@ pub mod assemble;
 pub mod rrt;
 pub mod shortcut;
 pub mod trajopt;
+pub mod waypoints;
 
 use crate::model::Phase;
 use crate::problem::{PlanningError, Problem};

@@ -1,0 +1,624 @@
+//! Waypoint planning with backward chaining (the paper's "motion planning with waypoints").
+//!
+//! The plan passes through the scene's waypoints ([`crate::scene::Scene::waypoints`]) in order,
+//! from the start. Between two waypoints a **local step** (a *leg*) under one generator drives
+//! the car along a curvature-bounded path — every Dubins word, with the generator's sharpest
+//! turn and with wider ones, the alternatives when the shortest path's funnel meets an obstacle
+//! — at a constant acceleration from one waypoint's speed to the next's. A time-varying
+//! generator (accelerating from rest, stopping) is placed at the clocks where the whole leg lies
+//! in its region. A leg is **valid** when every sub-step is admissible for its generator and its
+//! funnel is free over every sub-step ([`crate::validity::substep_validity`], the checker's own
+//! test).
+//!
+//! **Backward chaining.** Legs are chosen from the last to the first, so that each funnel fits
+//! into the next. A chosen leg `i` has an **entry level** `r_i`: the largest level `ℓ` of its
+//! funnel at its start from which the level rule ([`crate::switching::track_levels`]) carries
+//! the state through every later joint — along the leg from `ℓ`, the level at the joint into
+//! leg `i + 1` needs at most `r_{i+1}` of that funnel. The last leg's is 1 (its whole funnel ends
+//! in the goal). For leg `i` every valid candidate (generator, clock, path, heading at a free
+//! waypoint) is scored by its entry level, found by bisection since the rule is monotone in
+//! `ℓ`; the largest wins, the shorter on a tie. A leg with no candidate whose entry level
+//! exists sends the search back to the next-best choice of the leg after it (depth first,
+//! bounded by [`WaypointOptions::max_expansions`]). The plan is sound when the true start's
+//! level (0: the reference starts at the true start) is at most `r_0`: by induction every joint
+//! is then sound, which [`crate::check::check_plan`] re-checks from the file.
+
+use crate::check::{admissible, check_plan, plan_system, CheckOptions};
+use crate::goal::GoalRegion;
+use crate::model::car::{dubins_words, Phase};
+use crate::model::CarModel;
+use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
+use crate::problem::PlanningError;
+use crate::scene::Scene;
+use crate::section::FunnelSection;
+use crate::switching::{track_levels, LevelStretch};
+use crate::validity::{substep_validity, Validity, ValidityChecker};
+use funnel_core::{FunnelEvaluator, FunnelGenerator, System};
+use std::f64::consts::{PI, TAU};
+use std::time::Instant;
+
+/// Sub-steps per step at which a leg's admissibility is tested (the checker's count).
+const ADMISSIBLE_SUB: usize = 16;
+/// Sub-steps per step at which a leg's funnel is tested against the scene (the checker's).
+const SCENE_SUB: usize = 4;
+/// Bisection steps of an entry level.
+const LEVEL_STEPS: usize = 30;
+
+/// Options of [`plan_waypoints`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct WaypointOptions {
+    /// Largest step of a leg, seconds.
+    pub max_dt: f64,
+    /// Candidate headings at a waypoint whose heading is free (evenly spaced, plus the
+    /// directions to and from the neighbouring waypoints).
+    pub headings: usize,
+    /// Turn widths tried, as multiples of the sharpest turn's radius (1 = the sharpest).
+    pub turn_widths: Vec<f64>,
+    /// Candidate clocks of a time-varying generator over a leg (evenly spaced, plus both ends).
+    pub clocks: usize,
+    /// Most legs evaluated in all (each is a full validity test); the search fails past it.
+    pub max_expansions: usize,
+    /// Plan with generators whose certificate did not pass (the plan is then not certified).
+    pub allow_uncertified: bool,
+}
+
+impl Default for WaypointOptions {
+    fn default() -> Self {
+        Self {
+            max_dt: 0.05,
+            headings: 16,
+            turn_widths: vec![1.0, 1.5, 2.5],
+            clocks: 40,
+            max_expansions: 50_000,
+            allow_uncertified: false,
+        }
+    }
+}
+
+/// One leg of the plan as chosen.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegReport {
+    /// The generator (index into the list given).
+    pub generator: usize,
+    /// Its clock at the leg's start (0 for a time-invariant generator).
+    pub clock0: f64,
+    /// The leg's duration, seconds.
+    pub duration: f64,
+    /// The entry level `r_i` (see the module doc).
+    pub entry_level: f64,
+    /// The path: the Dubins word's pieces as `L`, `S`, `R` with lengths, e.g. `S0.09`.
+    pub path: String,
+}
+
+/// What [`plan_waypoints`] found.
+#[derive(Clone, Debug)]
+pub struct WaypointOutcome {
+    /// The plan (`stats.planner = "waypoints"`).
+    pub plan: Plan,
+    /// Every leg, in plan order.
+    pub legs: Vec<LegReport>,
+    /// The level of the first funnel at the start within which every start is carried through
+    /// every joint (`r_0`).
+    pub entry_level: f64,
+    /// True if every generator is certified and the plan checker found no problem.
+    pub certified: bool,
+    /// What the plan checker found (empty: none).
+    pub problems: Vec<String>,
+    /// Legs evaluated.
+    pub expansions: usize,
+}
+
+/// A leg: its generator and clock, its held-input phases, and the samples they give.
+#[derive(Clone, Debug)]
+struct Leg {
+    generator: usize,
+    clock0: f64,
+    phases: Vec<Phase>,
+    /// Per phase, its `steps + 1` states (the first the phase's start).
+    states: Vec<Vec<Vec<f64>>>,
+    duration: f64,
+    path: String,
+    entry_level: f64,
+}
+
+impl Leg {
+    fn start(&self) -> &[f64] {
+        &self.states[0][0]
+    }
+}
+
+/// The fixed part of the search.
+struct Search<'a> {
+    scene: &'a Scene,
+    generators: &'a [FunnelGenerator],
+    system: System,
+    car: CarModel,
+    sections: Vec<FunnelSection>,
+    evaluators: Vec<FunnelEvaluator>,
+    /// Per generator, the between-samples margins at `max_dt`.
+    chords: Vec<Vec<f64>>,
+    /// Per generator, the sharpest curvature its region allows at some clock.
+    kappa: Vec<f64>,
+    /// The scene's checker with every obstacle present at all times (see [`Search::free`]).
+    validity: ValidityChecker,
+    goal: GoalRegion,
+    /// The start, then the waypoints: `[x, y, θ?, v?]`.
+    points: Vec<[Option<f64>; 4]>,
+    opts: &'a WaypointOptions,
+    expansions: usize,
+    checks: u64,
+}
+
+/// Plans through the scene's waypoints with `generators` (see the module doc).
+pub fn plan_waypoints(
+    scene: &Scene,
+    generators: &[FunnelGenerator],
+    opts: &WaypointOptions,
+) -> Result<WaypointOutcome, PlanningError> {
+    let started = Instant::now();
+    scene.validate()?;
+    if scene.waypoints.is_empty() {
+        return Err(PlanningError::Unsupported("the scene has no waypoints; the waypoint planner needs them".into()));
+    }
+    super::positive("max_dt", opts.max_dt)?;
+    if opts.turn_widths.is_empty() || opts.turn_widths.iter().any(|w| !(w.is_finite() && *w >= 1.0)) {
+        return Err(PlanningError::Option {
+            name: "turn_widths",
+            message: format!("must be a non-empty list of numbers ≥ 1, got {:?}", opts.turn_widths),
+        });
+    }
+    if generators.is_empty() {
+        return Err(PlanningError::Unsupported("a plan needs at least one generator".into()));
+    }
+    let gen_err =
+        |i: usize, m: String| PlanningError::Generator { index: i, name: generators[i].name.clone(), message: m };
+    let mut certified = true;
+    for (i, g) in generators.iter().enumerate() {
+        g.validate().map_err(|e| gen_err(i, e.to_string()))?;
+        if !g.certificate.is_certified() {
+            certified = false;
+            if !opts.allow_uncertified {
+                return Err(gen_err(i, "is not certified; pass --allow-uncertified to plan with it anyway".into()));
+            }
+        }
+    }
+    let probe = Plan {
+        format: PLAN_FORMAT.into(),
+        system: String::new(),
+        scene: scene.clone(),
+        generators: generators.to_vec(),
+        start: scene.start.clone(),
+        segments: vec![],
+        duration: 0.0,
+        stats: PlanStats::default(),
+    };
+    let system = plan_system(&probe).map_err(|e| PlanningError::Unsupported(e.0))?;
+    let car = CarModel::detect(&system).ok_or_else(|| {
+        PlanningError::Unsupported(format!(
+            "the waypoint planner steers the kinematic car reference model; the system `{}` has another",
+            system.name
+        ))
+    })?;
+    if scene.start.len() != 4 {
+        return Err(PlanningError::Start {
+            start: scene.start.clone(),
+            message: "the car's start needs [x, y, θ, v]".into(),
+        });
+    }
+    let mut sections = Vec::new();
+    let mut kappa = Vec::new();
+    let mut chords = Vec::new();
+    for (i, g) in generators.iter().enumerate() {
+        sections.push(FunnelSection::new(g, &system).map_err(|e| gen_err(i, e.message))?);
+        let hull = g.region.hull();
+        let steer = &system.reference.inputs[car.input[1]];
+        let k = hull.get(steer).map_or(f64::INFINITY, |iv| (-iv.lo).min(iv.hi)) / car.length;
+        kappa.push(if k.is_finite() { k } else { 1.0 / car.length });
+        chords.push(car.chord_margins(&system, &g.region, opts.max_dt));
+    }
+    let mut points = vec![[Some(scene.start[0]), Some(scene.start[1]), Some(scene.start[2]), Some(scene.start[3])]];
+    for w in &scene.waypoints {
+        points.push([Some(w[0]), Some(w[1]), w.get(2).copied(), w.get(3).copied()]);
+    }
+    for (i, p) in points.iter_mut().enumerate().skip(1) {
+        if p[3].is_none() {
+            if scene.start[3] == 0.0 {
+                return Err(PlanningError::Unsupported(format!(
+                    "waypoint {} has no speed and the start is at rest: give its speed ([x, y, θ, v])",
+                    i - 1
+                )));
+            }
+            p[3] = Some(scene.start[3]);
+        }
+    }
+    let mut search = Search {
+        scene,
+        generators,
+        evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
+        sections,
+        system,
+        car,
+        chords,
+        kappa,
+        validity: ValidityChecker::new(&always_present(scene)),
+        goal: GoalRegion::new(scene.goal.clone()),
+        points,
+        opts,
+        expansions: 0,
+        checks: 0,
+    };
+    let n_legs = search.points.len() - 1;
+    let mut chosen: Vec<Leg> = Vec::new();
+    if !search.chain(n_legs - 1, &mut chosen) {
+        return Err(PlanningError::Unsupported(if search.expansions >= opts.max_expansions {
+            format!("no plan through the waypoints within {} legs evaluated (max_expansions)", opts.max_expansions)
+        } else {
+            "no chain of legs through the waypoints: some leg has no admissible, collision-free path whose funnel fits the next one (try other waypoints, headings or speeds)".into()
+        }));
+    }
+    chosen.reverse();
+    let plan = search.assemble(&chosen, started);
+    let report = check_plan(&plan, &CheckOptions { trials: 0, ..Default::default() })
+        .map_err(|e| PlanningError::Unsupported(format!("the plan could not be checked: {e}")))?;
+    let legs = chosen
+        .iter()
+        .map(|l| LegReport {
+            generator: l.generator,
+            clock0: l.clock0,
+            duration: l.duration,
+            entry_level: l.entry_level,
+            path: l.path.clone(),
+        })
+        .collect();
+    Ok(WaypointOutcome {
+        entry_level: chosen[0].entry_level,
+        certified: certified && report.problems.is_empty(),
+        problems: report.problems,
+        legs,
+        expansions: search.expansions,
+        plan,
+    })
+}
+
+impl Search<'_> {
+    /// Chooses leg `i` (ending where `chosen`'s last leg, the one after it, starts), then the
+    /// legs before it; false if no choice works. `chosen` holds the legs from the last back.
+    fn chain(&mut self, i: usize, chosen: &mut Vec<Leg>) -> bool {
+        let candidates = self.candidates(i, chosen.last());
+        for c in candidates {
+            chosen.push(c);
+            if i == 0 || self.chain(i - 1, chosen) {
+                return true;
+            }
+            chosen.pop();
+            if self.expansions >= self.opts.max_expansions {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// The valid candidates of leg `i`, best first (largest entry level, then shortest).
+    fn candidates(&mut self, i: usize, next: Option<&Leg>) -> Vec<Leg> {
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        let starts = self.headings_at(i);
+        let ends: Vec<f64> = match next {
+            Some(n) => vec![n.start()[2]],
+            None => self.headings_at(i + 1),
+        };
+        let (v0, v1) = (a[3].expect("speeds are filled"), b[3].expect("speeds are filled"));
+        let mut out = Vec::new();
+        for &th0 in &starts {
+            for &th1 in &ends {
+                let from = [a[0].unwrap(), a[1].unwrap(), th0];
+                let to = [b[0].unwrap(), b[1].unwrap(), th1];
+                for g in 0..self.generators.len() {
+                    // Words that are the same path (a straight line is LSL, RSR, … with empty
+                    // turns) are tried once.
+                    let mut tried: Vec<[(f64, f64); 3]> = Vec::new();
+                    for &w in &self.opts.turn_widths {
+                        for pieces in dubins_words(from, to, self.kappa[g] / w) {
+                            if self.expansions >= self.opts.max_expansions {
+                                return sorted(out);
+                            }
+                            let path = drop_empty(&pieces);
+                            if tried.iter().any(|t| same_path(&drop_empty(t), &path)) {
+                                continue;
+                            }
+                            tried.push(pieces);
+                            if let Some(leg) = self.leg(g, [from[0], from[1], th0, v0], &pieces, v1, next) {
+                                out.push(leg);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        sorted(out)
+    }
+
+    /// The candidate headings at point `i`: the given one, or evenly spaced ones and the
+    /// directions to and from the neighbours.
+    fn headings_at(&self, i: usize) -> Vec<f64> {
+        if let Some(th) = self.points[i][2] {
+            return vec![th];
+        }
+        let dir = |a: usize, b: usize| -> f64 {
+            let (p, q) = (self.points[a], self.points[b]);
+            // Our heading is from +y, clockwise: the direction (dx, dy) has θ = atan2(dx, dy).
+            (q[0].unwrap() - p[0].unwrap()).atan2(q[1].unwrap() - p[1].unwrap())
+        };
+        let mut hs = Vec::new();
+        if i + 1 < self.points.len() {
+            hs.push(dir(i, i + 1));
+            hs.push(dir(i - 1, i + 1));
+        }
+        hs.push(dir(i - 1, i));
+        let n = self.opts.headings;
+        hs.extend((0..n).map(|k| -PI + TAU * k as f64 / n as f64));
+        hs
+    }
+
+    /// The leg of generator `g` from `start` along `pieces` to speed `v1`, at its best clock,
+    /// if one is valid and has an entry level.
+    fn leg(&mut self, g: usize, start: [f64; 4], pieces: &[(f64, f64); 3], v1: f64, next: Option<&Leg>) -> Option<Leg> {
+        let length: f64 = pieces.iter().map(|p| p.1).sum();
+        let v0 = start[3];
+        if length.is_nan() || length <= 1e-9 || v0 < 0.0 || v1 < 0.0 || (v0 == 0.0 && v1 == 0.0) {
+            return None;
+        }
+        let a = (v1 * v1 - v0 * v0) / (2.0 * length);
+        // Time at arc length s under the constant acceleration a.
+        let time_at = |s: f64| if a == 0.0 { s / v0 } else { ((v0 * v0 + 2.0 * a * s).max(0.0).sqrt() - v0) / a };
+        let mut phases = Vec::new();
+        let mut s0 = 0.0;
+        for &(k, len) in pieces {
+            if len <= 1e-12 {
+                continue;
+            }
+            let dur = time_at(s0 + len) - time_at(s0);
+            s0 += len;
+            if !(dur > 0.0 && dur.is_finite()) {
+                return None;
+            }
+            let steps = (dur / self.opts.max_dt).ceil().max(1.0) as usize;
+            phases.push(Phase { input: self.car.inputs(a, k), dt: dur / steps as f64, steps });
+        }
+        let mut states = Vec::new();
+        let mut x = start;
+        for p in &phases {
+            let mut st = vec![x.to_vec()];
+            for _ in 0..p.steps {
+                self.car.step(&mut x, &p.input, p.dt);
+                st.push(x.to_vec());
+            }
+            states.push(st);
+        }
+        let duration: f64 = phases.iter().map(Phase::duration).sum();
+        let path = pieces
+            .iter()
+            .filter(|p| p.1 > 1e-12)
+            .map(|&(k, l)| {
+                format!(
+                    "{}{l:.2}",
+                    if k < 0.0 {
+                        'L'
+                    } else if k > 0.0 {
+                        'R'
+                    } else {
+                        'S'
+                    }
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(" ");
+        let mut leg = Leg { generator: g, clock0: 0.0, phases, states, duration, path, entry_level: 0.0 };
+        let clocks: Vec<f64> = match self.generators[g].horizon {
+            None => vec![0.0],
+            Some(t) if duration <= t => {
+                let n = self.opts.clocks.max(1);
+                let mut c: Vec<f64> = (0..=n).map(|k| (t - duration) * k as f64 / n as f64).collect();
+                c.push(t - duration);
+                c
+            }
+            Some(_) => return None,
+        };
+        let mut best: Option<(f64, f64)> = None;
+        for clock in clocks {
+            leg.clock0 = clock;
+            if !self.admissible(&leg) {
+                continue;
+            }
+            self.expansions += 1;
+            if !self.free(&leg, next.is_none()) {
+                continue;
+            }
+
+            if let Some(r) = self.entry_level(&leg, next) {
+                if best.is_none_or(|(b, _)| r > b) {
+                    best = Some((r, clock));
+                }
+            }
+        }
+        let (r, clock) = best?;
+        leg.clock0 = clock;
+        leg.entry_level = r;
+        Some(leg)
+    }
+
+    /// Every sub-step of the leg admissible for its generator at its clock.
+    fn admissible(&self, leg: &Leg) -> bool {
+        let g = &self.generators[leg.generator];
+        let mut pt = Vec::new();
+        let mut clock = leg.clock0;
+        for (p, st) in leg.phases.iter().zip(&leg.states) {
+            let h = p.dt / ADMISSIBLE_SUB as f64;
+            for x0 in &st[..p.steps] {
+                let mut y = [x0[0], x0[1], x0[2], x0[3]];
+                for s in 0..=ADMISSIBLE_SUB {
+                    if !admissible(g, &y, &p.input, clock + h * s as f64, &mut pt) {
+                        return false;
+                    }
+                    if s < ADMISSIBLE_SUB {
+                        self.car.step(&mut y, &p.input, h);
+                    }
+                }
+                clock += p.dt;
+            }
+        }
+        true
+    }
+
+    /// The leg's funnel free over every sub-step, and (for the last leg) its final funnel in
+    /// the goal. Plan time is unknown while chaining backwards, so obstacles with a time window
+    /// count as always present.
+    fn free(&mut self, leg: &Leg, last: bool) -> bool {
+        let section = &self.sections[leg.generator];
+        let mut clock = leg.clock0;
+        for (p, st) in leg.phases.iter().zip(&leg.states) {
+            let hq = p.dt / SCENE_SUB as f64;
+            for x0 in &st[..p.steps] {
+                let mut y = [x0[0], x0[1], x0[2], x0[3]];
+                for q in 0..SCENE_SUB {
+                    let mut yq = y;
+                    self.car.step(&mut yq, &p.input, hq);
+                    let (speed, turn) = self.car.motion_bound(&y, &p.input, hq);
+                    let c = clock + hq * q as f64;
+                    let ends = [(c, y.as_slice()), (c + hq, yq.as_slice())];
+                    let v = substep_validity(section, &self.validity, 0.0, hq, ends, speed, turn, &mut self.checks);
+                    if v != Validity::Free {
+                        return false;
+                    }
+                    y = yq;
+                }
+                clock += p.dt;
+            }
+        }
+        if last {
+            let x = leg.states.last().and_then(|s| s.last()).expect("a leg has samples");
+            return section.at(clock, x).is_some_and(|e| self.goal.reached(&e));
+        }
+        true
+    }
+
+    /// The leg's entry level: the largest `ℓ ∈ [0, 1]` from which the level rule along the leg
+    /// and through the joint into `next` leaves at most `next`'s entry level; `None` if even
+    /// `ℓ = 0` fails.
+    fn entry_level(&self, leg: &Leg, next: Option<&Leg>) -> Option<f64> {
+        let Some(next) = next else { return Some(1.0) };
+        let inputs: Vec<Vec<Vec<f64>>> = leg.phases.iter().map(|p| vec![p.input.to_vec(); p.steps]).collect();
+        let next_start = vec![next.start().to_vec()];
+        let mut stretches: Vec<LevelStretch> = Vec::new();
+        let mut clock = leg.clock0;
+        for ((p, st), u) in leg.phases.iter().zip(&leg.states).zip(&inputs) {
+            stretches.push(self.stretch(leg.generator, clock, p.dt, st, u));
+            clock += p.duration();
+        }
+        stretches.push(self.stretch(next.generator, next.clock0, next.phases[0].dt, &next_start, &[]));
+        let fits = |l: f64| {
+            track_levels(&stretches, l)
+                .is_ok_and(|r| r.passes() && r.levels.last().is_some_and(|lv| lv[0] <= next.entry_level + 1e-12))
+        };
+        if !fits(0.0) {
+            return None;
+        }
+        if fits(1.0) {
+            return Some(1.0);
+        }
+        let (mut ok, mut bad) = (0.0, 1.0);
+        for _ in 0..LEVEL_STEPS {
+            let mid = 0.5 * (ok + bad);
+            if fits(mid) {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        Some(ok)
+    }
+
+    fn stretch<'s>(
+        &'s self,
+        g: usize,
+        clock0: f64,
+        dt: f64,
+        states: &'s [Vec<f64>],
+        inputs: &'s [Vec<f64>],
+    ) -> LevelStretch<'s> {
+        LevelStretch {
+            generator: &self.generators[g],
+            evaluator: &self.evaluators[g],
+            clock0,
+            dt,
+            states,
+            inputs,
+            between: &self.chords[g],
+        }
+    }
+
+    /// The plan of the chosen legs (in plan order), propagated exactly from the start.
+    fn assemble(&self, legs: &[Leg], started: Instant) -> Plan {
+        let mut segments = Vec::new();
+        let mut x = [self.scene.start[0], self.scene.start[1], self.scene.start[2], self.scene.start[3]];
+        let mut t = 0.0;
+        for leg in legs {
+            let mut clock = leg.clock0;
+            for p in &leg.phases {
+                let mut states = vec![x.to_vec()];
+                for _ in 0..p.steps {
+                    self.car.step(&mut x, &p.input, p.dt);
+                    states.push(x.to_vec());
+                }
+                segments.push(Segment {
+                    generator: leg.generator,
+                    t0: t,
+                    clock0: clock,
+                    dt: p.dt,
+                    states,
+                    inputs: vec![p.input.to_vec(); p.steps],
+                });
+                t += p.duration();
+                clock += p.duration();
+            }
+        }
+        Plan {
+            format: PLAN_FORMAT.into(),
+            system: self.system.name.clone(),
+            scene: self.scene.clone(),
+            generators: self.generators.to_vec(),
+            start: self.scene.start.clone(),
+            segments,
+            duration: t,
+            stats: PlanStats {
+                planning_ms: started.elapsed().as_secs_f64() * 1e3,
+                nodes: self.expansions,
+                collision_checks: self.checks,
+                planner: "waypoints".into(),
+                ..PlanStats::default()
+            },
+        }
+    }
+}
+
+/// The pieces of positive length.
+fn drop_empty(pieces: &[(f64, f64); 3]) -> Vec<(f64, f64)> {
+    pieces.iter().copied().filter(|p| p.1 > 1e-12).collect()
+}
+
+/// The same pieces to rounding.
+fn same_path(a: &[(f64, f64)], b: &[(f64, f64)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p.0 - q.0).abs() <= 1e-12 && (p.1 - q.1).abs() <= 1e-9)
+}
+
+/// The scene with every obstacle present at all times.
+fn always_present(scene: &Scene) -> Scene {
+    let mut s = scene.clone();
+    s.obstacles.iter_mut().for_each(|o| o.time_window = None);
+    s
+}
+
+/// Best first: the largest entry level, then the shortest.
+fn sorted(mut legs: Vec<Leg>) -> Vec<Leg> {
+    legs.sort_by(|a, b| b.entry_level.total_cmp(&a.entry_level).then(a.duration.total_cmp(&b.duration)));
+    legs
+}

@@ -1,0 +1,92 @@
+//! `funnel plan` on a scene with `waypoints`: the waypoint planner with backward chaining
+//! (`funnel_rrt::planner::waypoints`), one leg per pair of consecutive waypoints, each under the
+//! generator, clock and path whose funnel fits best into the next leg's.
+
+use super::plan::{PlanArgs, EXIT_NO_PLAN};
+use super::plan_trajopt::EXIT_NOT_CERTIFIED;
+use anyhow::{bail, Context, Result};
+use funnel_core::FunnelGenerator;
+use funnel_rrt::planner::waypoints::{plan_waypoints, WaypointOptions};
+use funnel_rrt::{PlanningError, Scene};
+use std::process::ExitCode;
+
+/// Runs the waypoint planner for `funnel plan`.
+pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
+    if a.runs.is_some() || a.check_trials > 0 || a.sequence.is_some() {
+        bail!(
+            "--runs, --check-trials and --sequence are for the RRT and trajectory optimisation; for a scene with waypoints, plan with -o and then run `funnel check-plan PLAN --trials N`"
+        );
+    }
+    let gens = a.generators.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
+    let opts = WaypointOptions { max_dt: a.dt, allow_uncertified: a.allow_uncertified, ..WaypointOptions::default() };
+    let out = match plan_waypoints(&scene, &gens, &opts) {
+        Ok(o) => o,
+        Err(PlanningError::Unsupported(why)) if why.starts_with("no ") => {
+            if a.json {
+                println!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
+            } else {
+                println!("waypoints `{}`: NO PLAN: {why}", a.scene.display());
+            }
+            return Ok(ExitCode::from(EXIT_NO_PLAN));
+        }
+        Err(e) => return Err(e).context("the waypoint problem"),
+    };
+    let name =
+        |g: usize| a.generators[g].file_stem().map_or_else(|| g.to_string(), |s| s.to_string_lossy().into_owned());
+    if a.json {
+        let json = serde_json::json!({
+            "success": true,
+            "certified": out.certified,
+            "problems": out.problems,
+            "entry_level": out.entry_level,
+            "duration": out.plan.duration,
+            "planning_ms": out.plan.stats.planning_ms,
+            "legs_evaluated": out.expansions,
+            "legs": out.legs.iter().map(|l| serde_json::json!({
+                "generator": l.generator, "clock0": l.clock0, "duration": l.duration,
+                "entry_level": l.entry_level, "path": l.path,
+            })).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        println!(
+            "waypoints `{}`: {} legs, {:.2} s, found in {:.1} ms ({} legs evaluated)",
+            a.scene.display(),
+            out.legs.len(),
+            out.plan.duration,
+            out.plan.stats.planning_ms,
+            out.expansions
+        );
+        for (i, l) in out.legs.iter().enumerate() {
+            println!(
+                "  leg {i}: {} from clock {:.3} for {:.3} s along {}; entry level {:.4}",
+                name(l.generator),
+                l.clock0,
+                l.duration,
+                l.path,
+                l.entry_level
+            );
+        }
+        for p in &out.problems {
+            println!("  problem: {p}");
+        }
+        println!(
+            "  certified         {}",
+            if out.certified { "yes" } else { "NO (see the problems above, or a generator is not certified)" }
+        );
+    }
+    if let Some(o) = &a.output {
+        out.plan.save(o)?;
+        if !a.json {
+            println!("wrote {}", o.display());
+        }
+    }
+    let view = funnel_rrt::export::PlanView::of(&out.plan)?;
+    if let Some(svg) = &a.svg {
+        funnel_rrt::export::write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+    }
+    if let Some(m) = &a.mcap {
+        funnel_rrt::export::write_mcap(&view, m)?;
+    }
+    Ok(if out.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
+}
