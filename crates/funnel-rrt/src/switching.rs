@@ -354,6 +354,36 @@ mod tests {
     }
 
     #[test]
+    fn a_growth_bound_raises_the_level_at_most_at_its_rate_and_the_same_generator_is_no_joint() {
+        // A growth bound dV̂/dt ≤ 0.5β on 0.2 ≤ V̂/β ≤ 1: from 0 the bound jumps to the shell's
+        // level, then grows by 0.5·h a step, capped at 1.
+        let mut a = generator_data([4.0, 0.0, 4.0], 0.0, 1.0);
+        a.certificate.shells = vec![shell(0.2, -0.5, -1.0, 1.0)];
+        let ea = a.evaluator().unwrap();
+        let states = vec![vec![0.0, 0.0]; 21];
+        let inputs = vec![vec![0.0]; 20];
+        let stretch = |s: &'_ [Vec<f64>], u: &'_ [Vec<f64>]| -> Vec<f64> {
+            let l = LevelStretch {
+                generator: &a,
+                evaluator: &ea,
+                clock0: 0.0,
+                dt: 0.1,
+                states: s,
+                inputs: u,
+                between: &[0.0, 0.0],
+            };
+            // The same generator twice in a row: no joint, the level carries over.
+            let r = track_levels(&[l, l], 0.0).unwrap();
+            assert!(r.joints.is_empty());
+            r.levels.concat()
+        };
+        let l = stretch(&states, &inputs);
+        assert!((l[1] - 0.25).abs() < 1e-12 && (l[16] - 0.2 - 0.05 * 16.0).abs() < 1e-12, "{l:?}");
+        assert!(l[17..].iter().all(|&x| x == 1.0), "capped at the whole funnel: {l:?}");
+        assert!((l[21] - l[20]).abs() < 1e-15 && l[21] == 1.0, "the second stretch goes on from the first");
+    }
+
+    #[test]
     fn the_generalised_eigenvalue_test_is_exact_for_concentric_funnels() {
         let xr = [0.0, 0.0];
         // A = {e : eᵀ diag(4, 4) e ≤ 1} (radius 1/2) inside B = unit disc: ratio 1/2.
