@@ -1,7 +1,8 @@
 //! `funnel reproduce --planning` on the committed generator files (copied into its output
 //! folder, so nothing is synthesised): a few reach-avoid seeds and the evasive manoeuvre, whose
-//! row must say both generators alone are infeasible and the sequence certified and checked;
-//! and the library comparison on its coarse grid.
+//! row must say both generators alone are infeasible and the sequence certified and checked,
+//! the U-turn and the waypoint reach-avoid, certified and checked; and the library comparison on
+//! its coarse grid.
 
 use std::path::Path;
 use std::process::Command;
@@ -16,6 +17,8 @@ fn reproduce(tag: &str, args: &[&str]) -> String {
         ("pendulum_theta05.json", "pendulum.json"),
         ("pendulum_theta09.json", "pendulum_theta09.json"),
         ("bicycle.json", "bicycle.json"),
+        ("bicycle_accelerating.json", "bicycle_accelerating.json"),
+        ("bicycle_stopping.json", "bicycle_stopping.json"),
     ] {
         std::fs::copy(root.join("tests/fixtures").join(from), dir.join(to)).unwrap();
     }
@@ -38,6 +41,15 @@ fn the_planning_rows_are_reproduced() {
     assert!(text.contains("A alone Infeasible, B alone Infeasible"), "{text}");
     assert!(text.contains("certified yes") && text.contains("check-plan PASS (100 runs: 0 above"), "{text}");
     assert_eq!(text.matches("(sound)").count(), 2, "{text}");
+    // The U-turn: three legs, the first entered below the whole funnel, both waypoint rows
+    // certified and checked.
+    let uturn = text.lines().find(|l| l.contains("U-turn")).expect("the U-turn row");
+    assert!(uturn.contains("legs (generator, duration, entry level): 0 for 0.35 s"), "{uturn}");
+    assert!(uturn.contains("2 for 0.35 s (entry level 1.000)"), "{uturn}");
+    let waypoint = text.lines().find(|l| l.contains("reach-avoid by waypoints")).expect("the waypoint row");
+    for row in [uturn, waypoint] {
+        assert!(row.contains("certified yes") && row.contains("check-plan PASS (100 runs"), "{row}");
+    }
 }
 
 /// The library comparison on the coarse grid (6 targets × 2 speeds): the generator and the RRT

@@ -7,23 +7,32 @@
 //!   every plan re-checked with closed-loop runs;
 //! * the pendulum's evasive manoeuvre by trajectory optimisation: each generator alone, the
 //!   sequence A → B → A with the shells that make switching back sound (certified here by
-//!   `funnel_sos::synthesis::shell`, as `funnel dwell` does), re-checked with closed-loop runs.
+//!   `funnel_sos::synthesis::shell`, as `funnel dwell` does), re-checked with closed-loop runs;
+//! * the U-turn by waypoints with backward chaining, accelerating → manoeuvring → stopping
+//!   (the accelerating generator's growth bound certified here when its file has none), and the
+//!   reach-avoid scene with waypoints, each re-checked with closed-loop runs;
 
 use super::reproduce::ReproduceArgs;
 use super::synth::synthesize_with_progress;
 use anyhow::{bail, Context, Result};
 use funnel_core::{FunnelGenerator, NamedBox, System};
+use funnel_rrt::planner::waypoints::{plan_waypoints, WaypointOptions};
 use funnel_rrt::{
     check_plan, search_switch_times, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene, TrajoptOptions,
     TrajoptProblem, TrajoptStatus,
 };
-use funnel_sos::synthesis::shell::certify_shell;
+use funnel_sos::synthesis::shell::{certify_shell, certify_shell_claim, ShellClaim};
 use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
 use std::time::Instant;
 
 const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
 const EVASIVE: &str = include_str!("../../examples/scenes/pendulum_evasive.json");
+const UTURN: &str = include_str!("../../examples/scenes/uturn.json");
+const REACH_AVOID_WAYPOINTS: &str = include_str!("../../examples/scenes/reach_avoid_waypoints.json");
+
+/// The level of the accelerating generator's growth bound (tests/fixtures/README.md).
+const GROWTH_LEVEL: f64 = 0.05;
 
 /// Shells added to the pendulum generators (the levels and boxes of tests/fixtures/README.md).
 const SHELLS: [(&str, &[f64], f64); 2] =
@@ -165,6 +174,72 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         "θ_r ≤ 0.9 funnel for the excursion, θ_r ≤ 0.5 for the return (Fig. 4)".into(),
         ours,
     ]);
+    // Waypoints with backward chaining: the U-turn, then reach-avoid with waypoints.
+    let mut accelerating =
+        generator(a, "bicycle_accelerating", include_str!("../../examples/bicycle_accelerating.toml"))?;
+    if accelerating.certificate.shells.is_empty() {
+        let system = accelerating.system()?;
+        let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+        let r = certify_shell_claim(
+            &system,
+            &spec,
+            &accelerating,
+            GROWTH_LEVEL,
+            &NamedBox::new(),
+            ShellClaim::DecreaseOrGrowth,
+            &SosSettings::default(),
+        )?;
+        match r.shell {
+            Some(sh) => accelerating.certificate.shells.push(sh),
+            None => eprintln!("bicycle_accelerating: no growth bound at level {GROWTH_LEVEL}: {}", r.reason),
+        }
+    }
+    let growth = accelerating.certificate.shells.first().map_or(f64::NAN, |s| -s.rate);
+    let stopping = generator(a, "bicycle_stopping", include_str!("../../examples/bicycle_stopping.toml"))?;
+    for (label, paper, scene, gens) in [
+        (
+            "U-turn by waypoints with backward chaining (examples/scenes/uturn.json), accelerating → manoeuvring → stopping",
+            "a robust plan through waypoints, each funnel fitting the next (Fig. 6a)",
+            UTURN,
+            vec![accelerating, bicycle.clone(), stopping],
+        ),
+        (
+            "reach-avoid by waypoints (examples/scenes/reach_avoid_waypoints.json), manoeuvring generator",
+            "a provably robust plan with waypoints and collision-aware local steps (Fig. 7a)",
+            REACH_AVOID_WAYPOINTS,
+            vec![bicycle.clone()],
+        ),
+    ] {
+        let ours = match plan_waypoints(&Scene::from_json(scene)?, &gens, &WaypointOptions::default()) {
+            Err(e) => {
+                all = false;
+                format!("no plan: {e}")
+            }
+            Ok(o) => {
+                let r = check_plan(&o.plan, &CheckOptions { trials, ..CheckOptions::default() })?;
+                all &= o.certified && r.passed();
+                let legs: Vec<String> =
+                    o.legs.iter().map(|l| format!("{} for {:.2} s (entry level {:.3})", l.generator, l.duration, l.entry_level)).collect();
+                format!(
+                    "legs (generator, duration, entry level): {}; {:.2} s, planned in {:.1} ms ({} legs evaluated){}; certified {}; check-plan {} ({} runs from {}: {} above the level bound, {} collisions, {} goal misses)",
+                    legs.join(", "),
+                    o.plan.duration,
+                    o.plan.stats.planning_ms,
+                    o.expansions,
+                    if gens.len() > 1 { format!("; accelerating growth bound dV̂/dt ≤ {growth:.3}β") } else { String::new() },
+                    if o.certified { "yes" } else { "NO" },
+                    if r.passed() { "PASS" } else { "FAIL" },
+                    r.trials,
+                    r.start_level.map_or("the whole first funnel".to_string(), |l| format!("V̂ ≤ {l:.3}β")),
+                    r.funnel_escapes,
+                    r.collisions,
+                    r.goal_misses
+                )
+            }
+        };
+        rows.push([label.into(), paper.into(), ours]);
+    }
+
     if !a.no_library {
         use super::reproduce_library::Grid;
         let grid = if a.coarse_library { Grid::coarse() } else { Grid::paper() };
