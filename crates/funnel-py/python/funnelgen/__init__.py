@@ -4,9 +4,11 @@ Offline, :func:`synthesize` finds a funnel generator for a :class:`System` by su
 programming; online, :func:`plan` plans in a :class:`Scene` with one or more
 :class:`FunnelGenerator` objects and returns a :class:`Plan` whose funnels are certified, which
 :meth:`Plan.check` re-checks on the true system; :func:`optimize` plans by trajectory
-optimisation in scenes in state coordinates (the pendulum's evasive manoeuvre). :func:`synthesize_many` runs many syntheses on
-any ``concurrent.futures`` executor, a Dask cluster's included; :mod:`funnelgen.plot` draws
-plans, funnels and regions with matplotlib (the ``funnelgen[plot]`` extra).
+optimisation in scenes in state coordinates (the pendulum's evasive manoeuvre);
+:func:`plan_waypoints` plans through a scene's waypoints by backward chaining (the U-turn).
+:func:`synthesize_many` runs many syntheses on any ``concurrent.futures`` executor, a Dask
+cluster's included; :mod:`funnelgen.plot` draws plans, funnels and regions with matplotlib (the
+``funnelgen[plot]`` extra).
 
 Arrays are numpy ``float64`` arrays in and out. Every error is a :class:`FunnelError`, a
 subclass of ``ValueError``, with the core's message.
@@ -27,10 +29,12 @@ from ._funnelgen import (
     System,
     TrajoptResult,
     VerifyReport,
+    WaypointResult,
     __version__,
     optimize,
     plan,
     plan_many,
+    plan_waypoints,
     synthesize,
 )
 from .batch import synthesize_many
@@ -50,10 +54,12 @@ __all__ = [
     "System",
     "TrajoptResult",
     "VerifyReport",
+    "WaypointResult",
     "__version__",
     "optimize",
     "plan",
     "plan_many",
+    "plan_waypoints",
     "synthesize",
     "synthesize_many",
 ]

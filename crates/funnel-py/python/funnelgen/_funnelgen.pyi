@@ -178,7 +178,7 @@ def synthesize(
 ) -> SynthesisResult: ...
 
 class Scene:
-    """A planning scene: workspace, obstacles (boxes, polygons, discs, optional time windows), start, goal."""
+    """A planning scene: workspace, obstacles (boxes, polygons, discs, optional time windows), start, goal, waypoints."""
 
     @staticmethod
     def load(path: PathLike) -> Scene: ...
@@ -199,6 +199,8 @@ class Scene:
     def goal(self) -> dict[str, Any]: ...
     @property
     def obstacles(self) -> list[dict[str, Any]]: ...
+    @property
+    def waypoints(self) -> list[list[float]]: ...
 
 class CheckReport:
     """``Plan.check``: the plan re-checked from its data, then closed-loop runs of the true system."""
@@ -309,6 +311,28 @@ def optimize(
     dt: Optional[float] = None,
     steps: Optional[int] = None,
 ) -> TrajoptResult: ...
+
+class WaypointResult:
+    """What ``plan_waypoints`` found: the plan through the waypoints, its legs and entry levels, the check."""
+
+    plan: Plan
+    certified: bool
+    entry_level: float
+    problems: list[str]
+    legs_evaluated: int
+    legs: list[dict[str, Any]]
+    seconds: float
+
+def plan_waypoints(
+    scene: Scene,
+    generators: Union[FunnelGenerator, Sequence[FunnelGenerator]],
+    *,
+    max_dt: Optional[float] = None,
+    headings: Optional[int] = None,
+    turn_widths: Optional[Sequence[float]] = None,
+    max_expansions: Optional[int] = None,
+    allow_uncertified: bool = False,
+) -> WaypointResult: ...
 
 class Planner:
     """A planning problem checked once and planned many times (OMPL's ``SimpleSetup``)."""

@@ -1,6 +1,6 @@
-//! Planning from Python: `Scene`, `Plan`, `PlanOutcome`, `CheckReport`, `plan`, `plan_many`, `optimize` and `TrajoptResult`
-//! (docs/GUIDE.md §5), over `funnel_rrt` exactly as the `funnel plan` and `funnel check-plan`
-//! commands use it.
+//! Planning from Python: `Scene`, `Plan`, `PlanOutcome`, `CheckReport`, `plan`, `plan_many`, `optimize`,
+//! `TrajoptResult`, `plan_waypoints` and `WaypointResult` (docs/GUIDE.md §5), over `funnel_rrt`
+//! exactly as the `funnel plan` and `funnel check-plan` commands use it.
 //!
 //! * [`scene`]: the scene file, validated on every construction;
 //! * [`plan`]: the plan file, its reference as arrays, its cross-sections, its re-check and
@@ -8,6 +8,7 @@
 //! * [`planner`]: the funnel-tree RRT without the GIL, stopped by Ctrl-C;
 //! * [`check`]: the re-check's report;
 //! * [`optimize`]: trajectory optimisation for linear reference models (`coords` scenes);
+//! * [`waypoints`]: the waypoint planner with backward chaining (scenes with `waypoints`);
 //! * [`args`]: arguments read by hand, so that every wrong one is a `FunnelError`.
 
 mod args;
@@ -16,6 +17,7 @@ mod optimize;
 mod plan;
 mod planner;
 mod scene;
+mod waypoints;
 
 use pyo3::prelude::*;
 
@@ -30,5 +32,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(planner::plan_many, m)?)?;
     m.add_class::<optimize::TrajoptResult>()?;
     m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
+    m.add_class::<waypoints::WaypointResult>()?;
+    m.add_function(wrap_pyfunction!(waypoints::plan_waypoints, m)?)?;
     Ok(())
 }

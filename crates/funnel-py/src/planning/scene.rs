@@ -10,7 +10,8 @@ use pyo3::types::{PyDict, PyMapping};
 
 /// A planning scene: the workspace box `[xmin, ymin, xmax, ymax]`, obstacles (boxes, convex
 /// counter-clockwise polygons, discs, each optionally present only during a `time_window`),
-/// the true start state (in the system's state order) and the goal region of the position.
+/// the true start state (in the system's state order), the goal region of the position and,
+/// for the waypoint planner, the waypoints.
 /// Every way of making one validates it: a malformed scene is a `FunnelError` saying what is
 /// wrong.
 #[pyclass(module = "funnelgen", name = "Scene", frozen)]
@@ -48,7 +49,8 @@ impl Scene {
     }
 
     /// A scene from a dict shaped like the JSON file (numbers may be numpy arrays and
-    /// scalars): `{"workspace": [...], "obstacles": [...], "start": [...], "goal": {...}}`.
+    /// scalars): `{"workspace": [...], "obstacles": [...], "start": [...], "goal": {...}}`,
+    /// optionally with `"waypoints": [...]`.
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
         if d.is_none() {
@@ -117,6 +119,14 @@ impl Scene {
     #[getter]
     fn obstacles(&self, py: Python<'_>) -> PyResult<PyObject> {
         crate::json::to_python(py, &serde_json::to_value(&self.0.obstacles).map_err(err)?)
+    }
+
+    /// The waypoints of the waypoint planner (`plan_waypoints`), as in the file: reference
+    /// states the plan passes through in order after the start, each `[x, y]`, `[x, y, θ]` or
+    /// `[x, y, θ, v]`; empty when the scene has none.
+    #[getter]
+    fn waypoints(&self) -> Vec<Vec<f64>> {
+        self.0.waypoints.clone()
     }
 
     /// Pickling: rebuilt from the JSON text.

@@ -196,6 +196,15 @@ pub fn plan_svg(view: &PlanView) -> String {
     polylines(&mut s, view.reference.iter().map(|&(_, p)| p));
     s.push_str("</g>\n");
 
+    let waypoints = waypoint_positions(view);
+    if !waypoints.is_empty() {
+        let _ = writeln!(s, r#"<g id="waypoints" fill="white" stroke="{REFERENCE}" stroke-width="{}">"#, n(1.5 * px));
+        for p in &waypoints {
+            let _ = writeln!(s, r#"<circle cx="{}" cy="{}" r="{}"/>"#, n(p[0]), n(-p[1]), n(4.0 * px));
+        }
+        s.push_str("</g>\n");
+    }
+
     if let Some(p) = start_position(view) {
         let _ = writeln!(
             s,
@@ -263,11 +272,30 @@ fn caption(view: &PlanView) -> String {
     let mut c = format!("{} · duration {:.3} s · planning {:.1} ms", p.system, p.duration, st.planning_ms);
     if st.planner == "trajopt" {
         // One QP per schedule: the tree's numbers mean nothing here; the generator sequence does.
-        let seq: Vec<String> = p.segments.iter().map(|s| p.generators[s.generator].name.clone()).collect();
+        let seq: Vec<String> =
+            p.segments.iter().map(|s| p.generators.get(s.generator).map_or("?".into(), |g| g.name.clone())).collect();
         let _ = write!(c, " · {} stretches ({}) · planner trajopt", p.segments.len(), seq.join(" → "));
         if let Some(cd) = &p.scene.coords {
             let _ = write!(c, " · axes {} across, {} up", cd[0], cd[1]);
         }
+        return c;
+    }
+    if st.planner == "waypoints" {
+        // Legs chained from the goal back: the generators in plan order, the legs evaluated.
+        // Generators of one system often share its name: then the index tells them apart.
+        let names: Vec<&String> = p.generators.iter().map(|g| &g.name).collect();
+        let distinct = names.iter().enumerate().all(|(i, a)| names[..i].iter().all(|b| b != a));
+        let mut seq: Vec<String> = Vec::new();
+        let mut last = None;
+        for s in &p.segments {
+            if last != Some(s.generator) {
+                // A plan read for a picture alone may lack generators: never index blindly.
+                let name = names.get(s.generator).map_or("?", |n| n.as_str());
+                seq.push(if distinct { name.to_string() } else { format!("{name}[{}]", s.generator) });
+                last = Some(s.generator);
+            }
+        }
+        let _ = write!(c, " · {} · {} legs tried · planner waypoints", seq.join(" → "), st.nodes);
         return c;
     }
     let _ =
@@ -289,6 +317,7 @@ enum Legend {
     Reference,
     Run,
     Tree,
+    Waypoint,
     Start,
 }
 
@@ -302,6 +331,7 @@ impl Legend {
             Legend::Reference => "reference",
             Legend::Run => "closed-loop run",
             Legend::Tree => "planner tree",
+            Legend::Waypoint => "waypoint",
             Legend::Start => "start",
         }
     }
@@ -328,10 +358,27 @@ fn legend_entries(view: &PlanView) -> Vec<Legend> {
     if !view.tree.is_empty() {
         v.push(Legend::Tree);
     }
+    if !waypoint_positions(view).is_empty() {
+        v.push(Legend::Waypoint);
+    }
     if start_position(view).is_some() {
         v.push(Legend::Start);
     }
     v
+}
+
+/// The scene's waypoints in the position plane (finite ones).
+fn waypoint_positions(view: &PlanView) -> Vec<[f64; 2]> {
+    if view.plan.scene.coords.is_some() {
+        return Vec::new();
+    }
+    view.plan
+        .scene
+        .waypoints
+        .iter()
+        .filter(|w| w.len() >= 2 && w[0].is_finite() && w[1].is_finite())
+        .map(|w| [w[0], w[1]])
+        .collect()
 }
 
 /// A legend swatch 14 × 10 px with its top-left corner at `(x, y)` (SVG coordinates).
@@ -382,6 +429,16 @@ fn legend_swatch(s: &mut String, entry: Legend, x: f64, y: f64, px: f64) {
         Legend::Reference => line(s, REFERENCE, 2.0, 1.0),
         Legend::Run => line(s, RUN, 1.0, 0.9),
         Legend::Tree => line(s, TREE, 0.5, 0.6),
+        Legend::Waypoint => {
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{}" cy="{}" r="{}" fill="white" stroke="{REFERENCE}" stroke-width="{}"/>"#,
+                n(x + 0.5 * sw),
+                n(y + 0.5 * sh),
+                n(4.0 * px),
+                n(1.5 * px)
+            );
+        }
         Legend::Start => {
             let _ = writeln!(
                 s,
@@ -688,6 +745,24 @@ mod tests {
             assert!(group(&svg, "legend").contains(&format!(">{label}<")), "legend lacks {label}");
         }
         assert_eq!(svg, plan_svg(&v), "deterministic");
+    }
+
+    #[test]
+    fn waypoints_are_drawn_and_named_in_the_legend_and_caption() {
+        let mut p = plan();
+        p.scene.waypoints = vec![vec![1.0, 2.0], vec![-2.0, 3.0, 0.5, 1.0]];
+        p.stats.planner = "waypoints".into();
+        let svg = plan_svg(&view(&p));
+        well_formed(&svg);
+        let w = group(&svg, "waypoints");
+        assert_eq!(w.matches("<circle").count(), 2);
+        assert!(w.contains(r#"cx="1" cy="-2""#), "y flipped: {w}");
+        assert!(group(&svg, "legend").contains(">waypoint<"));
+        let caption = &svg[svg.find(r#"id="caption""#).unwrap()..];
+        assert!(caption.contains("legs tried") && caption.contains("planner waypoints"), "{caption}");
+        // Without waypoints: no group, no legend entry.
+        let svg = plan_svg(&view(&plan()));
+        assert!(!svg.contains(r#"id="waypoints""#) && !svg.contains(">waypoint<"));
     }
 
     #[test]
