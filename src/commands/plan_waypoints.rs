@@ -21,7 +21,7 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
     let opts = WaypointOptions { max_dt: a.dt, allow_uncertified: a.allow_uncertified, ..WaypointOptions::default() };
     let out = match plan_waypoints(&scene, &gens, &opts) {
         Ok(o) => o,
-        Err(PlanningError::Unsupported(why)) if why.starts_with("no ") => {
+        Err(PlanningError::NotFound(why)) => {
             if a.json {
                 println!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
             } else {

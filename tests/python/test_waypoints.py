@@ -47,7 +47,7 @@ def test_the_reach_avoid_scene_is_planned_through_its_waypoints() -> None:
 def test_a_failed_search_and_bad_arguments_raise_funnel_error() -> None:
     scene = fg.Scene.load(SCENES / "uturn.json")
     bicycle = fg.FunnelGenerator.load(FIX / "bicycle.json")
-    with pytest.raises(fg.FunnelError, match="no chain"):
+    with pytest.raises(fg.NoPlanFound, match="no chain"):
         fg.plan_waypoints(scene, [bicycle])
     gens = uturn_generators()
     with pytest.raises(fg.FunnelError, match="max_dt"):

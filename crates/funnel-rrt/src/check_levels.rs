@@ -74,17 +74,22 @@ pub(crate) fn largest_start_level(stretches: &[LevelStretch], start_level: f64) 
     } else if !passes(l) {
         l
     } else {
-        let (mut ok, mut bad) = (l, 1.0);
-        for _ in 0..START_LEVEL_STEPS {
-            let mid = 0.5 * (ok + bad);
-            if passes(mid) {
-                ok = mid;
-            } else {
-                bad = mid;
-            }
-        }
-        ok
+        largest_level(l, 1.0, START_LEVEL_STEPS, passes)
     }
+}
+
+/// The largest level in `[ok, bad]` that `holds`, by `steps` bisections, for a `holds` that is
+/// monotone (true below some level, false above) with `holds(ok)` true.
+pub(crate) fn largest_level(mut ok: f64, mut bad: f64, steps: usize, holds: impl Fn(f64) -> bool) -> f64 {
+    for _ in 0..steps {
+        let mid = 0.5 * (ok + bad);
+        if holds(mid) {
+            ok = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    ok
 }
 
 /// The level bound at plan time `t` in segment `seg`: the larger of the bounds at the samples

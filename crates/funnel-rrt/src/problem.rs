@@ -45,6 +45,9 @@ pub enum PlanningError {
     /// The planner has no steering for this system's reference model.
     #[error("{0}")]
     Unsupported(String),
+    /// The search ended without a plan (the waypoint planner's: no chain of legs), with why.
+    #[error("no plan: {0}")]
+    NotFound(String),
     /// An option is out of range.
     #[error("option `{name}`: {message}")]
     Option {
@@ -100,6 +103,11 @@ impl Problem {
                  with trajectory optimisation (planner::trajopt)",
                 c[0], c[1]
             )));
+        }
+        if !scene.waypoints.is_empty() {
+            return Err(PlanningError::Unsupported(
+                "this scene has waypoints, which the funnel-tree RRT does not follow: plan it with the waypoint planner (planner::waypoints)".into(),
+            ));
         }
         if generators.is_empty() {
             return Err(PlanningError::Unsupported("a plan needs at least one generator".into()));

@@ -82,7 +82,7 @@ fn without_the_growth_bound_the_uturn_has_no_chain() {
     let mut gens = uturn_generators();
     gens[0].certificate.shells.clear();
     let err = plan_waypoints(&scene("uturn.json"), &gens, &WaypointOptions::default()).unwrap_err();
-    assert!(matches!(&err, PlanningError::Unsupported(m) if m.contains("no chain")), "{err}");
+    assert!(matches!(&err, PlanningError::NotFound(m) if m.contains("no chain")), "{err}");
 }
 
 #[test]
@@ -117,6 +117,9 @@ fn bad_waypoint_requests_are_refused_with_the_reason() {
     let sc = scene("reach_avoid.json");
     let err = plan_waypoints(&sc, &gens, &WaypointOptions::default()).unwrap_err().to_string();
     assert!(err.contains("no waypoints"), "{err}");
+    // The RRT does not follow waypoints: it refuses such a scene and names the planner that does.
+    let err = funnel_rrt::Problem::new(scene("uturn.json"), gens.clone(), Default::default()).unwrap_err();
+    assert!(err.to_string().contains("waypoint planner"), "{err}");
     let opts = WaypointOptions { turn_widths: vec![0.5], ..Default::default() };
     let err = plan_waypoints(&scene("uturn.json"), &gens, &opts).unwrap_err().to_string();
     assert!(err.contains("turn_widths"), "{err}");

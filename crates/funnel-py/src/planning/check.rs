@@ -34,12 +34,13 @@ pub(crate) struct CheckReport {
     /// Runs that did not end in the goal.
     #[pyo3(get)]
     goal_misses: u64,
-    /// Largest `V̂/β` over all runs and samples; for a scene in state coordinates, the largest
-    /// ratio of `V̂/β` to the switching rule's level bound.
+    /// Largest ratio over all runs and samples of `V̂/β` to the switching rule's level bound
+    /// (the bound is 1 where no shell applies: then `V̂/β` itself).
     #[pyo3(get)]
     max_level: f64,
-    /// For a scene in state coordinates: the level of the first funnel the runs start on and
-    /// inside (the largest the switching rule accepts); None otherwise.
+    /// The level of the first funnel the runs start on and inside (the largest the switching
+    /// rule accepts): always for a scene in state coordinates, otherwise when it is below 1;
+    /// None: the runs start on and inside the whole first funnel.
     #[pyo3(get)]
     start_level: Option<f64>,
     /// Wall-clock seconds.

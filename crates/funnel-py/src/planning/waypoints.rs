@@ -5,7 +5,7 @@
 use super::args;
 use super::plan::Plan;
 use crate::args::{boolean, float, or_default, show, size, type_name};
-use crate::error::{err, fail};
+use crate::error::{err, fail, NoPlanFound};
 use funnel_rrt::planner::waypoints::{plan_waypoints as plan_through, LegReport, WaypointOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -117,9 +117,9 @@ fn turn_widths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 /// most legs evaluated (default 50000); `allow_uncertified=True` plans with generators whose
 /// certificate did not pass (the result is then not certified). Returns a `WaypointResult`,
 /// whose plan the plan checker has re-checked (`certified`, `problems`). A failed search (no
-/// chain of legs through the waypoints, or none within `max_expansions`), a scene without
-/// waypoints, generators it cannot plan with and a bad argument are each a `FunnelError` with
-/// the reason. Runs without holding the GIL.
+/// chain of legs through the waypoints, or none within `max_expansions`) raises `NoPlanFound`
+/// (a `FunnelError`, as `plan` does); a scene without waypoints, generators it cannot plan with
+/// and a bad argument are each a `FunnelError` with the reason. Runs without holding the GIL.
 #[pyfunction]
 #[pyo3(
     signature = (scene, generators, *, max_dt = None, headings = None, turn_widths = None, max_expansions = None, allow_uncertified = None),
@@ -147,7 +147,11 @@ pub(crate) fn plan_waypoints(
         allow_uncertified: or_default("allow_uncertified", allow_uncertified, d.allow_uncertified, boolean)?,
         ..d
     };
-    let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(err)?;
+    let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(|e| match e {
+        // No chain of legs is `plan`'s "no plan found", not bad input.
+        funnel_rrt::PlanningError::NotFound(why) => NoPlanFound::new_err(format!("no plan: {why}")),
+        e => err(e),
+    })?;
     let seconds = out.plan.stats.planning_ms * 1e-3;
     Ok(WaypointResult {
         plan: Py::new(py, Plan::new(out.plan, Vec::new()))?,

@@ -24,10 +24,11 @@
 //! is then sound, which [`crate::check::check_plan`] re-checks from the file.
 
 use crate::check::{admissible, check_plan, plan_system, CheckOptions};
+use crate::check_levels;
 use crate::goal::GoalRegion;
 use crate::model::car::{dubins_words, Phase};
 use crate::model::CarModel;
-use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
+use crate::plan::{Plan, PlanStats, PLAN_FORMAT};
 use crate::problem::PlanningError;
 use crate::scene::Scene;
 use crate::section::FunnelSection;
@@ -250,8 +251,11 @@ pub fn plan_waypoints(
     let n_legs = search.points.len() - 1;
     let mut chosen: Vec<Leg> = Vec::new();
     if !search.chain(n_legs - 1, &mut chosen) {
-        return Err(PlanningError::Unsupported(if search.expansions >= opts.max_expansions {
-            format!("no plan through the waypoints within {} legs evaluated (max_expansions)", opts.max_expansions)
+        return Err(PlanningError::NotFound(if search.expansions >= opts.max_expansions {
+            format!(
+                "no chain of legs through the waypoints within {} legs evaluated (max_expansions)",
+                opts.max_expansions
+            )
         } else {
             "no chain of legs through the waypoints: some leg has no admissible, collision-free path whose funnel fits the next one (try other waypoints, headings or speeds)".into()
         }));
@@ -525,16 +529,7 @@ impl Search<'_> {
         if fits(1.0) {
             return Some(1.0);
         }
-        let (mut ok, mut bad) = (0.0, 1.0);
-        for _ in 0..LEVEL_STEPS {
-            let mid = 0.5 * (ok + bad);
-            if fits(mid) {
-                ok = mid;
-            } else {
-                bad = mid;
-            }
-        }
-        Some(ok)
+        Some(check_levels::largest_level(0.0, 1.0, LEVEL_STEPS, fits))
     }
 
     fn stretch<'s>(
@@ -562,24 +557,8 @@ impl Search<'_> {
         let mut x = [self.scene.start[0], self.scene.start[1], self.scene.start[2], self.scene.start[3]];
         let mut t = 0.0;
         for leg in legs {
-            let mut clock = leg.clock0;
-            for p in &leg.phases {
-                let mut states = vec![x.to_vec()];
-                for _ in 0..p.steps {
-                    self.car.step(&mut x, &p.input, p.dt);
-                    states.push(x.to_vec());
-                }
-                segments.push(Segment {
-                    generator: leg.generator,
-                    t0: t,
-                    clock0: clock,
-                    dt: p.dt,
-                    states,
-                    inputs: vec![p.input.to_vec(); p.steps],
-                });
-                t += p.duration();
-                clock += p.duration();
-            }
+            let clock = self.generators[leg.generator].time_varying.then_some(leg.clock0);
+            super::assemble::push_phases(&self.car, leg.generator, clock, &leg.phases, &mut x, &mut t, &mut segments);
         }
         Plan {
             format: PLAN_FORMAT.into(),
