@@ -157,6 +157,13 @@ def test_plot_scene_draws_every_obstacle_the_goal_and_the_start(scene):
     assert not ellipses(ax)
 
 
+def test_waypoints_are_marked_and_absent_without_them(scene):
+    assert not lines(plot.plot_scene(scene), "waypoint")
+    wp = fg.Scene.load(ROOT / "examples/scenes/uturn.json")
+    (marks,) = lines(plot.plot_scene(wp), "waypoint")
+    np.testing.assert_allclose(marks.get_xydata(), [w[:2] for w in wp.waypoints])
+
+
 def test_timed_obstacles_and_other_goal_shapes(scene):
     d = scene.to_dict()
     d["obstacles"].append({"disc": {"center": [3.0, -5.0], "radius": 0.4}, "time_window": [1.0, 3.0]})

@@ -12,7 +12,7 @@ restyled) afterwards::
     ax = funnelgen.plot.plot_plan(plan, runs=plan.check(trials=50))
     funnels = [p for p in ax.patches if p.get_gid() == "funnel"]
 
-The gids: ``workspace``, ``obstacle``, ``goal``, ``start`` (:func:`plot_scene`); ``tree``,
+The gids: ``workspace``, ``obstacle``, ``goal``, ``waypoint``, ``start`` (:func:`plot_scene`); ``tree``,
 ``funnel``, ``reference``, ``run`` (:func:`plot_plan`); ``funnel``, ``tracking``
 (:func:`plot_funnel`); ``region``, ``region_max`` (:func:`plot_region`); ``library``,
 ``uncertified`` (:func:`plot_library`).
@@ -131,7 +131,8 @@ def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -
     """Draws a planning scene: the workspace's border, the obstacles, the goal and the start.
 
     Obstacles with a ``time_window`` (present only then) are drawn hatched and lighter, with
-    their window written next to them. The axes get equal aspect and the workspace as limits.
+    their window written next to them; the scene's waypoints (if any) as open circles
+    (``gid="waypoint"``, one line). The axes get equal aspect and the workspace as limits.
 
     Args:
         scene: The scene.
@@ -164,6 +165,10 @@ def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -
             )
     ax.add_patch(_shape_patch(scene.goal, gid="goal", label="goal", **_GOAL))
     coords = scene.coords
+    if scene.waypoints and coords is None:
+        wx = [float(w[0]) for w in scene.waypoints]
+        wy = [float(w[1]) for w in scene.waypoints]
+        ax.plot(wx, wy, marker="o", markerfacecolor="white", color="black", linestyle="none", gid="waypoint", label="waypoint")
     if start and coords is None:
         s = scene.start
         ax.plot([float(s[0])], [float(s[1])], marker="o", color="black", linestyle="none", gid="start", label="start")
