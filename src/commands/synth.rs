@@ -131,6 +131,7 @@ fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value 
         },
         "sdp_time_s": r.sdp_time().as_secs_f64(),
         "gamma": r.generator.as_ref().and_then(|g| g.certificate.gamma),
+        "chosen": r.choices,
         "margins": r.margins.iter().map(|(n, m)| serde_json::json!({"name": n, "margin": m})).collect::<Vec<_>>(),
         "sdp_records": r.sdps.iter().map(|s| serde_json::json!({
             "step": s.step.to_string(), "p": s.p, "iteration": s.iteration, "gamma": s.gamma,
@@ -182,6 +183,9 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
             num(hi.eval(horizon))
         )
     };
+    for c in &r.choices {
+        println!("  chosen              {c}");
+    }
     println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
     if let Some(t) = spec.horizon {
         println!("  {:<12} (a time-varying bound reads [at t = 0] → [at t = T = {}])", "", num(t));
@@ -252,6 +256,15 @@ pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: 
             eprintln!("{ev}");
         }
         match ev {
+            ProgressEvent::Chosen(c) if !verbose => {
+                for line in c {
+                    let text = format!("chosen: {line}");
+                    match &plain {
+                        Some(h) => h.line(&text),
+                        None => bar.println(text),
+                    }
+                }
+            }
             ProgressEvent::Planned(_) if !verbose => match &plain {
                 Some(h) => h.line(&ev.to_string()),
                 None => bar.println(ev.to_string()),

@@ -21,6 +21,9 @@ CHILD = """
 import os, signal, threading, time, funnelgen
 def run():
     {call}
+# A child started from a shell's background job inherits SIGINT ignored, and Python then
+# installs no KeyboardInterrupt handler: restore it, so the test sees what a user's Ctrl-C does.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
 t = time.time()
 try:

@@ -459,6 +459,9 @@ d = scene.to_dict()
 d["obstacles"].append({{"box": [-5, 3.9, 5, 4.1]}})
 blocked = fg.Scene.from_dict(d)
 gen = fg.FunnelGenerator.load({gen!r})
+# A child started from a shell's background job inherits SIGINT ignored, and Python then
+# installs no KeyboardInterrupt handler: restore it, so the test sees what a user's Ctrl-C does.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
 t = time.time()
 try:

@@ -10,7 +10,9 @@
 //! * [`shell`]: the shell-decrease certificate of a finished generator (dwell times for
 //!   switching between generators);
 //! * [`size`]: the SDP sizes, estimated and checked against the spec's limits before anything
-//!   is built.
+//!   is built;
+//! * [`defaults`]: the tuning keys a spec leaves out, chosen from the system (defaults that
+//!   certify), each with its reason.
 //!
 //! ```no_run
 //! use funnel_core::System;
@@ -39,6 +41,7 @@
 
 pub mod alternation;
 pub mod bisection;
+pub mod defaults;
 pub mod problem;
 pub mod shape;
 pub mod shell;
@@ -124,6 +127,9 @@ impl fmt::Display for SdpRecord {
 /// What the progress callback hears.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ProgressEvent {
+    /// The tuning keys the spec left out were chosen from the system: one line per key, what
+    /// and why ([`defaults`]). Sent first, only when something was chosen.
+    Chosen(Vec<String>),
     /// The SDP sizes were estimated and are within the spec's limits; the programs are built
     /// next, then solved.
     Planned(SizeEstimate),
@@ -150,6 +156,7 @@ pub enum ProgressEvent {
 impl fmt::Display for ProgressEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            ProgressEvent::Chosen(c) => write!(f, "chosen from the system: {}", c.join("; ")),
             ProgressEvent::Planned(e) => write!(f, "SDP sizes (estimated upper bounds): {e}"),
             ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
             ProgressEvent::Sdp(r) => write!(f, "{r}"),
@@ -197,6 +204,8 @@ pub struct SynthesisResult {
     /// True if the bisection stopped at [`bisection::MAX_BISECTION_STEPS`] halvings before the
     /// bracket was as narrow as `bisection_tol`.
     pub bisection_capped: bool,
+    /// What was chosen for the tuning keys the spec left out, each with why ([`defaults`]).
+    pub choices: Vec<String>,
 }
 
 impl SynthesisResult {
@@ -225,7 +234,13 @@ pub fn synthesize(
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<SynthesisResult> {
     let t0 = Instant::now();
+    let (resolved, mut choices) = defaults::resolve(system, spec)?;
+    let spec = &resolved;
     let f = Formulation::new(system, spec)?;
+    choices.extend(f.choices.iter().cloned());
+    if !choices.is_empty() {
+        progress(&ProgressEvent::Chosen(choices.clone()));
+    }
     let size_estimate = SizeEstimate::new(&f, spec);
     size_estimate.check(spec)?;
     progress(&ProgressEvent::Planned(size_estimate.clone()));
@@ -301,5 +316,6 @@ pub fn synthesize(
         setup_time,
         size_estimate,
         bisection_capped: b.capped,
+        choices,
     })
 }

@@ -79,6 +79,9 @@ pub struct Formulation {
     pub symmetry: Option<Symmetry>,
     /// Remainders replaced by one jointly bounded variable per equation (name, bounds, what).
     pub lumped: Vec<(String, Interval, String)>,
+    /// What the formulation chose for keys the spec left out, each with why
+    /// (see [`super::defaults`]).
+    pub choices: Vec<String>,
     /// The horizon `T` of a time-varying generator (`t` is then a variable of `V̂` only; every
     /// condition is imposed at `t = 0` and `t = T`).
     pub horizon: Option<f64>,
@@ -190,6 +193,39 @@ fn lump_scaled(
     Ok(Some(funnel_core::taylor::heading_range(&eta, bx, &sn, &cn, phi)?))
 }
 
+/// The state chosen for `lump_scale` when the spec leaves it out: the first state `x = x_r + e`
+/// (in state order) that divides the remainders of every lumped equation exactly
+/// ([`lump_scaled`]), as `(state, x_r, e)`; `None` if no state does or nothing is lumped.
+#[allow(clippy::type_complexity)]
+fn auto_lump_scale(
+    system: &System,
+    lumpable: &[(usize, Vec<&str>, Polynomial, Polynomial)],
+    dynamics: &ErrorDynamics,
+    bx: &NamedBox,
+) -> Result<Option<(String, String, String)>> {
+    if lumpable.is_empty() {
+        return Ok(None);
+    }
+    let evars = system.error_vars();
+    for (i, state) in system.states.iter().enumerate() {
+        if !super::spec::is_additive_state(system, i) {
+            continue;
+        }
+        let (xr, e) = (&system.reference.states[i], &evars[i]);
+        let mut all = true;
+        for (_, here, _, rest) in lumpable {
+            if lump_scaled(rest, here, dynamics, bx, xr, e)?.is_none() {
+                all = false;
+                break;
+            }
+        }
+        if all {
+            return Ok(Some((state.clone(), xr.clone(), e.clone())));
+        }
+    }
+    Ok(None)
+}
+
 /// Finds a nontrivial sign symmetry (some error flips) by enumeration over the flips of the
 /// variables that occur and of the inputs; the first in enumeration order wins.
 fn detect_symmetry(
@@ -261,40 +297,63 @@ impl Formulation {
         let mut bounded: Vec<(String, Interval)> = Vec::new();
         let rem_names: Vec<&str> = dynamics.remainders.iter().map(|w| w.name.as_str()).collect();
         let mut used_rems: Vec<String> = Vec::new();
+        let mut choices = Vec::new();
         if spec.lump_remainders {
             let mut bx = dynamics.domain.clone();
             for w in &dynamics.remainders {
                 bx.set(&w.name, w.bounds);
             }
-            for (i, fi) in eqs.iter_mut().enumerate() {
-                let here: Vec<&str> = rem_names.iter().copied().filter(|w| fi.depends_on(w)).collect();
-                let input_free = |q: &Polynomial| dynamics.input_vars.iter().all(|u| !q.depends_on(u));
-                if here.len() < 2 || fi.degree_in_set(&here) > 1 {
-                    continue;
+            // The equations whose remainders are lumped: two or more, affine in them, with
+            // coefficients free of inputs; each with its input-free part and the rest.
+            let lumpable: Vec<(usize, Vec<&str>, Polynomial, Polynomial)> = eqs
+                .iter()
+                .enumerate()
+                .filter_map(|(i, fi)| {
+                    let here: Vec<&str> = rem_names.iter().copied().filter(|w| fi.depends_on(w)).collect();
+                    if here.len() < 2 || fi.degree_in_set(&here) > 1 {
+                        return None;
+                    }
+                    let zero: Vec<(&str, Polynomial)> = here.iter().map(|w| (*w, Polynomial::zero())).collect();
+                    let base = fi.compose(&zero);
+                    let rest = fi - &base;
+                    let input_free = dynamics.input_vars.iter().all(|u| !rest.depends_on(u));
+                    input_free.then_some((i, here, base, rest))
+                })
+                .collect();
+            let scale = match (&spec.lump_scale, spec.unset.lump_scale) {
+                (Some(s), _) => Some(s.clone()),
+                (None, true) => {
+                    let chosen = auto_lump_scale(system, &lumpable, &dynamics, &bx)?;
+                    if let Some((state, xr, e)) = &chosen {
+                        let eqs_named: Vec<String> =
+                            lumpable.iter().map(|(i, ..)| format!("d/dt {}", evars[*i])).collect();
+                        choices.push(format!(
+                            "lump_scale = \"{state}\": the remainders of {} are {state}·(bounded), so they are lumped as ({xr} + {e})·η",
+                            eqs_named.join(", ")
+                        ));
+                    }
+                    chosen.map(|(_, xr, e)| (xr, e))
                 }
-                let zero: Vec<(&str, Polynomial)> = here.iter().map(|w| (*w, Polynomial::zero())).collect();
-                let base = fi.compose(&zero);
-                let rest = &*fi - &base;
-                if !input_free(&rest) {
-                    continue;
-                }
+                (None, false) => None,
+            };
+            for (i, here, base, rest) in &lumpable {
+                let i = *i;
                 let name = format!("dw_{}", evars[i]);
-                let scaled = match &spec.lump_scale {
-                    Some((xr, e)) => lump_scaled(&rest, &here, &dynamics, &bx, xr, e)?,
+                let scaled = match &scale {
+                    Some((xr, e)) => lump_scaled(rest, here, &dynamics, &bx, xr, e)?,
                     None => None,
                 };
-                let (b, term) = match &scaled {
-                    Some(b) => {
-                        let (xr, e) = spec.lump_scale.as_ref().expect("scaled");
+                let (b, term) = match (&scaled, &scale) {
+                    (Some(b), Some((xr, e))) => {
                         let x = &Polynomial::var(xr) + &Polynomial::var(e);
                         (*b, &x * &Polynomial::var(&name))
                     }
-                    None => (funnel_core::poly_range(&rest, &bx)?, Polynomial::var(&name)),
+                    _ => (funnel_core::poly_range(rest, &bx)?, Polynomial::var(&name)),
                 };
                 // Symmetric about 0 (a widening, so still sound) keeps sign symmetries intact.
                 let m = b.lo.abs().max(b.hi.abs());
                 let b = Interval::new(-m, m);
-                let what = match &spec.lump_scale {
+                let what = match &scale {
                     Some((xr, e)) if scaled.is_some() => {
                         format!("({} of d/dt {}) / ({xr} + {e})", here.join(" + "), evars[i])
                     }
@@ -302,7 +361,7 @@ impl Formulation {
                 };
                 lumped.push((name.clone(), b, what));
                 bounded.push((name.clone(), b));
-                *fi = &base + &term;
+                eqs[i] = base + &term;
             }
         }
         for w in &dynamics.remainders {
@@ -419,6 +478,7 @@ impl Formulation {
             ivars,
             symmetry,
             lumped,
+            choices,
             horizon: spec.horizon,
             vvars,
         };

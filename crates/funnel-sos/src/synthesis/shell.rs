@@ -156,6 +156,9 @@ pub fn certify_shell_claim(
             )));
         }
     }
+    // The keys the spec left out are chosen as synthesis chose them, so that the shell's
+    // formulation is the generator's.
+    let (local, _) = super::defaults::resolve(system, &local)?;
     let spec = &local;
     let f = Formulation::new(system, spec)?;
     if f.evars != g.error_vars {

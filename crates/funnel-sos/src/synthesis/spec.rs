@@ -11,11 +11,14 @@
 //!                             # as strings, e.g. v_r = ["1.0*(1 - t)", "2.0*(1 - t)"]
 //! degree_v = 2                # degree of V̂ in the errors (quadratic only so far)
 //! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
-//! # optional, with their defaults:
-//! taylor_degree = 3           # Taylor order of sin/cos models
+//! # optional, with their defaults (keys marked "chosen" are chosen from the system when
+//! # absent — synthesis prints what it chose and why, see `super::defaults`):
+//! taylor_degree = 3           # Taylor order of sin/cos models; chosen: 3, or lower where
+//!                             # the SDPs at 3 would pass the size limits
 //! degree_lambda = 2           # degree of the free multiplier of V̂ = 1
 //! degree_multiplier = 2       # degree of the SOS box multipliers
-//! degree_input_multiplier = 2 # degree of the SOS multipliers of the input-limit conditions
+//! degree_input_multiplier = 2 # degree of the SOS multipliers of the input-limit conditions;
+//!                             # chosen: 0 when degree_k ≤ 2 (degree-2 conditions), else 2
 //! bisection_tol = 0.005       # stop when p_failed − p_certified ≤ this
 //! p_max = 1.0                 # default: the smallest p at which every expanded bound saturates
 //! feasibility_tol = 1e-3      # a p is feasible when γ < −feasibility_tol
@@ -23,11 +26,14 @@
 //! max_condition = 1000.0      # cap on the condition number of P (V̂ = eᵀPe)
 //! shape_search = 20           # K̂-step solves per p for the search over V̂'s shape (0: off)
 //! shape_search_gap = 0.05     # search only where the alternation ended with γ below this
-//! feedforward = false         # K̂_j = u_r,j + feedback (inputs paired with reference inputs by position)
+//! feedforward = false         # K̂_j = u_r,j + feedback (inputs paired with reference inputs by
+//!                             # position; not chosen: see `super::defaults` for why)
 //! symmetry = true             # detect a sign symmetry of the dynamics and block-diagonalise the Grams
 //! lump_remainders = true      # one remainder variable per equation with ≥ 2 (bounded jointly)
-//! lump_scale = "v"            # optional: a state x = x_r + e that factors out of the lumped
-//!                             # remainders (bounded as x·η, η ∈ [−b, b]; e.g. the vehicle's speed)
+//! lump_scale = "v"            # a state x = x_r + e that factors out of the lumped remainders
+//!                             # (bounded as x·η, η ∈ [−b, b]; e.g. the vehicle's speed), or
+//!                             # "none"; chosen: the first state that factors out of every
+//!                             # lumped equation's remainders, if one does
 //! max_gram_order = 150        # refuse SDPs whose estimated largest Gram block is larger
 //! max_sdp_columns = 100000    # … that have more decision variables (estimated)
 //! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
@@ -60,6 +66,17 @@
 
 use crate::error::{Result, SosError};
 use funnel_core::{Interval, NamedBox, System, TimePolynomial};
+
+/// Which of the tuning keys a `[synthesis]` table left out (see [`super::defaults`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UnsetKeys {
+    /// `taylor_degree` absent.
+    pub taylor_degree: bool,
+    /// `degree_input_multiplier` absent.
+    pub degree_input_multiplier: bool,
+    /// `lump_scale` absent.
+    pub lump_scale: bool,
+}
 
 /// A typed, validated `[synthesis]` table.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +136,9 @@ pub struct SynthesisSpec {
     /// `(reference state, error)` of a state `x = x_r + e` that factors out of the lumped
     /// remainders.
     pub lump_scale: Option<(String, String)>,
+    /// The tuning keys the table left out, which [`super::defaults::resolve`] chooses from
+    /// the system (their fields above hold the plain defaults until then).
+    pub unset: UnsetKeys,
     /// Largest estimated Gram block order ([`super::size::SizeEstimate`]).
     pub max_gram_order: u32,
     /// Most estimated decision variables of one SDP.
@@ -288,6 +308,15 @@ fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
     magnitude(key, lo)?;
     magnitude(key, hi)?;
     Ok(Interval { lo, hi })
+}
+
+/// True if state `i` is `x_r + e` under the system's error map (every state of a difference
+/// map; the speed of the planar vehicle's, whose position and heading errors are rotated).
+pub(crate) fn is_additive_state(system: &System, i: usize) -> bool {
+    match system.error_map {
+        funnel_core::ErrorMapKind::Difference => true,
+        funnel_core::ErrorMapKind::PlanarVehicle => i >= 3,
+    }
 }
 
 fn uint(t: &toml::Table, key: &str, default: u32, range: std::ops::RangeInclusive<u32>) -> Result<u32> {
@@ -612,21 +641,22 @@ impl SynthesisSpec {
             symmetry: boolean(t, "symmetry", true)?,
             lump_remainders: boolean(t, "lump_remainders", true)?,
             lump_scale: None,
+            unset: UnsetKeys {
+                taylor_degree: !t.contains_key("taylor_degree"),
+                degree_input_multiplier: !t.contains_key("degree_input_multiplier"),
+                lump_scale: !t.contains_key("lump_scale"),
+            },
             max_gram_order: uint(t, "max_gram_order", super::size::DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,
             max_sdp_columns: uint(t, "max_sdp_columns", super::size::DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
             max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", super::size::DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
         };
-        if let Some(v) = t.get("lump_scale") {
+        if let Some(v) = t.get("lump_scale").filter(|v| v.as_str() != Some("none")) {
             let name = v.as_str().ok_or_else(|| err("lump_scale", format!("`{v}` is not a state name")))?;
             let i =
                 system.states.iter().position(|x| x == name).ok_or_else(|| {
                     err("lump_scale", format!("`{name}` is not a state ({})", system.states.join(", ")))
                 })?;
-            let additive = match system.error_map {
-                funnel_core::ErrorMapKind::Difference => true,
-                funnel_core::ErrorMapKind::PlanarVehicle => i >= 3,
-            };
-            if !additive {
+            if !is_additive_state(system, i) {
                 return Err(err(
                     "lump_scale",
                     format!("state `{name}` is not of the form x_r + e under the error map"),
