@@ -1,21 +1,11 @@
 //! `funnel demo` and `funnel synth` end to end: the demo writes a certified, verified
 //! generator; a spec without a certificate exits with code 3 and writes nothing.
 
-use std::process::Command;
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::funnel;
 
 fn tmp(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("demo", name)
 }
 
 #[test]

@@ -3,23 +3,12 @@
 //! switching back made sound by them, and `funnel check-plan` passes the plan; without shells
 //! the same sequence has no sound plan.
 
+mod common;
+use common::funnel;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out =
-        Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-evasive-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("evasive", name)
 }
 
 const SCENE: &str = "examples/scenes/pendulum_evasive.json";

@@ -1,16 +1,8 @@
 //! `funnel model` end to end: the JSON contract and every bad-input case of issue 2, through
 //! the real binary (exit code, message, no panic).
 
-use std::process::Command;
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).output().expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::funnel;
 
 #[test]
 fn model_json_has_the_documented_shape() {

@@ -2,23 +2,12 @@
 //! `--runs --json` reports every seed, no plan exits 5 with the summary, a tampered plan exits
 //! 4, bad input exits 1 with the reason and writes nothing.
 
+mod common;
+use common::funnel;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out =
-        Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("plan", name)
 }
 
 const SCENE: &str = "examples/scenes/reach_avoid.json";

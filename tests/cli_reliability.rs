@@ -6,21 +6,14 @@
 //! The full-disk tests mount a 200 KiB tmpfs, which needs root; without it they print why
 //! they were skipped.
 
+mod common;
+use common::funnel;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The scalar system `ẋ = u + d` (`|u| ≤ 1`, `|d| ≤ 0.3`) with a `[synthesis]` table that
 /// certifies in well under a second.
 const SCALAR: &str = include_str!("fixtures/scalar.toml");
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 /// A fresh folder for one test.
 fn folder(test: &str) -> PathBuf {

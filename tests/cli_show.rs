@@ -1,23 +1,12 @@
 //! `funnel show`: what a generator file holds, printed and drawn; bad input exits 1 naming the
 //! problem and writes nothing.
 
+mod common;
+use common::funnel;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out =
-        Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-show-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::tmp_in("show", name)
 }
 
 const GEN: &str = "tests/fixtures/bicycle.json";

@@ -3,7 +3,8 @@
 //! (exit 4), a file of another format version is refused (exit 1), and the write-back keeps
 //! the fields of the file it does not know.
 
-use std::process::Command;
+mod common;
+use common::funnel;
 
 /// The hand-certified LQR funnel of the double integrator (tests/fixtures/README.md), with
 /// `V`'s terms and `β` replaced when given.
@@ -20,20 +21,9 @@ fn generator(v_terms: Option<serde_json::Value>, beta: Option<f64>) -> serde_jso
 }
 
 fn write(name: &str, v: &serde_json::Value) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("funnel-verify-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+    let p = common::tmp_in("verify", name);
     std::fs::write(&p, serde_json::to_string(v).unwrap()).unwrap();
     p
-}
-
-fn funnel(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
 }
 
 #[test]
