@@ -41,6 +41,8 @@ def test_scalar_synthesis_matches_the_analytic_bound_and_verifies():
     assert r.p_failed is not None and r.p_failed - r.p_certified <= 0.005 + 1e-12
     assert r.gamma < 0 and len(r.sdps) > 0 and r.certified
     assert all(m > 0 for m in r.margins.values())
+    # The spec leaves degree_input_multiplier out: chosen from degree_k = 1, with the reason.
+    assert any(c.startswith("degree_input_multiplier = 0") and "degree 1" in c for c in r.chosen), r.chosen
     check = g.verify(trials=200)
     assert check.funnel_escapes == 0 and check.tracking_escapes == 0 and check.passed
 

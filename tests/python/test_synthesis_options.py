@@ -64,6 +64,7 @@ def test_the_result_pickles_with_its_generator(scalar):
     assert back.certified and back.p_certified == r.p_certified and back.region == r.region
     assert back.generator.to_json() == r.generator.to_json()
     assert [s.gamma for s in back.sdps] == [s.gamma for s in r.sdps]
+    assert back.chosen == r.chosen
     assert "certified=true" in repr(back)
 
 

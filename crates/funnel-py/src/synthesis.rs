@@ -107,6 +107,9 @@ pub(crate) struct SynthesisResult {
     seconds: f64,
     /// The system's name.
     system: String,
+    /// What synthesis chose for the tuning keys the spec left out, one line each with why
+    /// (docs/GUIDE.md §3, "Defaults that certify"); empty when the spec gave them all.
+    chosen: Vec<String>,
 }
 
 #[pymethods]
@@ -149,6 +152,7 @@ impl SynthesisResult {
             sdps,
             s.seconds,
             s.system.clone(),
+            s.chosen.clone(),
         );
         let ctor = py.get_type::<SynthesisResult>().getattr("_from_state")?.unbind();
         Ok((ctor, (state,).into_pyobject(py)?.into_any().unbind()))
@@ -168,9 +172,10 @@ impl SynthesisResult {
             Vec<(usize, String, f64, u32, Option<f64>, String, bool, f64, (u32, usize, usize, usize, usize))>,
             f64,
             String,
+            Vec<String>,
         ),
     ) -> PyResult<Self> {
-        let (gen_json, p_certified, p_failed, region, gamma, margins, sdps, seconds, system) = state;
+        let (gen_json, p_certified, p_failed, region, gamma, margins, sdps, seconds, system, chosen) = state;
         let generator = match gen_json {
             Some(j) => {
                 Some(Py::new(py, FunnelGenerator::wrap(funnel_core::FunnelGenerator::from_json(&j).map_err(err)?)?)?)
@@ -197,7 +202,7 @@ impl SynthesisResult {
                 }
             })
             .collect();
-        Ok(Self { generator, p_certified, p_failed, region, gamma, margins, sdps, seconds, system })
+        Ok(Self { generator, p_certified, p_failed, region, gamma, margins, sdps, seconds, system, chosen })
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
@@ -299,5 +304,6 @@ pub(crate) fn synthesize(
         sdps: r.sdps.iter().enumerate().map(|(i, s)| SdpRecord::new(i, s)).collect(),
         seconds: r.total_time.as_secs_f64(),
         system: sys.name.clone(),
+        chosen: r.choices.clone(),
     })
 }

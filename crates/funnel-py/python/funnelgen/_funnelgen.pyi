@@ -170,6 +170,7 @@ class SynthesisResult:
     sdps: list[SdpRecord]
     seconds: float
     system: str
+    chosen: list[str]
     @property
     def certified(self) -> bool: ...
 
