@@ -5,13 +5,13 @@
 //!
 //! | topic | schema | messages |
 //! |---|---|---|
-//! | [`TOPIC_OBSTACLES`] | `foxglove.SceneUpdate` | one at 0 with the workspace outline, the goal and every permanent obstacle; for each time-windowed obstacle one adding it at the window's start and one deleting it at its end |
+//! | [`TOPIC_OBSTACLES`] | `foxglove.SceneUpdate` | one at 0 with the workspace outline, the goal, the scene's waypoints and every permanent obstacle; for each time-windowed obstacle one adding it at the window's start and one deleting it at its end |
 //! | [`TOPIC_REFERENCE`] | `foxglove.SceneUpdate` | one at 0: the reference path as a line strip |
 //! | [`TOPIC_FUNNEL`] | `foxglove.SceneUpdate` | one per cross-section at its time: entity `funnel` (replaced each time) with the ellipse as a flat sphere and a small sphere at the reference position |
 //! | [`TOPIC_RUNS`] | `foxglove.SceneUpdate` | only if there are runs: one at 0 with every run as a line strip |
 //! | [`TOPIC_STATS`] | `funnelgen.PlanStats` (JSON schema), encoding `json` | one at 0 with the plan's numbers |
 //!
-//! Entities: `workspace`, `goal`, `obstacle/<i>` (`i` the obstacle's index in the scene) on
+//! Entities: `workspace`, `goal`, `waypoint/<i>`, `obstacle/<i>` (`i` the index in the scene) on
 //! the obstacles topic; `reference`; `funnel`; `run/<k>`. Each entity's `metadata` says what it
 //! is (`kind`, and `time_window` for windowed obstacles).
 //!
@@ -151,6 +151,17 @@ fn events(view: &PlanView) -> Vec<(u64, Payload)> {
     if let Some(mut e) = shape_entity("goal", &scene.goal, 0, GOAL, g.flat) {
         e.metadata.push(kv("kind", "goal"));
         entities.push(e);
+    }
+    // Waypoints (position-plane scenes): discs of the reference marker's size.
+    if scene.coords.is_none() {
+        for (i, w) in scene.waypoints.iter().enumerate() {
+            let Some(&[x, y]) = w.get(..2).and_then(|p| <&[f64; 2]>::try_from(p).ok()) else { continue };
+            let disc = Shape::Disc { center: [x, y], radius: 0.5 * g.marker };
+            if let Some(mut e) = shape_entity(&format!("waypoint/{i}"), &disc, 0, REFERENCE, g.flat) {
+                e.metadata.push(kv("kind", "waypoint"));
+                entities.push(e);
+            }
+        }
     }
     for (i, o) in scene.obstacles.iter().enumerate() {
         if o.time_window.is_none() {
@@ -610,6 +621,24 @@ mod tests {
         let reference = scene(&topics[TOPIC_REFERENCE].3[0].1);
         assert_eq!(reference.entities[0].lines.len(), 1);
         assert_eq!(reference.entities[0].lines[0].points.len(), v.reference.len() - 2);
+    }
+
+    #[test]
+    fn waypoints_are_discs_on_the_obstacles_topic() {
+        let mut p = plan();
+        p.scene.waypoints = vec![vec![1.0, 2.0], vec![-2.0, 3.0, 0.5, 1.0], vec![f64::NAN, 0.0]];
+        let topics = read_back(&mcap_bytes(&view(&p)).unwrap());
+        let first = scene(&topics[TOPIC_OBSTACLES].3[0].1);
+        let ids: Vec<&str> = first.entities.iter().map(|e| e.id.as_str()).collect();
+        assert_eq!(
+            ids,
+            ["workspace", "goal", "waypoint/0", "waypoint/1", "obstacle/0", "obstacle/1"],
+            "the NaN one left out"
+        );
+        let w = &first.entities[2];
+        assert!(w.metadata.iter().any(|m| m.key == "kind" && m.value == "waypoint"));
+        let c = w.cylinders[0].pose.as_ref().unwrap().position.as_ref().unwrap();
+        assert_eq!((c.x, c.y), (1.0, 2.0));
     }
 
     #[test]
