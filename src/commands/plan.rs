@@ -54,6 +54,10 @@ pub struct PlanArgs {
     /// Keep the RRT's path as found (no shortcutting).
     #[arg(long)]
     pub no_shortcut: bool,
+    /// The RRT's cruise speed: every edge ramps the reference's speed to it (default: the
+    /// generator's top speed).
+    #[arg(long, value_name = "V")]
+    pub cruise_speed: Option<f64>,
     /// Trajectory optimisation (scenes with `coords`): the generator sequence, as indices into
     /// the -g list (e.g. 0,1,0); default: search every sequence of up to three stretches.
     #[arg(long, value_delimiter = ',', value_name = "I,J,…")]
@@ -80,6 +84,7 @@ fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOptions {
         time_limit: a.time_limit,
         shortcut: !a.no_shortcut,
         record_tree,
+        cruise_speed: a.cruise_speed,
         ..PlannerOptions::default()
     }
 }
