@@ -60,6 +60,10 @@ def test_a_failed_search_and_bad_arguments_raise_funnel_error() -> None:
         fg.plan_waypoints(scene, gens, turn_widths=[1.0, "wide"])  # type: ignore[list-item]
     with pytest.raises(fg.FunnelError, match="headings"):
         fg.plan_waypoints(scene, gens, headings=-1)
+    with pytest.raises(fg.FunnelError, match="clocks"):
+        fg.plan_waypoints(scene, gens, clocks=-1)
+    # One grid interval: the clocks are both ends, which is where the U-turn's legs sit.
+    assert fg.plan_waypoints(scene, gens, clocks=1).certified
     with pytest.raises(fg.FunnelError, match="max_expansions"):
         fg.plan_waypoints(scene, gens, max_expansions=2.5)  # type: ignore[arg-type]
     with pytest.raises(fg.FunnelError, match="max_expansions"):

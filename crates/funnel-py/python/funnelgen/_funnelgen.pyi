@@ -331,6 +331,7 @@ def plan_waypoints(
     max_dt: Optional[float] = None,
     headings: Optional[int] = None,
     turn_widths: Optional[Sequence[float]] = None,
+    clocks: Optional[int] = None,
     max_expansions: Optional[int] = None,
     allow_uncertified: bool = False,
 ) -> WaypointResult: ...

@@ -113,8 +113,9 @@ fn turn_widths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 /// chosen from the goal back, each by its entry level, so that every funnel fits into the next
 /// under the level rule. `max_dt` is the largest step (seconds, default 0.05), `headings` the
 /// number of candidate headings at a waypoint without one (default 16), `turn_widths` the turn
-/// radii tried as multiples of the sharpest (default `[1.0, 1.5, 2.5]`), `max_expansions` the
-/// most legs evaluated (default 50000); `allow_uncertified=True` plans with generators whose
+/// radii tried as multiples of the sharpest (default `[1.0, 1.5, 2.5]`), `clocks` the candidate
+/// clocks of a time-varying generator over a leg (default 40, both ends added), `max_expansions`
+/// the most legs evaluated (default 50000); `allow_uncertified=True` plans with generators whose
 /// certificate did not pass (the result is then not certified). Returns a `WaypointResult`,
 /// whose plan the plan checker has re-checked (`certified`, `problems`). A failed search (no
 /// chain of legs through the waypoints, or none within `max_expansions`) raises `NoPlanFound`
@@ -122,8 +123,8 @@ fn turn_widths(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 /// and a bad argument are each a `FunnelError` with the reason. Runs without holding the GIL.
 #[pyfunction]
 #[pyo3(
-    signature = (scene, generators, *, max_dt = None, headings = None, turn_widths = None, max_expansions = None, allow_uncertified = None),
-    text_signature = "(scene, generators, *, max_dt=None, headings=None, turn_widths=None, max_expansions=None, allow_uncertified=False)"
+    signature = (scene, generators, *, max_dt = None, headings = None, turn_widths = None, clocks = None, max_expansions = None, allow_uncertified = None),
+    text_signature = "(scene, generators, *, max_dt=None, headings=None, turn_widths=None, clocks=None, max_expansions=None, allow_uncertified=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn plan_waypoints(
@@ -133,6 +134,7 @@ pub(crate) fn plan_waypoints(
     max_dt: Option<&Bound<'_, PyAny>>,
     headings: Option<&Bound<'_, PyAny>>,
     turn_widths: Option<&Bound<'_, PyAny>>,
+    clocks: Option<&Bound<'_, PyAny>>,
     max_expansions: Option<&Bound<'_, PyAny>>,
     allow_uncertified: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<WaypointResult> {
@@ -143,9 +145,9 @@ pub(crate) fn plan_waypoints(
         max_dt: or_default("max_dt", max_dt, d.max_dt, float)?,
         headings: or_default("headings", headings, d.headings, size)?,
         turn_widths: or_default("turn_widths", turn_widths, d.turn_widths.clone(), |_, o| self::turn_widths(o))?,
+        clocks: or_default("clocks", clocks, d.clocks, size)?,
         max_expansions: or_default("max_expansions", max_expansions, d.max_expansions, size)?,
         allow_uncertified: or_default("allow_uncertified", allow_uncertified, d.allow_uncertified, boolean)?,
-        ..d
     };
     let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(|e| match e {
         // No chain of legs is `plan`'s "no plan found", not bad input.

@@ -401,7 +401,8 @@ impl Search<'_> {
         let duration: f64 = phases.iter().map(Phase::duration).sum();
         let path = pieces
             .iter()
-            .filter(|p| p.1 > 1e-12)
+            // Pieces that would print as 0.00 m are not shown (the leg still drives them).
+            .filter(|p| p.1 >= 5e-3)
             .map(|&(k, l)| {
                 format!(
                     "{}{l:.2}",
