@@ -167,6 +167,14 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     };
     check_limits(plan, opts)?;
     let mut report = CheckReport::default();
+    for (i, sec) in d.sections.iter().enumerate() {
+        if !sec.bounded_between_samples() && plan.segments.iter().any(|s| s.generator == i) {
+            report.problems.push(format!(
+                "generator {i} (`{}`): its funnel's shape depends on the reference or is not affine in t, so the test between samples cannot bound it",
+                plan.generators[i].name
+            ));
+        }
+    }
     check_reference(plan, &d, &mut report);
     check_endpoints(plan, &d, &mut report);
     let stretches = check_levels::stretches(plan, &d.evaluators, &d.chords);

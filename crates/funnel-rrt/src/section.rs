@@ -25,6 +25,9 @@ pub struct FunnelSection {
     /// The largest distance from the reference position to a point of the cross-section, when
     /// fixed: `|c| + a` with `a` the largest semi-axis.
     reach: Option<f64>,
+    /// Whether the funnel between two samples is bounded by the two samples' funnels: a fixed
+    /// shape, or `V̂` free of `x_r` and affine in `t` (see [`crate::validity`]).
+    between_samples: bool,
 }
 
 /// Why a generator has no usable position cross-section.
@@ -48,8 +51,9 @@ impl FunnelSection {
             )));
         }
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
-        let depends =
-            g.v.depends_on(funnel_core::generator::TIME_VAR) || g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
+        let on_reference = g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
+        let depends = g.v.depends_on(funnel_core::generator::TIME_VAR) || on_reference;
+        let between_samples = !on_reference && g.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
         let (fixed, reach) = if depends {
             (None, None)
         } else {
@@ -62,7 +66,7 @@ impl FunnelSection {
             let a = probe.semi_axes().0;
             (Some((c, s)), Some(c[0].hypot(c[1]) + a))
         };
-        Ok(Self { evaluator, map: system.error_map, fixed, reach })
+        Ok(Self { evaluator, map: system.error_map, fixed, reach, between_samples })
     }
 
     /// The same section grown to contain `E ⊕ B(δ)` at every reference (for a fixed section):
@@ -78,6 +82,7 @@ impl FunnelSection {
             map: self.map,
             fixed: Some((c, g.shape())),
             reach: Some(c[0].hypot(c[1]) + a),
+            between_samples: true,
         })
     }
 
@@ -90,6 +95,14 @@ impl FunnelSection {
     /// independent of `t` and `x_r`), which the swept-volume bound between samples needs.
     pub fn is_fixed(&self) -> bool {
         self.fixed.is_some()
+    }
+
+    /// True when the funnel between two samples lies in the union of the two samples' funnels
+    /// (each grown by the motion margin): a fixed shape, or `V̂ = eᵀP(t)e + …` free of `x_r`
+    /// with `P` affine in `t`, so that over a step `P(t)` is a convex combination of its ends'.
+    /// The planners and the checker's test between samples need it.
+    pub fn bounded_between_samples(&self) -> bool {
+        self.between_samples
     }
 
     /// The largest distance from the reference position to a point of the cross-section, for a

@@ -78,6 +78,24 @@ fn the_uturn_chains_accelerating_manoeuvring_and_stopping_funnels() {
 }
 
 #[test]
+fn a_funnel_not_affine_in_t_is_refused_by_the_planner_and_the_checker() {
+    // V̂ + 10⁻³·t²·e_along²: still a funnel generator's shape, but of degree 2 in t, where the
+    // funnel between samples is no longer inside the union of the samples' funnels.
+    use funnel_core::Polynomial;
+    let mut gens = uturn_generators();
+    let plan = plan_waypoints(&scene("uturn.json"), &gens, &WaypointOptions::default()).unwrap().plan;
+    let bump = &Polynomial::var("t").pow(2) * &Polynomial::var("e_along").pow(2);
+    gens[0].v = &gens[0].v + &(1e-3 * &bump);
+    gens[0].validate().unwrap();
+    let err = plan_waypoints(&scene("uturn.json"), &gens, &WaypointOptions::default()).unwrap_err().to_string();
+    assert!(err.contains("not affine in t"), "{err}");
+    let mut tampered = plan.clone();
+    tampered.generators[0] = gens[0].clone();
+    let report = check_plan(&tampered, &CheckOptions { trials: 0, ..Default::default() }).unwrap();
+    assert!(report.problems.iter().any(|p| p.contains("not affine in t")), "{:?}", report.problems);
+}
+
+#[test]
 fn without_the_growth_bound_the_uturn_has_no_chain() {
     let mut gens = uturn_generators();
     gens[0].certificate.shells.clear();

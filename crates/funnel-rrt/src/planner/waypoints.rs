@@ -210,7 +210,14 @@ pub fn plan_waypoints(
     let mut kappa = Vec::new();
     let mut chords = Vec::new();
     for (i, g) in generators.iter().enumerate() {
-        sections.push(FunnelSection::new(g, &system).map_err(|e| gen_err(i, e.message))?);
+        let section = FunnelSection::new(g, &system).map_err(|e| gen_err(i, e.message))?;
+        if !section.bounded_between_samples() {
+            return Err(gen_err(
+                i,
+                "V̂ depends on the reference or is not affine in t; the funnel between samples cannot be bounded".into(),
+            ));
+        }
+        sections.push(section);
         let hull = g.region.hull();
         let steer = &system.reference.inputs[car.input[1]];
         let k = hull.get(steer).map_or(f64::INFINITY, |iv| (-iv.lo).min(iv.hi)) / car.length;
