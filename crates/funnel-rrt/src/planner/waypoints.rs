@@ -28,7 +28,7 @@ use crate::check_levels;
 use crate::goal::GoalRegion;
 use crate::model::car::{dubins_words, Phase};
 use crate::model::CarModel;
-use crate::plan::{Plan, PlanStats, PLAN_FORMAT};
+use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
 use crate::problem::PlanningError;
 use crate::scene::Scene;
 use crate::section::FunnelSection;
@@ -115,16 +115,40 @@ struct Leg {
     generator: usize,
     clock0: f64,
     phases: Vec<Phase>,
-    /// Per phase, its `steps + 1` states (the first the phase's start).
-    states: Vec<Vec<Vec<f64>>>,
+    /// One segment per phase from the leg's start, at plan time 0 and clock 0: the leg's clock
+    /// `clock0` is added to theirs.
+    segments: Vec<Segment>,
+    /// The Dubins pieces `(κ, length)` it drives.
+    pieces: [(f64, f64); 3],
     duration: f64,
-    path: String,
     entry_level: f64,
 }
 
 impl Leg {
     fn start(&self) -> &[f64] {
-        &self.states[0][0]
+        &self.segments[0].states[0]
+    }
+
+    /// The path as `L`, `S`, `R` pieces with their lengths, e.g. `R0.70 S0.11 R0.70`; pieces
+    /// that would print as 0.00 m are left out (the leg still drives them).
+    fn path(&self) -> String {
+        self.pieces
+            .iter()
+            .filter(|p| p.1 >= 5e-3)
+            .map(|&(k, l)| {
+                format!(
+                    "{}{l:.2}",
+                    if k < 0.0 {
+                        'L'
+                    } else if k > 0.0 {
+                        'R'
+                    } else {
+                        'S'
+                    }
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
@@ -278,7 +302,7 @@ pub fn plan_waypoints(
             clock0: l.clock0,
             duration: l.duration,
             entry_level: l.entry_level,
-            path: l.path.clone(),
+            path: l.path(),
         })
         .collect();
     Ok(WaypointOutcome {
@@ -395,43 +419,16 @@ impl Search<'_> {
             let steps = (dur / self.opts.max_dt).ceil().max(1.0) as usize;
             phases.push(Phase { input: self.car.inputs(a, k), dt: dur / steps as f64, steps });
         }
-        let mut states = Vec::new();
-        let mut x = start;
-        for p in &phases {
-            let mut st = vec![x.to_vec()];
-            for _ in 0..p.steps {
-                self.car.step(&mut x, &p.input, p.dt);
-                st.push(x.to_vec());
-            }
-            states.push(st);
-        }
-        let duration: f64 = phases.iter().map(Phase::duration).sum();
-        let path = pieces
-            .iter()
-            // Pieces that would print as 0.00 m are not shown (the leg still drives them).
-            .filter(|p| p.1 >= 5e-3)
-            .map(|&(k, l)| {
-                format!(
-                    "{}{l:.2}",
-                    if k < 0.0 {
-                        'L'
-                    } else if k > 0.0 {
-                        'R'
-                    } else {
-                        'S'
-                    }
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(" ");
-        let mut leg = Leg { generator: g, clock0: 0.0, phases, states, duration, path, entry_level: 0.0 };
+        let (mut x, mut t, mut segments) = (start, 0.0, Vec::new());
+        super::assemble::push_phases(&self.car, g, Some(0.0), &phases, &mut x, &mut t, &mut segments);
+        let duration = t;
+        let mut leg = Leg { generator: g, clock0: 0.0, phases, segments, pieces: *pieces, duration, entry_level: 0.0 };
         let clocks: Vec<f64> = match self.generators[g].horizon {
             None => vec![0.0],
             Some(t) if duration <= t => {
+                // The grid's last clock exactly `T − duration`, where a stopping leg must end.
                 let n = self.opts.clocks.max(1);
-                let mut c: Vec<f64> = (0..=n).map(|k| (t - duration) * k as f64 / n as f64).collect();
-                c.push(t - duration);
-                c
+                (0..=n).map(|k| if k == n { t - duration } else { (t - duration) * k as f64 / n as f64 }).collect()
             }
             Some(_) => return None,
         };
@@ -462,20 +459,20 @@ impl Search<'_> {
     fn admissible(&self, leg: &Leg) -> bool {
         let g = &self.generators[leg.generator];
         let mut pt = Vec::new();
-        let mut clock = leg.clock0;
-        for (p, st) in leg.phases.iter().zip(&leg.states) {
-            let h = p.dt / ADMISSIBLE_SUB as f64;
-            for x0 in &st[..p.steps] {
+        for seg in &leg.segments {
+            let h = seg.dt / ADMISSIBLE_SUB as f64;
+            for (j, u) in seg.inputs.iter().enumerate() {
+                let clock = leg.clock0 + seg.clock0 + seg.dt * j as f64;
+                let x0 = &seg.states[j];
                 let mut y = [x0[0], x0[1], x0[2], x0[3]];
                 for s in 0..=ADMISSIBLE_SUB {
-                    if !admissible(g, &y, &p.input, clock + h * s as f64, &mut pt) {
+                    if !admissible(g, &y, u, clock + h * s as f64, &mut pt) {
                         return false;
                     }
                     if s < ADMISSIBLE_SUB {
-                        self.car.step(&mut y, &p.input, h);
+                        self.car.step(&mut y, u, h);
                     }
                 }
-                clock += p.dt;
             }
         }
         true
@@ -486,15 +483,16 @@ impl Search<'_> {
     /// count as always present.
     fn free(&mut self, leg: &Leg, last: bool) -> bool {
         let section = &self.sections[leg.generator];
-        let mut clock = leg.clock0;
-        for (p, st) in leg.phases.iter().zip(&leg.states) {
-            let hq = p.dt / SCENE_SUB as f64;
-            for x0 in &st[..p.steps] {
+        for seg in &leg.segments {
+            let hq = seg.dt / SCENE_SUB as f64;
+            for (j, u) in seg.inputs.iter().enumerate() {
+                let clock = leg.clock0 + seg.clock0 + seg.dt * j as f64;
+                let x0 = &seg.states[j];
                 let mut y = [x0[0], x0[1], x0[2], x0[3]];
                 for q in 0..SCENE_SUB {
                     let mut yq = y;
-                    self.car.step(&mut yq, &p.input, hq);
-                    let (speed, turn) = self.car.motion_bound(&y, &p.input, hq);
+                    self.car.step(&mut yq, u, hq);
+                    let (speed, turn) = self.car.motion_bound(&y, u, hq);
                     let c = clock + hq * q as f64;
                     let ends = [(c, y.as_slice()), (c + hq, yq.as_slice())];
                     let v = substep_validity(section, &self.validity, 0.0, hq, ends, speed, turn, &mut self.checks);
@@ -503,12 +501,12 @@ impl Search<'_> {
                     }
                     y = yq;
                 }
-                clock += p.dt;
             }
         }
         if last {
-            let x = leg.states.last().and_then(|s| s.last()).expect("a leg has samples");
-            return section.at(clock, x).is_some_and(|e| self.goal.reached(&e));
+            let end = leg.segments.last().expect("a leg has a segment");
+            let x = end.states.last().expect("a segment has samples");
+            return section.at(leg.clock0 + end.t_end(), x).is_some_and(|e| self.goal.reached(&e));
         }
         true
     }
@@ -518,15 +516,13 @@ impl Search<'_> {
     /// `ℓ = 0` fails.
     fn entry_level(&self, leg: &Leg, next: Option<&Leg>) -> Option<f64> {
         let Some(next) = next else { return Some(1.0) };
-        let inputs: Vec<Vec<Vec<f64>>> = leg.phases.iter().map(|p| vec![p.input.to_vec(); p.steps]).collect();
-        let next_start = vec![next.start().to_vec()];
-        let mut stretches: Vec<LevelStretch> = Vec::new();
-        let mut clock = leg.clock0;
-        for ((p, st), u) in leg.phases.iter().zip(&leg.states).zip(&inputs) {
-            stretches.push(self.stretch(leg.generator, clock, p.dt, st, u));
-            clock += p.duration();
-        }
-        stretches.push(self.stretch(next.generator, next.clock0, next.phases[0].dt, &next_start, &[]));
+        let mut stretches: Vec<LevelStretch> = leg
+            .segments
+            .iter()
+            .map(|seg| self.stretch(leg.generator, leg.clock0 + seg.clock0, seg.dt, &seg.states, &seg.inputs))
+            .collect();
+        let first = &next.segments[0];
+        stretches.push(self.stretch(next.generator, next.clock0, first.dt, &first.states[..1], &[]));
         let fits = |l: f64| {
             track_levels(&stretches, l)
                 .is_ok_and(|r| r.passes() && r.levels.last().is_some_and(|lv| lv[0] <= next.entry_level + 1e-12))
