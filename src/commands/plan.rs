@@ -128,6 +128,41 @@ fn summary_json(o: &PlanOutcome) -> serde_json::Value {
     })
 }
 
+/// Writes what `a` asks for of plan `p` — the plan file (`-o`), the SVG and the MCAP, with the
+/// planner's `tree` and closed-loop `runs` drawn — and says so unless `--json`. Every planner
+/// behind `funnel plan` ends here.
+pub(crate) fn write_outputs(
+    a: &PlanArgs,
+    p: &funnel_rrt::Plan,
+    tree: Vec<Vec<[f64; 2]>>,
+    runs: Vec<Vec<(f64, [f64; 2])>>,
+) -> Result<()> {
+    if let Some(out) = &a.output {
+        p.save(out)?;
+        if !a.json {
+            println!("wrote {}", out.display());
+        }
+    }
+    if a.svg.is_some() || a.mcap.is_some() {
+        let mut view = PlanView::of(p)?;
+        view.tree = tree;
+        view.runs = runs;
+        if let Some(svg) = &a.svg {
+            write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+            if !a.json {
+                println!("wrote {}", svg.display());
+            }
+        }
+        if let Some(m) = &a.mcap {
+            write_mcap(&view, m)?;
+            if !a.json {
+                println!("wrote {}", m.display());
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     let want_picture = a.svg.is_some() || a.mcap.is_some();
     let o = plan(problem, &options(a, a.seed, want_picture))?;
@@ -172,29 +207,7 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
         json["check"] = super::check_plan::report_json(&r);
         runs = r.runs;
     }
-    if let Some(out) = &a.output {
-        p.save(out)?;
-        if !a.json {
-            println!("wrote {}", out.display());
-        }
-    }
-    if want_picture {
-        let mut view = PlanView::of(p)?;
-        view.tree = o.tree.clone();
-        view.runs = runs;
-        if let Some(svg) = &a.svg {
-            write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
-            if !a.json {
-                println!("wrote {}", svg.display());
-            }
-        }
-        if let Some(m) = &a.mcap {
-            write_mcap(&view, m)?;
-            if !a.json {
-                println!("wrote {}", m.display());
-            }
-        }
-    }
+    write_outputs(a, p, o.tree.clone(), runs)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&json)?);
     }

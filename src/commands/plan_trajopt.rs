@@ -93,20 +93,8 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
         }
     }
     let Some(best) = &search.best else { return Ok(ExitCode::from(EXIT_NO_PLAN)) };
-    if let (Some(out), Some(p)) = (&a.output, &best.plan) {
-        p.save(out)?;
-        if !a.json {
-            println!("wrote {}", out.display());
-        }
-    }
     if let Some(p) = &best.plan {
-        let view = funnel_rrt::export::PlanView::of(p)?;
-        if let Some(svg) = &a.svg {
-            funnel_rrt::export::write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
-        }
-        if let Some(m) = &a.mcap {
-            funnel_rrt::export::write_mcap(&view, m)?;
-        }
+        super::plan::write_outputs(a, p, Vec::new(), Vec::new())?;
     }
     Ok(if best.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
 }

@@ -75,18 +75,6 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
             if out.certified { "yes" } else { "NO (see the problems above, or a generator is not certified)" }
         );
     }
-    if let Some(o) = &a.output {
-        out.plan.save(o)?;
-        if !a.json {
-            println!("wrote {}", o.display());
-        }
-    }
-    let view = funnel_rrt::export::PlanView::of(&out.plan)?;
-    if let Some(svg) = &a.svg {
-        funnel_rrt::export::write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
-    }
-    if let Some(m) = &a.mcap {
-        funnel_rrt::export::write_mcap(&view, m)?;
-    }
+    super::plan::write_outputs(a, &out.plan, Vec::new(), Vec::new())?;
     Ok(if out.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
 }
