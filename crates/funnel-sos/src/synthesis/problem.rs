@@ -193,16 +193,32 @@ fn lump_scaled(
     Ok(Some(funnel_core::taylor::heading_range(&eta, bx, &sn, &cn, phi)?))
 }
 
+/// The lumpable equations: `(equation, its remainders, its part free of them, the rest)`.
+type Lumpable<'a> = [(usize, Vec<&'a str>, Polynomial, Polynomial)];
+
+/// Per lumpable equation, the bound of `η = rest / (x_r + e)` ([`lump_scaled`]), `None` where
+/// the state does not divide its remainders.
+fn scaled_bounds(
+    lumpable: &Lumpable,
+    dynamics: &ErrorDynamics,
+    bx: &NamedBox,
+    xr: &str,
+    e: &str,
+) -> Result<Vec<Option<Interval>>> {
+    lumpable.iter().map(|(_, here, _, rest)| lump_scaled(rest, here, dynamics, bx, xr, e)).collect()
+}
+
 /// The state chosen for `lump_scale` when the spec leaves it out: the first state `x = x_r + e`
 /// (in state order) that divides the remainders of every lumped equation exactly
-/// ([`lump_scaled`]), as `(state, x_r, e)`; `None` if no state does or nothing is lumped.
+/// ([`lump_scaled`]), as `(state, x_r, e)` with the bounds of [`scaled_bounds`]; `None` if no
+/// state does or nothing is lumped.
 #[allow(clippy::type_complexity)]
 fn auto_lump_scale(
     system: &System,
-    lumpable: &[(usize, Vec<&str>, Polynomial, Polynomial)],
+    lumpable: &Lumpable,
     dynamics: &ErrorDynamics,
     bx: &NamedBox,
-) -> Result<Option<(String, String, String)>> {
+) -> Result<Option<(String, String, String, Vec<Option<Interval>>)>> {
     if lumpable.is_empty() {
         return Ok(None);
     }
@@ -212,15 +228,9 @@ fn auto_lump_scale(
             continue;
         }
         let (xr, e) = (&system.reference.states[i], &evars[i]);
-        let mut all = true;
-        for (_, here, _, rest) in lumpable {
-            if lump_scaled(rest, here, dynamics, bx, xr, e)?.is_none() {
-                all = false;
-                break;
-            }
-        }
-        if all {
-            return Ok(Some((state.clone(), xr.clone(), e.clone())));
+        let bounds = scaled_bounds(lumpable, dynamics, bx, xr, e)?;
+        if bounds.iter().all(Option::is_some) {
+            return Ok(Some((state.clone(), xr.clone(), e.clone(), bounds)));
         }
     }
     Ok(None)
@@ -320,29 +330,25 @@ impl Formulation {
                     input_free.then_some((i, here, base, rest))
                 })
                 .collect();
-            let scale = match (&spec.lump_scale, spec.unset.lump_scale) {
-                (Some(s), _) => Some(s.clone()),
-                (None, true) => {
-                    let chosen = auto_lump_scale(system, &lumpable, &dynamics, &bx)?;
-                    if let Some((state, xr, e)) = &chosen {
+            let (scale, scaled_all) = match (&spec.lump_scale, spec.unset.lump_scale) {
+                (Some((xr, e)), _) => (Some((xr.clone(), e.clone())), scaled_bounds(&lumpable, &dynamics, &bx, xr, e)?),
+                (None, true) => match auto_lump_scale(system, &lumpable, &dynamics, &bx)? {
+                    Some((state, xr, e, bounds)) => {
                         let eqs_named: Vec<String> =
                             lumpable.iter().map(|(i, ..)| format!("d/dt {}", evars[*i])).collect();
                         choices.push(format!(
                             "lump_scale = \"{state}\": the remainders of {} are {state}·(bounded), so they are lumped as ({xr} + {e})·η",
                             eqs_named.join(", ")
                         ));
+                        (Some((xr, e)), bounds)
                     }
-                    chosen.map(|(_, xr, e)| (xr, e))
-                }
-                (None, false) => None,
+                    None => (None, vec![None; lumpable.len()]),
+                },
+                (None, false) => (None, vec![None; lumpable.len()]),
             };
-            for (i, here, base, rest) in &lumpable {
+            for ((i, here, base, rest), scaled) in lumpable.iter().zip(scaled_all) {
                 let i = *i;
                 let name = format!("dw_{}", evars[i]);
-                let scaled = match &scale {
-                    Some((xr, e)) => lump_scaled(rest, here, &dynamics, &bx, xr, e)?,
-                    None => None,
-                };
                 let (b, term) = match (&scaled, &scale) {
                     (Some(b), Some((xr, e))) => {
                         let x = &Polynomial::var(xr) + &Polynomial::var(e);
