@@ -111,7 +111,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         let spec = SynthesisSpec::from_system(&system)
             .map_err(super::synth::spec_error)
             .with_context(|| task.spec_file.to_string())?;
-        let r = synthesize_with_progress(&system, &spec, false)?;
+        let r = synthesize_with_progress(&system, &spec, false, None)?;
         let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
         let bracket = format!("[{}, {}]", fmt_p(r.p_certified), fmt_p(r.p_failed));
         let (ours, check) = match r.generator {

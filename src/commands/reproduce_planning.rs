@@ -53,7 +53,7 @@ fn generator(a: &ReproduceArgs, stem: &str, spec_text: &str) -> Result<FunnelGen
     eprintln!("== synthesising {stem} (not in {})", a.out.display());
     let system = System::from_toml_str(spec_text)?;
     let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
-    let r = synthesize_with_progress(&system, &spec, false)?;
+    let r = synthesize_with_progress(&system, &spec, false, None)?;
     let g = r.generator.with_context(|| format!("{stem}: no certificate"))?;
     crate::args::save_generator(&g, &path)?;
     Ok(g)

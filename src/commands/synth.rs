@@ -107,6 +107,10 @@ pub struct SynthArgs {
     /// Print every SDP as a line on stderr instead of a progress bar.
     #[arg(long)]
     pub verbose: bool,
+    /// Region scales tried at once, one thread each (default: one per core, at most 8; 1 is
+    /// the plain bisection).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
+    pub threads: Option<u16>,
 }
 
 fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value {
@@ -241,7 +245,12 @@ pub fn check_level_text(level: funnel_core::generator::SosCheckLevel) -> &'stati
 
 /// Synthesises with progress on stderr: an indicatif spinner on a terminal, a line per SDP
 /// with `verbose`, and otherwise (a log, a pipe) a line per region scale and a [`Heartbeat`].
-pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: bool) -> Result<SynthesisResult> {
+pub fn synthesize_with_progress(
+    system: &System,
+    spec: &SynthesisSpec,
+    verbose: bool,
+    threads: Option<usize>,
+) -> Result<SynthesisResult> {
     let terminal = std::io::stderr().is_terminal();
     let bar = if verbose || !terminal { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
     bar.set_style(
@@ -296,7 +305,7 @@ pub fn synthesize_with_progress(system: &System, spec: &SynthesisSpec, verbose: 
             _ => {}
         }
     };
-    let options = SynthesisOptions { name: Some(system.name.clone()), ..Default::default() };
+    let options = SynthesisOptions { name: Some(system.name.clone()), threads, ..Default::default() };
     let r = synthesize(system, spec, &options, &mut progress).map_err(spec_error).context("synthesis");
     bar.finish_and_clear();
     r
@@ -321,7 +330,7 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     let spec_path = Path::new(&a.spec);
     let inputs: Vec<&Path> = if spec_path.is_file() { vec![spec_path] } else { vec![] };
     crate::args::check_output(&a.output, &inputs)?;
-    let r = synthesize_with_progress(&system, &spec, a.verbose)?;
+    let r = synthesize_with_progress(&system, &spec, a.verbose, a.threads.map(usize::from))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
     } else {

@@ -86,5 +86,5 @@ pub use program::{
     SosOnSet, SosPolynomial, SosProgram,
 };
 pub use sdp::SosSolver;
-pub use settings::{SosSettings, SosSettingsBuilder};
+pub use settings::{KktSolver, SosSettings, SosSettingsBuilder};
 pub use solution::{GramMatrix, ProblemSize, SolveInfo, SolveStatus, SosSolution};

@@ -25,7 +25,7 @@
 use crate::certificate::{check, Certificate};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param};
-use crate::program::{display_mono, GramOrigin, ParameterPolynomial, ScalarKind, Sense, SosProgram};
+use crate::program::{display_mono, ParameterPolynomial, ScalarKind, Sense, SosProgram};
 use crate::settings::SosSettings;
 use crate::solution::{ProblemSize, SolveInfo, SolveStatus, SosSolution};
 use clarabel::algebra::CscMatrix;
@@ -209,7 +209,7 @@ impl Compiled {
             if gram.order() == 1 {
                 let r = bld.next();
                 bld.trip.push((r, gram.var(0, 0), 0, -1.0));
-                if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                if let Some(m) = margin {
                     bld.trip.push((r, m, 0, 1.0));
                 }
                 layout[g] = Layout::Nonneg(r);
@@ -229,7 +229,7 @@ impl Compiled {
                 bld.trip.push((r + 2, a, 0, -1.0));
                 bld.trip.push((r + 2, c, 0, 1.0));
                 // Q − mI ⪰ 0: (a − m) + (c − m) ≥ ‖(2b, a − c)‖.
-                if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                if let Some(m) = margin {
                     bld.trip.push((r, m, 0, 2.0));
                 }
                 layout[g] = Layout::Soc(r);
@@ -248,7 +248,7 @@ impl Compiled {
                         let w = if i == j { -1.0 } else { -std::f64::consts::SQRT_2 };
                         bld.trip.push((base + j * (j + 1) / 2 + i, gram.var(i, j), 0, w));
                     }
-                    if let (Some(m), GramOrigin::Constraint(_)) = (margin, gram.origin) {
+                    if let Some(m) = margin {
                         bld.trip.push((base + j * (j + 1) / 2 + j, m, 0, 1.0));
                     }
                 }
@@ -545,7 +545,9 @@ impl SosSolver {
         let n = c.ncols;
         let p = CscMatrix::zeros((n, n));
         let t1 = Instant::now();
-        let mut solver = DefaultSolver::new(&p, &num.q, &num.a, &num.b, &num.cones, self.settings.to_clarabel())
+        let mut settings = self.settings.clone();
+        settings.kkt_solver = settings.kkt_solver.for_cones(&c.psd);
+        let mut solver = DefaultSolver::new(&p, &num.q, &num.a, &num.b, &num.cones, settings.to_clarabel())
             .map_err(|e| SosError::Solver(e.to_string()))?;
         info.setup_time = t1.elapsed();
         let t2 = Instant::now();
@@ -578,7 +580,7 @@ impl SosSolver {
         // With a Gram margin the slack is Q − mI: add m back on the diagonal.
         let margin = c.program.gram_margin.map_or(0.0, |m| sol.x[m.index()]);
         for (g, gram) in c.program.grams.iter().enumerate() {
-            let m = if matches!(gram.origin, GramOrigin::Constraint(_)) { margin } else { 0.0 };
+            let m = margin;
             match c.layout[g] {
                 Layout::Empty => {}
                 Layout::Nonneg(r) => x[gram.var(0, 0) as usize] = s[r - shift] + m,

@@ -36,6 +36,52 @@ pub struct SosSettings {
     /// a verified Cholesky test — a proof about the program's `f64` data and the returned
     /// values, not about how that data was computed).
     pub check_tol: f64,
+    /// The sparse factorisation of Clarabel's KKT systems.
+    pub kkt_solver: KktSolver,
+}
+
+/// The direct solver of Clarabel's KKT systems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum KktSolver {
+    /// [`KktSolver::Faer`] when the PSD cones' dense Hessian blocks are large
+    /// ([`KktSolver::for_cones`]), otherwise [`KktSolver::Qdldl`].
+    #[default]
+    Auto,
+    /// QDLDL: a simplicial LDLᵀ, fastest on small systems.
+    Qdldl,
+    /// faer's supernodal LDLᵀ, which factors dense blocks with blocked kernels.
+    Faer,
+}
+
+/// Above this many entries in the dense Hessian blocks of the PSD cones, `Σ (n(n+1)/2)²`,
+/// [`KktSolver::Auto`] picks faer. Measured per SDP: the vehicle (blocks 25 and 20, about
+/// 150 000 entries) 213 ms with faer against 349 ms with QDLDL; the pendulum (one block of 16,
+/// about 19 000) 35 ms against 24 ms.
+pub const FAER_ABOVE_HESSIAN_ENTRIES: usize = 60_000;
+
+impl KktSolver {
+    /// The solver for PSD cones of these orders (`Auto` resolved).
+    pub fn for_cones(self, psd_orders: &[usize]) -> KktSolver {
+        match self {
+            KktSolver::Auto => {
+                let entries: usize = psd_orders.iter().map(|n| (n * (n + 1) / 2).pow(2)).sum();
+                if entries > FAER_ABOVE_HESSIAN_ENTRIES {
+                    KktSolver::Faer
+                } else {
+                    KktSolver::Qdldl
+                }
+            }
+            other => other,
+        }
+    }
+
+    fn clarabel_name(self) -> &'static str {
+        match self {
+            KktSolver::Auto => "auto",
+            KktSolver::Qdldl => "qdldl",
+            KktSolver::Faer => "faer",
+        }
+    }
 }
 
 impl Default for SosSettings {
@@ -54,6 +100,7 @@ impl Default for SosSettings {
             presolve_enable: d.presolve_enable,
             chordal_decomposition_enable: d.chordal_decomposition_enable,
             check_tol: 1e-6,
+            kkt_solver: KktSolver::Auto,
         }
     }
 }
@@ -73,6 +120,11 @@ impl SosSettings {
             equilibrate_enable: self.equilibrate_enable,
             presolve_enable: self.presolve_enable,
             chordal_decomposition_enable: self.chordal_decomposition_enable,
+            direct_solve_method: self.kkt_solver.clarabel_name().into(),
+            // One thread: faer's parallel factorisation was slower on these problems (the
+            // vehicle: 328 ms per SDP on 2 threads against 213 ms on one), and parallel
+            // syntheses (bisection probes, batches) use the cores already.
+            max_threads: 1,
             ..DefaultSettings::default()
         }
     }
@@ -132,6 +184,7 @@ impl SosSettingsBuilder {
     setter!(equilibrate_enable, bool, "Ruiz equilibration.");
     setter!(presolve_enable, bool, "Clarabel's presolve.");
     setter!(chordal_decomposition_enable, bool, "Chordal decomposition of PSD cones.");
+    setter!(kkt_solver, KktSolver, "The KKT solver (`Auto`: by the size of the PSD cones).");
     setter!(
         check_tol,
         f64,

@@ -18,6 +18,7 @@ use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::certificate::cholesky::verify_pd;
 use crate::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up, Interval};
 use crate::error::Result;
+use crate::settings::SosSettings;
 use crate::solution::{SolveInfo, SosSolution};
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{Polynomial, TimePolynomial};
@@ -72,6 +73,49 @@ pub struct Steps {
     pub vstep: VStep,
     /// Raised to stop the synthesis after the SDP in progress.
     pub cancel: Option<funnel_core::CancelFlag>,
+    /// The settings of the certificate solve.
+    settings: SosSettings,
+}
+
+/// How accurately an SDP is solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Accuracy {
+    /// The alternation's K̂ and V̂ steps and the shape search: they only score `V̂`, `K̂` and
+    /// `γ` (to about 1e-6) for the next step, and every certificate comes from a margin
+    /// re-solve at full accuracy, so gaps of 1e-6 and a feasibility tolerance of 1e-7 save
+    /// interior-point iterations and lose nothing.
+    Scoring,
+    /// The margin re-solve, whose solution is the certificate: the settings as given.
+    Certificate,
+}
+
+impl Steps {
+    /// Compiles both programs.
+    pub fn new(
+        f: &Formulation,
+        spec: &SynthesisSpec,
+        settings: &SosSettings,
+        cancel: Option<funnel_core::CancelFlag>,
+    ) -> Result<Steps> {
+        Ok(Steps {
+            kstep: KStep::new(f, spec, settings)?,
+            vstep: VStep::new(f, spec, settings)?,
+            cancel,
+            settings: settings.clone(),
+        })
+    }
+
+    /// Sets the accuracy of the next solves of both programs.
+    pub fn set_accuracy(&mut self, accuracy: Accuracy) {
+        let mut s = self.settings.clone();
+        if accuracy == Accuracy::Scoring {
+            s.tol_gap_abs = s.tol_gap_abs.max(1e-6);
+            s.tol_gap_rel = s.tol_gap_rel.max(1e-6);
+            s.tol_feas = s.tol_feas.max(1e-7);
+        }
+        self.kstep.solver.set_settings(s.clone());
+        self.vstep.solver.set_settings(s);
+    }
 }
 
 fn time_of(info: &SolveInfo) -> Duration {
@@ -245,6 +289,7 @@ pub fn attempt(
     let Some(first) = starts.first() else {
         return Err(crate::error::SosError::Malformed("attempt: no starting V̂".into()));
     };
+    steps.set_accuracy(Accuracy::Scoring);
     let mut v0 = first.clone();
     let mut pre = None;
     if starts.len() > 1 {
@@ -262,7 +307,9 @@ pub fn attempt(
     }
     let mut last = v0.clone();
     let mut best_v: Option<(Polynomial, f64)> = None;
-    let mut out = alternate(steps, f, spec, p, &v0, &mut last, &mut best_v, pre, records, progress)?;
+    let mut handed_over = false;
+    let mut out =
+        alternate(steps, f, spec, p, &v0, &mut last, &mut best_v, pre, true, &mut handed_over, records, progress)?;
     if out.certified.is_some()
         || spec.shape_search == 0
         || f.horizon.is_some()
@@ -272,10 +319,20 @@ pub fn attempt(
         out.best_v = best_v.map(|(v, _)| v);
         return Ok(out);
     }
-    let Some((v, g)) = search_shape(steps, f, spec, p, &last, records, progress)? else {
+    let Some((v, g)) = search_shape(steps, f, spec, p, &last, out.best_gamma, records, progress)? else {
         out.best_v = best_v.map(|(v, _)| v);
         return Ok(out);
     };
+    if g >= out.best_gamma && handed_over {
+        // The shape search found nothing better than the alternation, which had handed over
+        // early: let the alternation go on (measured on the vehicle, where it does certify).
+        let start = last.clone();
+        let mut again =
+            alternate(steps, f, spec, p, &start, &mut last, &mut best_v, None, false, &mut false, records, progress)?;
+        again.best_gamma = again.best_gamma.min(out.best_gamma);
+        again.best_v = best_v.map(|(v, _)| v);
+        return Ok(again);
+    }
     if g >= -spec.feasibility_tol {
         let keep = best_v.filter(|(_, bg)| *bg <= g).map_or(v, |(bv, _)| bv);
         return Ok(AttemptOutcome {
@@ -285,7 +342,8 @@ pub fn attempt(
             ..out
         });
     }
-    let mut again = alternate(steps, f, spec, p, &v, &mut last, &mut best_v, None, records, progress)?;
+    let mut again =
+        alternate(steps, f, spec, p, &v, &mut last, &mut best_v, None, true, &mut false, records, progress)?;
     again.best_gamma = again.best_gamma.min(out.best_gamma).min(g);
     if again.certified.is_some() {
         again.reason = "certified after the shape search".into();
@@ -296,25 +354,21 @@ pub fn attempt(
 
 /// The shape search at `p` from the quadratic `v`: the best `(V̂, γ)` it found (`None` if
 /// there is no shape to search).
+#[allow(clippy::too_many_arguments)]
 fn search_shape(
     steps: &mut Steps,
     f: &Formulation,
     spec: &SynthesisSpec,
     p: f64,
     v: &Polynomial,
+    alternation_gamma: f64,
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<Option<(Polynomial, f64)>> {
     let Some(space) = super::shape::ShapeSpace::new(f, v, spec.max_condition) else { return Ok(None) };
     let region = spec.region_at_t(p);
-    // Scoring a shape needs γ to ~1e-5, not a certificate (the alternation that follows
-    // re-solves at full accuracy): coarser gaps save interior-point iterations.
-    let full = steps.kstep.solver.settings().clone();
-    let mut coarse = full.clone();
-    coarse.tol_gap_abs = coarse.tol_gap_abs.max(1e-6);
-    coarse.tol_gap_rel = coarse.tol_gap_rel.max(1e-6);
-    coarse.tol_feas = coarse.tol_feas.max(1e-7);
-    steps.kstep.solver.set_settings(coarse);
+    // Scoring a shape needs γ to ~1e-5, not a certificate.
+    steps.set_accuracy(Accuracy::Scoring);
     let mut iteration = 0;
     let mut failure: Option<crate::error::SosError> = None;
     let mut best: Option<(Polynomial, f64)> = None;
@@ -348,12 +402,30 @@ fn search_shape(
     // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
     // the same bound 0.738 every time.
     let x0 = vec![0.0; space.dim()];
-    super::shape::nelder_mead(&x0, 1.0, spec.shape_search, -spec.feasibility_tol, &mut cost);
-    steps.kstep.solver.set_settings(full);
+    super::shape::nelder_mead(&x0, 1.0, spec.shape_search, -spec.feasibility_tol, alternation_gamma, &mut cost);
     if let Some(e) = failure {
         return Err(e);
     }
     Ok(best)
+}
+
+/// Where the rounds' `γ`s are heading, if they will not reach `target`: with the last two
+/// improvements `Δ₁ > Δ₂ > 0` shrinking by `r = Δ₂/Δ₁`, the rounds to come add at most about
+/// `Δ₂ r/(1 − r)` (a geometric tail); the attempt is hopeless when even twice that leaves
+/// `γ > target`. Returns the projected limit `γ − Δ₂ r/(1 − r)` then.
+///
+/// Measured on the vehicle (the lumped ball): attempts that failed after 9–12 SDPs stop after
+/// 5–7, and no attempt that certified is stopped (their improvements do not shrink that fast
+/// above 0).
+pub(super) fn converges_above(rounds: &[f64], target: f64) -> Option<f64> {
+    let [.., a, b, c] = rounds else { return None };
+    let (d1, d2) = (a - b, b - c);
+    if !(d1 > 0.0 && d2 > 0.0 && d2 < d1) {
+        return None;
+    }
+    let r = d2 / d1;
+    let tail = d2 * r / (1.0 - r);
+    (c - 2.0 * tail > target).then_some(c - tail)
 }
 
 /// The alternation proper (see the module docs); `last` ends as the last `V̂` it used.
@@ -367,17 +439,21 @@ fn alternate(
     last: &mut Polynomial,
     best_v: &mut Option<(Polynomial, f64)>,
     mut first: Option<Result<(SosSolution, KStepResult)>>,
+    may_hand_over: bool,
+    handed_over: &mut bool,
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
     let region = spec.region_at_t(p);
     let mut v = v0.clone();
     let mut best = f64::INFINITY;
+    // γ of every round's K̂ step.
+    let mut rounds: Vec<f64> = Vec::new();
     let stall_abs = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
     // Near a certificate with the shape search available, hand over as soon as a round closes
     // less than a quarter of the remaining gap to γ = −feasibility_tol: the shape search needs
     // ~5–15 SDPs, a slow alternation many more.
-    let handover = spec.shape_search > 0 && f.horizon.is_none();
+    let handover = may_hand_over && spec.shape_search > 0 && f.horizon.is_none();
     let stall = |g: f64| {
         if handover && g < spec.shape_search_gap {
             stall_abs.max(0.25 * (g + spec.feasibility_tol))
@@ -406,6 +482,7 @@ fn alternate(
         };
         let improvement = best - kr.gamma;
         best = best.min(kr.gamma);
+        rounds.push(kr.gamma);
         if best_v.as_ref().is_none_or(|(_, g)| kr.gamma < *g) {
             *best_v = Some((v.clone(), kr.gamma));
         }
@@ -413,7 +490,9 @@ fn alternate(
             // Margin re-solve at γ*/2.
             steps.kstep.set(&v, &region, -1e3)?;
             steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
+            steps.set_accuracy(Accuracy::Certificate);
             let m = steps.kstep.solve();
+            steps.set_accuracy(Accuracy::Scoring);
             let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
             report(record_of(StepKind::Margin, p, it, &mr), records, progress, steps.cancel.as_ref())?;
             if let Ok((sol, km)) = m {
@@ -446,11 +525,20 @@ fn alternate(
                 }
             }
         } else if it > 0 && improvement < stall(kr.gamma) {
+            *handed_over = improvement >= stall_abs;
             return Ok(AttemptOutcome {
                 p,
                 certified: None,
                 best_gamma: best,
                 reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
+                best_v: None,
+            });
+        } else if let Some(limit) = converges_above(&rounds, -spec.feasibility_tol) {
+            return Ok(AttemptOutcome {
+                p,
+                certified: None,
+                best_gamma: best,
+                reason: format!("converging to γ ≈ {limit:.4e} > 0 (γ = {:.4e})", kr.gamma),
                 best_v: None,
             });
         }
@@ -467,6 +555,7 @@ fn alternate(
                 // A V̂ step that barely moved cannot give the next K̂ step room: stop here
                 // rather than spend one more SDP to confirm the stall.
                 if g >= -spec.feasibility_tol && gain < stall(g) {
+                    *handed_over = gain >= stall_abs;
                     return Ok(AttemptOutcome {
                         p,
                         certified: None,

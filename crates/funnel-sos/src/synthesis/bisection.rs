@@ -4,7 +4,8 @@
 //! `p_max` is tried first (if it certifies, the region saturates at `R^max`); then the bracket
 //! `[0, p_max]` is halved until its width is at most `bisection_tol`, or after
 //! [`MAX_BISECTION_STEPS`] halvings whatever `p_max` and `bisection_tol` are (the bracket is
-//! then reported as it stands). Each attempt starts from
+//! then reported as it stands). With `k` threads each round tries `k` scales at once and cuts
+//! the bracket into `k + 1` parts ([`bisect`]). Each attempt starts from
 //! the best certified `V̂` so far (the LQR quadratic before the first certificate). Both SOS
 //! programs are compiled once; an attempt only changes parameter values.
 
@@ -32,57 +33,129 @@ pub struct BisectionResult {
     pub capped: bool,
 }
 
-/// Runs the bisection.
+/// The region scales one round tries: `p_max` and `p_max·i/k` in the first round, then `k`
+/// points splitting the bracket `[lo, hi]` into `k + 1` equal parts (the midpoint for one).
+fn probes(lo: f64, hi: Option<f64>, p_max: f64, k: usize) -> Vec<f64> {
+    match hi {
+        None => (0..k).map(|i| p_max * (k - i) as f64 / k as f64).rev().collect(),
+        Some(hi) => (1..=k).map(|i| lo + (hi - lo) * i as f64 / (k + 1) as f64).collect(),
+    }
+}
+
+/// Runs the bisection, with one probe per compiled program in `steps` each round (run in
+/// parallel on as many threads; one program: the plain bisection).
+///
+/// With `k` probes the bracket shrinks `k + 1`-fold per round instead of 2-fold. The outcome
+/// does not depend on which probe finishes first: every probe of a round starts from the same
+/// `V̂`s, and the bracket is updated from the round's outcomes in `p` order.
 pub fn bisect(
-    steps: &mut Steps,
+    steps: &mut [Steps],
     f: &Formulation,
     spec: &SynthesisSpec,
     records: &mut Vec<SdpRecord>,
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<BisectionResult> {
+    let k = steps.len().max(1);
     let mut best: Option<(f64, CertifiedSolution)> = None;
     let mut p_failed: Option<f64> = None;
     let mut attempts = Vec::new();
-    let mut p = spec.p_max;
     let mut failed_best: Option<funnel_core::Polynomial> = None;
-    let mut halvings = 0;
+    let mut rounds = 0;
     let mut capped = false;
     loop {
+        let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
+        let ps = probes(lo, p_failed, spec.p_max, k);
         // Start from the certified V̂ of the largest certified p (the LQR quadratic before
         // the first), or from the best V̂ of the smallest failed p if its K̂ step does better
         // here: it nearly certified a larger region, so it often certifies this one at once.
         let mut starts = vec![best.as_ref().map_or_else(|| f.lqr_v.clone(), |(_, c)| c.v.clone())];
-        if let Some(v) = failed_best.as_ref() {
+        // (Not twice the same V̂: its K̂ step would be solved twice.)
+        if let Some(v) = failed_best.as_ref().filter(|v| !super::problem::same_poly(v, &starts[0])) {
             starts.push(v.clone());
         }
-        progress(&ProgressEvent::AttemptStarted { p });
-        let out = attempt(steps, f, spec, p, &starts, records, progress)?;
-        progress(&ProgressEvent::AttemptFinished {
-            p,
-            certified: out.certified.is_some(),
-            best_gamma: out.best_gamma,
-            reason: out.reason.clone(),
-        });
-        match &out.certified {
-            Some(c) => best = Some((p, c.clone())),
-            None => {
-                p_failed = Some(p);
-                // Only a near miss is worth an extra K̂ step at the next p.
-                failed_best = out.best_v.clone().filter(|_| out.best_gamma < spec.shape_search_gap);
+        let outs = run_round(steps, f, spec, &ps, &starts, records, progress)?;
+        for (&p, out) in ps.iter().zip(outs) {
+            progress(&ProgressEvent::AttemptFinished {
+                p,
+                certified: out.certified.is_some(),
+                best_gamma: out.best_gamma,
+                reason: out.reason.clone(),
+            });
+            attempts.push(out);
+        }
+        // The largest certified p, then the smallest failed p above it.
+        let round = &attempts[attempts.len() - ps.len()..];
+        if let Some(c) = round.iter().rev().find(|a| a.certified.is_some()) {
+            if best.as_ref().is_none_or(|(p, _)| c.p > *p) {
+                best = Some((c.p, c.certified.clone().expect("certified")));
             }
         }
-        attempts.push(out);
         let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
+        if let Some(fail) = round.iter().find(|a| a.certified.is_none() && a.p > lo) {
+            p_failed = Some(fail.p);
+            // Only a near miss is worth an extra K̂ step at the next p.
+            failed_best = fail.best_v.clone().filter(|_| fail.best_gamma < spec.shape_search_gap);
+        }
         let Some(hi) = p_failed else { break };
         if hi - lo <= spec.bisection_tol {
             break;
         }
-        if halvings == MAX_BISECTION_STEPS {
+        if rounds == MAX_BISECTION_STEPS {
             capped = true;
             break;
         }
-        halvings += 1;
-        p = 0.5 * (lo + hi);
+        rounds += 1;
     }
     Ok(BisectionResult { best, p_failed, attempts, capped })
+}
+
+/// One round: an attempt at every `p` of `ps`, the `i`-th with `steps[i]`. One attempt runs
+/// on this thread; several run on scoped threads, whose progress events are forwarded to
+/// `progress` here (on this thread, so the callback need not be `Send`) and whose SDP records
+/// are appended in `p` order.
+fn run_round(
+    steps: &mut [Steps],
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    ps: &[f64],
+    starts: &[funnel_core::Polynomial],
+    records: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<Vec<AttemptOutcome>> {
+    for &p in ps {
+        progress(&ProgressEvent::AttemptStarted { p });
+    }
+    if ps.len() == 1 {
+        return Ok(vec![attempt(&mut steps[0], f, spec, ps[0], starts, records, progress)?]);
+    }
+    let (tx, rx) = std::sync::mpsc::channel::<ProgressEvent>();
+    let results = std::thread::scope(|scope| {
+        let handles: Vec<_> = steps
+            .iter_mut()
+            .zip(ps)
+            .map(|(st, &p)| {
+                let tx = tx.clone();
+                scope.spawn(move || {
+                    let mut recs = Vec::new();
+                    let mut send = |ev: &ProgressEvent| {
+                        let _ = tx.send(ev.clone());
+                    };
+                    attempt(st, f, spec, p, starts, &mut recs, &mut send).map(|out| (out, recs))
+                })
+            })
+            .collect();
+        drop(tx);
+        // Ends when every worker has dropped its sender, that is, has finished.
+        for ev in rx {
+            progress(&ev);
+        }
+        handles.into_iter().map(|h| h.join().expect("an attempt panicked")).collect::<Vec<_>>()
+    });
+    let mut outs = Vec::with_capacity(ps.len());
+    for r in results {
+        let (out, recs) = r?;
+        records.extend(recs);
+        outs.push(out);
+    }
+    Ok(outs)
 }

@@ -176,6 +176,22 @@ pub struct SynthesisOptions {
     pub name: Option<String>,
     /// Raised to stop the synthesis after the SDP in progress ([`crate::SosError::Interrupted`]).
     pub cancel: Option<funnel_core::CancelFlag>,
+    /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None`: one per
+    /// core the machine has ([`std::thread::available_parallelism`]), at most
+    /// [`MAX_THREADS`]. `Some(1)` is the plain bisection.
+    pub threads: Option<usize>,
+}
+
+/// Most threads (region scales per bisection round) a synthesis uses.
+pub const MAX_THREADS: usize = 8;
+
+impl SynthesisOptions {
+    /// The number of threads [`Self::threads`] asks for, in `1..=MAX_THREADS`.
+    pub fn thread_count(&self) -> usize {
+        self.threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get))
+            .clamp(1, MAX_THREADS)
+    }
 }
 
 /// The result of a synthesis.
@@ -244,11 +260,10 @@ pub fn synthesize(
     let size_estimate = SizeEstimate::new(&f, spec);
     size_estimate.check(spec)?;
     progress(&ProgressEvent::Planned(size_estimate.clone()));
-    let mut steps = alternation::Steps {
-        kstep: problem::KStep::new(&f, spec, &options.settings)?,
-        vstep: problem::VStep::new(&f, spec, &options.settings)?,
-        cancel: options.cancel.clone(),
-    };
+    // One pair of compiled programs per thread.
+    let mut steps = (0..options.thread_count())
+        .map(|_| alternation::Steps::new(&f, spec, &options.settings, options.cancel.clone()))
+        .collect::<Result<Vec<_>>>()?;
     let setup_time = t0.elapsed();
     let mut sdps = Vec::new();
     let b = bisection::bisect(&mut steps, &f, spec, &mut sdps, progress)?;

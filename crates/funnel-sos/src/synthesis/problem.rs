@@ -79,6 +79,8 @@ pub struct Formulation {
     pub symmetry: Option<Symmetry>,
     /// Remainders replaced by one jointly bounded variable per equation (name, bounds, what).
     pub lumped: Vec<(String, Interval, String)>,
+    /// The joint bound of the lumped remainders, when it is tighter than their boxes.
+    pub lumped_ball: Option<LumpedBall>,
     /// What the formulation chose for keys the spec left out, each with why
     /// (see [`super::defaults`]).
     pub choices: Vec<String>,
@@ -126,7 +128,8 @@ fn flip_poly(p: &Polynomial, flip: &dyn Fn(&str) -> bool) -> Polynomial {
     Polynomial::from_terms(p.vars().to_vec(), terms).expect("same variables")
 }
 
-fn same_poly(a: &Polynomial, b: &Polynomial) -> bool {
+/// `a = b` up to `10⁻¹²` of their largest coefficient.
+pub(super) fn same_poly(a: &Polynomial, b: &Polynomial) -> bool {
     let d = a - b;
     let scale = a.max_abs_coefficient().max(b.max_abs_coefficient()).max(1.0);
     d.max_abs_coefficient() <= 1e-12 * scale
@@ -154,10 +157,52 @@ fn divide_by_state(p: &Polynomial, xr: &str, e: &str) -> Option<Polynomial> {
     Some(d.compose(&[(X, &Polynomial::var(xr) + &Polynomial::var(e))]).prune(0.0))
 }
 
-/// The rigorous bound of `η = rest / (x_r + e)` for the remainders `here` of one equation:
-/// every Taylor remainder's coefficient and every heading-dependent term (its source terms,
-/// bounded over all headings on 256 pieces like [`ErrorDynamics::build`]) must divide exactly;
-/// `None` otherwise.
+/// `η = rest / (x_r + e)` for the remainders `here` of one equation, as a polynomial over the
+/// domain's variables and the remainders (and `sin θ_r`, `cos θ_r` when heading-dependent terms
+/// are among them): every Taylor remainder's coefficient and every heading-dependent term must
+/// divide exactly; `None` otherwise.
+fn scaled_eta(rest: &Polynomial, here: &[&str], dynamics: &ErrorDynamics, xr: &str, e: &str) -> Option<ScaledEta> {
+    let mut eta = Polynomial::zero();
+    let mut heading = false;
+    for w in here {
+        let coef = rest.derivative(w);
+        let rem = dynamics.remainders.iter().find(|r| r.name == *w).expect("a remainder");
+        match &rem.source {
+            funnel_core::RemainderSource::HeadingTerms { terms, .. } => {
+                eta = &eta + &divide_by_state(&(&coef * terms), xr, e)?;
+                heading = true;
+            }
+            funnel_core::RemainderSource::Taylor { .. } => {
+                eta = &eta + &(&divide_by_state(&coef, xr, e)? * &Polynomial::var(w));
+            }
+        }
+    }
+    Some(ScaledEta { eta, heading })
+}
+
+/// `η` of one lumped equation ([`scaled_eta`]).
+#[derive(Clone, Debug)]
+struct ScaledEta {
+    eta: Polynomial,
+    /// Whether `η` depends on the reference heading through `sin θ_r`, `cos θ_r`.
+    heading: bool,
+}
+
+/// A rigorous enclosure of the range of `q` (a polynomial in the [`ScaledEta`] variables) over
+/// `bx`: over every heading on 256 pieces, like [`ErrorDynamics::build`], when `heading`.
+fn eta_range(q: &Polynomial, heading: bool, dynamics: &ErrorDynamics, bx: &NamedBox) -> Result<Interval> {
+    if !heading {
+        return Ok(funnel_core::poly_range(q, bx)?);
+    }
+    let th = &dynamics.ref_state_vars[2];
+    let phi = match bx.get(th) {
+        Some(iv) if iv.width() < 2.0 * std::f64::consts::PI => iv,
+        _ => Interval::new(-std::f64::consts::PI, std::f64::consts::PI),
+    };
+    Ok(funnel_core::taylor::heading_range(q, bx, &format!("sin({th})"), &format!("cos({th})"), phi)?)
+}
+
+/// The rigorous bound of `η = rest / (x_r + e)` ([`scaled_eta`]) with `η` itself, or `None`.
 fn lump_scaled(
     rest: &Polynomial,
     here: &[&str],
@@ -165,32 +210,49 @@ fn lump_scaled(
     bx: &NamedBox,
     xr: &str,
     e: &str,
-) -> Result<Option<Interval>> {
-    let mut eta = Polynomial::zero();
-    let mut heading: Option<(String, String)> = None;
-    for w in here {
-        let coef = rest.derivative(w);
-        let rem = dynamics.remainders.iter().find(|r| r.name == *w).expect("a remainder");
-        match &rem.source {
-            funnel_core::RemainderSource::HeadingTerms { terms, .. } => {
-                let Some(q) = divide_by_state(&(&coef * terms), xr, e) else { return Ok(None) };
-                eta = &eta + &q;
-                let th = &dynamics.ref_state_vars[2];
-                heading = Some((format!("sin({th})"), format!("cos({th})")));
-            }
-            funnel_core::RemainderSource::Taylor { .. } => {
-                let Some(q) = divide_by_state(&coef, xr, e) else { return Ok(None) };
-                eta = &eta + &(&q * &Polynomial::var(w));
-            }
+) -> Result<Option<(Interval, ScaledEta)>> {
+    let Some(s) = scaled_eta(rest, here, dynamics, xr, e) else { return Ok(None) };
+    Ok(Some((eta_range(&s.eta, s.heading, dynamics, bx)?, s)))
+}
+
+/// A bound of the Euclidean norm of the lumped remainders of several equations together,
+/// `‖(η_1, …, η_k)‖₂ ≤ r`: the constraint `Σ_i (m_i ŵ_i)² ≤ r²` on the normalised lumped
+/// variables (`η_i = m_i ŵ_i`). Where the remainders are a vector turned by the heading — the
+/// vehicle's slide `v·d·(cos, sin)` in the error frame — `r` is the vector's length, while the
+/// boxes `|ŵ_i| ≤ 1` alone admit the corners, `√k` times longer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LumpedBall {
+    /// The normalised lumped variables `ŵ_i` with their coefficients `(m_i / r)²`: the
+    /// constraint is `1 − Σ_i a_i ŵ_i² ≥ 0`.
+    pub terms: Vec<(String, f64)>,
+    /// `r`.
+    pub radius: f64,
+}
+
+impl LumpedBall {
+    /// `r` from the rigorous range of `Σ_i η_i²` (`None` unless it is shorter than the box
+    /// corner `√(Σ m_i²)` by at least 1 %: otherwise the ball adds nothing).
+    fn new(names: &[String], etas: &[ScaledEta], m: &[f64], dynamics: &ErrorDynamics, bx: &NamedBox) -> Result<Option<Self>> {
+        let sq = etas.iter().fold(Polynomial::zero(), |acc, s| &acc + &(&s.eta * &s.eta));
+        let heading = etas.iter().any(|s| s.heading);
+        let r = eta_range(&sq, heading, dynamics, bx)?.hi.max(0.0).sqrt();
+        let corner = m.iter().map(|m| m * m).sum::<f64>().sqrt();
+        if !(r > 0.0 && r < 0.99 * corner) {
+            return Ok(None);
         }
+        // Rounded up: the constraint stays implied by the true bound.
+        let r = r * (1.0 + 1e-12);
+        let terms = names.iter().zip(m).map(|(n, m)| (n.clone(), (m / r).powi(2))).collect();
+        Ok(Some(LumpedBall { terms, radius: r }))
     }
-    let Some((sn, cn)) = heading else { return Ok(Some(funnel_core::poly_range(&eta, bx)?)) };
-    let th = &dynamics.ref_state_vars[2];
-    let phi = match bx.get(th) {
-        Some(iv) if iv.width() < 2.0 * std::f64::consts::PI => iv,
-        _ => Interval::new(-std::f64::consts::PI, std::f64::consts::PI),
-    };
-    Ok(Some(funnel_core::taylor::heading_range(&eta, bx, &sn, &cn, phi)?))
+
+    /// `1 − Σ_i a_i ŵ_i²`.
+    pub fn polynomial(&self) -> Polynomial {
+        self.terms.iter().fold(Polynomial::constant(1.0), |acc, (n, a)| {
+            let w = Polynomial::var(n);
+            &acc - &(&(&w * &w) * *a)
+        })
+    }
 }
 
 /// The lumpable equations: `(equation, its remainders, its part free of them, the rest)`.
@@ -204,7 +266,7 @@ fn scaled_bounds(
     bx: &NamedBox,
     xr: &str,
     e: &str,
-) -> Result<Vec<Option<Interval>>> {
+) -> Result<Vec<Option<(Interval, ScaledEta)>>> {
     lumpable.iter().map(|(_, here, _, rest)| lump_scaled(rest, here, dynamics, bx, xr, e)).collect()
 }
 
@@ -218,7 +280,7 @@ fn auto_lump_scale(
     lumpable: &Lumpable,
     dynamics: &ErrorDynamics,
     bx: &NamedBox,
-) -> Result<Option<(String, String, String, Vec<Option<Interval>>)>> {
+) -> Result<Option<(String, String, String, Vec<Option<(Interval, ScaledEta)>>)>> {
     if lumpable.is_empty() {
         return Ok(None);
     }
@@ -308,6 +370,7 @@ impl Formulation {
         let rem_names: Vec<&str> = dynamics.remainders.iter().map(|w| w.name.as_str()).collect();
         let mut used_rems: Vec<String> = Vec::new();
         let mut choices = Vec::new();
+        let mut lumped_ball = None;
         if spec.lump_remainders {
             let mut bx = dynamics.domain.clone();
             for w in &dynamics.remainders {
@@ -346,11 +409,13 @@ impl Formulation {
                 },
                 (None, false) => (None, vec![None; lumpable.len()]),
             };
+            let all_scaled = scale.is_some() && scaled_all.iter().all(Option::is_some);
+            let mut etas = Vec::new();
             for ((i, here, base, rest), scaled) in lumpable.iter().zip(scaled_all) {
                 let i = *i;
                 let name = format!("dw_{}", evars[i]);
                 let (b, term) = match (&scaled, &scale) {
-                    (Some(b), Some((xr, e))) => {
+                    (Some((b, _)), Some((xr, e))) => {
                         let x = &Polynomial::var(xr) + &Polynomial::var(e);
                         (*b, &x * &Polynomial::var(&name))
                     }
@@ -368,6 +433,20 @@ impl Formulation {
                 lumped.push((name.clone(), b, what));
                 bounded.push((name.clone(), b));
                 eqs[i] = base + &term;
+                etas.extend(scaled.map(|(_, s)| s));
+            }
+            if spec.lump_ball && all_scaled && lumped.len() >= 2 {
+                let names: Vec<String> = lumped.iter().map(|(n, ..)| n.clone()).collect();
+                let m: Vec<f64> = lumped.iter().map(|(_, b, _)| b.hi).collect();
+                lumped_ball = LumpedBall::new(&names, &etas, &m, &dynamics, &bx)?;
+                if let Some(ball) = &lumped_ball {
+                    let corner = m.iter().map(|m| m * m).sum::<f64>().sqrt();
+                    choices.push(format!(
+                        "lump_ball: ‖({})‖ ≤ {:.4} (the boxes' corner: {corner:.4}), imposed with the boxes",
+                        names.join(", "),
+                        ball.radius
+                    ));
+                }
             }
         }
         for w in &dynamics.remainders {
@@ -484,6 +563,7 @@ impl Formulation {
             ivars,
             symmetry,
             lumped,
+            lumped_ball,
             choices,
             horizon: spec.horizon,
             vvars,
@@ -800,6 +880,11 @@ impl RegionParams {
         for v in &f.unit_vars {
             if vars.contains(v) {
                 g.push(box_polynomial(v, -1.0, 1.0)?);
+            }
+        }
+        if let Some(ball) = &f.lumped_ball {
+            if ball.terms.iter().all(|(n, _)| vars.contains(n)) {
+                g.push(AffinePolynomial::from(&ball.polynomial()));
             }
         }
         Ok(g)

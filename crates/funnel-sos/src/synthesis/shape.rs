@@ -26,6 +26,8 @@ pub struct ShapeSpace {
     entries: Vec<(usize, usize)>,
     radius: Vec<Option<f64>>,
     max_condition: f64,
+    /// The box fit of the centre ([`ShapeSpace::box_fit`]).
+    fit0: f64,
 }
 
 impl ShapeSpace {
@@ -47,7 +49,22 @@ impl ShapeSpace {
             .flat_map(|j| (0..=j).map(move |i| (i, j)))
             .filter(|&(i, j)| (i, j) != (0, 0) && even(i, j))
             .collect();
-        Some(ShapeSpace { root, entries, radius: f.tracking_radius.clone(), max_condition })
+        let mut space = ShapeSpace { root, entries, radius: f.tracking_radius.clone(), max_condition, fit0: 1.0 };
+        space.fit0 = space.box_fit(&p)?;
+        Some(space)
+    }
+
+    /// The smallest `α` for which `{eᵀ(αP)e ≤ 1}` fits the tracking box (with the LQR start's
+    /// back-off): `max_i (P⁻¹)_ii / c_i²`; `None` if `P` is singular.
+    fn box_fit(&self, p: &DMatrix<f64>) -> Option<f64> {
+        let pinv = p.clone().try_inverse()?;
+        let alpha = self
+            .radius
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.map(|c| pinv[(i, i)] / (c * (1.0 - 2e-3)).powi(2)))
+            .fold(0.0, f64::max);
+        Some(if alpha > 0.0 { alpha } else { 1.0 })
     }
 
     /// Number of shape parameters.
@@ -67,15 +84,9 @@ impl ShapeSpace {
         let expx = &e.eigenvectors * DMatrix::from_diagonal(&e.eigenvalues.map(f64::exp)) * e.eigenvectors.transpose();
         let p = &self.root * expx * &self.root;
         let p = 0.5 * (&p + p.transpose());
-        let pinv = p.clone().try_inverse()?;
-        // The tracking radii with the back-off of the LQR start (checked exactly later).
-        let alpha = self
-            .radius
-            .iter()
-            .enumerate()
-            .filter_map(|(i, c)| c.map(|c| pinv[(i, i)] / (c * (1.0 - 2e-3)).powi(2)))
-            .fold(0.0, f64::max);
-        let p = if alpha > 0.0 { p * alpha } else { p };
+        // Scaled to fit the tracking box as tightly as the centre does (checked exactly
+        // later), so that θ = 0 is the centre itself.
+        let p = &p * (self.box_fit(&p)? / self.fit0);
         let l = p.clone().symmetric_eigen().eigenvalues;
         let cond = l.max() / l.min();
         (l.min() > 0.0 && cond <= self.max_condition).then_some(p)
@@ -83,14 +94,17 @@ impl ShapeSpace {
 }
 
 /// Nelder–Mead minimisation of `cost` from `x0` with initial steps `step`, at most `budget`
-/// evaluations, stopping early once a value is below `target`. Returns the best point and
-/// value. (Hand-written: a dozen lines with the early exit and the evaluation budget the
+/// evaluations, stopping early once a value is below `target`, or after the initial simplex
+/// when no vertex but `x0` is below `give_up` (the search is not beating what the caller
+/// has).
+/// Returns the best point and value. (Hand-written: a dozen lines with the early exit and the evaluation budget the
 /// SDP-priced cost needs; `+∞` marks an infeasible point.)
 pub fn nelder_mead(
     x0: &[f64],
     step: f64,
     budget: u32,
     target: f64,
+    give_up: f64,
     cost: &mut dyn FnMut(&[f64]) -> f64,
 ) -> (Vec<f64>, f64) {
     let n = x0.len();
@@ -112,7 +126,7 @@ pub fn nelder_mead(
         simplex.push((x, fx));
     }
     let best = |s: &[(Vec<f64>, f64)]| s.iter().cloned().min_by(|a, b| a.1.total_cmp(&b.1)).expect("non-empty");
-    if simplex.len() < n + 1 {
+    if simplex.len() < n + 1 || simplex[1..].iter().all(|(_, f)| *f >= give_up) {
         return best(&simplex);
     }
     while used < budget {
@@ -161,7 +175,7 @@ mod tests {
     #[test]
     fn nelder_mead_finds_the_minimum_of_a_quadratic() {
         let mut f = |x: &[f64]| (x[0] - 1.0).powi(2) + 10.0 * (x[1] + 0.5).powi(2);
-        let (x, fx) = nelder_mead(&[0.0, 0.0], 0.3, 400, f64::NEG_INFINITY, &mut f);
+        let (x, fx) = nelder_mead(&[0.0, 0.0], 0.3, 400, f64::NEG_INFINITY, f64::INFINITY, &mut f);
         assert!(fx < 1e-8, "{fx}");
         assert!((x[0] - 1.0).abs() < 1e-3 && (x[1] + 0.5).abs() < 1e-3, "{x:?}");
     }
@@ -173,7 +187,7 @@ mod tests {
             calls += 1;
             x[0] * x[0] + x[1] * x[1] - 1.0
         };
-        let (_, fx) = nelder_mead(&[0.5, 0.5], 0.2, 7, f64::NEG_INFINITY, &mut f);
+        let (_, fx) = nelder_mead(&[0.5, 0.5], 0.2, 7, f64::NEG_INFINITY, f64::INFINITY, &mut f);
         assert!(fx.is_finite());
         assert!(calls <= 7, "{calls}");
         let mut calls2 = 0;
@@ -181,7 +195,7 @@ mod tests {
             calls2 += 1;
             x[0] * x[0] + x[1] * x[1] - 1.0
         };
-        let (_, fx) = nelder_mead(&[0.5, 0.5], 0.2, 1000, -0.2, &mut g);
+        let (_, fx) = nelder_mead(&[0.5, 0.5], 0.2, 1000, -0.2, f64::INFINITY, &mut g);
         assert!(fx < -0.2);
         assert!(calls2 < 1000);
     }
@@ -190,7 +204,7 @@ mod tests {
     fn infeasible_points_are_avoided() {
         // +∞ outside the unit disc; the minimum of x + y inside is at −(1, 1)/√2.
         let mut f = |x: &[f64]| if x[0] * x[0] + x[1] * x[1] > 1.0 { f64::INFINITY } else { x[0] + x[1] };
-        let (x, fx) = nelder_mead(&[0.0, 0.0], 0.3, 300, f64::NEG_INFINITY, &mut f);
+        let (x, fx) = nelder_mead(&[0.0, 0.0], 0.3, 300, f64::NEG_INFINITY, f64::INFINITY, &mut f);
         assert!(fx < -1.35 && fx >= -2f64.sqrt() - 1e-12, "{fx} at {x:?}");
     }
 }

@@ -117,11 +117,14 @@ impl SizeEstimate {
         }
         let deg_main = (1 + deg_f).max(spec.degree_lambda + 2).max(spec.degree_multiplier + 2);
         let deg_input = spec.degree_k.max(spec.degree_input_multiplier + 2);
-        // Boxes: one per region variable (two when its bound varies in time) and unit variable.
+        // Boxes: one per region variable (two when its bound varies in time) and unit variable,
+        // and the lumped remainders' ball.
         let boxes_over = |vars: &[String]| -> usize {
             let per_region = if f.horizon.is_some() { 2 } else { 1 };
+            let ball = f.lumped_ball.as_ref().is_some_and(|b| b.terms.iter().all(|(n, _)| vars.contains(n)));
             f.region_vars.iter().filter(|v| vars.contains(v)).count() * per_region
                 + f.unit_vars.iter().filter(|v| vars.contains(v)).count()
+                + usize::from(ball)
         };
         let mut t = Tally { largest: (0, String::new()), blocks: 0, columns: 0, memory: 0.0 };
         t.gram("decrease", monomials(nm, half(deg_main)), times);

@@ -34,6 +34,8 @@
 //!                             # (bounded as x·η, η ∈ [−b, b]; e.g. the vehicle's speed), or
 //!                             # "none"; chosen: the first state that factors out of every
 //!                             # lumped equation's remainders, if one does
+//! lump_ball = true            # also bound the scaled lumped remainders of all equations
+//!                             # together by their Euclidean length (a ball inside the box)
 //! max_gram_order = 150        # refuse SDPs whose estimated largest Gram block is larger
 //! max_sdp_columns = 100000    # … that have more decision variables (estimated)
 //! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
@@ -136,6 +138,9 @@ pub struct SynthesisSpec {
     /// `(reference state, error)` of a state `x = x_r + e` that factors out of the lumped
     /// remainders.
     pub lump_scale: Option<(String, String)>,
+    /// Also bound the scaled lumped remainders of several equations jointly by their Euclidean
+    /// length ([`super::problem::LumpedBall`]).
+    pub lump_ball: bool,
     /// The tuning keys the table left out, which [`super::defaults::resolve`] chooses from
     /// the system (their fields above hold the plain defaults until then).
     pub unset: UnsetKeys,
@@ -369,6 +374,7 @@ const KEYS: &[&str] = &[
     "symmetry",
     "lump_remainders",
     "lump_scale",
+    "lump_ball",
     "max_gram_order",
     "max_sdp_columns",
     "max_sdp_memory_mb",
@@ -641,6 +647,7 @@ impl SynthesisSpec {
             symmetry: boolean(t, "symmetry", true)?,
             lump_remainders: boolean(t, "lump_remainders", true)?,
             lump_scale: None,
+            lump_ball: boolean(t, "lump_ball", true)?,
             unset: UnsetKeys {
                 taylor_degree: !t.contains_key("taylor_degree"),
                 degree_input_multiplier: !t.contains_key("degree_input_multiplier"),
