@@ -1,5 +1,7 @@
-//! End-to-end pendulum synthesis (issue 4): spec → certified generator (examples/pendulum.toml,
-//! θ_r ∈ [−0.5, 0.5]). Prints one instrumented run (every SDP's time and size), then criterion.
+//! End-to-end syntheses, spec → certified generator: the pendulum (examples/pendulum.toml,
+//! θ_r ∈ [−0.5, 0.5]; examples/pendulum_theta09.toml, θ_r ∈ [−0.9, 0.9]) and the vehicle's
+//! manoeuvring task (examples/bicycle.toml). Prints one instrumented run of each (the bound,
+//! the SDP count, the time per SDP), then criterion.
 //!
 //! Run: `cargo bench --bench synthesis`
 
@@ -8,34 +10,47 @@ use funnel_core::System;
 use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
 use std::time::Duration;
 
-fn load() -> (System, SynthesisSpec) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/pendulum.toml");
-    let system = System::load(path).unwrap();
+fn load(file: &str) -> (System, SynthesisSpec) {
+    let path = format!("{}/examples/{file}", env!("CARGO_MANIFEST_DIR"));
+    let system = System::load(&path).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
     (system, spec)
 }
 
-fn bench(c: &mut Criterion) {
-    let (system, spec) = load();
-    let opts = SynthesisOptions::default();
-    let r = synthesize(&system, &spec, &opts, &mut |_| {}).unwrap();
+/// One instrumented run: what the bench measures, with its bound and SDP count.
+fn single_run(name: &str, system: &System, spec: &SynthesisSpec, opts: &SynthesisOptions, every_sdp: bool) {
+    let r = synthesize(system, spec, opts, &mut |_| {}).unwrap();
+    let n = r.sdps.len();
     println!(
-        "single run: bracket {:?}, {} SDPs, total {:.3} s (setup {:.1} ms, SDPs {:.3} s)",
+        "{name}: bracket {:?}, {n} SDPs, total {:.3} s (setup {:.1} ms, SDPs {:.3} s, {:.1} ms per SDP)",
         r.bracket(),
-        r.sdps.len(),
         r.total_time.as_secs_f64(),
         r.setup_time.as_secs_f64() * 1e3,
-        r.sdp_time().as_secs_f64()
+        r.sdp_time().as_secs_f64(),
+        r.sdp_time().as_secs_f64() * 1e3 / n.max(1) as f64
     );
-    for s in &r.sdps {
-        println!("  {s}; {}", s.sizes);
+    if every_sdp {
+        for s in &r.sdps {
+            println!("  {s}; {}", s.sizes);
+        }
     }
-    assert!(r.generator.is_some());
+    assert!(r.generator.is_some(), "{name}: no certificate");
+}
+
+fn bench(c: &mut Criterion) {
+    let opts = SynthesisOptions::default();
+    let tasks = [
+        ("pendulum theta_r<=0.5 end to end", "pendulum.toml", true),
+        ("pendulum theta_r<=0.9 end to end", "pendulum_theta09.toml", false),
+        ("vehicle manoeuvring end to end", "bicycle.toml", false),
+    ];
     let mut g = c.benchmark_group("synthesis");
     g.sample_size(10).measurement_time(Duration::from_secs(60));
-    g.bench_function("pendulum theta_r<=0.5 end to end", |b| {
-        b.iter(|| synthesize(&system, &spec, &opts, &mut |_| {}).unwrap())
-    });
+    for (name, file, every_sdp) in tasks {
+        let (system, spec) = load(file);
+        single_run(name, &system, &spec, &opts, every_sdp);
+        g.bench_function(name, |b| b.iter(|| synthesize(&system, &spec, &opts, &mut |_| {}).unwrap()));
+    }
     g.finish();
 }
 

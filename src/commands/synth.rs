@@ -107,8 +107,8 @@ pub struct SynthArgs {
     /// Print every SDP as a line on stderr instead of a progress bar.
     #[arg(long)]
     pub verbose: bool,
-    /// Region scales tried at once, one thread each (default: one per core, at most 8; 1 is
-    /// the plain bisection).
+    /// Region scales tried at once, one thread each, at most 8 (default 1: the plain
+    /// bisection, which certifies the most where each region scale builds on the last).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
     pub threads: Option<u16>,
 }

@@ -246,15 +246,23 @@ fn synthesis_table(system: &funnel_core::System, options: Option<&Bound<'_, PyDi
 /// unknown key is refused with a suggestion). `progress`, if given, is called with each
 /// SDP's `SdpRecord` as it finishes; an exception it raises stops the synthesis and is
 /// re-raised. Runs without holding the GIL; Ctrl-C stops it within one SDP, raises
-/// `KeyboardInterrupt` and writes nothing.
+/// `KeyboardInterrupt` and writes nothing. `threads` (1 to 8, default 1) region scales are
+/// tried per bisection round, one thread each (docs/GUIDE.md §3, "Speed").
 #[pyfunction]
-#[pyo3(signature = (system, *, progress = None, **options))]
+#[pyo3(signature = (system, *, progress = None, threads = 1, **options))]
 pub(crate) fn synthesize(
     py: Python<'_>,
     system: &Bound<'_, PyAny>,
     progress: Option<PyObject>,
+    threads: i64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<SynthesisResult> {
+    if !(1..=funnel_sos::synthesis::MAX_THREADS as i64).contains(&threads) {
+        return Err(fail(format!(
+            "threads = {threads}: give 1 to {} (region scales tried at once)",
+            funnel_sos::synthesis::MAX_THREADS
+        )));
+    }
     let system = system.downcast::<System>().map_err(|_| {
         fail(format!(
             "system must be a funnelgen.System (System.load, System.from_toml), got {}",
@@ -268,7 +276,7 @@ pub(crate) fn synthesize(
     let table = synthesis_table(sys, options)?;
     let spec = SynthesisSpec::from_table(sys, &table).map_err(err)?;
     let cancel = CancelFlag::new();
-    let opts = SynthesisOptions { cancel: Some(cancel.clone()), ..Default::default() };
+    let opts = SynthesisOptions { cancel: Some(cancel.clone()), threads: Some(threads as usize), ..Default::default() };
     // The callback runs on the worker thread, taking the GIL for the call only.
     let callback_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let mut count = 0usize;

@@ -203,6 +203,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn auto_picks_faer_for_large_psd_cones_only() {
+        // The vehicle's decrease Grams (25 + 20) against the pendulum's (16 + 5s).
+        assert_eq!(KktSolver::Auto.for_cones(&[5, 4, 25, 20, 8, 8]), KktSolver::Faer);
+        assert_eq!(KktSolver::Auto.for_cones(&[5, 5, 5, 16, 5, 5, 5]), KktSolver::Qdldl);
+        assert_eq!(KktSolver::Auto.for_cones(&[]), KktSolver::Qdldl);
+        // An explicit choice is kept.
+        assert_eq!(KktSolver::Qdldl.for_cones(&[25, 20]), KktSolver::Qdldl);
+        assert_eq!(KktSolver::Faer.for_cones(&[3]), KktSolver::Faer);
+    }
+
+    #[test]
     fn builder_validates() {
         assert!(SosSettingsBuilder::default().max_iter(10).build().is_ok());
         assert!(matches!(SosSettingsBuilder::default().tol_feas(-1.0).build(), Err(SosError::Malformed(_))));

@@ -29,6 +29,48 @@ fn bicycle_formulation_drops_unrestricted_and_cancelled_variables() {
     }
 }
 
+/// The lumped remainders of `ė_along` and `ė_cross` are the slide `v·d` turned by the heading
+/// plus the trig remainders, `v·η` with `‖η‖ ≤ |d| + (remainders of sin, cos over |e_θ| ≤ 0.3)
+/// ≈ 0.05 + 0.0045`: the ball's radius is that length (up to the enclosure's slack), well inside
+/// the boxes' corner, and no point of the domain has a longer `η` (sampled on the true
+/// dynamics: `η_i = (ė_i − F_i|_{ŵ = 0}) / (v_r + e_v)`, both equations being input-free).
+#[test]
+fn lumped_ball_bounds_the_slide_and_trig_remainders_by_their_length() {
+    use rand::{Rng, SeedableRng};
+    let (system, spec) = bicycle();
+    let f = Formulation::new(&system, &spec).unwrap();
+    let ball = f.lumped_ball.as_ref().expect("the ball of the two lumped remainders");
+    let m: Vec<f64> = f.lumped.iter().map(|(_, b, _)| b.hi).collect();
+    let corner = m.iter().map(|m| m * m).sum::<f64>().sqrt();
+    assert!(ball.radius > 0.0545 && ball.radius < 0.06, "{}", ball.radius);
+    assert!(ball.radius < 0.75 * corner, "{} against the corner {corner}", ball.radius);
+    let names: Vec<&str> = ball.terms.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["dw_e_along", "dw_e_cross"]);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut longest: f64 = 0.0;
+    for _ in 0..20_000 {
+        let e: Vec<f64> = (0..4).map(|_| rng.gen_range(-0.3..=0.3)).collect();
+        let x_r = [0.0, 0.0, rng.gen_range(-3.2..3.2), rng.gen_range(0.5..=2.5)];
+        let u_r = [rng.gen_range(-1.0..=1.0), rng.gen_range(-1.0..=1.0)];
+        let d = [if rng.gen_bool(0.5) { 0.05 } else { rng.gen_range(-0.05..=0.05) }];
+        let mut x = [0.0; 4];
+        system.state_from_error(&e, &x_r, &mut x);
+        let mut edot = [0.0; 4];
+        system.error_derivative(&x, &x_r, &[0.0, 0.0], &d, &u_r, &mut edot);
+        let mut point: Vec<(&str, f64)> = f.evars.iter().map(String::as_str).zip(e.iter().copied()).collect();
+        point.extend([("v_r", x_r[3]), ("u_r1", u_r[0]), ("u_r2", u_r[1]), ("dw_e_along", 0.0), ("dw_e_cross", 0.0)]);
+        let eta: Vec<f64> = (0..2).map(|i| (edot[i] - f.f0[i].eval_named(&point).unwrap()) / (x_r[3] + e[3])).collect();
+        for (h, mi) in eta.iter().zip(&m) {
+            assert!(h.abs() <= *mi, "|η| = {h} above its box {mi}");
+        }
+        let len = eta.iter().map(|h| h * h).sum::<f64>().sqrt();
+        assert!(len <= ball.radius, "‖η‖ = {len} above the ball's radius {}", ball.radius);
+        longest = longest.max(len);
+    }
+    // The bound is nearly reached: the slide alone is 0.05 at |d| = 0.05.
+    assert!(longest > 0.049, "{longest}");
+}
+
 /// The exact symmetry reduction: the K̂ step with parity-blocked Grams (25 + 20) and symmetric
 /// supports reaches the same γ as the unreduced program (one 45×45 Gram).
 #[test]
@@ -59,11 +101,7 @@ fn bicycle_manoeuvring_certifies_at_half_steering_range() {
     let (system, spec) = bicycle();
     let f = Formulation::new(&system, &spec).unwrap();
     let settings = SosSettings::default();
-    let mut steps = Steps {
-        kstep: problem::KStep::new(&f, &spec, &settings).unwrap(),
-        vstep: problem::VStep::new(&f, &spec, &settings).unwrap(),
-        cancel: None,
-    };
+    let mut steps = Steps::new(&f, &spec, &settings, None).unwrap();
     let mut records = Vec::new();
     let out =
         attempt(&mut steps, &f, &spec, 0.5, std::slice::from_ref(&f.lqr_v), &mut records, &mut |ev| println!("{ev}"))

@@ -175,7 +175,11 @@ class SynthesisResult:
     def certified(self) -> bool: ...
 
 def synthesize(
-    system: System, *, progress: Optional[Callable[[SdpRecord], object]] = None, **options: Any
+    system: System,
+    *,
+    progress: Optional[Callable[[SdpRecord], object]] = None,
+    threads: int = 1,
+    **options: Any,
 ) -> SynthesisResult: ...
 
 class Scene:

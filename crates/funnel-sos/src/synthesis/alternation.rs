@@ -498,11 +498,14 @@ fn alternate(
             if let Ok((sol, km)) = m {
                 let mut margins: Vec<(String, f64)> =
                     sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
+                // A robust certificate: every Gram block clear of the PSD boundary.
+                let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
                 let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
                     && sol.certificate().scalars.iter().all(|c| c.passed);
                 margins.extend(quadratic_margins(f, &v));
                 // `certified()` includes the rigorous check of every Gram block.
                 let ok = sol.certified()
+                    && robust
                     && eq_ok
                     && km.gamma < 0.0
                     && margins.iter().all(|(_, m)| *m > 0.0)
@@ -584,4 +587,33 @@ fn alternate(
         reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
         best_v: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::converges_above;
+
+    #[test]
+    fn a_geometric_approach_to_a_positive_limit_is_hopeless() {
+        // γ = 0.1 + 0.1·2⁻ᵏ: improvements halve, the limit is 0.1.
+        let g: Vec<f64> = (0..4).map(|k| 0.1 + 0.1 * 0.5f64.powi(k)).collect();
+        let limit = converges_above(&g, -1e-3).expect("hopeless");
+        assert!((limit - 0.1).abs() < 1e-12, "{limit}");
+        // Too few rounds to tell.
+        assert_eq!(converges_above(&g[..2], -1e-3), None);
+    }
+
+    #[test]
+    fn rounds_that_may_still_cross_zero_go_on() {
+        // Limit 0.02 − 0.04 < 0: the next rounds may reach a certificate.
+        assert_eq!(converges_above(&[0.18, 0.1, 0.06], -1e-3), None);
+        // Improvements that do not shrink (or grow) say nothing about a limit.
+        assert_eq!(converges_above(&[0.3, 0.2, 0.1], -1e-3), None);
+        assert_eq!(converges_above(&[0.3, 0.25, 0.1], -1e-3), None);
+        // A round that got worse.
+        assert_eq!(converges_above(&[0.3, 0.2, 0.25], -1e-3), None);
+        // Twice the tail still above the target: stop; the limit itself is reported.
+        let l = converges_above(&[0.2, 0.1, 0.09], -1e-3).expect("hopeless");
+        assert!((l - (0.09 - 0.01 * 0.1 / 0.9)).abs() < 1e-12, "{l}");
+    }
 }

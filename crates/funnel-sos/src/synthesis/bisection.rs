@@ -159,3 +159,24 @@ fn run_round(
     }
     Ok(outs)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::probes;
+
+    #[test]
+    fn one_probe_is_the_plain_bisection() {
+        assert_eq!(probes(0.0, None, 1.0, 1), [1.0]);
+        assert_eq!(probes(0.0, Some(1.0), 1.0, 1), [0.5]);
+        assert_eq!(probes(0.5, Some(0.75), 1.0, 1), [0.625]);
+    }
+
+    #[test]
+    fn k_probes_split_the_bracket_into_k_plus_one_parts() {
+        assert_eq!(probes(0.0, None, 1.0, 2), [0.5, 1.0]);
+        let p = probes(0.5, Some(1.0), 1.0, 2);
+        assert!((p[0] - 2.0 / 3.0).abs() < 1e-15 && (p[1] - 5.0 / 6.0).abs() < 1e-15, "{p:?}");
+        let p = probes(0.0, Some(1.0), 2.0, 3);
+        assert_eq!(p, [0.25, 0.5, 0.75]);
+    }
+}

@@ -176,9 +176,11 @@ pub struct SynthesisOptions {
     pub name: Option<String>,
     /// Raised to stop the synthesis after the SDP in progress ([`crate::SosError::Interrupted`]).
     pub cancel: Option<funnel_core::CancelFlag>,
-    /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None`: one per
-    /// core the machine has ([`std::thread::available_parallelism`]), at most
-    /// [`MAX_THREADS`]. `Some(1)` is the plain bisection.
+    /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None` is one,
+    /// the plain bisection. More threads finish sooner but certify less where each `p` builds
+    /// on the one before: the pendulum (θ_r ≤ 0.5) certifies 0.738 with one and 0.665 with
+    /// two, since a probe at a third of the bracket starts far from the last certified `V̂`;
+    /// the vehicle 0.8008 with either.
     pub threads: Option<usize>,
 }
 
@@ -188,9 +190,7 @@ pub const MAX_THREADS: usize = 8;
 impl SynthesisOptions {
     /// The number of threads [`Self::threads`] asks for, in `1..=MAX_THREADS`.
     pub fn thread_count(&self) -> usize {
-        self.threads
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get))
-            .clamp(1, MAX_THREADS)
+        self.threads.unwrap_or(1).clamp(1, MAX_THREADS)
     }
 }
 

@@ -232,7 +232,13 @@ pub struct LumpedBall {
 impl LumpedBall {
     /// `r` from the rigorous range of `Σ_i η_i²` (`None` unless it is shorter than the box
     /// corner `√(Σ m_i²)` by at least 1 %: otherwise the ball adds nothing).
-    fn new(names: &[String], etas: &[ScaledEta], m: &[f64], dynamics: &ErrorDynamics, bx: &NamedBox) -> Result<Option<Self>> {
+    fn new(
+        names: &[String],
+        etas: &[ScaledEta],
+        m: &[f64],
+        dynamics: &ErrorDynamics,
+        bx: &NamedBox,
+    ) -> Result<Option<Self>> {
         let sq = etas.iter().fold(Polynomial::zero(), |acc, s| &acc + &(&s.eta * &s.eta));
         let heading = etas.iter().any(|s| s.heading);
         let r = eta_range(&sq, heading, dynamics, bx)?.hi.max(0.0).sqrt();
@@ -439,14 +445,6 @@ impl Formulation {
                 let names: Vec<String> = lumped.iter().map(|(n, ..)| n.clone()).collect();
                 let m: Vec<f64> = lumped.iter().map(|(_, b, _)| b.hi).collect();
                 lumped_ball = LumpedBall::new(&names, &etas, &m, &dynamics, &bx)?;
-                if let Some(ball) = &lumped_ball {
-                    let corner = m.iter().map(|m| m * m).sum::<f64>().sqrt();
-                    choices.push(format!(
-                        "lump_ball: ‖({})‖ ≤ {:.4} (the boxes' corner: {corner:.4}), imposed with the boxes",
-                        names.join(", "),
-                        ball.radius
-                    ));
-                }
             }
         }
         for w in &dynamics.remainders {

@@ -22,6 +22,8 @@
 //! bisection_tol = 0.005       # stop when p_failed − p_certified ≤ this
 //! p_max = 1.0                 # default: the smallest p at which every expanded bound saturates
 //! feasibility_tol = 1e-3      # a p is feasible when γ < −feasibility_tol
+//! min_gram_margin = 1e-4      # a certificate needs every Gram block's check margin this large
+//!                             # (a robust certificate, not one on the PSD boundary)
 //! max_iterations = 6          # alternation rounds (K̂ step + V̂ step) per p
 //! max_condition = 1000.0      # cap on the condition number of P (V̂ = eᵀPe)
 //! shape_search = 20           # K̂-step solves per p for the search over V̂'s shape (0: off)
@@ -120,6 +122,9 @@ pub struct SynthesisSpec {
     pub p_max: f64,
     /// `p` is feasible when `γ < −feasibility_tol`.
     pub feasibility_tol: f64,
+    /// The smallest check margin (`λ_min(Q)` less the residual bound) every Gram block of a
+    /// certificate needs; below it the alternation goes on, as without a certificate.
+    pub min_gram_margin: f64,
     /// Alternation rounds per `p`.
     pub max_iterations: u32,
     /// Cap on `cond(P)`.
@@ -366,6 +371,7 @@ const KEYS: &[&str] = &[
     "bisection_tol",
     "p_max",
     "feasibility_tol",
+    "min_gram_margin",
     "max_iterations",
     "max_condition",
     "shape_search",
@@ -604,6 +610,7 @@ impl SynthesisSpec {
         }
         let bisection_tol = positive(t, "bisection_tol", Some(0.005))?.unwrap();
         let feasibility_tol = positive(t, "feasibility_tol", Some(1e-3))?.unwrap();
+        let min_gram_margin = positive(t, "min_gram_margin", Some(1e-4))?.unwrap();
         let max_iterations = uint(t, "max_iterations", 6, 1..=100)?;
         let max_condition = positive(t, "max_condition", Some(1e3))?.unwrap();
         if max_condition < 1.0 {
@@ -639,6 +646,7 @@ impl SynthesisSpec {
             bisection_tol,
             p_max: 1.0,
             feasibility_tol,
+            min_gram_margin,
             max_iterations,
             max_condition,
             shape_search,
