@@ -13,10 +13,9 @@
 //!   lumped equation's remainders.
 //!
 //! `feedforward` is not chosen: it stays `false` unless given. Measured on the paper's tasks
-//! (docs/REPRODUCTION.md), feed-forward certifies less for the pendulum (u_r ≤ 0.715 against
-//! 0.738 for θ_r ≤ 0.5, 0.371 against 0.457 for θ_r ≤ 0.9) and for the vehicle (u_r2 ≤ 0.676
-//! against 0.684), though it makes the vehicle's synthesis about three times faster: a speed
-//! choice the user makes, not a default.
+//! (docs/REPRODUCTION.md), feed-forward certifies the same for the vehicle (u_r2 ≤ 0.793) and
+//! the pendulum with θ_r ≤ 0.5 (u_r ≤ 0.738), 2.5 times faster for the vehicle, but less for
+//! θ_r ≤ 0.9 (0.324 against 0.457): a speed choice the user makes, not a default.
 
 use super::problem::Formulation;
 use super::size::SizeEstimate;

@@ -180,7 +180,7 @@ pub struct SynthesisOptions {
     /// the plain bisection. More threads finish sooner but certify less where each `p` builds
     /// on the one before: the pendulum (θ_r ≤ 0.5) certifies 0.738 with one and 0.665 with
     /// two, since a probe at a third of the bracket starts far from the last certified `V̂`;
-    /// the vehicle 0.8008 with either.
+    /// the vehicle 0.793 and 0.794.
     pub threads: Option<usize>,
 }
 
