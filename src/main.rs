@@ -5,6 +5,25 @@
 //! 4 `funnel verify` saw an escape, or `funnel check-plan` a failure; 5 `funnel plan` found no
 //! plan within its limits; 130 interrupted.
 
+/// `println!` that never panics. Standard output closed early (`funnel plan … | head`) is no
+/// error of the command: the rest of its printed output is dropped, and the files it writes
+/// are still written, where `println!` would panic at the first line that meets the closed
+/// pipe and lose every file not yet written.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// `print!` that never panics (see [`outln`]).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod args;
 mod commands;
 mod funnel_picture;

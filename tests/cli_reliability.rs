@@ -301,3 +301,28 @@ fn a_generator_survives_a_full_disk_during_synth() {
     drop(disk);
     std::fs::remove_dir_all(&base).unwrap();
 }
+
+/// Standard output closed before the command prints (`funnel show GEN --svg F | head -0`): no
+/// panic, exit 0, and the file written after the printing is there (`println!` panicked at the
+/// first line and lost it).
+#[test]
+fn a_closed_stdout_loses_no_file_and_panics_nowhere() {
+    let dir = folder("closed-stdout");
+    let svg = dir.join("funnel.svg");
+    // A pipe whose read end is closed before the command starts: every write to it fails
+    // with a broken pipe.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_funnel"))
+        .args(["show", "tests/fixtures/bicycle.json", "--svg", s(&svg)])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "{}", &text[..text.len().min(80)]);
+}

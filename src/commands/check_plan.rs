@@ -41,36 +41,37 @@ pub fn report_json(r: &CheckReport) -> serde_json::Value {
 
 /// Prints the report for a person.
 pub fn print_check(r: &CheckReport) {
-    println!(
+    outln!(
         "check-plan: the plan re-checked from its file, then {} closed-loop runs of the true system ({:.1} s)",
-        r.trials, r.seconds
+        r.trials,
+        r.seconds
     );
-    println!(
+    outln!(
         "  reference error   {:.2e} (re-integrated, tolerance {:e})",
         r.reference_error,
         funnel_rrt::check::REFERENCE_TOLERANCE
     );
-    println!("  scene samples     {} funnels tested against the scene", r.scene_samples);
+    outln!("  scene samples     {} funnels tested against the scene", r.scene_samples);
     if r.problems.is_empty() {
-        println!("  plan              consistent: admissible, collision-free, switching and goal hold");
+        outln!("  plan              consistent: admissible, collision-free, switching and goal hold");
     }
     for p in &r.problems {
-        println!("  PROBLEM           {p}");
+        outln!("  PROBLEM           {p}");
     }
-    println!("  funnel escapes    {}", r.funnel_escapes);
-    println!("  collisions        {}", r.collisions);
-    println!("  goal misses       {}", r.goal_misses);
+    outln!("  funnel escapes    {}", r.funnel_escapes);
+    outln!("  collisions        {}", r.collisions);
+    outln!("  goal misses       {}", r.goal_misses);
     match r.start_level {
-        None => println!("  max V/beta        {:.6}", r.max_level),
+        None => outln!("  max V/beta        {:.6}", r.max_level),
         Some(l0) => {
-            println!("  runs start on     V/beta = {l0:.6} of the first funnel and inside (the largest the switching rule accepts)");
-            println!(
+            outln!("  runs start on     V/beta = {l0:.6} of the first funnel and inside (the largest the switching rule accepts)");
+            outln!(
                 "  max V/bound       {:.6} (the level over the switching rule's level bound, at every sample)",
                 r.max_level
             );
         }
     }
-    println!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
+    outln!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
 }
 
 /// Runs `funnel check-plan`; `Ok(false)` when a check failed.
@@ -83,7 +84,7 @@ pub fn run(a: &CheckPlanArgs) -> Result<bool> {
     let r =
         check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report_json(&r))?);
+        outln!("{}", serde_json::to_string_pretty(&report_json(&r))?);
     } else {
         print_check(&r);
     }

@@ -46,10 +46,10 @@ fn synthesise(name: &str, path: &Path, trials: u64) -> Result<FunnelGenerator> {
     let Some(mut g) = r.generator else {
         bail!("no certificate was found for `{name}`; nothing written");
     };
-    println!();
+    outln!();
     check(&mut g, &VerifyOptions { trials, ..VerifyOptions::default() }, false)?;
     crate::args::save_generator(&g, path)?;
-    println!("\nwrote {} (certified: {})", path.display(), g.certificate.is_certified());
+    outln!("\nwrote {} (certified: {})", path.display(), g.certificate.is_certified());
     Ok(g)
 }
 
@@ -59,7 +59,7 @@ fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
     let spec = System::builtin("bicycle")?.spec.source;
     if let Ok(g) = FunnelGenerator::load(path) {
         if g.system.spec == spec && g.certificate.is_certified() && g.certificate.monte_carlo.is_some() {
-            println!("reusing {} (made from the same spec, certified and verified)", path.display());
+            outln!("reusing {} (made from the same spec, certified and verified)", path.display());
             return Ok(g);
         }
     }
@@ -75,29 +75,31 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     for name in ["bicycle.json", "reach_avoid.plan.json", "reach_avoid.svg", "reach_avoid.mcap"] {
         crate::args::check_output(&dir.join(name), &[])?;
     }
-    println!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
-    println!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
-    println!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
+    outln!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
+    outln!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
+    outln!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
     synthesise("pendulum", &a.output, a.trials)?;
 
-    println!(
+    outln!(
         "\nfunnelgen demo 2/3: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)"
     );
-    println!(
-        "  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n"
-    );
+    outln!("  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n");
     let g = vehicle(&dir.join("bicycle.json"), a.trials)?;
 
-    println!("\nfunnelgen demo 3/3: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");
+    outln!("\nfunnelgen demo 3/3: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");
     let scene = Scene::from_json(REACH_AVOID)?;
     let problem = Problem::new(scene, vec![g], ProblemOptions::default())?;
     let o = plan(&problem, &PlannerOptions { record_tree: true, ..PlannerOptions::default() })?;
     let Some(p) = o.plan else {
         bail!("no plan was found: {}", o.failure.unwrap_or_default());
     };
-    println!(
+    outln!(
         "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
-        o.stats.planning_ms, o.stats.nodes, o.stats.collision_checks, p.duration, o.stats.duration_before_shortcut
+        o.stats.planning_ms,
+        o.stats.nodes,
+        o.stats.collision_checks,
+        p.duration,
+        o.stats.duration_before_shortcut
     );
     let r = check_plan(&p, &CheckOptions { trials: a.plan_trials, keep_runs: 40, ..CheckOptions::default() })?;
     print_check(&r);
@@ -113,8 +115,8 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     view.runs = r.runs;
     write_svg(&view, &svg)?;
     write_mcap(&view, &mcap)?;
-    println!("\nwrote {} (funnelgen.plan/1; re-check it with `funnel check-plan`)", plan_path.display());
-    println!("wrote {} (open it in a browser)", svg.display());
-    println!("wrote {} (open it in Foxglove)", mcap.display());
+    outln!("\nwrote {} (funnelgen.plan/1; re-check it with `funnel check-plan`)", plan_path.display());
+    outln!("wrote {} (open it in a browser)", svg.display());
+    outln!("wrote {} (open it in Foxglove)", mcap.display());
     Ok(())
 }

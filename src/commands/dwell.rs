@@ -61,7 +61,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
         match funnel_sos::synthesis::shell::lowest_level(&system, &spec, &g, &bx, 6, &SosSettings::default())? {
             Some(r) => levels.push(r.shell.as_ref().map_or(1.0, |s| s.level)),
             None => {
-                println!("no level in (0, 1) gets a certificate for this box (tried down from 1/2 by bisection)");
+                outln!("no level in (0, 1) gets a certificate for this box (tried down from 1/2 by bisection)");
                 all = false;
             }
         }
@@ -72,7 +72,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
             .with_context(|| format!("the shell at level {level}"))?;
         match r.shell {
             Some(s) => {
-                println!(
+                outln!(
                     "level {level}: {} on {level} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); {}",
                     shell_rate_text(&s),
                     match s.check {
@@ -88,13 +88,13 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
             }
             None => {
                 all = false;
-                println!("level {level}: no certificate: {}", r.reason);
+                outln!("level {level}: no certificate: {}", r.reason);
             }
         }
     }
     g.validate()?;
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
-    println!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
+    outln!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)
 }
 

@@ -41,9 +41,9 @@ pub fn build(a: &ModelArgs) -> Result<(System, ErrorDynamics)> {
 pub fn run(a: &ModelArgs) -> Result<()> {
     let (_, dynamics) = build(a)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&dynamics.to_json())?);
+        outln!("{}", serde_json::to_string_pretty(&dynamics.to_json())?);
     } else {
-        print!("{dynamics}");
+        out!("{dynamics}");
     }
     Ok(())
 }

@@ -140,7 +140,7 @@ pub(crate) fn write_outputs(
     if let Some(out) = &a.output {
         p.save(out)?;
         if !a.json {
-            println!("wrote {}", out.display());
+            outln!("wrote {}", out.display());
         }
     }
     if a.svg.is_some() || a.mcap.is_some() {
@@ -150,13 +150,13 @@ pub(crate) fn write_outputs(
         if let Some(svg) = &a.svg {
             write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
             if !a.json {
-                println!("wrote {}", svg.display());
+                outln!("wrote {}", svg.display());
             }
         }
         if let Some(m) = &a.mcap {
             write_mcap(&view, m)?;
             if !a.json {
-                println!("wrote {}", m.display());
+                outln!("wrote {}", m.display());
             }
         }
     }
@@ -168,27 +168,28 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     let o = plan(problem, &options(a, a.seed, want_picture))?;
     let mut json = summary_json(&o);
     if !a.json {
-        println!("plan `{}`: {}", a.scene.display(), if o.plan.is_some() { "found" } else { "NOT FOUND" });
-        println!("  planning time     {:.2} ms (seed {})", o.stats.planning_ms, o.stats.seed);
-        println!("  nodes             {} ({} samples)", o.stats.nodes, o.stats.iterations);
-        println!("  collision checks  {}", o.stats.collision_checks);
+        outln!("plan `{}`: {}", a.scene.display(), if o.plan.is_some() { "found" } else { "NOT FOUND" });
+        outln!("  planning time     {:.2} ms (seed {})", o.stats.planning_ms, o.stats.seed);
+        outln!("  nodes             {} ({} samples)", o.stats.nodes, o.stats.iterations);
+        outln!("  collision checks  {}", o.stats.collision_checks);
         if let Some(p) = &o.plan {
-            println!(
+            outln!(
                 "  duration          {:.2} s (the RRT's path: {:.2} s)",
-                p.duration, o.stats.duration_before_shortcut
+                p.duration,
+                o.stats.duration_before_shortcut
             );
-            println!("  segments          {}", p.segments.len());
+            outln!("  segments          {}", p.segments.len());
             if !problem.certified {
-                println!("  certified         NO: a generator is not certified (--allow-uncertified)");
+                outln!("  certified         NO: a generator is not certified (--allow-uncertified)");
             }
         }
         if let Some(f) = &o.failure {
-            println!("  reason            {f}");
+            outln!("  reason            {f}");
         }
     }
     let Some(p) = &o.plan else {
         if a.json {
-            println!("{}", serde_json::to_string_pretty(&json)?);
+            outln!("{}", serde_json::to_string_pretty(&json)?);
         }
         return Ok(ExitCode::from(EXIT_NO_PLAN));
     };
@@ -201,7 +202,7 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
         )?;
         passed = r.passed();
         if !a.json {
-            println!();
+            outln!();
             print_check(&r);
         }
         json["check"] = super::check_plan::report_json(&r);
@@ -209,7 +210,7 @@ fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     }
     write_outputs(a, p, o.tree.clone(), runs)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     }
     Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(super::verify::EXIT_ESCAPES) })
 }
@@ -270,23 +271,23 @@ fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCode> {
     let successes = ok.len();
     if a.json {
         let runs: Vec<_> = rows.into_iter().map(|(_, r)| r).collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"runs": runs, "summary": summary}))?);
+        outln!("{}", serde_json::to_string_pretty(&serde_json::json!({"runs": runs, "summary": summary}))?);
     } else {
-        println!("plan `{}`: {} runs (seeds 1..={n})", a.scene.display(), n);
-        println!("  success            {successes}/{n}");
-        println!(
+        outln!("plan `{}`: {} runs (seeds 1..={n})", a.scene.display(), n);
+        outln!("  success            {successes}/{n}");
+        outln!(
             "  planning time      median {:.2} ms, p90 {:.2} ms, max {:.2} ms",
             quantile(&ms, 0.5),
             quantile(&ms, 0.9),
             ms.last().copied().unwrap_or(f64::NAN)
         );
-        println!(
+        outln!(
             "  plan duration      median {:.2} s, max {:.2} s",
             quantile(&dur, 0.5),
             dur.last().copied().unwrap_or(f64::NAN)
         );
         if a.check_trials > 0 {
-            println!(
+            outln!(
                 "  check-plan         {checked} plans × {} closed-loop runs: {}",
                 a.check_trials,
                 if all_passed { "all PASS" } else { "FAILURES" }

@@ -50,9 +50,9 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
         })),
     });
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
-        println!(
+        outln!(
             "trajectory optimisation `{}`: {} steps of {} s, {} generators",
             a.scene.display(),
             problem.n_steps,
@@ -60,13 +60,13 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
             problem.generators.len()
         );
         for (s, ok) in &search.sequences {
-            println!("  sequence {s:?}: {}", if *ok { "feasible" } else { "infeasible" });
+            outln!("  sequence {s:?}: {}", if *ok { "feasible" } else { "infeasible" });
         }
-        println!("  {} schedules, {} QPs, {:.1} ms", search.schedules, search.qps, search.wall_ms);
+        outln!("  {} schedules, {} QPs, {:.1} ms", search.schedules, search.qps, search.wall_ms);
         match &search.best {
-            None => println!("  NO PLAN: no schedule is feasible"),
+            None => outln!("  NO PLAN: no schedule is feasible"),
             Some(b) => {
-                println!(
+                outln!(
                     "  best: sequence {:?}, switch steps {:?}, effort {:.4}, QP {:.2} ms",
                     b.schedule.sequence,
                     b.schedule.switch_steps,
@@ -74,7 +74,7 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
                     b.solve_time * 1e3
                 );
                 for j in &b.joints {
-                    println!(
+                    outln!(
                         "  joint t = {:.2} s: {} → {}, level {:.4} → {:.4} (inclusion ratio {:.3}): {}",
                         j.time,
                         j.from,
@@ -85,7 +85,7 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
                         if j.can_switch { "sound" } else { "FAILS" }
                     );
                 }
-                println!(
+                outln!(
                     "  certified         {}",
                     if b.certified { "yes" } else { "NO (a joint fails the switching rule)" }
                 );

@@ -23,9 +23,9 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
         Ok(o) => o,
         Err(PlanningError::NotFound(why)) => {
             if a.json {
-                println!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
+                outln!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
             } else {
-                println!("waypoints `{}`: NO PLAN: {why}", a.scene.display());
+                outln!("waypoints `{}`: NO PLAN: {why}", a.scene.display());
             }
             return Ok(ExitCode::from(EXIT_NO_PLAN));
         }
@@ -47,9 +47,9 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
                 "entry_level": l.entry_level, "path": l.path,
             })).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
-        println!(
+        outln!(
             "waypoints `{}`: {} legs, {:.2} s, found in {:.1} ms ({} legs evaluated)",
             a.scene.display(),
             out.legs.len(),
@@ -58,7 +58,7 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
             out.expansions
         );
         for (i, l) in out.legs.iter().enumerate() {
-            println!(
+            outln!(
                 "  leg {i}: {} from clock {:.3} for {:.3} s along {}; entry level {:.4}",
                 name(l.generator),
                 l.clock0,
@@ -68,9 +68,9 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
             );
         }
         for p in &out.problems {
-            println!("  problem: {p}");
+            outln!("  problem: {p}");
         }
-        println!(
+        outln!(
             "  certified         {}",
             if out.certified { "yes" } else { "NO (see the problems above, or a generator is not certified)" }
         );

@@ -148,10 +148,10 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
             check,
         ]);
     }
-    println!("| task | paper | ours | bracket of p | SDPs | synthesis time | verification |");
-    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    outln!("| task | paper | ours | bracket of p | SDPs | synthesis time | verification |");
+    outln!("| --- | --- | --- | --- | --- | --- | --- |");
     for row in &rows {
-        println!("| {} |", row.join(" | "));
+        outln!("| {} |", row.join(" | "));
     }
     Ok(all_passed)
 }

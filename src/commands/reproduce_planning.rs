@@ -274,10 +274,10 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
             ),
         ]);
     }
-    println!("| planning task | paper | ours |");
-    println!("| --- | --- | --- |");
+    outln!("| planning task | paper | ours |");
+    outln!("| --- | --- | --- |");
     for row in &rows {
-        println!("| {} |", row.join(" | "));
+        outln!("| {} |", row.join(" | "));
     }
     Ok(all)
 }

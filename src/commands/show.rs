@@ -50,22 +50,22 @@ pub fn run(a: &ShowArgs) -> Result<()> {
     }
     let g = FunnelGenerator::load(&a.generator)?;
     let system = g.system().context("the generator's system")?;
-    println!("generator `{}` ({})", g.name, a.generator.display());
-    println!("  system            {} (error map {})", g.system.name, g.error.as_str());
-    println!("  states            {}", g.state_vars.join(", "));
-    println!("  errors            {}", g.error_vars.join(", "));
+    outln!("generator `{}` ({})", g.name, a.generator.display());
+    outln!("  system            {} (error map {})", g.system.name, g.error.as_str());
+    outln!("  states            {}", g.state_vars.join(", "));
+    outln!("  errors            {}", g.error_vars.join(", "));
     match g.horizon {
-        Some(h) => println!("  horizon           T = {h} s (V̂ and K̂ depend on t ∈ [0, T])"),
-        None => println!("  horizon           none (time-invariant)"),
+        Some(h) => outln!("  horizon           T = {h} s (V̂ and K̂ depend on t ∈ [0, T])"),
+        None => outln!("  horizon           none (time-invariant)"),
     }
 
-    println!("\nadmissible region R^s (reference states not listed are unrestricted)");
+    outln!("\nadmissible region R^s (reference states not listed are unrestricted)");
     for b in g.region.bounds() {
         if b.lower.is_constant() && b.upper.is_constant() {
-            println!("  {:<16}  {}", b.name, interval_text(b.lower.eval(0.0), b.upper.eval(0.0)));
+            outln!("  {:<16}  {}", b.name, interval_text(b.lower.eval(0.0), b.upper.eval(0.0)));
         } else {
             let t = g.horizon.unwrap_or(1.0);
-            println!(
+            outln!(
                 "  {:<16}  {} at t = 0 … {} at t = {t} (polynomials in t: {:?} … {:?})",
                 b.name,
                 interval_text(b.lower.eval(0.0), b.upper.eval(0.0)),
@@ -75,56 +75,60 @@ pub fn run(a: &ShowArgs) -> Result<()> {
             );
         }
     }
-    println!("\nbounds");
+    outln!("\nbounds");
     for (n, b) in g.input_vars.iter().zip(&g.input_bounds) {
-        println!("  input {:<10}  {}", n, interval_text(b.lo, b.hi));
+        outln!("  input {:<10}  {}", n, interval_text(b.lo, b.hi));
     }
     for (n, b) in g.disturbance_vars.iter().zip(&g.disturbance_bounds) {
-        println!("  disturbance {:<4}  {}", n, interval_text(b.lo, b.hi));
+        outln!("  disturbance {:<4}  {}", n, interval_text(b.lo, b.hi));
     }
     for (n, b) in g.error_vars.iter().zip(&g.tracking_bounds) {
         match b {
-            Some(b) => println!("  tracking {:<7}  {}", n, interval_text(b.lo, b.hi)),
-            None => println!("  tracking {n:<7}  none"),
+            Some(b) => outln!("  tracking {:<7}  {}", n, interval_text(b.lo, b.hi)),
+            None => outln!("  tracking {n:<7}  none"),
         }
     }
 
-    println!("\nfunnel  V̂ ≤ β,  β = {}", g.beta);
-    println!("  V̂ ({} terms, degree {}) = {}", g.v.num_terms(), g.v.degree(), poly_text(&g.v, a.full));
+    outln!("\nfunnel  V̂ ≤ β,  β = {}", g.beta);
+    outln!("  V̂ ({} terms, degree {}) = {}", g.v.num_terms(), g.v.degree(), poly_text(&g.v, a.full));
     for (n, k) in g.input_vars.iter().zip(&g.k) {
-        println!("  K̂_{n} ({} terms, degree {}) = {}", k.num_terms(), k.degree(), poly_text(k, a.full));
+        outln!("  K̂_{n} ({} terms, degree {}) = {}", k.num_terms(), k.degree(), poly_text(k, a.full));
     }
     let sections = cross_sections(&g, &system)?;
-    println!("\nextent of the funnel in each error at the region's centre (half-widths of V̂ ≤ β)");
+    outln!("\nextent of the funnel in each error at the region's centre (half-widths of V̂ ≤ β)");
     for (n, w) in g.error_vars.iter().zip(&sections.half_widths) {
-        println!("  {n:<16}  ±{w:.6}");
+        outln!("  {n:<16}  ±{w:.6}");
     }
 
     let c = &g.certificate;
-    println!("\ncertificate");
-    println!("  solver            {}", if c.solver.is_empty() { "—" } else { &c.solver });
+    outln!("\ncertificate");
+    outln!("  solver            {}", if c.solver.is_empty() { "—" } else { &c.solver });
     match c.gamma {
-        Some(gm) => println!("  γ                 {gm:+.6e} (dV̂/dt ≤ γ on the funnel's boundary; negative certifies)"),
-        None => println!("  γ                 none"),
+        Some(gm) => outln!("  γ                 {gm:+.6e} (dV̂/dt ≤ γ on the funnel's boundary; negative certifies)"),
+        None => outln!("  γ                 none"),
     }
     let min_margin = c.sos_margins.iter().copied().fold(f64::INFINITY, f64::min);
-    println!(
+    outln!(
         "  SOS check         {} ({} constraints, smallest margin {})",
         if c.sos_check_passed { "passed" } else { "NOT passed" },
         c.sos_margins.len(),
         if c.sos_margins.is_empty() { "—".to_string() } else { format!("{min_margin:.3e}") }
     );
-    println!("  check level       {}", super::synth::check_level_text(c.sos_check_level()));
+    outln!("  check level       {}", super::synth::check_level_text(c.sos_check_level()));
     match &c.monte_carlo {
-        Some(mc) => println!(
+        Some(mc) => outln!(
             "  Monte Carlo       {} runs (seed {}): {} funnel escapes, {} tracking escapes, max V̂/β {:.4}",
-            mc.trials, mc.seed, mc.funnel_escapes, mc.tracking_escapes, mc.max_level
+            mc.trials,
+            mc.seed,
+            mc.funnel_escapes,
+            mc.tracking_escapes,
+            mc.max_level
         ),
-        None => println!("  Monte Carlo       not run (funnel verify runs it)"),
+        None => outln!("  Monte Carlo       not run (funnel verify runs it)"),
     }
-    println!("  certified         {}", if c.is_certified() { "yes" } else { "NO" });
+    outln!("  certified         {}", if c.is_certified() { "yes" } else { "NO" });
     if c.shells.is_empty() {
-        println!("  shells            none (funnel dwell adds them: the dwell times of switching back)");
+        outln!("  shells            none (funnel dwell adds them: the dwell times of switching back)");
     }
     for sh in &c.shells {
         let bx: Vec<String> = sh
@@ -137,7 +141,7 @@ pub fn run(a: &ShowArgs) -> Result<()> {
                 format!("{} ∈ {}", b.name, interval_text(lo, hi))
             })
             .collect();
-        println!(
+        outln!(
             "  shell             {} on {} ≤ V̂/β ≤ 1 for {} ({} check, {}); {}",
             super::dwell::shell_rate_text(sh),
             sh.level,
@@ -152,12 +156,12 @@ pub fn run(a: &ShowArgs) -> Result<()> {
     }
     let unknown: Vec<&String> = g.extra.keys().chain(c.extra.keys()).collect();
     if !unknown.is_empty() {
-        println!("  fields this version does not read (kept on save): {unknown:?}");
+        outln!("  fields this version does not read (kept on save): {unknown:?}");
     }
 
     if let Some(svg) = &a.svg {
         write_funnel_svg(&g, &sections, svg).with_context(|| format!("writing {}", svg.display()))?;
-        println!("\nwrote {} ({})", svg.display(), sections.caption);
+        outln!("\nwrote {} ({})", svg.display(), sections.caption);
     }
     Ok(())
 }

@@ -160,8 +160,8 @@ fn num(x: f64) -> String {
 /// Prints the summary table of a synthesis.
 pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
-    println!("synthesis summary");
-    println!(
+    outln!("synthesis summary");
+    outln!(
         "  bracket of p        [{}, {}]  (p_max {:.4}, tolerance {:e})",
         fmt_p(r.p_certified),
         fmt_p(r.p_failed),
@@ -169,7 +169,7 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
         spec.bisection_tol
     );
     if r.bisection_capped {
-        println!(
+        outln!(
             "  (the bisection stopped after its limit of {} halvings, before the bracket reached the tolerance)",
             funnel_sos::synthesis::bisection::MAX_BISECTION_STEPS
         );
@@ -188,11 +188,11 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
         )
     };
     for c in &r.choices {
-        println!("  chosen              {c}");
+        outln!("  chosen              {c}");
     }
-    println!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
+    outln!("  {:<12} {:>22} {:>22}", "variable", "certified region", "region_max");
     if let Some(t) = spec.horizon {
-        println!("  {:<12} (a time-varying bound reads [at t = 0] → [at t = T = {}])", "", num(t));
+        outln!("  {:<12} (a time-varying bound reads [at t = 0] → [at t = T = {}])", "", num(t));
     }
     for (i, n) in spec.ref_vars.iter().enumerate() {
         let cert = match (region.get(n), timed.iter().find(|(v, _, _)| v == n)) {
@@ -207,11 +207,11 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
             (_, None, Some(_)) => "unbounded".to_string(),
             (_, None, None) => "unrestricted".to_string(),
         };
-        println!("  {n:<12} {cert:>22} {max:>22}");
+        outln!("  {n:<12} {cert:>22} {max:>22}");
     }
     let n = r.sdps.len().max(1);
     let max_sdp = r.sdps.iter().map(|s| s.time).max().unwrap_or_default();
-    println!(
+    outln!(
         "  SDPs solved         {} in {:.2} s total ({:.2} s in SDPs; {:.0} ms mean, {:.0} ms max per SDP)",
         r.sdps.len(),
         r.total_time.as_secs_f64(),
@@ -220,15 +220,15 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
         max_sdp.as_secs_f64() * 1e3
     );
     if let Some(s) = r.sdps.first() {
-        println!("  SDP sizes           {}", s.sizes);
+        outln!("  SDP sizes           {}", s.sizes);
     }
     if let Some(g) = &r.generator {
-        println!("  gamma               {:.4e}", g.certificate.gamma.unwrap_or(f64::NAN));
+        outln!("  gamma               {:.4e}", g.certificate.gamma.unwrap_or(f64::NAN));
         let min = r.margins.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
-        println!("  certificate checks  {} passed, smallest margin {:.3e}", r.margins.len(), min);
-        println!("  check level         {}", check_level_text(g.certificate.sos_check_level()));
+        outln!("  certificate checks  {} passed, smallest margin {:.3e}", r.margins.len(), min);
+        outln!("  check level         {}", check_level_text(g.certificate.sos_check_level()));
         for (name, m) in &r.margins {
-            println!("    {name:<24} {m:.3e}");
+            outln!("    {name:<24} {m:.3e}");
         }
     }
 }
@@ -332,7 +332,7 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     crate::args::check_output(&a.output, &inputs)?;
     let r = synthesize_with_progress(&system, &spec, a.verbose, a.threads.map(usize::from))?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
+        outln!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
     } else {
         print_summary(&r, &spec);
     }
@@ -340,7 +340,7 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
         Some(g) => {
             crate::args::save_generator(g, &a.output)?;
             if !a.json {
-                println!("wrote {}", a.output.display());
+                outln!("wrote {}", a.output.display());
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -90,7 +90,7 @@ pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Resul
             serde_json::json!({"trial": e.trial, "t": e.t, "level": e.level, "error": e.error,
                                "ref_state": e.ref_state, "left_funnel": e.left_funnel})
         });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "generator": g.name, "trials": r.result.trials, "seed": r.result.seed,
@@ -101,24 +101,31 @@ pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Resul
             }))?
         );
     } else {
-        println!(
+        outln!(
             "verify `{}`: {} runs of the true closed loop (seed {}), {:.1} s",
-            g.name, r.result.trials, r.result.seed, r.seconds
+            g.name,
+            r.result.trials,
+            r.result.seed,
+            r.seconds
         );
-        println!("  funnel escapes    {}", r.result.funnel_escapes);
-        println!("  tracking escapes  {}", r.result.tracking_escapes);
-        println!("  max V/beta        {:.6}", r.result.max_level);
-        println!("  input clipping    {} samples", r.clipped_samples);
+        outln!("  funnel escapes    {}", r.result.funnel_escapes);
+        outln!("  tracking escapes  {}", r.result.tracking_escapes);
+        outln!("  max V/beta        {:.6}", r.result.max_level);
+        outln!("  input clipping    {} samples", r.clipped_samples);
         if r.truncated_references > 0 {
-            println!("  truncated refs    {} (checked over the part generated)", r.truncated_references);
+            outln!("  truncated refs    {} (checked over the part generated)", r.truncated_references);
         }
         if let Some(e) = &r.first_escape {
-            println!(
+            outln!(
                 "  first escape      trial {} at t = {:.3}: V/beta = {:.6}, e = {:?}, x_r = {:?}",
-                e.trial, e.t, e.level, e.error, e.ref_state
+                e.trial,
+                e.t,
+                e.level,
+                e.error,
+                e.ref_state
             );
         }
-        println!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
+        outln!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
     }
     Ok(r)
 }
