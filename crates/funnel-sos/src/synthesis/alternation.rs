@@ -605,7 +605,8 @@ mod tests {
 
     #[test]
     fn rounds_that_may_still_cross_zero_go_on() {
-        // Limit 0.02 − 0.04 < 0: the next rounds may reach a certificate.
+        // Limit 0.06 − 0.04 = 0.02, but twice the tail reaches −0.02 < −1e-3: the next rounds
+        // may still reach a certificate.
         assert_eq!(converges_above(&[0.18, 0.1, 0.06], -1e-3), None);
         // Improvements that do not shrink (or grow) say nothing about a limit.
         assert_eq!(converges_above(&[0.3, 0.2, 0.1], -1e-3), None);

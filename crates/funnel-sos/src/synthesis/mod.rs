@@ -3,7 +3,8 @@
 //! outlines the method).
 //!
 //! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
-//! * [`problem`]: the SOS programs of the K̂ step and the V̂ step;
+//! * [`problem`]: the formulation and the SOS programs of the K̂ step and the V̂ step, with
+//!   the remainders lumped (`lumping`) and a sign symmetry detected (`symmetry`);
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
 //! * [`shape`]: the search over `V̂`'s shape where the alternation stalls;
 //! * [`bisection`]: bisection over `p`;
@@ -42,11 +43,13 @@
 pub mod alternation;
 pub mod bisection;
 pub mod defaults;
+mod lumping;
 pub mod problem;
 pub mod shape;
 pub mod shell;
 pub mod size;
 pub mod spec;
+mod symmetry;
 
 pub use alternation::{AttemptOutcome, CertifiedSolution};
 pub use problem::Formulation;

@@ -1,0 +1,85 @@
+//! A sign symmetry of the error dynamics, found by enumeration; the SOS programs of an
+//! invariant problem lose nothing by being block-diagonalised over its parity classes.
+
+use super::problem::same_poly;
+use super::spec::SynthesisSpec;
+use funnel_core::{Interval, Polynomial};
+
+/// A sign symmetry `z ↦ Sz` (`S` diagonal, entries ±1) of the error dynamics: with the inputs
+/// mapped by `u_j ↦ ±u_j`, `F_i(Sz, Su) = S_ii F_i(z, u)` for every equation, and every box of
+/// a flipped variable is symmetric about 0. The SOS programs are then invariant, and their
+/// symmetric solutions lose nothing (average any solution with its mirror image).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Symmetry {
+    /// Flipped variables (errors, region variables, remainders).
+    pub flipped: Vec<String>,
+    /// Per input, whether it flips.
+    pub input_odd: Vec<bool>,
+}
+
+impl Symmetry {
+    /// Flip flags aligned with `vars`.
+    pub fn flags(&self, vars: &[String]) -> Vec<bool> {
+        vars.iter().map(|v| self.flipped.contains(v)).collect()
+    }
+
+    /// True if the monomial (exponents aligned with `vars`) is odd under the symmetry.
+    pub fn is_odd(&self, vars: &[String], exps: &[u32]) -> bool {
+        vars.iter().zip(exps).filter(|(v, _)| self.flipped.contains(v)).map(|(_, a)| *a).sum::<u32>() % 2 == 1
+    }
+}
+
+/// `p(Sz)` for the sign flips `flip`.
+fn flip_poly(p: &Polynomial, flip: &dyn Fn(&str) -> bool) -> Polynomial {
+    let signs: Vec<bool> = p.vars().iter().map(|v| flip(v)).collect();
+    let terms = p.terms().map(|(m, c)| {
+        let odd = m.exponents().iter().zip(&signs).filter(|(_, s)| **s).map(|(a, _)| *a).sum::<u32>() % 2 == 1;
+        (m.exponents().to_vec(), if odd { -c } else { c })
+    });
+    Polynomial::from_terms(p.vars().to_vec(), terms).expect("same variables")
+}
+
+/// Finds a nontrivial sign symmetry (some error flips) by enumeration over the flips of the
+/// variables that occur and of the inputs; the first in enumeration order wins.
+pub(super) fn detect_symmetry(
+    f0: &[Polynomial],
+    fu: &[Vec<Polynomial>],
+    evars: &[String],
+    region_vars: &[String],
+    unit_vars: &[String],
+    input_bounds: &[Interval],
+    spec: &SynthesisSpec,
+) -> Option<Symmetry> {
+    let mut cands: Vec<String> = evars.to_vec();
+    cands.extend(region_vars.iter().filter(|v| spec.symmetric_about_zero(v)).cloned());
+    cands.extend(unit_vars.iter().cloned());
+    let inputs: Vec<usize> = (0..input_bounds.len()).filter(|&j| input_bounds[j].lo == -input_bounds[j].hi).collect();
+    let n = cands.len() + inputs.len();
+    if n > 20 {
+        return None;
+    }
+    for mask in 1u64..(1u64 << n) {
+        if (0..evars.len()).all(|i| mask & (1 << i) == 0) {
+            continue;
+        }
+        let flipped: Vec<String> =
+            (0..cands.len()).filter(|&i| mask & (1 << i) != 0).map(|i| cands[i].clone()).collect();
+        let mut input_odd = vec![false; input_bounds.len()];
+        for (k, &j) in inputs.iter().enumerate() {
+            input_odd[j] = mask & (1 << (cands.len() + k)) != 0;
+        }
+        let flip = |v: &str| flipped.iter().any(|f| f == v);
+        let ok = (0..evars.len()).all(|i| {
+            let s = if flip(&evars[i]) { -1.0 } else { 1.0 };
+            same_poly(&flip_poly(&f0[i], &flip), &(&f0[i] * s))
+                && (0..input_bounds.len()).all(|j| {
+                    let su = if input_odd[j] { -1.0 } else { 1.0 };
+                    same_poly(&(&flip_poly(&fu[i][j], &flip) * su), &(&fu[i][j] * s))
+                })
+        });
+        if ok {
+            return Some(Symmetry { flipped, input_odd });
+        }
+    }
+    None
+}
