@@ -82,8 +82,8 @@ pub use error::{Result, SosError};
 pub use expr::{AffineExpr, Param, Var};
 pub use poly::AffinePolynomial;
 pub use program::{
-    box_polynomial, EqualityConstraint, GramOrigin, ParameterPolynomial, ScalarConstraint, Sense, SosConstraint,
-    SosOnSet, SosPolynomial, SosProgram,
+    box_polynomial, EqualityConstraint, GramOrigin, MarginScope, ParameterPolynomial, ScalarConstraint, Sense,
+    SosConstraint, SosOnSet, SosPolynomial, SosProgram,
 };
 pub use sdp::SosSolver;
 pub use settings::{KktSolver, SosSettings, SosSettingsBuilder};

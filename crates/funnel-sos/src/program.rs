@@ -54,6 +54,25 @@ pub enum GramOrigin {
     Constraint(usize),
 }
 
+/// Which Gram matrices a Gram margin ([`SosProgram::set_gram_margin`]) lifts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarginScope {
+    /// The SOS constraints' Grams only.
+    Constraints,
+    /// Every Gram, the SOS multipliers' included: no block of the certificate on the PSD
+    /// boundary (a robust certificate). It can cost accuracy where the multipliers have to grow
+    /// to carry the margin (measured on a pendulum shell: the coefficient residual rose past
+    /// `λ_min`).
+    All,
+}
+
+impl MarginScope {
+    /// Whether the margin lifts a Gram of this origin.
+    pub fn lifts(self, origin: GramOrigin) -> bool {
+        self == MarginScope::All || matches!(origin, GramOrigin::Constraint(_))
+    }
+}
+
 /// A Gram matrix block: `Q` (symmetric, order `n = basis.len()`) with its upper triangle
 /// `Q_ij, i ≤ j` stored as the decision variables `first + j(j+1)/2 + i` (column-wise, the
 /// order of Clarabel's svec).
@@ -249,7 +268,7 @@ pub struct SosProgram {
     pub(crate) equalities: Vec<EqData>,
     pub(crate) scalars: Vec<ScalarData>,
     pub(crate) objective: Option<(Sense, AffineExpr)>,
-    pub(crate) gram_margin: Option<Var>,
+    pub(crate) gram_margin: Option<(Var, MarginScope)>,
 }
 
 fn owned(vars: &[&str]) -> Result<Vec<String>> {
@@ -722,20 +741,21 @@ impl SosProgram {
         self.push_scalar(a.into() - b.into(), ScalarKind::Zero)
     }
 
-    /// Tightens the Gram matrix `Q` of every SOS constraint from `Q ⪰ 0` to `Q ⪰ m·I`, with `m`
-    /// a decision variable. Multipliers keep `Q ⪰ 0`: one that must vanish (a box the condition
-    /// does not need) would force `m = 0`, and their check needs no margin (`σ = mᵀQm` holds
-    /// exactly by construction).
+    /// Tightens the Gram matrix `Q` of every SOS constraint — and with [`MarginScope::All`] of
+    /// every SOS multiplier too — from `Q ⪰ 0` to `Q ⪰ m·I`, with `m` a decision variable.
+    /// With [`MarginScope::Constraints`] multipliers keep `Q ⪰ 0`: their check needs no residual
+    /// margin (`σ = mᵀQm` holds exactly by construction), though a multiplier on the PSD
+    /// boundary is a certificate without slack.
     ///
     /// Bound `m` (e.g. `0 ≤ m ≤ m̄` with a parameter `m̄`): with `m̄ = 0` the program is the
     /// plain one; maximising `m` gives the solution of largest uniform eigenvalue margin, the
     /// certificate the check of [`crate::certificate`] accepts most easily (an interior-point
     /// minimiser of a linear objective sits on the PSD boundary, `λ_min(Q) ≈ 0`).
-    pub fn set_gram_margin(&mut self, m: Var) -> Result<()> {
+    pub fn set_gram_margin(&mut self, m: Var, scope: MarginScope) -> Result<()> {
         if m.index() >= self.vars.len() {
             return Err(SosError::Malformed(format!("gram margin: variable {} does not exist", m.index())));
         }
-        self.gram_margin = Some(m);
+        self.gram_margin = Some((m, scope));
         Ok(())
     }
 

@@ -203,13 +203,13 @@ impl Compiled {
             let r = bld.next();
             bld.expr(r, &s.expr, -1.0);
         }
-        let margin = program.gram_margin.map(|m| m.index() as u32);
+        let margin = program.gram_margin.map(|(m, scope)| (m.index() as u32, scope));
         let mut layout = vec![Layout::Empty; program.grams.len()];
         for (g, gram) in program.grams.iter().enumerate() {
             if gram.order() == 1 {
                 let r = bld.next();
                 bld.trip.push((r, gram.var(0, 0), 0, -1.0));
-                if let Some(m) = margin {
+                if let Some((m, _)) = margin.filter(|(_, scope)| scope.lifts(gram.origin)) {
                     bld.trip.push((r, m, 0, 1.0));
                 }
                 layout[g] = Layout::Nonneg(r);
@@ -229,7 +229,7 @@ impl Compiled {
                 bld.trip.push((r + 2, a, 0, -1.0));
                 bld.trip.push((r + 2, c, 0, 1.0));
                 // Q − mI ⪰ 0: (a − m) + (c − m) ≥ ‖(2b, a − c)‖.
-                if let Some(m) = margin {
+                if let Some((m, _)) = margin.filter(|(_, scope)| scope.lifts(gram.origin)) {
                     bld.trip.push((r, m, 0, 2.0));
                 }
                 layout[g] = Layout::Soc(r);
@@ -248,7 +248,7 @@ impl Compiled {
                         let w = if i == j { -1.0 } else { -std::f64::consts::SQRT_2 };
                         bld.trip.push((base + j * (j + 1) / 2 + i, gram.var(i, j), 0, w));
                     }
-                    if let Some(m) = margin {
+                    if let Some((m, _)) = margin.filter(|(_, scope)| scope.lifts(gram.origin)) {
                         bld.trip.push((base + j * (j + 1) / 2 + j, m, 0, 1.0));
                     }
                 }
@@ -578,9 +578,9 @@ impl SosSolver {
         let s = &sol.s;
         let shift = num.dropped;
         // With a Gram margin the slack is Q − mI: add m back on the diagonal.
-        let margin = c.program.gram_margin.map_or(0.0, |m| sol.x[m.index()]);
+        let margin = c.program.gram_margin.map(|(m, scope)| (sol.x[m.index()], scope));
         for (g, gram) in c.program.grams.iter().enumerate() {
-            let m = margin;
+            let m = margin.filter(|(_, scope)| scope.lifts(gram.origin)).map_or(0.0, |(m, _)| m);
             match c.layout[g] {
                 Layout::Empty => {}
                 Layout::Nonneg(r) => x[gram.var(0, 0) as usize] = s[r - shift] + m,

@@ -2,7 +2,7 @@
 
 use funnel_core::{Monomial, NamedBox, Polynomial};
 use funnel_sos::basis::full_basis;
-use funnel_sos::{AffinePolynomial, SosError, SosProgram, SosSettings, SosSolver};
+use funnel_sos::{AffinePolynomial, MarginScope, SosError, SosProgram, SosSettings, SosSolver};
 
 fn x() -> Polynomial {
     Polynomial::var("x")
@@ -213,7 +213,7 @@ fn gram_margin_is_maximised_and_read_back() {
     let m = prog.new_variable("margin");
     prog.add_nonneg(m).unwrap();
     prog.add_le(m, 10.0).unwrap();
-    prog.set_gram_margin(m).unwrap();
+    prog.set_gram_margin(m, MarginScope::Constraints).unwrap();
     prog.maximize(m).unwrap();
     let sol = prog.solve(&SosSettings::default()).unwrap();
     assert!(sol.certified(), "{}", sol.certificate());
@@ -225,6 +225,29 @@ fn gram_margin_is_maximised_and_read_back() {
     let mut plain = SosProgram::new();
     plain.add_sos(&AffinePolynomial::from(&p)).unwrap();
     assert!(plain.solve(&SosSettings::default()).unwrap().certified());
+}
+
+/// `x² + 1 − σ` SOS with a multiplier `σ ≥ 0` (degree 0): lifting the constraint's Gram only,
+/// `σ = 0` leaves `diag(1, 1)` and the largest margin is 1; lifting every Gram, `σ ≥ m` and
+/// `1 − σ ≥ m` give 1/2.
+#[test]
+fn the_margin_scope_decides_which_grams_are_lifted() {
+    let mut margins = Vec::new();
+    for scope in [MarginScope::Constraints, MarginScope::All] {
+        let mut prog = SosProgram::new();
+        let sigma = prog.new_sos_polynomial(&["x"], 0).unwrap().polynomial().clone();
+        let p = &AffinePolynomial::from(&(&x().pow(2) + 1.0)) - &sigma;
+        prog.add_sos(&p).unwrap();
+        let m = prog.new_variable("margin");
+        prog.add_nonneg(m).unwrap();
+        prog.add_le(m, 10.0).unwrap();
+        prog.set_gram_margin(m, scope).unwrap();
+        prog.maximize(m).unwrap();
+        let sol = prog.solve(&SosSettings::default()).unwrap();
+        assert!(sol.certified(), "{}", sol.certificate());
+        margins.push(sol.value(m));
+    }
+    assert!((margins[0] - 1.0).abs() < 1e-6 && (margins[1] - 0.5).abs() < 1e-6, "{margins:?}");
 }
 
 /// Diagonal consistency inside the blocks of a block-diagonal Gram: `x` alone in its block

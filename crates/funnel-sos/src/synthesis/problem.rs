@@ -41,7 +41,7 @@ use crate::basis::full_basis;
 use crate::error::{Result, SosError};
 use crate::expr::{Param, Var};
 use crate::poly::AffinePolynomial;
-use crate::program::{box_polynomial, ParameterPolynomial, SosProgram};
+use crate::program::{box_polynomial, MarginScope, ParameterPolynomial, SosProgram};
 use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
 use crate::solution::SosSolution;
@@ -669,7 +669,7 @@ pub(super) struct Objective {
 }
 
 impl Objective {
-    pub(super) fn new(prog: &mut SosProgram) -> Result<Objective> {
+    pub(super) fn new(prog: &mut SosProgram, scope: MarginScope) -> Result<Objective> {
         let gamma = prog.new_variable("gamma");
         let floor = prog.new_parameter("gamma_floor", -1e3)?;
         let ceiling = prog.new_parameter("gamma_ceiling", 1e3)?;
@@ -679,7 +679,7 @@ impl Objective {
         prog.add_le(gamma, ceiling)?;
         prog.add_nonneg(margin)?;
         prog.add_le(margin, margin_cap)?;
-        prog.set_gram_margin(margin)?;
+        prog.set_gram_margin(margin, scope)?;
         prog.minimize(crate::expr::AffineExpr::from(gamma) - crate::expr::AffineExpr::from(margin))?;
         Ok(Objective { gamma, floor, ceiling, margin_cap })
     }
@@ -768,7 +768,8 @@ impl KStep {
         }
         let lambda =
             prog.new_free_polynomial_with_basis(&Formulation::refs(&f.mvars), &f.lambda_basis(spec.degree_lambda))?;
-        let objective = Objective::new(&mut prog)?;
+        // Every Gram lifted: a robust certificate (`min_gram_margin`).
+        let objective = Objective::new(&mut prog, MarginScope::All)?;
         let gamma = objective.gamma;
         let vdot = f.vdot(&vp, &k)?;
         let main =
@@ -874,7 +875,8 @@ impl VStep {
         for j in 0..2 * f.input_bounds.len() {
             sigma.push(prog.new_parameter_polynomial_from(&format!("sigma{j}"), &ssup)?);
         }
-        let objective = Objective::new(&mut prog)?;
+        // Every Gram lifted: a robust certificate (`min_gram_margin`).
+        let objective = Objective::new(&mut prog, MarginScope::All)?;
         let gamma = objective.gamma;
         let vdot = f.vdot(&v, &kp)?;
         let main = &(&AffinePolynomial::from(gamma) - &vdot)

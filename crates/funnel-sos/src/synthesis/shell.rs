@@ -33,6 +33,7 @@ use super::alternation::MARGIN_CAP;
 use super::problem::{add_with_boxes, Formulation, Objective, RegionParams};
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SosError};
+use crate::program::MarginScope;
 use crate::program::SosProgram;
 use crate::sdp::SosSolver;
 use crate::settings::SosSettings;
@@ -169,7 +170,9 @@ pub fn certify_shell_claim(
     }
     let mut prog = SosProgram::new();
     let rp = RegionParams::new(&mut prog, &f, spec)?;
-    let objective = Objective::new(&mut prog)?;
+    // The conditions' Grams only: lifting the multipliers' as well cost this program its
+    // accuracy (a pendulum shell at level 0.21: the residual bound rose past λ_min).
+    let objective = Objective::new(&mut prog, MarginScope::Constraints)?;
     let v = AffinePolynomial::from(&((1.0 / g.beta) * &g.v));
     // The formulation's dynamics already hold the feed-forward u_r of each input that has one.
     let k: Vec<AffinePolynomial> =
