@@ -58,8 +58,8 @@ pub(super) fn lump(system: &System, spec: &SynthesisSpec, dynamics: &ErrorDynami
             })
             .collect();
         let (scale, scaled_all) = match (&spec.lump_scale, spec.unset.lump_scale) {
-            (Some((xr, e)), _) => (Some((xr.clone(), e.clone())), scaled_bounds(&lumpable, &dynamics, &bx, xr, e)?),
-            (None, true) => match auto_lump_scale(system, &lumpable, &dynamics, &bx)? {
+            (Some((xr, e)), _) => (Some((xr.clone(), e.clone())), scaled_bounds(&lumpable, dynamics, &bx, xr, e)?),
+            (None, true) => match auto_lump_scale(system, &lumpable, dynamics, &bx)? {
                 Some((state, xr, e, bounds)) => {
                     let eqs_named: Vec<String> = lumpable.iter().map(|(i, ..)| format!("d/dt {}", evars[*i])).collect();
                     choices.push(format!(
@@ -100,7 +100,7 @@ pub(super) fn lump(system: &System, spec: &SynthesisSpec, dynamics: &ErrorDynami
         if spec.lump_ball && all_scaled && lumped.len() >= 2 {
             let names: Vec<String> = lumped.iter().map(|(n, ..)| n.clone()).collect();
             let m: Vec<f64> = lumped.iter().map(|(_, b, _)| b.hi).collect();
-            lumped_ball = LumpedBall::new(&names, &etas, &m, &dynamics, &bx)?;
+            lumped_ball = LumpedBall::new(&names, &etas, &m, dynamics, &bx)?;
         }
     }
     Ok(Lumping { eqs, lumped, ball: lumped_ball, choices })
