@@ -108,3 +108,44 @@ fn the_evasive_manoeuvre_is_planned_certified_and_checked() {
     assert_eq!(code, 5, "{text}");
     assert!(text.contains("NO PLAN"), "{text}");
 }
+
+/// `funnel dwell --into`: the ladder of shells a switch needs, from the two funnels' shapes.
+/// The θ_r ≤ 0.9 funnel pokes out of the θ_r ≤ 0.5 one by `ρ² = 4.708` (tests/fixtures), so the
+/// switch back needs `V̂/β ≤ (1 − 2·10⁻⁹)/4.708 = 0.2124`; the other way `ρ² = 3.251`, 0.3076.
+/// The ladders certify, go below those levels, and make the evasive manoeuvre plan certified.
+#[test]
+fn dwell_into_certifies_the_ladder_a_switch_needs() {
+    let (a, b) = (tmp("into_a.json"), tmp("into_b.json"));
+    for (from, to, bx, out, needs) in [
+        ("pendulum_theta09.json", "pendulum_theta05.json", "theta_r=-0.1:0.1", &b, 0.2124),
+        ("pendulum_theta05.json", "pendulum_theta09.json", "theta_r=-0.05:0.05", &a, 0.3076),
+    ] {
+        let (from, to) = (format!("tests/fixtures/{from}"), format!("tests/fixtures/{to}"));
+        let args = ["dwell", &from, "--into", &to, "--rungs", "6", "--box", bx, "-o", out.to_str().unwrap()];
+        let (code, text, err) = funnel(&args);
+        assert_eq!(code, 0, "{text}{err}");
+        assert!(text.contains(&format!("needs V̂/β ≤ {needs:.4}")) && text.contains("6 shells from 0.95"), "{text}");
+        let g = funnel_core::FunnelGenerator::load(out).unwrap();
+        let levels: Vec<f64> = g.certificate.shells.iter().map(|s| s.level).collect();
+        assert_eq!(levels.len(), 6, "{text}");
+        assert!(g.certificate.shells.iter().all(|s| s.is_certified() && s.is_decrease()), "{text}");
+        assert!(levels.windows(2).all(|w| w[1] < w[0]), "{levels:?}");
+        let lowest = levels[5];
+        assert!(lowest < needs && lowest > 0.9 * needs, "{levels:?}");
+    }
+    let (code, text, err) =
+        funnel(&["plan", SCENE, "-g", a.to_str().unwrap(), "-g", b.to_str().unwrap(), "--sequence", "0,1,0"]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("certified         yes") && text.matches(": sound").count() == 2, "{text}");
+    // Into a generator of another system: a clear error, exit 1.
+    let (code, _, err) = funnel(&[
+        "dwell",
+        "tests/fixtures/pendulum_theta05.json",
+        "--into",
+        "tests/fixtures/bicycle.json",
+        "-o",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("a switch needs the same"), "{err}");
+}

@@ -8,7 +8,8 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use funnel_core::{FunnelGenerator, NamedBox};
-use funnel_sos::synthesis::shell::{certify_shell_claim, ShellClaim};
+use funnel_rrt::switching::{best_switch, BestSwitch};
+use funnel_sos::synthesis::shell::{certify_shell_claim, ladder, ShellClaim};
 use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
 use std::path::PathBuf;
@@ -20,12 +21,21 @@ pub struct DwellArgs {
     /// place unless `-o` is given.
     pub generator: PathBuf,
     /// The shell's inner level `c ∈ (0, 1)`, a fraction of β (repeat for several shells).
-    #[arg(long, num_args = 1, required_unless_present = "lowest")]
+    #[arg(long, num_args = 1, required_unless_present_any = ["lowest", "into"])]
     pub level: Vec<f64>,
     /// Find the lowest level with a certificate for the box by bisection (to within 1/64) and
     /// add that shell (instead of --level).
     #[arg(long, conflicts_with = "level")]
     pub lowest: bool,
+    /// Certify the ladder of shells that a switch from this generator into GEN.json needs
+    /// (repeat for several): levels from 0.95 down to just below the level from which this
+    /// funnel fits inside GEN's (at GEN's best clock, for the reference at the box's centre),
+    /// geometrically spaced (see --rungs).
+    #[arg(long, value_name = "GEN.json")]
+    pub into: Vec<PathBuf>,
+    /// With --into: the number of shells in the ladder.
+    #[arg(long, default_value_t = 12, requires = "into")]
+    pub rungs: usize,
     /// The references the shell holds for, as VAR=LO:HI over reference variables (repeatable;
     /// variables not named keep the generator's region), e.g. theta_r=-0.35:0.35.
     #[arg(long = "box", value_name = "VAR=LO:HI")]
@@ -57,6 +67,28 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
     }
     let mut all = true;
     let mut levels = a.level.clone();
+    if !a.into.is_empty() {
+        let others = a.into.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
+        let into = ladder_into(&g, &others, &bx, a.rungs)?;
+        let named = |i: usize| a.into[i].display().to_string();
+        match into.levels.is_empty() {
+            true => outln!(
+                "this funnel fits whole inside {} (switch level 1 at clock {:.3}): no shell needed",
+                named(into.worst),
+                into.switch.t_b
+            ),
+            false => outln!(
+                "the switch into {} needs V̂/β ≤ {:.4} (at its clock {:.3}): {} shells from {} down to {:.4}",
+                named(into.worst),
+                into.switch.level,
+                into.switch.t_b,
+                into.levels.len(),
+                into.levels[0],
+                into.levels[into.levels.len() - 1]
+            ),
+        }
+        levels.extend(into.levels);
+    }
     if a.lowest {
         match funnel_sos::synthesis::shell::lowest_level(&system, &spec, &g, &bx, 6, &SosSettings::default())? {
             Some(r) => levels.push(r.shell.as_ref().map_or(1.0, |s| s.level)),
@@ -73,7 +105,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
         match r.shell {
             Some(s) => {
                 outln!(
-                    "level {level}: {} on {level} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); {}",
+                    "level {level:.4}: {} on {level:.4} ≤ V̂/β ≤ 1 (check {}, {} constraints, {:.2} s); {}",
                     shell_rate_text(&s),
                     match s.check {
                         funnel_core::generator::SosCheckLevel::Rigorous => "rigorous",
@@ -88,7 +120,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
             }
             None => {
                 all = false;
-                outln!("level {level}: no certificate: {}", r.reason);
+                outln!("level {level:.4}: no certificate: {}", r.reason);
             }
         }
     }
@@ -96,6 +128,80 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
     outln!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)
+}
+
+/// The shells a switch from one generator into others needs ([`ladder_into`]).
+pub(crate) struct LadderInto {
+    /// The levels to certify (empty when the funnel fits whole inside every other).
+    pub levels: Vec<f64>,
+    /// The switch into the generator that needs the lowest level.
+    pub switch: BestSwitch,
+    /// Its index in the list.
+    pub worst: usize,
+}
+
+/// Fraction of the switch level that the ladder's lowest rung goes down to: a shell's level is
+/// the floor the level bound settles at, so it must lie strictly below the level the switch
+/// needs, and the dwell towards it is long (the rate vanishes near the floor), hence 3 % below.
+const BELOW_SWITCH: f64 = 0.97;
+
+/// The ladder of shell levels ([`ladder`]) that takes `g`'s level bound below what a switch
+/// into each of `others` needs ([`best_switch`] over 21 clocks of a time-varying generator), at
+/// the reference in the middle of `bx` ∩ `g`'s region (0 for a variable neither bounds).
+pub(crate) fn ladder_into(
+    g: &FunnelGenerator,
+    others: &[FunnelGenerator],
+    bx: &NamedBox,
+    rungs: usize,
+) -> Result<LadderInto> {
+    if others.is_empty() {
+        bail!("no generator to switch into");
+    }
+    let xr: Vec<f64> = g
+        .ref_state_vars
+        .iter()
+        .map(|v| {
+            let region = g.region.bounds().iter().position(|b| &b.name == v).map(|k| g.region.bounds_at(k, 0.0));
+            let (lo, hi) = match (bx.get(v), region) {
+                (Some(iv), Some((rlo, rhi))) => (iv.lo.max(rlo), iv.hi.min(rhi)),
+                (Some(iv), None) => (iv.lo, iv.hi),
+                (None, Some(r)) => r,
+                (None, None) => (0.0, 0.0),
+            };
+            let mid = 0.5 * (lo + hi);
+            if mid.is_finite() {
+                mid
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let eg = g.evaluator()?;
+    let mut worst: Option<(usize, BestSwitch)> = None;
+    for (i, o) in others.iter().enumerate() {
+        if o.ref_state_vars != g.ref_state_vars || o.error_vars != g.error_vars {
+            bail!(
+                "generator {} has reference states {:?} and errors {:?}, this one {:?} and {:?}: a switch needs the same",
+                i,
+                o.ref_state_vars,
+                o.error_vars,
+                g.ref_state_vars,
+                g.error_vars
+            );
+        }
+        let s = best_switch(g, &eg, o, &o.evaluator()?, &xr, 21)?;
+        if worst.as_ref().is_none_or(|(_, w)| s.level < w.level) {
+            worst = Some((i, s));
+        }
+    }
+    let (worst, switch) = worst.expect("others is not empty");
+    if switch.level <= 0.0 {
+        bail!(
+            "this funnel is not inside generator {worst}'s and one of them is not a quadratic form in the errors: no shell level is known to make the switch sound"
+        );
+    }
+    let levels = if switch.level >= 1.0 { Vec::new() } else { ladder(BELOW_SWITCH * switch.level, rungs) };
+    Ok(LadderInto { levels, switch, worst })
 }
 
 /// The claim of a shell: `dV̂/dt ≤ −r·β` for a decrease, `dV̂/dt ≤ +g·β (a growth bound)`.

@@ -6,8 +6,9 @@
 //!   (`--seeds`),
 //!   every plan re-checked with closed-loop runs;
 //! * the pendulum's evasive manoeuvre by trajectory optimisation: each generator alone, the
-//!   sequence A → B → A with the shells that make switching back sound (certified here by
-//!   `funnel_sos::synthesis::shell`, as `funnel dwell` does), re-checked with closed-loop runs;
+//!   sequence A → B → A with the shells that make switching back sound (a ladder of shells for
+//!   each switch, certified here by `funnel_sos::synthesis::shell` as `funnel dwell --into`
+//!   does), re-checked with closed-loop runs;
 //! * the U-turn by waypoints with backward chaining, accelerating → manoeuvring → stopping
 //!   (the accelerating generator's growth bound certified here when its file has none), and the
 //!   reach-avoid scene with waypoints, each re-checked with closed-loop runs;
@@ -34,9 +35,11 @@ const REACH_AVOID_WAYPOINTS: &str = include_str!("../../examples/scenes/reach_av
 /// The level of the accelerating generator's growth bound (tests/fixtures/README.md).
 const GROWTH_LEVEL: f64 = 0.05;
 
-/// Shells added to the pendulum generators (the levels and boxes of tests/fixtures/README.md).
-const SHELLS: [(&str, &[f64], f64); 2] =
-    [("pendulum", &[0.3, 0.28], 0.05), ("pendulum_theta09", &[0.9, 0.7, 0.5, 0.4, 0.3, 0.21], 0.1)];
+/// The pendulum generators and the half-width of the `θ_r` box their shells hold for: the
+/// return to A (θ_r ≤ 0.5) happens near the upright, so B's shells need only a small box.
+const PENDULUMS: [(&str, f64); 2] = [("pendulum", 0.05), ("pendulum_theta09", 0.1)];
+/// Shells per ladder (`funnel dwell --into --rungs`).
+const RUNGS: usize = 12;
 
 /// The generator `stem` of `funnel reproduce` from its folder, synthesised (and saved) when
 /// missing. Only certified generators are used.
@@ -102,24 +105,30 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
     ]);
 
     // The evasive manoeuvre.
+    // Each generator gets the ladder of shells that its switch into the other needs (as
+    // `funnel dwell --into` makes it): the levels follow from the two funnels' shapes.
     let mut pendulums = Vec::new();
-    for (stem, levels, half) in SHELLS {
+    for (stem, _) in PENDULUMS {
         let text = match stem {
             "pendulum" => include_str!("../../examples/pendulum.toml"),
             _ => include_str!("../../examples/pendulum_theta09.toml"),
         };
-        let mut g = generator(a, stem, text)?;
+        pendulums.push(generator(a, stem, text)?);
+    }
+    let bare = pendulums.clone();
+    for (i, (stem, half)) in PENDULUMS.into_iter().enumerate() {
+        let g = &mut pendulums[i];
         let system = g.system()?;
         let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
         let bx = NamedBox::new().with("theta_r", -half, half)?;
-        for &level in levels {
-            let r = certify_shell(&system, &spec, &g, level, &bx, &SosSettings::default())?;
+        let into = super::dwell::ladder_into(g, std::slice::from_ref(&bare[1 - i]), &bx, RUNGS)?;
+        for &level in &into.levels {
+            let r = certify_shell(&system, &spec, g, level, &bx, &SosSettings::default())?;
             match r.shell {
                 Some(s) => g.certificate.shells.push(s),
-                None => eprintln!("{stem}: no shell at level {level}: {}", r.reason),
+                None => eprintln!("{stem}: no shell at level {level:.4}: {}", r.reason),
             }
         }
-        pendulums.push(g);
     }
     let shells: Vec<String> = pendulums.iter().map(|g| g.certificate.shells.len().to_string()).collect();
     let opts = TrajoptOptions::default();

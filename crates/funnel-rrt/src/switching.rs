@@ -82,6 +82,72 @@ pub fn can_switch(a: &FunnelEvaluator, t_a: f64, b: &FunnelEvaluator, t_b: f64, 
     Ok(inclusion_ratio(a, t_a, b, t_b, xr)? <= 1.0 - SWITCH_MARGIN)
 }
 
+/// The highest level of A's funnel (a fraction of `β_A`) from which a switch into B at `x_r`
+/// is sound: 1 when A's whole funnel lies inside B's (`ρ ≤ 1 − margin`); for quadratic forms
+/// `ℓ* = (1 − 2·margin)/ρ²`, since `{V̂_A ≤ ℓβ_A} = √ℓ·E_A` ([`entry_level`]); 0 otherwise (no
+/// level of a funnel that is not a quadratic form is known to fit). A shell of A at a level
+/// below `ℓ*` whose box holds the reference for its dwell time makes the switch sound.
+pub fn switch_level(
+    a: &FunnelEvaluator,
+    t_a: f64,
+    b: &FunnelEvaluator,
+    t_b: f64,
+    xr: &[f64],
+) -> Result<f64, CoreError> {
+    let rho = inclusion_ratio(a, t_a, b, t_b, xr)?;
+    Ok(if rho <= 1.0 - SWITCH_MARGIN {
+        1.0
+    } else if a.is_quadratic_form() && b.is_quadratic_form() {
+        (1.0 - 2.0 * SWITCH_MARGIN) / (rho * rho)
+    } else {
+        0.0
+    })
+}
+
+/// A switch A → B at the clocks that suit it best.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BestSwitch {
+    /// [`switch_level`] there.
+    pub level: f64,
+    /// A's clock (0 for a time-invariant generator).
+    pub t_a: f64,
+    /// B's clock.
+    pub t_b: f64,
+}
+
+/// The highest [`switch_level`] of A into B at `x_r` over the clocks a planner may choose:
+/// `clocks` evenly spaced samples of each time-varying generator's horizon `[0, T]` (both ends
+/// included; 0 alone for a time-invariant one). A planner that enters B at another clock, or
+/// leaves A at another, sees another level; this is for choosing which shells to certify, and
+/// the plan's own check ([`track_levels`]) decides soundness.
+pub fn best_switch(
+    a: &FunnelGenerator,
+    ea: &FunnelEvaluator,
+    b: &FunnelGenerator,
+    eb: &FunnelEvaluator,
+    xr: &[f64],
+    clocks: usize,
+) -> Result<BestSwitch, CoreError> {
+    let grid = |g: &FunnelGenerator| -> Vec<f64> {
+        match g.horizon {
+            Some(h) if g.time_varying && clocks >= 2 => {
+                (0..clocks).map(|k| h * k as f64 / (clocks - 1) as f64).collect()
+            }
+            _ => vec![0.0],
+        }
+    };
+    let mut best = BestSwitch { level: f64::NEG_INFINITY, t_a: 0.0, t_b: 0.0 };
+    for &t_a in &grid(a) {
+        for &t_b in &grid(b) {
+            let level = switch_level(ea, t_a, eb, t_b, xr)?;
+            if level > best.level {
+                best = BestSwitch { level, t_a, t_b };
+            }
+        }
+    }
+    Ok(best)
+}
+
 /// The smallest level (a fraction of `β_B`) of B's funnel that holds A's sublevel set
 /// `{V̂_A ≤ ℓ_A·β_A}` at `x_r`: `ℓ_A·ρ²` when both `V̂` are quadratic forms (exact for them), else
 /// 1 if A's whole funnel lies inside B's (`ρ ≤ 1`, whatever `ℓ_A ≤ 1`) and `∞` if not.
@@ -288,6 +354,37 @@ mod tests {
             check: funnel_core::generator::SosCheckLevel::Rigorous,
             sos_margins: vec![1e-3],
         }
+    }
+
+    #[test]
+    fn the_switch_level_is_one_over_the_squared_inclusion_ratio() {
+        // A: the disc of radius 1/2 (P = 4I); B: semi-axes 1 and 1/4 (P = diag(1, 16)); C: the
+        // disc of radius 2 (P = I/4). A pokes out of B by ρ = 2 along e_v, and B out of A by
+        // ρ = 2 along e_x; both fit inside C.
+        let (a, b, c) = (
+            generator([4.0, 0.0, 4.0], 0.0, 1.0),
+            generator([1.0, 0.0, 16.0], 0.0, 1.0),
+            generator([0.25, 0.0, 0.25], 0.0, 1.0),
+        );
+        let xr = [0.0, 0.0];
+        let quarter = (1.0 - 2.0 * SWITCH_MARGIN) / 4.0;
+        assert!((switch_level(&a, 0.0, &b, 0.0, &xr).unwrap() - quarter).abs() < 1e-12);
+        assert!((switch_level(&b, 0.0, &a, 0.0, &xr).unwrap() - quarter).abs() < 1e-12);
+        assert_eq!(switch_level(&a, 0.0, &c, 0.0, &xr).unwrap(), 1.0);
+        assert_eq!(switch_level(&b, 0.0, &c, 0.0, &xr).unwrap(), 1.0);
+        // The level it names is the one entry_level accepts: just below passes, just above not.
+        let after = |l: f64| entry_level(&a, 0.0, l, &b, 0.0, &xr).unwrap();
+        assert!(after(quarter) <= 1.0 - SWITCH_MARGIN && after(quarter * (1.0 + 1e-6)) > 1.0 - SWITCH_MARGIN);
+        // A funnel that is not a quadratic form (a linear term moves its centre): no level is
+        // known to fit, unless the whole funnel does.
+        let off = generator([4.0, 0.0, 4.0], 0.5, 1.0);
+        assert!(!off.is_quadratic_form());
+        assert_eq!(switch_level(&off, 0.0, &b, 0.0, &xr).unwrap(), 0.0);
+        assert_eq!(switch_level(&off, 0.0, &c, 0.0, &xr).unwrap(), 1.0);
+        // Time-invariant generators: the one clock 0, whatever the grid.
+        let (ga, gb) = (generator_data([4.0, 0.0, 4.0], 0.0, 1.0), generator_data([1.0, 0.0, 16.0], 0.0, 1.0));
+        let best = best_switch(&ga, &a, &gb, &b, &xr, 11).unwrap();
+        assert!((best.level - quarter).abs() < 1e-12 && best.t_a == 0.0 && best.t_b == 0.0, "{best:?}");
     }
 
     #[test]
