@@ -8,8 +8,8 @@
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use funnel_core::{FunnelGenerator, NamedBox};
-use funnel_rrt::switching::{best_switch, BestSwitch};
-use funnel_sos::synthesis::shell::{certify_shell_claim, ladder, ShellClaim};
+use funnel_rrt::shell_ladder::ladder_into;
+use funnel_sos::synthesis::shell::{certify_shell_claim, ShellClaim};
 use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
 use std::path::PathBuf;
@@ -128,80 +128,6 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
     outln!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)
-}
-
-/// The shells a switch from one generator into others needs ([`ladder_into`]).
-pub(crate) struct LadderInto {
-    /// The levels to certify (empty when the funnel fits whole inside every other).
-    pub levels: Vec<f64>,
-    /// The switch into the generator that needs the lowest level.
-    pub switch: BestSwitch,
-    /// Its index in the list.
-    pub worst: usize,
-}
-
-/// Fraction of the switch level that the ladder's lowest rung goes down to: a shell's level is
-/// the floor the level bound settles at, so it must lie strictly below the level the switch
-/// needs, and the dwell towards it is long (the rate vanishes near the floor), hence 3 % below.
-const BELOW_SWITCH: f64 = 0.97;
-
-/// The ladder of shell levels ([`ladder`]) that takes `g`'s level bound below what a switch
-/// into each of `others` needs ([`best_switch`] over 21 clocks of a time-varying generator), at
-/// the reference in the middle of `bx` ∩ `g`'s region (0 for a variable neither bounds).
-pub(crate) fn ladder_into(
-    g: &FunnelGenerator,
-    others: &[FunnelGenerator],
-    bx: &NamedBox,
-    rungs: usize,
-) -> Result<LadderInto> {
-    if others.is_empty() {
-        bail!("no generator to switch into");
-    }
-    let xr: Vec<f64> = g
-        .ref_state_vars
-        .iter()
-        .map(|v| {
-            let region = g.region.bounds().iter().position(|b| &b.name == v).map(|k| g.region.bounds_at(k, 0.0));
-            let (lo, hi) = match (bx.get(v), region) {
-                (Some(iv), Some((rlo, rhi))) => (iv.lo.max(rlo), iv.hi.min(rhi)),
-                (Some(iv), None) => (iv.lo, iv.hi),
-                (None, Some(r)) => r,
-                (None, None) => (0.0, 0.0),
-            };
-            let mid = 0.5 * (lo + hi);
-            if mid.is_finite() {
-                mid
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let eg = g.evaluator()?;
-    let mut worst: Option<(usize, BestSwitch)> = None;
-    for (i, o) in others.iter().enumerate() {
-        if o.ref_state_vars != g.ref_state_vars || o.error_vars != g.error_vars {
-            bail!(
-                "generator {} has reference states {:?} and errors {:?}, this one {:?} and {:?}: a switch needs the same",
-                i,
-                o.ref_state_vars,
-                o.error_vars,
-                g.ref_state_vars,
-                g.error_vars
-            );
-        }
-        let s = best_switch(g, &eg, o, &o.evaluator()?, &xr, 21)?;
-        if worst.as_ref().is_none_or(|(_, w)| s.level < w.level) {
-            worst = Some((i, s));
-        }
-    }
-    let (worst, switch) = worst.expect("others is not empty");
-    if switch.level <= 0.0 {
-        bail!(
-            "this funnel is not inside generator {worst}'s and one of them is not a quadratic form in the errors: no shell level is known to make the switch sound"
-        );
-    }
-    let levels = if switch.level >= 1.0 { Vec::new() } else { ladder(BELOW_SWITCH * switch.level, rungs) };
-    Ok(LadderInto { levels, switch, worst })
 }
 
 /// The claim of a shell: `dV̂/dt ≤ −r·β` for a decrease, `dV̂/dt ≤ +g·β (a growth bound)`.

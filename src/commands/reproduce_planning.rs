@@ -121,7 +121,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         let system = g.system()?;
         let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
         let bx = NamedBox::new().with("theta_r", -half, half)?;
-        let into = super::dwell::ladder_into(g, std::slice::from_ref(&bare[1 - i]), &bx, RUNGS)?;
+        let into = funnel_rrt::shell_ladder::ladder_into(g, std::slice::from_ref(&bare[1 - i]), &bx, RUNGS)?;
         for &level in &into.levels {
             let r = certify_shell(&system, &spec, g, level, &bx, &SosSettings::default())?;
             match r.shell {

@@ -1,5 +1,5 @@
 """Trajectory optimisation from Python (``funnelgen.optimize``) and shells
-(``FunnelGenerator.with_shell``): the pendulum's evasive manoeuvre, certified with the shelled
+(``FunnelGenerator.with_shell``, ``with_shells_into``): the pendulum's evasive manoeuvre, certified with the shelled
 fixtures and not without them, and re-checked on the true pendulum; bad arguments raise
 ``FunnelError`` naming the problem (docs/GUIDE.md §5)."""
 
@@ -66,6 +66,33 @@ def test_with_shell_adds_a_certified_shell() -> None:
     ]:
         with pytest.raises(fg.FunnelError, match=why):
             b.with_shell(level, box)  # type: ignore[arg-type]
+
+
+def test_with_shells_into_certifies_the_ladder_the_switch_needs() -> None:
+    # B's funnel pokes out of A's by rho^2 = 4.708, so switching back needs V/beta <= 0.2124;
+    # A's out of B's by 3.251: 0.3076 (the same numbers as `funnel dwell --into`).
+    a, b = plain()
+    b2 = b.with_shells_into(a, {"theta_r": (-0.1, 0.1)}, rungs=5)
+    a2 = a.with_shells_into([b], {"theta_r": (-0.05, 0.05)}, rungs=3)
+    for g, n, needs in [(b2, 5, 0.2124), (a2, 3, 0.3076)]:
+        shells = g.certificate["shells"]
+        levels = [s["level"] for s in shells]
+        assert len(shells) == n and all(s["check"] == "rigorous" and s["rate"] > 0 for s in shells)
+        assert levels == sorted(levels, reverse=True) and levels[0] == pytest.approx(0.95)
+        assert 0.96 * needs < levels[-1] < needs
+    r = fg.optimize(fg.Scene.load(SCENE), [a2, b2], sequence=[0, 1, 0])
+    assert r.certified and r.plan is not None
+    assert "shells" not in b.certificate  # a copy
+    bicycle = fg.FunnelGenerator.load(FIX / "bicycle.json")
+    for others, rungs, why in [
+        (bicycle, 5, "a switch needs the same"),
+        ([], 5, "no generator to switch into"),
+        (a, 0, "rungs"),
+        ("a", 5, "FunnelGenerator"),
+        ([a, 3], 5, "FunnelGenerator"),
+    ]:
+        with pytest.raises(fg.FunnelError, match=why):
+            b.with_shells_into(others, rungs=rungs)  # type: ignore[arg-type]
 
 
 def test_bad_arguments_raise_funnel_error() -> None:

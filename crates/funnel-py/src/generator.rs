@@ -32,6 +32,33 @@ impl FunnelGenerator {
         Ok(Self { data, eval, system })
     }
 
+    /// One shell of this generator at `level` for the references in `bx` (`Err`: the reason
+    /// none certified); refuses an uncertified generator.
+    fn certify_shell(
+        &self,
+        py: Python<'_>,
+        level: f64,
+        bx: &funnel_core::NamedBox,
+    ) -> PyResult<Result<funnel_core::ShellRate, String>> {
+        if !self.data.certificate.is_certified() {
+            return Err(fail("the generator is not certified; a shell of an uncertified funnel proves nothing"));
+        }
+        let spec = funnel_sos::synthesis::SynthesisSpec::from_system(&self.system).map_err(err)?;
+        let r = py
+            .allow_threads(|| {
+                funnel_sos::synthesis::shell::certify_shell(
+                    &self.system,
+                    &spec,
+                    &self.data,
+                    level,
+                    bx,
+                    &funnel_sos::SosSettings::default(),
+                )
+            })
+            .map_err(err)?;
+        Ok(r.shell.ok_or(r.reason))
+    }
+
     /// The rows of `e` (width: errors), `x_r` (reference states) and `t`, and the batch size.
     fn points<'a>(
         &self,
@@ -366,45 +393,71 @@ impl FunnelGenerator {
     #[pyo3(signature = (level, r#box = None))]
     fn with_shell(&self, py: Python<'_>, level: &Bound<'_, PyAny>, r#box: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         let level = args::float("level", level)?;
-        let mut bx = funnel_core::NamedBox::new();
-        if let Some(b) = r#box.filter(|b| !b.is_none()) {
-            let d = b
-                .downcast::<pyo3::types::PyDict>()
-                .map_err(|_| fail(format!("box must be a dict {{name: (lo, hi)}}, got {}", args::type_name(b))))?;
-            for (k, v) in d.iter() {
-                let name: String = k
-                    .extract()
-                    .map_err(|_| fail(format!("box keys must be variable names, got {}", args::type_name(&k))))?;
-                let (lo, hi): (Bound<'_, PyAny>, Bound<'_, PyAny>) = v
-                    .extract()
-                    .map_err(|_| fail(format!("box[{name:?}] must be a pair (lo, hi), got {}", args::type_name(&v))))?;
-                let (lo, hi) =
-                    (args::float(&format!("box[{name:?}][0]"), &lo)?, args::float(&format!("box[{name:?}][1]"), &hi)?);
-                bx = bx.with(&name, lo, hi).map_err(err)?;
+        let bx = shell_box(r#box)?;
+        let shell = self
+            .certify_shell(py, level, &bx)?
+            .map_err(|reason| fail(format!("no shell certified at level {level}: {reason}")))?;
+        let mut data = self.data.clone();
+        add_shell(&mut data, shell);
+        Self::wrap(data)
+    }
+
+    /// A copy with the ladder of shells that switching from this generator into `others` (a
+    /// generator or a list of them) needs, as `funnel dwell --into` (docs/GUIDE.md §5): `rungs`
+    /// levels from 0.95 down to 3 % below the level from which this funnel fits inside each
+    /// other's (`(1 − 2·10⁻⁹)/ρ²`, at the other's best clock), for the references in `box` (as
+    /// in `with_shell`). Unchanged when this funnel fits whole inside every other. Raises
+    /// `FunnelError` when the lowest rung — the one the switch needs — does not certify (with
+    /// the reason), for generators of another system, and as `with_shell`. Runs without
+    /// holding the GIL (`rungs` SDPs, about 0.2–0.8 s each for the pendulum).
+    #[pyo3(signature = (others, r#box = None, rungs = 12))]
+    fn with_shells_into(
+        &self,
+        py: Python<'_>,
+        others: &Bound<'_, PyAny>,
+        r#box: Option<&Bound<'_, PyAny>>,
+        rungs: usize,
+    ) -> PyResult<Self> {
+        let others: Vec<CoreGenerator> = if let Ok(one) = others.downcast::<FunnelGenerator>() {
+            vec![one.get().data.clone()]
+        } else {
+            let list = others.try_iter().map_err(|_| {
+                fail(format!("others must be a FunnelGenerator or a list of them, got {}", args::type_name(others)))
+            })?;
+            let mut out = Vec::new();
+            for item in list {
+                let item = item?;
+                let g = item.downcast::<FunnelGenerator>().map_err(|_| {
+                    fail(format!("others must hold FunnelGenerator objects, got {}", args::type_name(&item)))
+                })?;
+                out.push(g.get().data.clone());
             }
+            out
+        };
+        if rungs == 0 {
+            return Err(fail("rungs must be at least 1"));
         }
         if !self.data.certificate.is_certified() {
             return Err(fail("the generator is not certified; a shell of an uncertified funnel proves nothing"));
         }
-        let spec = funnel_sos::synthesis::SynthesisSpec::from_system(&self.system).map_err(err)?;
-        let r = py
-            .allow_threads(|| {
-                funnel_sos::synthesis::shell::certify_shell(
-                    &self.system,
-                    &spec,
-                    &self.data,
-                    level,
-                    &bx,
-                    &funnel_sos::SosSettings::default(),
-                )
-            })
-            .map_err(err)?;
-        let Some(shell) = r.shell else {
-            return Err(fail(format!("no shell certified at level {level}: {}", r.reason)));
-        };
+        let bx = shell_box(r#box)?;
+        let into = funnel_rrt::shell_ladder::ladder_into(&self.data, &others, &bx, rungs).map_err(err)?;
         let mut data = self.data.clone();
-        data.certificate.shells.retain(|o| !(o.level == shell.level && o.region == shell.region));
-        data.certificate.shells.push(shell);
+        let last = into.levels.len().saturating_sub(1);
+        for (k, &level) in into.levels.iter().enumerate() {
+            match self.certify_shell(py, level, &bx)? {
+                Ok(shell) => add_shell(&mut data, shell),
+                Err(reason) if k == last => {
+                    return Err(fail(format!(
+                        "the switch into generator {} needs V̂/β ≤ {:.4}; its lowest shell, at level {level:.4}, did not certify: {reason}",
+                        into.worst, into.switch.level
+                    )))
+                }
+                // A rung above the lowest only shortens the dwell: without it the switch is
+                // still sound, just slower.
+                Err(_) => {}
+            }
+        }
         Self::wrap(data)
     }
 
@@ -426,6 +479,34 @@ impl FunnelGenerator {
 }
 
 /// `t` defaults to 0.
+/// Adds `shell`, replacing one of the same level and box.
+fn add_shell(data: &mut CoreGenerator, shell: funnel_core::ShellRate) {
+    data.certificate.shells.retain(|o| !(o.level == shell.level && o.region == shell.region));
+    data.certificate.shells.push(shell);
+}
+
+/// A shell's box from Python: `None` (the whole region) or a dict `{name: (lo, hi)}`.
+fn shell_box(b: Option<&Bound<'_, PyAny>>) -> PyResult<funnel_core::NamedBox> {
+    let mut bx = funnel_core::NamedBox::new();
+    if let Some(b) = b.filter(|b| !b.is_none()) {
+        let d = b
+            .downcast::<pyo3::types::PyDict>()
+            .map_err(|_| fail(format!("box must be a dict {{name: (lo, hi)}}, got {}", args::type_name(b))))?;
+        for (k, v) in d.iter() {
+            let name: String = k
+                .extract()
+                .map_err(|_| fail(format!("box keys must be variable names, got {}", args::type_name(&k))))?;
+            let (lo, hi): (Bound<'_, PyAny>, Bound<'_, PyAny>) = v
+                .extract()
+                .map_err(|_| fail(format!("box[{name:?}] must be a pair (lo, hi), got {}", args::type_name(&v))))?;
+            let (lo, hi) =
+                (args::float(&format!("box[{name:?}][0]"), &lo)?, args::float(&format!("box[{name:?}][1]"), &hi)?);
+            bx = bx.with(&name, lo, hi).map_err(err)?;
+        }
+    }
+    Ok(bx)
+}
+
 fn time_arg<'py>(py: Python<'py>, t: Option<&Bound<'py, PyAny>>) -> PyResult<Arg<'py>> {
     match t {
         Some(t) => Arg::new("t", t),

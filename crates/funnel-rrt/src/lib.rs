@@ -23,6 +23,7 @@ pub mod problem;
 mod reference_box;
 pub mod scene;
 pub mod section;
+pub mod shell_ladder;
 pub mod switching;
 pub mod validity;
 

@@ -140,6 +140,12 @@ class FunnelGenerator:
     def with_shell(
         self, level: float, box: Optional[Mapping[str, tuple[float, float]]] = None
     ) -> FunnelGenerator: ...
+    def with_shells_into(
+        self,
+        others: Union[FunnelGenerator, Sequence[FunnelGenerator]],
+        box: Optional[Mapping[str, tuple[float, float]]] = None,
+        rungs: int = 12,
+    ) -> FunnelGenerator: ...
 
 class SdpRecord:
     """One SDP of a synthesis, as its log line: which step, at which region scale, the result."""

@@ -259,34 +259,6 @@ pub fn certify_shell_claim(
     Ok(out)
 }
 
-/// The highest rung of a [`ladder`]: a shell just inside the funnel's boundary.
-pub const LADDER_TOP: f64 = 0.95;
-
-/// The levels of a ladder of `rungs` shells from [`LADDER_TOP`] down to `floor` (both
-/// included), spaced geometrically: `c_k = top·(floor/top)^{k/(rungs−1)}`.
-///
-/// Why a ladder: a shell at level `c` bounds `dV̂/dt ≤ −r_c·β` on all of `c ≤ V̂/β ≤ 1`, so one
-/// low shell brings the level down at its own (slow) rate the whole way; with several, the
-/// level falls at the best rate of the shells below it. Why geometric: the certified rate
-/// grows about in proportion to the level (the pendulum's: `r_c ≈ 0.7·c`), so the time from
-/// `c_k` down to `c_{k+1}` under the rung `c_{k+1}` is `≈ (c_k/c_{k+1} − 1)/0.7`, the same for
-/// every rung of a geometric ladder; with ratio `q` the ladder's dwell is `(1/q − 1)/ln(1/q)`
-/// times that of a continuum of shells (8 % more at `q = 0.86`). An empty list when `floor` is
-/// not in `(0, 1)`; `[floor]` when it is at or above the top or `rungs ≤ 1`.
-pub fn ladder(floor: f64, rungs: usize) -> Vec<f64> {
-    if !(floor > 0.0 && floor < 1.0) {
-        return Vec::new();
-    }
-    if floor >= LADDER_TOP || rungs <= 1 {
-        return vec![floor];
-    }
-    let ratio = floor / LADDER_TOP;
-    let mut out: Vec<f64> = (0..rungs).map(|k| LADDER_TOP * ratio.powf(k as f64 / (rungs - 1) as f64)).collect();
-    // The last rung is the floor itself, not the floor give or take a rounding.
-    *out.last_mut().expect("rungs ≥ 2") = floor;
-    out
-}
-
 /// The lowest level with a certified shell for the box, by bisection over `(0, 1)` in `steps`
 /// halvings (to within `2^−steps`), and its outcome; `None` when no level tried certifies.
 /// Each step is one [`certify_shell`] (two SDPs when it certifies).
@@ -311,24 +283,4 @@ pub fn lowest_level(
         }
     }
     Ok(best)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_ladder_is_geometric_from_the_top_to_the_floor() {
-        let l = ladder(0.1, 5);
-        assert_eq!(l.len(), 5);
-        assert_eq!((l[0], l[4]), (LADDER_TOP, 0.1));
-        let q: Vec<f64> = l.windows(2).map(|w| w[1] / w[0]).collect();
-        assert!(q.iter().all(|r| (r - q[0]).abs() < 1e-12 && *r < 1.0), "{q:?}");
-        assert!((q[0] - (0.1f64 / LADDER_TOP).powf(0.25)).abs() < 1e-12);
-        assert_eq!(ladder(0.97, 5), vec![0.97]);
-        assert_eq!(ladder(0.5, 1), vec![0.5]);
-        for bad in [0.0, 1.0, -0.5, f64::NAN, 2.0] {
-            assert!(ladder(bad, 5).is_empty(), "{bad}");
-        }
-    }
 }
