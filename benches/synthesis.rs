@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use funnel_core::System;
-use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};
 use std::time::Duration;
 
 fn load(file: &str) -> (System, SynthesisSpec) {

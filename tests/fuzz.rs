@@ -12,7 +12,7 @@
 
 use funnel_core::{Expr, FunnelGenerator, Scope, System};
 use funnel_rrt::{check_plan, plan, CheckOptions, Plan, PlannerOptions, Problem, ProblemOptions, Scene};
-use funnel_sos::synthesis::SynthesisSpec;
+use funnel_synth::SynthesisSpec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value;

@@ -16,7 +16,7 @@ use clap::Args;
 use funnel_core::{FunnelGenerator, System, VerifyOptions};
 use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
 use funnel_rrt::{check_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
-use funnel_sos::synthesis::SynthesisSpec;
+use funnel_synth::SynthesisSpec;
 use std::path::{Path, PathBuf};
 
 /// The reach-avoid scene, embedded so that the demo runs from any folder.

@@ -1,7 +1,7 @@
 //! `funnel dwell`: certifies that `V̂` decreases on a shell `c·β ≤ V̂ ≤ β` of a generator's
 //! funnel for the references in a box (with `--growth`, a bound on its growth where it does
 //! not decrease), and writes the shell into the generator's certificate
-//! (`funnel_sos::synthesis::shell`). Planners use it for the dwell time that makes switching
+//! (`funnel_synth::shell`). Planners use it for the dwell time that makes switching
 //! back between two generators sound, and growth bounds for short stretches that must end low
 //! (docs/GUIDE.md §5).
 
@@ -9,9 +9,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use funnel_core::{FunnelGenerator, NamedBox};
 use funnel_rrt::shell_ladder::ladder_into;
-use funnel_sos::synthesis::shell::{certify_shell_claim, ShellClaim};
-use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
+use funnel_synth::shell::{certify_shell_claim, ShellClaim};
+use funnel_synth::SynthesisSpec;
 use std::path::PathBuf;
 
 /// Arguments of `funnel dwell`.
@@ -90,7 +90,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
         levels.extend(into.levels);
     }
     if a.lowest {
-        match funnel_sos::synthesis::shell::lowest_level(&system, &spec, &g, &bx, 6, &SosSettings::default())? {
+        match funnel_synth::shell::lowest_level(&system, &spec, &g, &bx, 6, &SosSettings::default())? {
             Some(r) => levels.push(r.shell.as_ref().map_or(1.0, |s| s.level)),
             None => {
                 outln!("no level in (0, 1) gets a certificate for this box (tried down from 1/2 by bisection)");

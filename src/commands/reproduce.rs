@@ -7,7 +7,7 @@ use super::synth::synthesize_with_progress;
 use anyhow::{Context, Result};
 use clap::Args;
 use funnel_core::{verify_and_record, System, VerifyOptions};
-use funnel_sos::synthesis::SynthesisSpec;
+use funnel_synth::SynthesisSpec;
 use std::path::PathBuf;
 
 /// One experiment of the paper.
@@ -108,9 +108,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
     for task in tasks {
         eprintln!("== {} ({})", task.name, task.spec_file);
         let system = System::from_toml_str(task.spec).with_context(|| task.spec_file.to_string())?;
-        let spec = SynthesisSpec::from_system(&system)
-            .map_err(super::synth::spec_error)
-            .with_context(|| task.spec_file.to_string())?;
+        let spec = SynthesisSpec::from_system(&system).with_context(|| task.spec_file.to_string())?;
         let r = synthesize_with_progress(&system, &spec, false, None)?;
         let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
         let bracket = format!("[{}, {}]", fmt_p(r.p_certified), fmt_p(r.p_failed));

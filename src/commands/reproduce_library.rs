@@ -12,7 +12,7 @@
 //!   at its case's `v₀`). A fixed reference only ever takes the values of its own speed ramp
 //!   and its curves, so its funnel only needs to hold for references in the box
 //!   `v_r ∈ [min(v₀, 1.5), max(v₀, 1.5)]`, `|u_r1| ≤ 1`, `|u_r2| ≤ p`; the smallest level `c`
-//!   with a certified shell decrease there (`funnel_sos::synthesis::shell`, bisection) makes
+//!   with a certified shell decrease there (`funnel_synth::shell`, bisection) makes
 //!   `{V̂ ≤ cβ}` an invariant funnel for it — smaller than the generator's `{V̂ ≤ β}`, certified
 //!   by the same SOS machinery. A candidate solves a case when the true start (`v₀` of the case)
 //!   is in its funnel at `t = 0` and its funnel, checked as `check-plan` checks a plan, clears
@@ -25,9 +25,9 @@
 use anyhow::Result;
 use funnel_core::{FunnelGenerator, NamedBox};
 use funnel_rrt::{check_plan, CheckOptions, Plan, PlannerOptions, Problem, ProblemOptions, Scene};
-use funnel_sos::synthesis::shell::lowest_level;
-use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
+use funnel_synth::shell::lowest_level;
+use funnel_synth::SynthesisSpec;
 use std::time::Instant;
 
 /// The target speed.
@@ -124,7 +124,7 @@ pub struct LibraryReport {
 /// when none certifies.
 fn smallest_level(g: &FunnelGenerator, bx: &NamedBox) -> Result<f64> {
     let system = g.system()?;
-    let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+    let spec = SynthesisSpec::from_system(&system)?;
     Ok(lowest_level(&system, &spec, g, bx, 6, &SosSettings::default())?.and_then(|r| r.shell).map_or(1.0, |s| s.level))
 }
 

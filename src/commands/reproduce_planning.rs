@@ -7,7 +7,7 @@
 //!   every plan re-checked with closed-loop runs;
 //! * the pendulum's evasive manoeuvre by trajectory optimisation: each generator alone, the
 //!   sequence A → B → A with the shells that make switching back sound (a ladder of shells for
-//!   each switch, certified here by `funnel_sos::synthesis::shell` as `funnel dwell --into`
+//!   each switch, certified here by `funnel_synth::shell` as `funnel dwell --into`
 //!   does), re-checked with closed-loop runs;
 //! * the U-turn by waypoints with backward chaining, accelerating → manoeuvring → stopping
 //!   (the accelerating generator's growth bound certified here when its file has none), and the
@@ -22,9 +22,9 @@ use funnel_rrt::{
     check_plan, search_switch_times, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene, TrajoptOptions,
     TrajoptProblem, TrajoptStatus,
 };
-use funnel_sos::synthesis::shell::{certify_shell, certify_shell_claim, ShellClaim};
-use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
+use funnel_synth::shell::{certify_shell, certify_shell_claim, ShellClaim};
+use funnel_synth::SynthesisSpec;
 use std::time::Instant;
 
 const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
@@ -55,7 +55,7 @@ fn generator(a: &ReproduceArgs, stem: &str, spec_text: &str) -> Result<FunnelGen
     crate::args::check_output(&path, &[])?;
     eprintln!("== synthesising {stem} (not in {})", a.out.display());
     let system = System::from_toml_str(spec_text)?;
-    let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+    let spec = SynthesisSpec::from_system(&system)?;
     let r = synthesize_with_progress(&system, &spec, false, None)?;
     let g = r.generator.with_context(|| format!("{stem}: no certificate"))?;
     crate::args::save_generator(&g, &path)?;
@@ -119,7 +119,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
     for (i, (stem, half)) in PENDULUMS.into_iter().enumerate() {
         let g = &mut pendulums[i];
         let system = g.system()?;
-        let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+        let spec = SynthesisSpec::from_system(&system)?;
         let bx = NamedBox::new().with("theta_r", -half, half)?;
         let into = funnel_rrt::shell_ladder::ladder_into(g, std::slice::from_ref(&bare[1 - i]), &bx, RUNGS)?;
         for &level in &into.levels {
@@ -188,7 +188,7 @@ pub fn run(a: &ReproduceArgs) -> Result<bool> {
         generator(a, "bicycle_accelerating", include_str!("../../examples/bicycle_accelerating.toml"))?;
     if accelerating.certificate.shells.is_empty() {
         let system = accelerating.system()?;
-        let spec = SynthesisSpec::from_system(&system).map_err(super::synth::spec_error)?;
+        let spec = SynthesisSpec::from_system(&system)?;
         let r = certify_shell_claim(
             &system,
             &spec,

@@ -11,7 +11,7 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use funnel_core::System;
-use funnel_sos::synthesis::{synthesize, ProgressEvent, SynthesisOptions, SynthesisResult, SynthesisSpec};
+use funnel_synth::{synthesize, ProgressEvent, SynthesisOptions, SynthesisResult, SynthesisSpec};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -171,7 +171,7 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     if r.bisection_capped {
         outln!(
             "  (the bisection stopped after its limit of {} halvings, before the bracket reached the tolerance)",
-            funnel_sos::synthesis::bisection::MAX_BISECTION_STEPS
+            funnel_synth::bisection::MAX_BISECTION_STEPS
         );
     }
     let region = r.region.clone().unwrap_or_else(|| spec.region_at(0.0));
@@ -306,26 +306,15 @@ pub fn synthesize_with_progress(
         }
     };
     let options = SynthesisOptions { name: Some(system.name.clone()), threads, ..Default::default() };
-    let r = synthesize(system, spec, &options, &mut progress).map_err(spec_error).context("synthesis");
+    let r = synthesize(system, spec, &options, &mut progress).context("synthesis");
     bar.finish_and_clear();
     r
-}
-
-/// An error of the user's spec as the spec's own words: a message that names its key
-/// (`[synthesis].…`, `[system.bounds].…`) without the SOS-program wording of its variant.
-pub fn spec_error(e: funnel_sos::SosError) -> anyhow::Error {
-    match e {
-        funnel_sos::SosError::Malformed(m) if m.starts_with('[') => anyhow::anyhow!(m),
-        other => other.into(),
-    }
 }
 
 /// Runs `funnel synth`.
 pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
-    let spec = SynthesisSpec::from_system(&system)
-        .map_err(spec_error)
-        .with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
     // A built-in name is no file; a spec file must not be overwritten by its own generator.
     let spec_path = Path::new(&a.spec);
     let inputs: Vec<&Path> = if spec_path.is_file() { vec![spec_path] } else { vec![] };

@@ -43,10 +43,10 @@ impl FunnelGenerator {
         if !self.data.certificate.is_certified() {
             return Err(fail("the generator is not certified; a shell of an uncertified funnel proves nothing"));
         }
-        let spec = funnel_sos::synthesis::SynthesisSpec::from_system(&self.system).map_err(err)?;
+        let spec = funnel_synth::SynthesisSpec::from_system(&self.system).map_err(err)?;
         let r = py
             .allow_threads(|| {
-                funnel_sos::synthesis::shell::certify_shell(
+                funnel_synth::shell::certify_shell(
                     &self.system,
                     &spec,
                     &self.data,

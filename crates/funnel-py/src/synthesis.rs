@@ -6,7 +6,7 @@ use crate::generator::FunnelGenerator;
 use crate::interrupt::interruptible;
 use crate::system::System;
 use funnel_core::CancelFlag;
-use funnel_sos::synthesis::{ProgressEvent, SdpRecord as CoreRecord, SynthesisOptions, SynthesisSpec};
+use funnel_synth::{ProgressEvent, SdpRecord as CoreRecord, SynthesisOptions, SynthesisSpec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::collections::HashMap;
@@ -65,8 +65,8 @@ impl SdpRecord {
     }
 }
 
-fn step_name(s: &funnel_sos::synthesis::StepKind) -> &'static str {
-    use funnel_sos::synthesis::StepKind::*;
+fn step_name(s: &funnel_synth::StepKind) -> &'static str {
+    use funnel_synth::StepKind::*;
     match s {
         Controller => "controller",
         Lyapunov => "lyapunov",
@@ -257,10 +257,10 @@ pub(crate) fn synthesize(
     threads: i64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<SynthesisResult> {
-    if !(1..=funnel_sos::synthesis::MAX_THREADS as i64).contains(&threads) {
+    if !(1..=funnel_synth::MAX_THREADS as i64).contains(&threads) {
         return Err(fail(format!(
             "threads = {threads}: give 1 to {} (region scales tried at once)",
-            funnel_sos::synthesis::MAX_THREADS
+            funnel_synth::MAX_THREADS
         )));
     }
     let system = system.downcast::<System>().map_err(|_| {
@@ -290,7 +290,7 @@ pub(crate) fn synthesize(
             callback_error.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
         }
     };
-    let r = interruptible(py, &cancel, || funnel_sos::synthesis::synthesize(sys, &spec, &opts, &mut on_event))?;
+    let r = interruptible(py, &cancel, || funnel_synth::synthesize(sys, &spec, &opts, &mut on_event))?;
     if let Some(e) = callback_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }

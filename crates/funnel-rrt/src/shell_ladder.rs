@@ -1,7 +1,7 @@
 //! Which shell levels a switch needs: the **ladder** of shell decreases that takes a
 //! generator's level bound below the level from which its funnel fits inside another's
 //! ([`crate::switching::switch_level`]). The planner only reads shells; they are certified by
-//! SOS programs (`funnel_sos::synthesis::shell`, `funnel dwell --into`, Python
+//! SOS programs (`funnel_synth::shell`, `funnel dwell --into`, Python
 //! `Generator.with_shells_into`), which take their levels from here.
 
 use crate::switching::{best_switch, BestSwitch};

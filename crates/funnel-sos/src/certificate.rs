@@ -112,7 +112,7 @@
 //!   Rust guarantees on its supported targets.
 //!
 //! The synthesis proves the tracking LMIs and `P ≻ 0` of its `V̂` with the same Cholesky test
-//! (`synthesis::alternation::quadratic_proved`).
+//! (`funnel_synth::alternation::quadratic_proved`, a crate on top of this one).
 
 pub mod cholesky;
 mod exact;

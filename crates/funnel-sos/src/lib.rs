@@ -75,7 +75,6 @@ pub mod program;
 pub mod sdp;
 pub mod settings;
 pub mod solution;
-pub mod synthesis;
 
 pub use certificate::{Certificate, CheckKind, ResidualCheck, SosCheck};
 pub use error::{Result, SosError};

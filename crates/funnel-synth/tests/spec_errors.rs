@@ -6,7 +6,7 @@
 //! Run: `cargo test -p funnel-sos --test spec_errors --release`
 
 use funnel_core::System;
-use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};
 use std::time::Instant;
 
 /// `ẋ = u + d`, `|u| ≤ 1`, `|d| ≤ 0.3`, reference `ẋ_r = u_r`: the scalar system of the
@@ -190,7 +190,7 @@ fn the_bisection_stops_after_its_cap_whatever_the_tolerance() {
     let spec = SynthesisSpec::from_system(&system).unwrap();
     let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
     assert!(r.bisection_capped);
-    let cap = funnel_sos::synthesis::bisection::MAX_BISECTION_STEPS;
+    let cap = funnel_synth::bisection::MAX_BISECTION_STEPS;
     assert_eq!(r.attempts.len(), cap + 1, "p_max, then {cap} halvings");
     // The result is still a certified generator at the best p found.
     assert!(r.generator.is_some() && r.p_certified.unwrap() > 0.69);

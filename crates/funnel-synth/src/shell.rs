@@ -32,14 +32,14 @@
 use super::alternation::MARGIN_CAP;
 use super::problem::{add_with_boxes, Formulation, Objective, RegionParams};
 use super::spec::SynthesisSpec;
-use crate::error::{Result, SosError};
-use crate::program::MarginScope;
-use crate::program::SosProgram;
-use crate::sdp::SosSolver;
-use crate::settings::SosSettings;
-use crate::AffinePolynomial;
+use crate::error::{Result, SynthError};
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellRate, System, TimePolynomial};
+use funnel_sos::program::MarginScope;
+use funnel_sos::program::SosProgram;
+use funnel_sos::sdp::SosSolver;
+use funnel_sos::settings::SosSettings;
+use funnel_sos::AffinePolynomial;
 use std::time::{Duration, Instant};
 
 /// What a shell certificate may claim.
@@ -77,7 +77,7 @@ fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimeP
             continue;
         };
         if !constant {
-            return Err(SosError::Malformed(format!(
+            return Err(SynthError::Argument(format!(
                 "the shell's box bounds `{}`, whose region bound varies with t; box only variables with constant bounds",
                 b.name
             )));
@@ -85,7 +85,7 @@ fn shell_region(g: &FunnelGenerator, bx: &NamedBox) -> Result<Vec<(String, TimeP
         let (rlo, rhi) = g.region.bounds_at(k, 0.0);
         let (lo, hi) = (rlo.max(iv.lo), rhi.min(iv.hi));
         if lo > hi || lo.is_nan() || hi.is_nan() {
-            return Err(SosError::Malformed(format!(
+            return Err(SynthError::Argument(format!(
                 "the shell's box for `{}` does not meet the generator's region [{rlo}, {rhi}]",
                 b.name
             )));
@@ -130,11 +130,13 @@ pub fn certify_shell_claim(
     let g = generator;
     g.validate()?;
     if !(level > 0.0 && level < 1.0) {
-        return Err(SosError::Malformed(format!("the shell's level must be in (0, 1) (a fraction of β), got {level}")));
+        return Err(SynthError::Argument(format!(
+            "the shell's level must be in (0, 1) (a fraction of β), got {level}"
+        )));
     }
     let ref_vars: Vec<&String> = g.ref_state_vars.iter().chain(&g.ref_input_vars).collect();
     if let Some(x) = bx.names().find(|n| !ref_vars.iter().any(|r| r == n)) {
-        return Err(SosError::Malformed(format!(
+        return Err(SynthError::Argument(format!(
             "the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}"
         )));
     }
@@ -152,7 +154,7 @@ pub fn certify_shell_claim(
     for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
         let covered = domain.get(name).is_some_and(|iv| iv.lo <= lo.eval(0.0) && hi.eval(0.0) <= iv.hi);
         if !covered {
-            return Err(SosError::Malformed(format!(
+            return Err(SynthError::Argument(format!(
                 "the remainder domain does not cover the shell's bound of `{name}` (internal: the spec's region could not be narrowed)"
             )));
         }
@@ -163,7 +165,7 @@ pub fn certify_shell_claim(
     let spec = &local;
     let f = Formulation::new(system, spec)?;
     if f.evars != g.error_vars {
-        return Err(SosError::Malformed(format!(
+        return Err(SynthError::Argument(format!(
             "the generator's errors {:?} are not the system's {:?}: it was synthesised for another system",
             g.error_vars, f.evars
         )));

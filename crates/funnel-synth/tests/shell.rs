@@ -1,13 +1,13 @@
-//! The shell-decrease certificate (`funnel_sos::synthesis::shell`) on the pendulum's θ_r ≤ 0.9
+//! The shell-decrease certificate (`funnel_synth::shell`) on the pendulum's θ_r ≤ 0.9
 //! generator (tests/fixtures/pendulum_theta09.json): a certified shell holds on the true
 //! closed loop at sampled points, and where the error's steady offset reaches the shell no
 //! decrease is reported, while the growth bound certified there holds on the true closed loop.
 
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{FunnelGenerator, NamedBox};
-use funnel_sos::synthesis::shell::{certify_shell, certify_shell_claim, ShellClaim};
-use funnel_sos::synthesis::SynthesisSpec;
 use funnel_sos::SosSettings;
+use funnel_synth::shell::{certify_shell, certify_shell_claim, ShellClaim};
+use funnel_synth::SynthesisSpec;
 use rand::{Rng, SeedableRng};
 use std::path::Path;
 

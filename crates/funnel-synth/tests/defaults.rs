@@ -1,4 +1,4 @@
-//! Defaults that certify (`funnel_sos::synthesis::defaults`): the tuning keys a `[synthesis]`
+//! Defaults that certify (`funnel_synth::defaults`): the tuning keys a `[synthesis]`
 //! table leaves out are chosen from the system, each with its reason, and a key the table gives
 //! is never changed. The paper's vehicle task written without the tuning keys
 //! (examples/bicycle_plain.toml) certifies, and so does a rover the defaults were never tuned on
@@ -7,8 +7,8 @@
 //! Run: `cargo test -p funnel-sos --test defaults --release -- --nocapture`
 
 use funnel_core::System;
-use funnel_sos::synthesis::defaults::resolve;
-use funnel_sos::synthesis::{synthesize, Formulation, SynthesisOptions, SynthesisSpec};
+use funnel_synth::defaults::resolve;
+use funnel_synth::{synthesize, Formulation, SynthesisOptions, SynthesisSpec};
 
 fn load(name: &str) -> (System, SynthesisSpec) {
     let system = System::load(format!("{}/../../examples/{name}", env!("CARGO_MANIFEST_DIR")).as_ref()).unwrap();

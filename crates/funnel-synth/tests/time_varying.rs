@@ -3,7 +3,7 @@
 //! imposed at `t = 0` and `t = T` (`t` is not an SOS variable; docs/GUIDE.md §3).
 
 use funnel_core::{verify, System, VerifyOptions};
-use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};
 
 const SCALAR_TV: &str = r#"
 [system]
@@ -50,14 +50,14 @@ fn scalar_time_varying_synthesis_certifies_and_verifies() {
     assert_eq!(report.result.tracking_escapes, 0);
 }
 
-/// A shell decrease of a time-varying generator (`funnel_sos::synthesis::shell`): `∂V̂/∂t`
+/// A shell decrease of a time-varying generator (`funnel_synth::shell`): `∂V̂/∂t`
 /// joins `V̇` and the condition holds at both ends of the horizon, so at every clock. On the
 /// scalar task the disturbance keeps the error near the boundary, so only a high level
 /// certifies; the rate holds at sampled points of the true closed loop at both ends of the
 /// horizon and in between.
 #[test]
 fn a_time_varying_generator_gets_a_shell_that_holds_at_every_clock() {
-    use funnel_sos::synthesis::shell::certify_shell;
+    use funnel_synth::shell::certify_shell;
     let system = System::from_toml_str(SCALAR_TV).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
     let g = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap().generator.unwrap();

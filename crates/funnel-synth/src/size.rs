@@ -15,7 +15,7 @@
 
 use super::problem::Formulation;
 use super::spec::SynthesisSpec;
-use crate::error::{Result, SosError};
+use crate::error::{Result, SynthError};
 use std::fmt;
 
 /// Default of `[synthesis].max_gram_order`: the largest Gram block order allowed (a block of
@@ -153,7 +153,7 @@ impl SizeEstimate {
     /// `max_sdp_memory_mb`), naming the estimate, the limit and the option that raises it.
     pub fn check(&self, spec: &SynthesisSpec) -> Result<()> {
         let refuse = |what: String, key: &str, limit: u32| {
-            Err(SosError::Malformed(format!(
+            Err(SynthError::TooLarge(format!(
                 "[synthesis].{key}: the SDPs of this spec are too large: {what}, beyond the limit {key} = {limit} \
                  (estimate: {self}); lower degree_k, degree_multiplier, degree_lambda, degree_input_multiplier or \
                  the number of variables, or raise {key} in [synthesis] if the machine can take it"

@@ -62,13 +62,13 @@ pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, 
 
 /// The size check synthesis runs first, for `spec`: `Some(refusal)` when the SDPs would pass
 /// the spec's limits; an error of the formulation itself is returned as it is.
-fn size_refusal(system: &System, spec: &SynthesisSpec) -> Result<Option<crate::error::SosError>> {
+fn size_refusal(system: &System, spec: &SynthesisSpec) -> Result<Option<crate::error::SynthError>> {
     let f = Formulation::new(system, spec)?;
     Ok(SizeEstimate::new(&f, spec).check(spec).err())
 }
 
 /// The first clause of a size refusal (which limit, by how much).
-fn size_reason(e: &crate::error::SosError) -> String {
+fn size_reason(e: &crate::error::SynthError) -> String {
     let text = e.to_string();
     let body = text.split("too large: ").nth(1).unwrap_or(&text);
     body.split(" (estimate").next().unwrap_or(body).to_string()

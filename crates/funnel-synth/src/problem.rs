@@ -37,15 +37,15 @@ use super::lumping::{lump, Lumping};
 use super::spec::SynthesisSpec;
 use super::symmetry::detect_symmetry;
 pub use super::symmetry::Symmetry;
-use crate::basis::full_basis;
-use crate::error::{Result, SosError};
-use crate::expr::{Param, Var};
-use crate::poly::AffinePolynomial;
-use crate::program::{box_polynomial, MarginScope, ParameterPolynomial, SosProgram};
-use crate::sdp::SosSolver;
-use crate::settings::SosSettings;
-use crate::solution::SosSolution;
+use crate::error::{Result, SynthError};
 use funnel_core::{ErrorDynamics, Interval, Polynomial, System, TimePolynomial};
+use funnel_sos::basis::full_basis;
+use funnel_sos::expr::{Param, Var};
+use funnel_sos::poly::AffinePolynomial;
+use funnel_sos::program::{box_polynomial, MarginScope, ParameterPolynomial, SosProgram};
+use funnel_sos::sdp::SosSolver;
+use funnel_sos::settings::SosSettings;
+use funnel_sos::solution::SosSolution;
 use nalgebra::DMatrix;
 
 /// Variables and dynamics of the SOS programs, shared by both steps.
@@ -113,7 +113,7 @@ impl Formulation {
     /// Builds the error dynamics over `(hull of R^s at p_max) × E` and splits them.
     pub fn new(system: &System, spec: &SynthesisSpec) -> Result<Formulation> {
         if spec.tracking.iter().all(|t| t.is_none()) {
-            return Err(SosError::Malformed(
+            return Err(SynthError::Spec(
                 "[synthesis].tracking: at least one error needs a tracking bound (it fixes the \
                  scale of the funnel)"
                     .into(),
@@ -170,7 +170,7 @@ impl Formulation {
                         row[j] = q;
                     }
                     _ => {
-                        return Err(SosError::Malformed(format!(
+                        return Err(SynthError::Spec(format!(
                             "d/dt {} is not affine in the inputs ({}): the controller \
                              substitution needs control-affine dynamics",
                             evars[i],
@@ -199,7 +199,7 @@ impl Formulation {
         let region_vars = zero_aware_vars(&all, &spec.ref_vars);
         let region_box = spec.region_at(spec.p_max);
         if let Some(x) = region_vars.iter().find(|v| region_box.get(v).is_none()) {
-            return Err(SosError::Malformed(format!(
+            return Err(SynthError::Spec(format!(
                 "[synthesis].region_max: reference state `{x}` occurs in the error dynamics but has no bound"
             )));
         }
@@ -278,7 +278,7 @@ impl Formulation {
     fn blocks(&self, vars: &[String], basis: Vec<funnel_core::Monomial>) -> Vec<Vec<funnel_core::Monomial>> {
         match &self.symmetry {
             None => vec![basis],
-            Some(s) => crate::basis::parity_blocks(&basis, &s.flags(vars)),
+            Some(s) => funnel_sos::basis::parity_blocks(&basis, &s.flags(vars)),
         }
     }
 
@@ -329,7 +329,7 @@ impl Formulation {
                 b[(i, j)] = Self::eval(&self.fu[i][j], &pt0)?;
             }
         }
-        let ustar = b.clone().svd(true, true).solve(&(-&f0v), 1e-12).map_err(|e| SosError::Malformed(e.to_string()))?;
+        let ustar = b.clone().svd(true, true).solve(&(-&f0v), 1e-12).map_err(|e| SynthError::Spec(e.to_string()))?;
         let pt = self.nominal_point(spec, ustar.as_slice());
         let mut a = DMatrix::zeros(n, n);
         for i in 0..n {
@@ -360,7 +360,7 @@ impl Formulation {
             }
         });
         let l = funnel_core::lqr::lqr(&a, &b, &q, &r)?;
-        let pinv = l.p.clone().try_inverse().ok_or_else(|| SosError::Malformed("LQR P is singular".into()))?;
+        let pinv = l.p.clone().try_inverse().ok_or_else(|| SynthError::Spec("LQR P is singular".into()))?;
         let mut s: f64 = 0.0;
         for i in 0..n {
             if let Some(c) = self.tracking_radius[i] {
@@ -510,14 +510,18 @@ impl RegionParams {
             let (dl, dh) =
                 shape.iter().find(|(n, _, _)| n == v).map_or((1, 1), |(_, lo, hi)| (lo.degree() + 1, hi.degree() + 1));
             if dl > 2 || dh > 2 {
-                return Err(SosError::Malformed(format!(
+                return Err(SynthError::Spec(format!(
                     "[synthesis] region bound of `{v}`: a time-varying bound must be affine in t \
                      (e.g. \"2.0*(1 - t)\"), this one has degree {}",
                     dl.max(dh) - 1
                 )));
             }
-            let lo = (0..dl).map(|k| prog.new_parameter(&format!("{v}.lo[{k}]"), -1.0)).collect::<Result<Vec<_>>>()?;
-            let hi = (0..dh).map(|k| prog.new_parameter(&format!("{v}.hi[{k}]"), 1.0)).collect::<Result<Vec<_>>>()?;
+            let lo = (0..dl)
+                .map(|k| prog.new_parameter(&format!("{v}.lo[{k}]"), -1.0))
+                .collect::<funnel_sos::Result<Vec<_>>>()?;
+            let hi = (0..dh)
+                .map(|k| prog.new_parameter(&format!("{v}.hi[{k}]"), 1.0))
+                .collect::<funnel_sos::Result<Vec<_>>>()?;
             hull.push(if dl > 1 || dh > 1 {
                 Some((prog.new_parameter(&format!("{v}.min"), -1.0)?, prog.new_parameter(&format!("{v}.max"), 1.0)?))
             } else {
@@ -529,10 +533,10 @@ impl RegionParams {
     }
 
     fn time_poly(c: &[Param]) -> Result<AffinePolynomial> {
-        AffinePolynomial::from_terms(
+        Ok(AffinePolynomial::from_terms(
             vec![TIME.to_string()],
-            c.iter().enumerate().map(|(k, p)| (vec![k as u32], crate::expr::AffineExpr::from(*p))),
-        )
+            c.iter().enumerate().map(|(k, p)| (vec![k as u32], funnel_sos::expr::AffineExpr::from(*p))),
+        )?)
     }
 
     /// The box constraints `g_k` for the region and unit variables among `vars`.
@@ -573,10 +577,10 @@ impl RegionParams {
             let (_, l, h) = region
                 .iter()
                 .find(|(n, _, _)| n == v)
-                .ok_or_else(|| SosError::Malformed(format!("region has no bound for `{v}`")))?;
+                .ok_or_else(|| SynthError::Spec(format!("region has no bound for `{v}`")))?;
             for (side, params, q) in [("lower", lo, l), ("upper", hi, h)] {
                 if q.degree() + 1 > params.len() {
-                    return Err(SosError::Malformed(format!(
+                    return Err(SynthError::Spec(format!(
                         "the {side} bound of `{v}` has degree {} in t, more than the program's {}",
                         q.degree(),
                         params.len() - 1
@@ -630,7 +634,7 @@ pub(super) fn add_with_boxes(
     let ends: Vec<(String, AffinePolynomial)> = match f.horizon {
         Some(_) if rest.degree_in(TIME) > 0 => {
             if rest.degree_in(TIME) > 1 {
-                return Err(SosError::Malformed(format!(
+                return Err(SynthError::Spec(format!(
                     "condition `{name}` has degree {} in t: the time-varying formulation needs it affine",
                     rest.degree_in(TIME)
                 )));
@@ -644,7 +648,7 @@ pub(super) fn add_with_boxes(
             let used = rest.used_vars();
             let q = rest.with_vars(&used)?;
             let support: Vec<funnel_core::Monomial> = q.terms().map(|(m, _)| m.clone()).collect();
-            let basis = crate::basis::newton_basis(&support);
+            let basis = funnel_sos::basis::newton_basis(&support);
             prog.add_sos_with_blocks(name, &q, &Formulation::refs(&used), &f.blocks(&used, basis))?;
         } else {
             prog.add_sos_named(name, rest)?;
@@ -680,7 +684,7 @@ impl Objective {
         prog.add_nonneg(margin)?;
         prog.add_le(margin, margin_cap)?;
         prog.set_gram_margin(margin, scope)?;
-        prog.minimize(crate::expr::AffineExpr::from(gamma) - crate::expr::AffineExpr::from(margin))?;
+        prog.minimize(funnel_sos::expr::AffineExpr::from(gamma) - funnel_sos::expr::AffineExpr::from(margin))?;
         Ok(Objective { gamma, floor, ceiling, margin_cap })
     }
 
@@ -688,14 +692,14 @@ impl Objective {
     pub(super) fn set_minimize(&self, solver: &mut SosSolver, floor: f64) -> Result<()> {
         solver.set_parameter(self.floor, floor)?;
         solver.set_parameter(self.ceiling, 1e3)?;
-        solver.set_parameter(self.margin_cap, 0.0)
+        Ok(solver.set_parameter(self.margin_cap, 0.0)?)
     }
 
     /// Fix `γ` and maximise the Gram margin (at most `cap`).
     pub(super) fn set_certificate(&self, solver: &mut SosSolver, gamma: f64, cap: f64) -> Result<()> {
         solver.set_parameter(self.floor, gamma)?;
         solver.set_parameter(self.ceiling, gamma)?;
-        solver.set_parameter(self.margin_cap, cap)
+        Ok(solver.set_parameter(self.margin_cap, cap)?)
     }
 }
 
@@ -848,7 +852,7 @@ impl VStep {
             .check_times()
             .iter()
             .map(|&t| {
-                let mut terms: Vec<(Vec<u32>, crate::expr::AffineExpr)> = Vec::new();
+                let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
                 for (m, c) in v.terms() {
                     let mut e = m.exponents().to_vec();
                     let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
@@ -856,7 +860,7 @@ impl VStep {
                 }
                 AffinePolynomial::from_terms(f.evars.clone(), terms)
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<funnel_sos::Result<Vec<_>>>()?;
         let mut k = Vec::new();
         for j in 0..f.input_bounds.len() {
             k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &f.k_support(spec.degree_k, j))?);

@@ -4,8 +4,8 @@
 //! Run: `cargo test -p funnel-sos --test synthesis --release -- --nocapture`
 
 use funnel_core::{FunnelGenerator, System};
-use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisResult, SynthesisSpec};
-use funnel_sos::SosError;
+use funnel_synth::SynthError;
+use funnel_synth::{synthesize, SynthesisOptions, SynthesisResult, SynthesisSpec};
 use rand::{Rng, SeedableRng};
 
 fn examples(name: &str) -> String {
@@ -101,7 +101,7 @@ fn malformed_synthesis_tables_name_the_key() {
     ] {
         let system = scalar(0.1, extra);
         match SynthesisSpec::from_system(&system) {
-            Err(SosError::Malformed(m)) => {
+            Err(SynthError::Spec(m)) => {
                 println!("{m}");
                 assert!(m.contains(key), "{m}");
             }

@@ -2,9 +2,9 @@
 //! symmetry, and the block-diagonal Gram reduction.
 
 use funnel_core::System;
-use funnel_sos::synthesis::alternation::{attempt, Steps};
-use funnel_sos::synthesis::{problem, Formulation, SynthesisSpec};
 use funnel_sos::SosSettings;
+use funnel_synth::alternation::{attempt, Steps};
+use funnel_synth::{problem, Formulation, SynthesisSpec};
 
 fn bicycle() -> (System, SynthesisSpec) {
     let system = System::builtin("bicycle").unwrap();

@@ -1,7 +1,12 @@
+//! # funnel-synth
+//!
 //! Funnel-generator synthesis: from a system and its `[synthesis]` spec, the largest region
 //! scale `p` with a checked SOS certificate, and the [`FunnelGenerator`] (docs/GUIDE.md §3
-//! outlines the method).
+//! outlines the method). It builds its SOS programs with `funnel-sos` and reports its own
+//! errors ([`SynthError`]).
 //!
+//! * [`error`]: [`SynthError`] — the spec, a size refusal, a call's arguments, cancellation,
+//!   and the SOS layer's and the core's errors as variants of their own;
 //! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
 //! * [`problem`]: the formulation and the SOS programs of the K̂ step and the V̂ step, with
 //!   the remainders lumped (`lumping`) and a sign symmetry detected (`symmetry`);
@@ -17,7 +22,7 @@
 //!
 //! ```no_run
 //! use funnel_core::System;
-//! use funnel_sos::synthesis::{synthesize, SynthesisOptions, SynthesisSpec};
+//! use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};
 //! let system = System::load("examples/pendulum.toml")?;
 //! let spec = SynthesisSpec::from_system(&system)?;
 //! let result = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |ev| println!("{ev}"))?;
@@ -30,7 +35,7 @@
 //!
 //! A generator is returned only when the certificate SDP passed the certificate check on every
 //! Gram block — the floating-point pre-filter (its smallest eigenvalue exceeds the bound on the
-//! coefficient-matching residual) and the rigorous check ([`crate::certificate`]) — `γ < 0`,
+//! coefficient-matching residual) and the rigorous check ([`funnel_sos::certificate`]) — `γ < 0`,
 //! and the tracking LMIs and `P ≻ 0` hold with positive margins and are proved by the verified
 //! Cholesky test ([`alternation::quadratic_proved`]); its file records `"check": "rigorous"`
 //! ([`funnel_core::Certificate::is_certified`]).
@@ -40,9 +45,12 @@
 //! attempt at one `p` makes at most `max_iterations` alternation rounds and `shape_search`
 //! shape solves.
 
+#![warn(missing_docs)]
+
 pub mod alternation;
 pub mod bisection;
 pub mod defaults;
+pub mod error;
 mod lumping;
 pub mod problem;
 pub mod shape;
@@ -52,14 +60,14 @@ pub mod spec;
 mod symmetry;
 
 pub use alternation::{AttemptOutcome, CertifiedSolution};
+pub use error::{Result, SynthError};
 pub use problem::Formulation;
 pub use size::SizeEstimate;
 pub use spec::SynthesisSpec;
 
-use crate::error::Result;
-use crate::settings::SosSettings;
-use crate::solution::ProblemSize;
 use funnel_core::{Certificate, FunnelGenerator, NamedBox, Region, System, SystemRef};
+use funnel_sos::settings::SosSettings;
+use funnel_sos::solution::ProblemSize;
 use std::fmt;
 use std::time::{Duration, Instant};
 
@@ -177,7 +185,7 @@ pub struct SynthesisOptions {
     pub settings: SosSettings,
     /// Name of the generator (default: the system's name).
     pub name: Option<String>,
-    /// Raised to stop the synthesis after the SDP in progress ([`crate::SosError::Interrupted`]).
+    /// Raised to stop the synthesis after the SDP in progress ([`SynthError::Interrupted`]).
     pub cancel: Option<funnel_core::CancelFlag>,
     /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None` is one,
     /// the plain bisection. More threads finish sooner but certify less where each `p` builds

@@ -8,20 +8,20 @@
 //! K̂ step again with `γ` fixed at `γ*/2` and the smallest eigenvalue of every constraint Gram
 //! matrix maximised, and the certificate check — every Gram matrix's smallest eigenvalue above
 //! the bound on its coefficient-matching residual in floating point, then the rigorous check of
-//! [`crate::certificate`] and of the tracking LMIs ([`quadratic_proved`]) — decides) or when an iteration
+//! [`funnel_sos::certificate`] and of the tracking LMIs ([`quadratic_proved`]) — decides) or when an iteration
 //! improves `γ` by less than the stall tolerance. Where it stalls close to a certificate
 //! (`γ < shape_search_gap`), the **shape search** ([`super::shape`]) looks for a better `V̂`.
 
 use super::problem::{Formulation, KStep, KStepResult, VStep};
 use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
-use crate::certificate::cholesky::verify_pd;
-use crate::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up, Interval};
 use crate::error::Result;
-use crate::settings::SosSettings;
-use crate::solution::{SolveInfo, SosSolution};
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{Polynomial, TimePolynomial};
+use funnel_sos::certificate::cholesky::verify_pd;
+use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up, Interval};
+use funnel_sos::settings::SosSettings;
+use funnel_sos::solution::{SolveInfo, SosSolution};
 use std::time::Duration;
 
 /// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
@@ -160,7 +160,7 @@ fn report(
     progress(&ProgressEvent::Sdp(rec.clone()));
     records.push(rec);
     if cancel.is_some_and(|c| c.is_cancelled()) {
-        return Err(crate::error::SosError::Interrupted);
+        return Err(crate::error::SynthError::Interrupted);
     }
     Ok(())
 }
@@ -210,7 +210,7 @@ pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> 
 /// every check time, rigorously: `P(t) = P₀ + tP₁` is read off `V̂`'s coefficients (exact `f64`
 /// numbers; off-diagonal entries halved, which is exact), its entries and `1/c_i²` are
 /// enclosed with directed rounding, and Rump's verified Cholesky test
-/// ([`crate::certificate::cholesky`]) proves positive definite every symmetric matrix within
+/// ([`funnel_sos::certificate::cholesky`]) proves positive definite every symmetric matrix within
 /// the enclosures (the lower ends as the centre, the largest width as the radius).
 ///
 /// `V̂` is taken as exact; terms of `V̂` that are not quadratic in `e` (none in the
@@ -287,7 +287,7 @@ pub fn attempt(
     progress: &mut dyn FnMut(&ProgressEvent),
 ) -> Result<AttemptOutcome> {
     let Some(first) = starts.first() else {
-        return Err(crate::error::SosError::Malformed("attempt: no starting V̂".into()));
+        return Err(crate::error::SynthError::Spec("attempt: no starting V̂".into()));
     };
     steps.set_accuracy(Accuracy::Scoring);
     let mut v0 = first.clone();
@@ -370,7 +370,7 @@ fn search_shape(
     // Scoring a shape needs γ to ~1e-5, not a certificate.
     steps.set_accuracy(Accuracy::Scoring);
     let mut iteration = 0;
-    let mut failure: Option<crate::error::SosError> = None;
+    let mut failure: Option<crate::error::SynthError> = None;
     let mut best: Option<(Polynomial, f64)> = None;
     let mut cost = |theta: &[f64]| -> f64 {
         let Some(pm) = space.matrix(theta) else { return f64::INFINITY };

@@ -68,7 +68,7 @@
 //!   `e_theta`);
 //! * an unknown key, with the closest known key suggested.
 
-use crate::error::{Result, SosError};
+use crate::error::{Result, SynthError};
 use funnel_core::{Interval, NamedBox, System, TimePolynomial};
 
 /// Which of the tuning keys a `[synthesis]` table left out (see [`super::defaults`]).
@@ -242,8 +242,8 @@ fn width(key: &str, iv: Interval) -> Result<()> {
     width_reason(iv).map_or(Ok(()), |m| Err(err(key, m)))
 }
 
-fn err(key: &str, msg: impl std::fmt::Display) -> SosError {
-    SosError::Malformed(format!("[synthesis].{key}: {msg}"))
+fn err(key: &str, msg: impl std::fmt::Display) -> SynthError {
+    SynthError::Spec(format!("[synthesis].{key}: {msg}"))
 }
 
 fn num(key: &str, v: &toml::Value) -> Result<f64> {
@@ -401,7 +401,7 @@ impl SynthesisSpec {
             .extra
             .get("synthesis")
             .and_then(|v| v.as_table())
-            .ok_or_else(|| SosError::Malformed("the spec has no [synthesis] table".into()))?;
+            .ok_or_else(|| SynthError::Spec("the spec has no [synthesis] table".into()))?;
         Self::from_table(system, t)
     }
 
@@ -434,7 +434,7 @@ impl SynthesisSpec {
                     .or(zero_width)
                     .or_else(|| width_reason(*b));
                 if let Some(m) = reason {
-                    return Err(SosError::Malformed(format!("[system.bounds].{n}: {m}")));
+                    return Err(SynthError::Spec(format!("[system.bounds].{n}: {m}")));
                 }
             }
         }
@@ -596,7 +596,7 @@ impl SynthesisSpec {
             }
         }
         let degree_v = uint(t, "degree_v", 2, 2..=2)
-            .map_err(|e| SosError::Malformed(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)")))?;
+            .map_err(|e| SynthError::Spec(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)")))?;
         let degree_k = uint(t, "degree_k", 3, 1..=5)?;
         let taylor_degree = uint(t, "taylor_degree", 3, 0..=9)?;
         let degree_lambda = uint(t, "degree_lambda", 2, 0..=4)?;
