@@ -116,6 +116,7 @@
 
 pub mod cholesky;
 mod exact;
+pub(crate) mod face;
 pub mod interval;
 pub(crate) mod rigorous;
 
@@ -161,6 +162,41 @@ pub enum RigorousStatus {
         /// Why.
         reason: PdFailure,
     },
+    /// Exact check on a reduced basis ([`face`]): the polynomial is not exactly a combination
+    /// of the products `b_i b_j` of the basis polynomials — no Gram matrix over this basis
+    /// reproduces it (a wrong face, or coefficients off the face).
+    NotOnFace,
+    /// Exact check on a reduced basis: the projected Gram block `block` has the exact `LDLᵀ`
+    /// pivot `pivot` `≤ 0`, so it is not positive definite (a real zero of the polynomial at
+    /// this objective value: back off the objective).
+    ExactPivotNotPositive {
+        /// The block.
+        block: usize,
+        /// The pivot's index.
+        pivot: usize,
+    },
+    /// Exact check on a reduced basis: the constraint uses a multiplier entry that the
+    /// interval check perturbs to repair another constraint, while the exact proof is about
+    /// the returned value.
+    FaceUsesRepairedMultiplier,
+}
+
+/// Which proof a rigorous check ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ProofMethod {
+    /// Over the monomial basis: an interval enclosure of the residual and Rump's verified
+    /// Cholesky test (steps 1–4 of the module doc).
+    IntervalCholesky,
+    /// Over a reduced polynomial basis (facial reduction): the solver's Gram projected exactly
+    /// onto the polynomial's affine space and proved positive definite by an exact `LDLᵀ`, in
+    /// rational arithmetic ([`face`]).
+    ExactOnFace {
+        /// The reduced basis size (over all blocks).
+        basis: usize,
+        /// The largest change of a Gram entry made by the projection (rounded to nearest; NaN
+        /// when the projection failed).
+        correction: f64,
+    },
 }
 
 impl fmt::Display for RigorousStatus {
@@ -174,6 +210,16 @@ impl fmt::Display for RigorousStatus {
             }
             RigorousStatus::NotPositiveDefinite { block, reason } => {
                 write!(f, "Gram block {block} not proved positive definite: {reason}")
+            }
+            RigorousStatus::NotOnFace => f.write_str(
+                "the polynomial is not exactly a combination of the reduced basis' products (wrong face, or \
+                 coefficients off it)",
+            ),
+            RigorousStatus::ExactPivotNotPositive { block, pivot } => {
+                write!(f, "the projected Gram block {block} is not positive definite (exact LDLᵀ pivot {pivot} ≤ 0)")
+            }
+            RigorousStatus::FaceUsesRepairedMultiplier => {
+                f.write_str("the exact check uses a multiplier entry that the repair of another constraint perturbs")
             }
         }
     }
@@ -197,6 +243,10 @@ pub struct RigorousCheck {
     /// coefficients uses (`0`: none; for a multiplier, the radius its Gram matrix was proved
     /// positive definite with). See the module doc.
     pub multiplier_perturbation: f64,
+    /// Which proof ran. With [`ProofMethod::ExactOnFace`], `residual_bound` is the largest
+    /// exact residual of the returned Gram rounded to nearest (the proof does not use it) and
+    /// `shift` is `0`.
+    pub proof: ProofMethod,
 }
 
 impl RigorousCheck {
@@ -207,6 +257,7 @@ impl RigorousCheck {
         unmatched_bound: f64::NAN,
         shift: 0.0,
         multiplier_perturbation: 0.0,
+        proof: ProofMethod::IntervalCholesky,
     };
 
     /// True iff proved.
@@ -318,7 +369,7 @@ impl Certificate {
             let cause = if c.unmatched_residual > 0.0 && c.margin >= 0.0 && c.lambda_min >= 0.0 {
                 FailureCause::UnmatchedMonomial
             } else if c.lambda_min.abs() <= SINGULAR_GRAM * scale {
-                FailureCause::SingularGram { lambda_min: c.lambda_min, scale }
+                FailureCause::SingularGram { lambda_min: c.lambda_min, scale, facial: None }
             } else if c.lambda_min < 0.0 {
                 FailureCause::IndefiniteGram { lambda_min: c.lambda_min }
             } else {
@@ -370,6 +421,8 @@ pub enum FailureCause {
         lambda_min: f64,
         /// `Q`'s largest diagonal entry.
         scale: f64,
+        /// Why facial reduction stopped ([`crate::facial`]); `None`: not tried.
+        facial: Option<crate::facial::FacialStop>,
     },
     /// `λ_min(Q)` is clearly negative: the solver's Gram matrix is not positive semidefinite.
     IndefiniteGram {
@@ -405,15 +458,24 @@ impl fmt::Display for FailureCause {
                  matrix can represent the polynomial; enlarge the basis (higher multiplier degrees) or check that the \
                  polynomial's terms are the intended ones"
             ),
-            FailureCause::SingularGram { lambda_min, scale } => write!(
-                f,
-                "its Gram matrix is singular to the solver's accuracy (λ_min = {lambda_min:.2e} against a largest \
-                 diagonal entry of {scale:.2e}); if a less ambitious objective bound does not lift λ_min, no positive \
-                 definite Gram matrix exists over this basis — some basis polynomials must vanish on every \
-                 decomposition, as when the polynomial's top-degree part has real zeros (Rosenbrock's and \
-                 Goldstein–Price's lower bounds): such programs need a reduced basis (facial reduction), which is not \
-                 automatic yet"
-            ),
+            FailureCause::SingularGram { lambda_min, scale, facial } => {
+                write!(
+                    f,
+                    "its Gram matrix is singular to the solver's accuracy (λ_min = {lambda_min:.2e} against a largest \
+                     diagonal entry of {scale:.2e}); if a less ambitious objective bound does not lift λ_min, no \
+                     positive definite Gram matrix exists over this basis — some basis polynomials must vanish on \
+                     every decomposition, as when the polynomial's top-degree part has real zeros (Rosenbrock's and \
+                     Goldstein–Price's lower bounds)"
+                )?;
+                match facial {
+                    None => write!(
+                        f,
+                        ": such programs need a reduced polynomial basis (facial reduction) — solve with \
+                         SosSolver::solve_with_facial_reduction"
+                    ),
+                    Some(stop) => write!(f, "; facial reduction was tried and stopped: {stop}"),
+                }
+            }
             FailureCause::IndefiniteGram { lambda_min } => write!(
                 f,
                 "the solver's Gram matrix is indefinite (λ_min = {lambda_min:.2e}): the solve did not reach a \
@@ -448,17 +510,26 @@ impl fmt::Display for Certificate {
                 "  {:<24} {:?} N={:<3} λmin={:+.3e} max|r|={:.3e} unmatched={:.1e} margin={:+.3e}",
                 c.name, c.kind, c.basis_size, c.lambda_min, c.max_residual, c.unmatched_residual, c.margin,
             )?;
-            match c.rigorous.status {
-                RigorousStatus::Skipped => writeln!(f, " FAIL")?,
-                RigorousStatus::Proved if c.rigorous.multiplier_perturbation > 0.0 => writeln!(
+            match (c.rigorous.status, c.rigorous.proof) {
+                (RigorousStatus::Skipped, _) => writeln!(f, " FAIL")?,
+                (RigorousStatus::Proved, ProofMethod::ExactOnFace { basis, correction }) => writeln!(
+                    f,
+                    " | exact on a reduced basis of {basis}: projection moved Q′ by ≤{correction:.1e}, LDLᵀ proved ok"
+                )?,
+                (RigorousStatus::Proved, _) if c.rigorous.multiplier_perturbation > 0.0 => writeln!(
                     f,
                     " | ρ≤{:.3e} shift={:.3e} repair≤{:.1e} proved ok",
                     c.rigorous.residual_bound, c.rigorous.shift, c.rigorous.multiplier_perturbation
                 )?,
-                RigorousStatus::Proved => {
+                (RigorousStatus::Proved, _) => {
                     writeln!(f, " | ρ≤{:.3e} shift={:.3e} proved ok", c.rigorous.residual_bound, c.rigorous.shift)?
                 }
-                s => writeln!(
+                (s, ProofMethod::ExactOnFace { basis, .. }) => writeln!(
+                    f,
+                    " | exact on a reduced basis of {basis}: max|r|={:.3e} FAIL: {s}",
+                    c.rigorous.residual_bound
+                )?,
+                (s, _) => writeln!(
                     f,
                     " | ρ≤{:.3e} unmatched≤{:.1e} shift={:.3e} FAIL: {s}",
                     c.rigorous.residual_bound, c.rigorous.unmatched_bound, c.rigorous.shift
@@ -502,10 +573,21 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
             let q = DMatrix::from_fn(k, k, |i, j| x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
             for j in 0..k {
                 for i in 0..=j {
-                    let w = if i == j { 1.0 } else { 2.0 };
-                    let a = gram.basis[i].mul(&gram.basis[j]).into_exponents();
-                    *res.entry(a.clone()).or_insert(0.0) -= w * q[(i, j)];
-                    matched.insert(a);
+                    match &gram.face {
+                        None => {
+                            let w = if i == j { 1.0 } else { 2.0 };
+                            let a = gram.basis[i].mul(&gram.basis[j]).into_exponents();
+                            *res.entry(a.clone()).or_insert(0.0) -= w * q[(i, j)];
+                            matched.insert(a);
+                        }
+                        // A reduced basis: Q′_ij carries the polynomial w_ij·b_i b_j.
+                        Some(face) => {
+                            for (a, c) in &face.products_f64[j * (j + 1) / 2 + i] {
+                                *res.entry(a.clone()).or_insert(0.0) -= c * q[(i, j)];
+                                matched.insert(a.clone());
+                            }
+                        }
+                    }
                 }
             }
             n += k;
@@ -560,14 +642,21 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
     }
     // The rigorous check of every block that passed the pre-filter (program-wide: the repair of
     // unmatched coefficients may perturb a multiplier shared by several constraints).
+    // A constraint with a reduced basis gets the exact check instead ([`face`]).
     let nc = program.sos.len();
-    let run: Vec<bool> = cert.sos[..nc].iter().map(|c| c.float_passed).collect();
+    let faced: Vec<bool> =
+        program.sos.iter().map(|s| s.grams.iter().any(|&g| program.grams[g].face.is_some())).collect();
+    let run: Vec<bool> = cert.sos[..nc].iter().zip(&faced).map(|(c, &f)| c.float_passed && !f).collect();
+    let run_face: Vec<bool> = cert.sos[..nc].iter().zip(&faced).map(|(c, &f)| c.float_passed && f).collect();
     let run_mult: Vec<bool> = cert.sos[nc..].iter().map(|c| c.float_passed).collect();
-    if run.iter().chain(&run_mult).any(|&r| r) {
+    if run.iter().chain(&run_mult).chain(&run_face).any(|&r| r) {
         let t0 = std::time::Instant::now();
-        let (constraints, multipliers) = rigorous::check_program(program, x, theta, &run, &run_mult);
+        let (constraints, multipliers, repaired) = rigorous::check_program(program, x, theta, &run, &run_mult);
         for (c, r) in cert.sos.iter_mut().zip(constraints.into_iter().chain(multipliers)) {
             c.rigorous = r;
+        }
+        for (k, s) in program.sos.iter().enumerate().filter(|(k, _)| run_face[*k]) {
+            cert.sos[k].rigorous = face::check_constraint(program, s, x, theta, &repaired);
         }
         cert.rigorous_time = t0.elapsed();
     }

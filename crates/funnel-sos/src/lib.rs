@@ -70,6 +70,7 @@ mod blas;
 pub mod certificate;
 pub mod error;
 pub mod expr;
+pub mod facial;
 pub mod poly;
 pub mod program;
 pub mod sdp;
@@ -80,6 +81,7 @@ pub mod synthesis;
 pub use certificate::{Certificate, CheckKind, ResidualCheck, SosCheck};
 pub use error::{Result, SosError};
 pub use expr::{AffineExpr, Param, Var};
+pub use facial::{FacialReport, FacialRound, FacialSettings, FacialStop};
 pub use poly::AffinePolynomial;
 pub use program::{
     box_polynomial, EqualityConstraint, GramOrigin, MarginScope, ParameterPolynomial, ScalarConstraint, Sense,

@@ -76,6 +76,10 @@ impl MarginScope {
 /// A Gram matrix block: `Q` (symmetric, order `n = basis.len()`) with its upper triangle
 /// `Q_ij, i ≤ j` stored as the decision variables `first + j(j+1)/2 + i` (column-wise, the
 /// order of Clarabel's svec).
+///
+/// With a [`FaceBasis`] (facial reduction, [`crate::facial`]) the Gram is `Q′` over the
+/// polynomial basis `b = Wᵀm` (`m = basis`, the monomials), of order `n′ = W.cols`: the
+/// polynomial is `bᵀQ′b = mᵀ(WQ′Wᵀ)m`.
 #[derive(Clone, Debug)]
 pub(crate) struct Gram {
     pub name: String,
@@ -83,11 +87,54 @@ pub(crate) struct Gram {
     pub basis: Vec<Monomial>,
     pub first: u32,
     pub origin: GramOrigin,
+    /// `None`: the monomial basis. `Some`: a reduced polynomial basis.
+    pub face: Option<std::sync::Arc<FaceBasis>>,
+}
+
+/// A polynomial Gram basis `b_k = Σ_a W_ak m_a` with an exact rational `W` (`n × n′`, rank
+/// `n′`), found by facial reduction: every Gram `Q ⪰ 0` of the constraint has its range in
+/// `range(W)`, so `Q = WQ′Wᵀ`.
+///
+/// The reduced Gram keeps its variable slots: `Q′` uses the first `n′(n′+1)/2` of the
+/// `slots = n(n+1)/2` variables of the monomial Gram, and the rest are fixed to zero by the
+/// compiled program (one zero row each), so that no other variable changes its index.
+#[derive(Clone, Debug)]
+pub(crate) struct FaceBasis {
+    /// `W` row-major, `W[a][k]` (row `a`: monomial `m_a`; column `k`: polynomial `b_k`).
+    pub w: Vec<Vec<crate::certificate::face::Rat>>,
+    /// Per upper-triangle entry `t = j(j+1)/2 + i` of `Q′`, the polynomial `w_ij·b_i b_j`
+    /// (`w = 1` on the diagonal, `2` off it), exactly.
+    pub products: Vec<Vec<(Vec<u32>, crate::certificate::face::Rat)>>,
+    /// The same, each coefficient rounded to the nearest `f64` (what the solver sees).
+    pub products_f64: Vec<Vec<(Vec<u32>, f64)>>,
+    /// The number of variable slots of the Gram (those of its original monomial Gram).
+    pub slots: usize,
+}
+
+impl FaceBasis {
+    /// `n′`, the number of basis polynomials.
+    pub fn order(&self) -> usize {
+        self.w.first().map_or(0, Vec::len)
+    }
 }
 
 impl Gram {
     pub fn order(&self) -> usize {
-        self.basis.len()
+        match &self.face {
+            None => self.basis.len(),
+            Some(f) => f.order(),
+        }
+    }
+    /// The variables of the monomial Gram's slots that a reduced Gram does not use (empty
+    /// without a face).
+    pub fn unused_slots(&self) -> std::ops::Range<u32> {
+        match &self.face {
+            None => self.first..self.first,
+            Some(f) => {
+                let n = f.order();
+                self.first + (n * (n + 1) / 2) as u32..self.first + f.slots as u32
+            }
+        }
     }
     /// Decision variable of `Q_ij` (either triangle).
     pub fn var(&self, i: usize, j: usize) -> u32 {
@@ -438,7 +485,7 @@ impl SosProgram {
                 self.vars.push(VarInfo { name: format!("{name}.Q[{i},{j}]"), kind: VarKind::Gram(g) });
             }
         }
-        self.grams.push(Gram { name, vars, basis, first, origin });
+        self.grams.push(Gram { name, vars, basis, first, origin, face: None });
         g
     }
 

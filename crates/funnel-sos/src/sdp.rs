@@ -159,28 +159,51 @@ impl Compiled {
             for &g in &s.grams {
                 let gram = &program.grams[g];
                 let n = gram.order();
-                for j in 0..n {
-                    for i in 0..=j {
-                        let a = gram.basis[i].mul(&gram.basis[j]).into_exponents();
-                        let r = match row_of.get(&a) {
-                            Some(&r) => r,
-                            None => {
-                                let r = bld.next();
-                                origins.push(Origin {
-                                    what: format!(
-                                        "coefficient of {} in `{}`",
-                                        display_mono(&funnel_core::Monomial::new(a.clone()), &gram.vars),
-                                        s.name
-                                    ),
-                                });
-                                row_of.insert(a, r);
-                                r
+                let mut row = |a: Vec<u32>, bld: &mut Builder| match row_of.get(&a) {
+                    Some(&r) => r,
+                    None => {
+                        let r = bld.next();
+                        origins.push(Origin {
+                            what: format!(
+                                "coefficient of {} in `{}`",
+                                display_mono(&funnel_core::Monomial::new(a.clone()), &gram.vars),
+                                s.name
+                            ),
+                        });
+                        row_of.insert(a, r);
+                        r
+                    }
+                };
+                match &gram.face {
+                    None => {
+                        for j in 0..n {
+                            for i in 0..=j {
+                                let r = row(gram.basis[i].mul(&gram.basis[j]).into_exponents(), &mut bld);
+                                let w = if i == j { 1.0 } else { 2.0 };
+                                bld.trip.push((r, gram.var(i, j), 0, -w));
                             }
-                        };
-                        let w = if i == j { 1.0 } else { 2.0 };
-                        bld.trip.push((r, gram.var(i, j), 0, -w));
+                        }
+                    }
+                    // A reduced basis: Q′_ij contributes w_ij·b_i b_j, a polynomial.
+                    Some(face) => {
+                        for j in 0..n {
+                            for i in 0..=j {
+                                for (a, c) in &face.products_f64[j * (j + 1) / 2 + i] {
+                                    let r = row(a.clone(), &mut bld);
+                                    bld.trip.push((r, gram.var(i, j), 0, -c));
+                                }
+                            }
+                        }
                     }
                 }
+            }
+        }
+        // The variable slots a reduced Gram does not use: fixed to zero.
+        for gram in &program.grams {
+            for v in gram.unused_slots() {
+                let r = bld.next();
+                origins.push(Origin { what: format!("unused slot x{v} of the reduced Gram `{}`", gram.name) });
+                bld.trip.push((r, v, 0, 1.0));
             }
         }
         for e in &program.equalities {
@@ -340,6 +363,13 @@ impl SosSolver {
         crate::blas::single_threaded_unless_configured();
         let compiled = Compiled::new(program)?;
         Ok(SosSolver { theta: program.param_values(), compiled: Arc::new(compiled), settings })
+    }
+
+    /// A solver for `program` (a variant of this one's, e.g. with a reduced basis) with this
+    /// solver's parameter values and settings.
+    pub(crate) fn recompiled(&self, program: &SosProgram) -> Result<SosSolver> {
+        let compiled = Compiled::new(program)?;
+        Ok(SosSolver { theta: self.theta.clone(), compiled: Arc::new(compiled), settings: self.settings.clone() })
     }
 
     /// The compiled program.
@@ -601,6 +631,10 @@ impl SosSolver {
                     }
                 }
             }
+            // Zero in exact arithmetic (their rows say so); the solver's rounding is dropped.
+            for v in gram.unused_slots() {
+                x[v as usize] = 0.0;
+            }
         }
         info.objective = match &c.program.objective {
             Some((_, e)) => e.eval(&x, &self.theta),
@@ -616,6 +650,7 @@ impl SosSolver {
             compiled: Arc::clone(&self.compiled),
             certificate,
             check_tol: self.settings.check_tol,
+            facial: None,
         })
     }
 }

@@ -1,7 +1,7 @@
 //! Solve results: typed status, sizes, times, decision-variable values, Gram matrices, and the
 //! certificate check.
 
-use crate::certificate::Certificate;
+use crate::certificate::{Certificate, FailureCause};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Var};
 use crate::poly::AffinePolynomial;
@@ -222,6 +222,10 @@ pub struct SosSolution {
     pub(crate) compiled: Shared,
     pub(crate) certificate: Certificate,
     pub(crate) check_tol: f64,
+    /// What facial reduction did (`None`: not tried, [`SosSolver::solve`]).
+    ///
+    /// [`SosSolver::solve`]: crate::SosSolver::solve
+    pub(crate) facial: Option<crate::facial::FacialReport>,
 }
 
 impl SosSolution {
@@ -250,12 +254,37 @@ impl SosSolution {
         self.certificate.passed()
     }
 
-    /// `Ok(self)` if certified, otherwise [`SosError::NotCertified`] naming the first failure.
+    /// `Ok(self)` if certified, otherwise [`SosError::NotCertified`] naming the first failure
+    /// (for a singular Gram, with what facial reduction did, if it was tried).
     pub fn require_certified(&self) -> Result<&Self> {
         match self.certificate.failure() {
             None => Ok(self),
-            Some(f) => Err(SosError::NotCertified { constraint: f.constraint, margin: f.margin, cause: f.cause }),
+            Some(mut f) => {
+                if let FailureCause::SingularGram { facial, .. } = &mut f.cause {
+                    *facial = self.facial.as_ref().map(|r| r.stop.clone());
+                }
+                Err(SosError::NotCertified { constraint: f.constraint, margin: f.margin, cause: f.cause })
+            }
         }
+    }
+
+    /// What facial reduction did, if this solution comes from
+    /// [`SosSolver::solve_with_facial_reduction`] and the first solve did not certify.
+    ///
+    /// [`SosSolver::solve_with_facial_reduction`]: crate::SosSolver::solve_with_facial_reduction
+    pub fn facial_reduction(&self) -> Option<&crate::facial::FacialReport> {
+        self.facial.as_ref()
+    }
+
+    /// The reduced basis polynomials `b = Wᵀm` of an SOS constraint's first Gram block and its
+    /// Gram `Q′` (`p ≈ bᵀQ′b`), if facial reduction reduced it.
+    pub fn reduced_gram(&self, c: SosConstraint) -> Option<(Vec<String>, DMatrix<f64>)> {
+        let g = *self.compiled.program.sos.get(c.0)?.grams.first()?;
+        let gram = &self.compiled.program.grams[g];
+        let face = gram.face.as_ref()?;
+        let n = face.order();
+        let q = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+        Some((crate::facial::basis_strings(gram, face), q))
     }
 
     /// The value of a decision variable (NaN if it is not one of this program's).
@@ -283,10 +312,18 @@ impl SosSolution {
         p.eval_coefficients(&self.x, &self.theta)
     }
 
+    /// The Gram over the monomial basis; for a reduced Gram `Q′`, `WQ′Wᵀ` (rounded).
     fn gram_matrix(&self, g: usize) -> GramMatrix {
         let gram = &self.compiled.program.grams[g];
         let n = gram.order();
-        let matrix = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+        let q = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+        let matrix = match &gram.face {
+            None => q,
+            Some(face) => {
+                let w = DMatrix::from_fn(gram.basis.len(), n, |a, k| crate::certificate::face::to_f64(&face.w[a][k]));
+                &w * q * w.transpose()
+            }
+        };
         GramMatrix { name: gram.name.clone(), vars: gram.vars.clone(), basis: gram.basis.clone(), matrix }
     }
 

@@ -4,7 +4,7 @@
 use super::cholesky::{shift_for, verify_pd};
 use super::exact::sign_of_sum_of_products;
 use super::interval::{div_up, Interval};
-use super::{RigorousCheck, RigorousStatus};
+use super::{ProofMethod, RigorousCheck, RigorousStatus};
 use crate::expr::AffineExpr;
 use crate::program::{Gram, GramOrigin, SosData, SosProgram, VarKind};
 use std::cmp::Ordering;
@@ -145,13 +145,16 @@ struct Unmatched {
 ///    multiplier's Gram matrix is proved positive definite with radius `d_v` (Rump's
 ///    Corollary 2.7 covers every matrix in that box).
 /// 3. Matched residuals enclosed, `ρ`, Rump's test per block ([`super::cholesky`]).
+///
+/// Also returns the repair radii `d_v` of the perturbed multiplier entries (the exact check on
+/// a reduced basis must not rely on them, [`super::face`]).
 pub(crate) fn check_program(
     program: &SosProgram,
     x: &[f64],
     theta: &[f64],
     run: &[bool],
     run_mult: &[bool],
-) -> (Vec<RigorousCheck>, Vec<RigorousCheck>) {
+) -> (Vec<RigorousCheck>, Vec<RigorousCheck>, HashMap<u32, f64>) {
     let is_multiplier_entry = |v: u32| {
         program
             .vars
@@ -233,6 +236,7 @@ pub(crate) fn check_program(
             unmatched_bound: unmatched_bound[c],
             shift: 0.0,
             multiplier_perturbation: repair_size[c],
+            proof: ProofMethod::IntervalCholesky,
         };
         if !repaired_ok[c] {
             out.status = RigorousStatus::UnmatchedResidual;
@@ -309,11 +313,12 @@ pub(crate) fn check_program(
             unmatched_bound: 0.0,
             shift: shift_for(&(0..n).map(|i| q[i * n + i]).collect::<Vec<_>>(), r),
             multiplier_perturbation: r,
+            proof: ProofMethod::IntervalCholesky,
         };
         if let Err(reason) = verify_pd(&q, n, r) {
             out.status = RigorousStatus::NotPositiveDefinite { block: 0, reason };
         }
         mult.push(out);
     }
-    (checks, mult)
+    (checks, mult, vals.radius)
 }

@@ -1,0 +1,515 @@
+//! Facial reduction: re-solving an SOS constraint whose Gram matrices are all singular over a
+//! reduced *polynomial* basis, so that it can be certified exactly.
+//!
+//! **Why.** If `Q ⪰ 0` and `vᵀQv = 0` then `Qv = 0`. When the polynomial forces some
+//! combination `vᵀm` of the basis monomials to vanish in every decomposition — Rosenbrock's
+//! `(1 − x)² + 100(y − x²)²` over the Newton basis `m = [1, y, x, x²]` forces `v = (0, 1, 0, 1)`:
+//! the `{y, x²}` block of every Gram is `[[100, −100], [−100, 100]]` — every feasible Gram lies
+//! on the face `Q = WQ′Wᵀ` of the PSD cone, `W` spanning `v⊥`. No Gram is positive definite, so
+//! the rigorous check (which needs a margin) never passes, at any objective value. Over the
+//! polynomial basis `b = Wᵀm` (for Rosenbrock `[1, x, x² − y]`) the Gram `Q′` can be
+//! definite. Dropping monomials is not enough: `v` is not a coordinate vector.
+//!
+//! **How** ([`SosSolver::solve_with_facial_reduction`]):
+//!
+//! 1. Solve as [`SosSolver::solve`]. If the certificate passes, that solution is returned
+//!    untouched — a program that certifies is never re-solved.
+//! 2. For every SOS constraint whose check failed with a Gram block singular to the solver's
+//!    accuracy (`λ_min ≤ kernel_tol·max_i Q_ii`): the numerical kernel `N` is the eigenvectors
+//!    below that threshold, cut at the largest ratio between consecutive eigenvalues (the
+//!    forced zeros sit orders of magnitude below the smallest genuine eigenvalue).
+//! 3. *Rationalise* `N`: its reduced row echelon form (full pivoting, so that a pivot is never
+//!    an entry polluted by the solver's error), each row rounded to integers over the smallest
+//!    common denominator `d ≤` [`FacialSettings::max_denominator`] that moves no `d·v_c` by
+//!    more than [`FacialSettings::rational_tol`]; each rational kernel vector must still nearly be a
+//!    kernel vector of the solved Gram (`‖Qv‖_∞ ≤ rational_tol·max Q_ii·‖v‖`). `W`, exact, spans the
+//!    rational null space of the echelon rows: one basis polynomial `b_f = m_f − Σ_r R_rf m_{p_r}`
+//!    per non-pivot monomial `m_f`. (On a Gram already reduced, `W ← W·W″`.)
+//! 4. Re-solve with the Gram over `b` (same variables, parameters and settings; the reduced
+//!    Gram keeps the variable slots, [`crate::program`]), and check: a reduced constraint gets
+//!    the exact check of [`crate::certificate`]'s `face` module (exact projection onto the
+//!    polynomial's affine space, exact `LDLᵀ`). Repeat from 2 while the check fails with a
+//!    singular Gram, at most [`FacialSettings::max_rounds`] re-solves.
+//!
+//! **Soundness never depends on `W`.** A wrong face (a kernel rounded to the wrong rational)
+//! makes the re-solve infeasible or the exact check fail; it cannot make a false certificate.
+//!
+//! **Objective values.** A real zero of the polynomial at the optimum (Rosenbrock's minimiser
+//! `(1, 1)` at `γ* = 0`) makes even the reduced Gram singular at `γ*`: certify a value below
+//! `γ*` (a margin, as for any rigorous check), and identify the face there — the forced zeros
+//! are then far below the genuine eigenvalues, and the kernel is accurate.
+//!
+//! Why a method and not the default of `solve`: the synthesis re-solves programs that fail
+//! certification on purpose (bisection probes), and its results must not change; facial
+//! reduction is for programs whose failure is structural.
+
+use crate::certificate::face::{to_f64, Rat};
+use crate::error::{Result, SosError};
+use crate::program::{display_mono, FaceBasis, Gram, SosProgram};
+use crate::sdp::SosSolver;
+use crate::solution::{SolveStatus, SosSolution};
+use crate::CheckKind;
+use nalgebra::DMatrix;
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, Zero};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::sync::Arc;
+
+/// Settings of facial reduction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FacialSettings {
+    /// At most this many re-solves.
+    pub max_rounds: usize,
+    /// An eigenvalue of a solved Gram block is a kernel candidate iff it is at most this
+    /// fraction of the block's largest diagonal entry.
+    pub kernel_tol: f64,
+    /// The largest denominator of a rationalised kernel entry.
+    pub max_denominator: u64,
+    /// The largest rounding of `d·v` to an integer, for a row `v` of the kernel's echelon form
+    /// (pivot `1`) and its common denominator `d`.
+    pub rational_tol: f64,
+}
+
+impl Default for FacialSettings {
+    /// 4 rounds; kernel below `10⁻⁶` of the largest diagonal entry (interior-point solvers stop
+    /// at about `10⁻⁸` relative, and a forced zero came out at `10⁻¹³`–`10⁻⁹` on the tests'
+    /// problems); denominators up to 100; `d·v` rounded by at most `0.05` — the solver's error
+    /// pollutes a kernel vector by about its residual over the gap to the next eigenvalue
+    /// (`2·10⁻³` for Rosenbrock at `γ = −10⁻⁴`, `5·10⁻⁴` for Goldstein–Price at `γ = 2.99`,
+    /// times `d = 27` there).
+    fn default() -> Self {
+        FacialSettings { max_rounds: 4, kernel_tol: 1e-6, max_denominator: 100, rational_tol: 0.05 }
+    }
+}
+
+/// One reduction of one Gram block.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FacialRound {
+    /// The Gram block's name.
+    pub gram: String,
+    /// Its basis size before.
+    pub from: usize,
+    /// Its basis size after.
+    pub to: usize,
+    /// The reduced basis polynomials, as text (`x^2 - y`).
+    pub basis: Vec<String>,
+}
+
+/// Why facial reduction stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FacialStop {
+    /// The certificate passed.
+    Certified,
+    /// The certificate failed, but not with a singular SOS-constraint Gram block (nothing
+    /// facial reduction addresses; the certificate says what failed).
+    NotSingular,
+    /// The kernel of this Gram block is not rational to the settings' accuracy.
+    KernelNotRational {
+        /// The Gram block.
+        gram: String,
+    },
+    /// The kernel would be the whole basis: the polynomial would have to vanish.
+    WholeBasis {
+        /// The Gram block.
+        gram: String,
+    },
+    /// The re-solve over the reduced basis failed with this status (infeasible: the face was
+    /// wrong, or there is no certificate at this objective value).
+    ResolveFailed {
+        /// The solver's status.
+        status: SolveStatus,
+    },
+    /// [`FacialSettings::max_rounds`] re-solves did not certify.
+    RoundLimit,
+}
+
+impl fmt::Display for FacialStop {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FacialStop::Certified => f.write_str("certified"),
+            FacialStop::NotSingular => f.write_str("the remaining failure is not a singular Gram matrix"),
+            FacialStop::KernelNotRational { gram } => write!(
+                f,
+                "the kernel of `{gram}` is not rational to the settings' accuracy (raise max_denominator or \
+                 rational_tol, or identify the face at an objective value further from the optimum, where the \
+                 kernel is computed more accurately)"
+            ),
+            FacialStop::WholeBasis { gram } => {
+                write!(f, "the whole Gram matrix of `{gram}` vanishes: the polynomial would have to be zero")
+            }
+            FacialStop::ResolveFailed { status } => write!(
+                f,
+                "the re-solve over the reduced basis failed ({status}): the face was wrong, or no certificate \
+                 exists at this objective value — back off the objective"
+            ),
+            FacialStop::RoundLimit => f.write_str(
+                "the Gram stayed singular after every allowed reduction: the polynomial has a real zero at this \
+                 objective value (its minimiser) — certify a less ambitious objective bound",
+            ),
+        }
+    }
+}
+
+/// What facial reduction did ([`SosSolution::facial_reduction`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FacialReport {
+    /// Every reduction that was re-solved, in order.
+    pub rounds: Vec<FacialRound>,
+    /// Why it stopped.
+    pub stop: FacialStop,
+    /// The number of solves, the first one included.
+    pub solves: usize,
+}
+
+impl SosSolver {
+    /// [`SosSolver::solve`], then facial reduction while the certificate fails with a singular
+    /// SOS-constraint Gram (see [`crate::facial`]). A solution that certifies at once is
+    /// returned untouched. Otherwise the last successful solve is returned, certified or not,
+    /// with [`SosSolution::facial_reduction`] saying what was done; its program
+    /// ([`SosSolution::program`]) has the reduced bases. Errors of the first solve are
+    /// returned as from `solve`.
+    pub fn solve_with_facial_reduction(&self, fs: &FacialSettings) -> Result<SosSolution> {
+        let mut sol = self.solve()?;
+        if sol.certified() {
+            return Ok(sol);
+        }
+        let mut report = FacialReport { rounds: Vec::new(), stop: FacialStop::RoundLimit, solves: 1 };
+        let mut current = self.clone();
+        loop {
+            if sol.certified() {
+                report.stop = FacialStop::Certified;
+                break;
+            }
+            if report.solves > fs.max_rounds {
+                report.stop = FacialStop::RoundLimit;
+                break;
+            }
+            let (program, rounds) = match reduce(current.program(), &sol, fs) {
+                Ok(r) => r,
+                Err(stop) => {
+                    report.stop = stop;
+                    break;
+                }
+            };
+            let next = current.recompiled(&program)?;
+            report.solves += 1;
+            match next.solve() {
+                Ok(s) => {
+                    sol = s;
+                    current = next;
+                    report.rounds.extend(rounds);
+                }
+                Err(e) => {
+                    report.stop = FacialStop::ResolveFailed { status: status_of(&e) };
+                    break;
+                }
+            }
+        }
+        sol.facial = Some(report);
+        Ok(sol)
+    }
+}
+
+fn status_of(e: &SosError) -> SolveStatus {
+    match e {
+        SosError::Infeasible { info, .. }
+        | SosError::DualInfeasible { info }
+        | SosError::IterationLimit { info }
+        | SosError::TimeLimit { info }
+        | SosError::NumericalTrouble { info, .. } => info.status,
+        _ => SolveStatus::Other,
+    }
+}
+
+/// The program with every singular Gram block of a failed SOS constraint reduced, or why not.
+fn reduce(
+    program: &SosProgram,
+    sol: &SosSolution,
+    fs: &FacialSettings,
+) -> std::result::Result<(SosProgram, Vec<FacialRound>), FacialStop> {
+    let cert = sol.certificate();
+    let mut out = program.clone();
+    let mut rounds = Vec::new();
+    for (s, chk) in program.sos.iter().zip(cert.sos.iter().filter(|c| c.kind == CheckKind::Constraint)) {
+        // (NaN counts as not singular.)
+        let singular = chk.lambda_min <= fs.kernel_tol * chk.gram_scale;
+        if chk.passed || !singular {
+            continue;
+        }
+        for &g in &s.grams {
+            let gram = &program.grams[g];
+            let n = gram.order();
+            let q =
+                DMatrix::from_fn(n, n, |i, j| sol.values().get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
+            let Some(kernel) = kernel(&q, fs.kernel_tol) else { continue };
+            if kernel.ncols() == n {
+                return Err(FacialStop::WholeBasis { gram: gram.name.clone() });
+            }
+            let Some(w2) = rational_complement(&q, &kernel, fs) else {
+                return Err(FacialStop::KernelNotRational { gram: gram.name.clone() });
+            };
+            let face = compose(gram, w2);
+            let round =
+                FacialRound { gram: gram.name.clone(), from: n, to: face.order(), basis: basis_strings(gram, &face) };
+            out.grams[g].face = Some(Arc::new(face));
+            rounds.push(round);
+        }
+    }
+    if rounds.is_empty() {
+        Err(FacialStop::NotSingular)
+    } else {
+        Ok((out, rounds))
+    }
+}
+
+/// The numerical kernel of a symmetric block: the eigenvectors of the `k` smallest
+/// eigenvalues, `k` where the ratio `λ_k / λ_{k−1}` is largest among the eigenvalues below
+/// `tol·max_i Q_ii` (`None`: none below, or not finite).
+fn kernel(q: &DMatrix<f64>, tol: f64) -> Option<DMatrix<f64>> {
+    let n = q.nrows();
+    if n == 0 || q.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let scale = (0..n).map(|i| q[(i, i)].abs()).fold(0.0, f64::max);
+    let e = q.clone().symmetric_eigen();
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
+    let lam: Vec<f64> = idx.iter().map(|&i| e.eigenvalues[i]).collect();
+    let below = lam.iter().take_while(|&&l| l <= tol * scale).count();
+    if below == 0 {
+        return None;
+    }
+    // Ratios against a floor, so that zero or slightly negative eigenvalues compare.
+    let floor = (f64::EPSILON * scale).max(f64::MIN_POSITIVE);
+    let k = (1..=below)
+        .max_by(|&a, &b| {
+            let r = |k: usize| lam.get(k).map_or(f64::INFINITY, |&next| next.max(floor) / lam[k - 1].max(floor));
+            r(a).total_cmp(&r(b))
+        })
+        .unwrap_or(below);
+    Some(DMatrix::from_fn(n, k, |i, j| e.eigenvectors[(i, idx[j])]))
+}
+
+/// The smallest common denominator `d ≤ max_den` with every `d·v_c` within `tol` of an
+/// integer, and those integers over `d` (`None`: there is none). Rounding a row of the echelon
+/// form *simultaneously* is what makes a polluted kernel rationalise to the right face: the
+/// entries of one row share the denominator of their pivot minor (27 on Goldstein–Price), and
+/// rounding each entry to its own simplest fraction picks a wrong one (`13/25` for
+/// `14/27 + 5·10⁻⁴`).
+fn common_denominator(v: &[f64], tol: f64, max_den: u64) -> Option<Vec<Rat>> {
+    if v.iter().any(|x| !x.is_finite() || x.abs() > 1e12) {
+        return None;
+    }
+    (1..=max_den).find_map(|d| {
+        let df = d as f64;
+        v.iter()
+            .all(|x| (df * x - (df * x).round()).abs() <= tol)
+            .then(|| v.iter().map(|x| Rat::new(BigInt::from((df * x).round() as i64), BigInt::from(d))).collect())
+    })
+}
+
+/// An exact `W` (`n × (n − k)`) whose columns span the orthogonal complement of a rational
+/// approximation of the numerical kernel `K` (`n × k`), or `None` if `K` does not rationalise.
+fn rational_complement(q: &DMatrix<f64>, kernel: &DMatrix<f64>, fs: &FacialSettings) -> Option<Vec<Vec<Rat>>> {
+    let (n, k) = (kernel.nrows(), kernel.ncols());
+    // Reduced row echelon form of Kᵀ with full pivoting.
+    let mut a: Vec<Vec<f64>> = (0..k).map(|r| (0..n).map(|c| kernel[(c, r)]).collect()).collect();
+    let mut pivot_cols: Vec<usize> = Vec::with_capacity(k);
+    for r in 0..k {
+        let mut best = (0.0, r, 0);
+        for (rr, row) in a.iter().enumerate().skip(r) {
+            for (c, v) in row.iter().enumerate() {
+                if !pivot_cols.contains(&c) && v.abs() > best.0 {
+                    best = (v.abs(), rr, c);
+                }
+            }
+        }
+        let (mag, pr, pc) = best;
+        if mag < 1e-3 {
+            return None; // numerically rank-deficient: eigenvectors are orthonormal, so not expected
+        }
+        a.swap(r, pr);
+        let p = a[r][pc];
+        for v in &mut a[r] {
+            *v /= p;
+        }
+        let pivot_row = a[r].clone();
+        for (rr, row) in a.iter_mut().enumerate() {
+            if rr != r {
+                let f = row[pc];
+                for (v, p) in row.iter_mut().zip(&pivot_row) {
+                    *v -= f * p;
+                }
+            }
+        }
+        pivot_cols.push(pc);
+    }
+    // Rationalise, with the pivot structure exact (1 on the pivot, 0 in the other pivot columns).
+    let mut rows: Vec<Vec<Rat>> = Vec::with_capacity(k);
+    for (r, row) in a.iter().enumerate() {
+        let mut v = row.clone();
+        for (pr, &pc) in pivot_cols.iter().enumerate() {
+            v[pc] = if pr == r { 1.0 } else { 0.0 };
+        }
+        rows.push(common_denominator(&v, fs.rational_tol, fs.max_denominator)?);
+    }
+    // Each rational vector must still be nearly in the Gram's kernel: the solver's error
+    // pollutes the float kernel by up to the rounding allowed (10⁻⁴ on the Motzkin product), so
+    // the test is at that level; it catches a gross misrounding, and soundness does not rest
+    // on it.
+    let scale = (0..n).map(|i| q[(i, i)].abs()).fold(0.0, f64::max);
+    for row in &rows {
+        let v: Vec<f64> = row.iter().map(to_f64).collect();
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let qv = (0..n).map(|i| (0..n).map(|j| q[(i, j)] * v[j]).sum::<f64>().abs()).fold(0.0, f64::max);
+        let near_kernel = qv <= fs.rational_tol * scale * norm;
+        if !near_kernel {
+            return None;
+        }
+    }
+    // The null space of the rows: one column per free (non-pivot) column f.
+    let free: Vec<usize> = (0..n).filter(|c| !pivot_cols.contains(c)).collect();
+    let mut w = vec![vec![Rat::zero(); free.len()]; n];
+    for (col, &f) in free.iter().enumerate() {
+        w[f][col] = Rat::one();
+        for (r, &pc) in pivot_cols.iter().enumerate() {
+            w[pc][col] = -rows[r][f].clone();
+        }
+    }
+    Some(integral_columns(w))
+}
+
+/// `W` with every column scaled by the least common multiple of its denominators (and divided
+/// by the gcd of its numerators): the same face, and integer basis polynomials, so that the
+/// products `b_i b_j` the solver sees are exact in `f64` (small integers). With rounded
+/// coefficients a face without an interior point can turn infeasible.
+fn integral_columns(mut w: Vec<Vec<Rat>>) -> Vec<Vec<Rat>> {
+    let cols = w.first().map_or(0, Vec::len);
+    for c in 0..cols {
+        let mut den = BigInt::one();
+        let mut num = BigInt::zero();
+        for row in &w {
+            den = den.lcm(row[c].denom());
+            num = num.gcd(row[c].numer());
+        }
+        if num.is_zero() {
+            continue;
+        }
+        let f = Rat::new(den.clone(), BigInt::one()) / Rat::new(num.clone(), BigInt::one());
+        for row in &mut w {
+            row[c] = &row[c] * &f;
+        }
+    }
+    w
+}
+
+/// The face of `gram` after a further reduction `W″` of its current Gram: `W = W₀·W″` over the
+/// monomials (`W₀ = I` for a monomial Gram), with the products `w_ij b_i b_j` expanded exactly.
+fn compose(gram: &Gram, w2: Vec<Vec<Rat>>) -> FaceBasis {
+    let (w, slots) = match &gram.face {
+        None => {
+            let n = gram.basis.len();
+            (w2, n * (n + 1) / 2)
+        }
+        Some(f) => {
+            let cols = w2.first().map_or(0, Vec::len);
+            let w = f
+                .w
+                .iter()
+                .map(|row| {
+                    (0..cols).map(|c| row.iter().zip(&w2).fold(Rat::zero(), |acc, (a, r2)| acc + a * &r2[c])).collect()
+                })
+                .collect();
+            (integral_columns(w), f.slots)
+        }
+    };
+    let m = &gram.basis;
+    let n2 = w.first().map_or(0, Vec::len);
+    let mut products = Vec::with_capacity(n2 * (n2 + 1) / 2);
+    for j in 0..n2 {
+        for i in 0..=j {
+            let weight = Rat::from_integer(if i == j { 1 } else { 2 }.into());
+            let mut poly: BTreeMap<Vec<u32>, Rat> = BTreeMap::new();
+            for (a, ra) in w.iter().enumerate().filter(|(_, r)| !r[i].is_zero()) {
+                for (c, rc) in w.iter().enumerate().filter(|(_, r)| !r[j].is_zero()) {
+                    let e = m[a].mul(&m[c]).into_exponents();
+                    *poly.entry(e).or_insert_with(Rat::zero) += &weight * &ra[i] * &rc[j];
+                }
+            }
+            products.push(poly.into_iter().filter(|(_, c)| !c.is_zero()).collect::<Vec<_>>());
+        }
+    }
+    let products_f64 = products
+        .iter()
+        .map(|p: &Vec<(Vec<u32>, Rat)>| p.iter().map(|(e, c)| (e.clone(), to_f64(c))).collect())
+        .collect();
+    FaceBasis { w, products, products_f64, slots }
+}
+
+/// The basis polynomials `b_k = Σ_a W_ak m_a` as text.
+pub(crate) fn basis_strings(gram: &Gram, face: &FaceBasis) -> Vec<String> {
+    (0..face.order())
+        .map(|k| {
+            let mut s = String::new();
+            for (a, row) in face.w.iter().enumerate() {
+                let c = &row[k];
+                if c.is_zero() {
+                    continue;
+                }
+                let mono = display_mono(&gram.basis[a], &gram.vars);
+                let mag = c.abs();
+                let sign = if c.is_negative() { "-" } else { "+" };
+                if s.is_empty() {
+                    s.push_str(if c.is_negative() { "-" } else { "" });
+                } else {
+                    s.push_str(&format!(" {sign} "));
+                }
+                if mag.is_one() {
+                    s.push_str(&mono);
+                } else if mono == "1" {
+                    s.push_str(&mag.to_string());
+                } else {
+                    s.push_str(&format!("{mag}*{mono}"));
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_round_to_a_common_denominator() {
+        let r = |n: i64, d: i64| Rat::new(n.into(), d.into());
+        assert_eq!(common_denominator(&[0.0018, 1.0], 0.05, 100), Some(vec![r(0, 1), r(1, 1)]));
+        // Goldstein–Price's second kernel row (14/27, −2/9, 2/3, 0, 1), polluted by 5·10⁻⁴:
+        // each entry alone would round to 13/25.
+        let row = [0.51905, -0.22207, 0.66696, 0.0, 1.0];
+        assert_eq!(common_denominator(&row, 0.05, 100), Some(vec![r(14, 27), r(-2, 9), r(2, 3), r(0, 1), r(1, 1)]));
+        assert_eq!(common_denominator(&[std::f64::consts::PI, 1.0], 1e-6, 100), None);
+        assert_eq!(common_denominator(&[f64::NAN], 0.05, 100), None);
+    }
+
+    /// Rosenbrock's forced kernel `(0, 1, 0, 1)` over `[1, y, x, x²]`, polluted by `10⁻³`:
+    /// `W` spans `[1, x, x² − y]` (or `[1, y − x², x]`, by the pivot), exactly.
+    #[test]
+    fn a_polluted_kernel_rationalises_to_the_exact_face() {
+        let q = DMatrix::from_row_slice(
+            4,
+            4,
+            &[1.0, 0.0, -1.0, 0.0, 0.0, 100.0, 0.0, -100.0, -1.0, 0.0, 1.0, 0.0, 0.0, -100.0, 0.0, 100.0],
+        );
+        let k = DMatrix::from_column_slice(4, 1, &[-0.0013, -0.7071, -0.0013, -0.7071]);
+        let w = rational_complement(&q, &k, &FacialSettings::default()).expect("rational");
+        // W's columns are orthogonal to (0, 1, 0, 1) exactly, and there are three.
+        assert_eq!(w[0].len(), 3);
+        for c in 0..3 {
+            assert!((w[1][c].clone() + w[3][c].clone()).is_zero());
+        }
+    }
+}
