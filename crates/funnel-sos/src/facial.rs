@@ -504,12 +504,12 @@ mod tests {
             4,
             &[1.0, 0.0, -1.0, 0.0, 0.0, 100.0, 0.0, -100.0, -1.0, 0.0, 1.0, 0.0, 0.0, -100.0, 0.0, 100.0],
         );
-        let k = DMatrix::from_column_slice(4, 1, &[-0.0013, -0.7071, -0.0013, -0.7071]);
+        let k = DMatrix::from_column_slice(4, 1, &[-0.0013, -0.7070, -0.0013, -0.7072]);
         let w = rational_complement(&q, &k, &FacialSettings::default()).expect("rational");
         // W's columns are orthogonal to (0, 1, 0, 1) exactly, and there are three.
         assert_eq!(w[0].len(), 3);
-        for c in 0..3 {
-            assert!((w[1][c].clone() + w[3][c].clone()).is_zero());
+        for (a, b) in w[1].iter().zip(&w[3]) {
+            assert!((a + b).is_zero());
         }
     }
 }
