@@ -165,24 +165,43 @@ fn report(
     Ok(())
 }
 
-/// One K̂-step SDP minimising `γ` with `V̂ = v`, recorded as `kind`. The outer error is a
-/// malformed parameter; the inner one the solve's own outcome.
-#[allow(clippy::too_many_arguments)]
-fn kstep_at(
-    steps: &mut Steps,
-    v: &Polynomial,
-    region: &[(String, TimePolynomial, TimePolynomial)],
-    kind: StepKind,
+/// What every SDP of one attempt at a region scale `p` shares: the compiled programs, the
+/// formulation and the spec, the region at `p`, and where its records and progress go.
+struct Attempt<'a> {
+    steps: &'a mut Steps,
+    f: &'a Formulation,
+    spec: &'a SynthesisSpec,
     p: f64,
-    iteration: u32,
-    records: &mut Vec<SdpRecord>,
-    progress: &mut dyn FnMut(&ProgressEvent),
-) -> Result<Result<(SosSolution, KStepResult)>> {
-    steps.kstep.set(v, region, -1e3)?;
-    let r = steps.kstep.solve();
-    let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-    report(record_of(kind, p, iteration, &rr), records, progress, steps.cancel.as_ref())?;
-    Ok(r)
+    region: Vec<(String, TimePolynomial, TimePolynomial)>,
+    records: &'a mut Vec<SdpRecord>,
+    progress: &'a mut dyn FnMut(&ProgressEvent),
+}
+
+/// What the alternation hands from one run to the next within an attempt.
+struct Carry {
+    /// The last `V̂` it used.
+    last: Polynomial,
+    /// The `V̂` whose K̂ step reached the lowest `γ`, with that `γ`.
+    best_v: Option<(Polynomial, f64)>,
+    /// The last run stopped early to hand over to the shape search.
+    handed_over: bool,
+}
+
+impl Attempt<'_> {
+    /// Reports one SDP of this attempt ([`report`]).
+    fn report(&mut self, rec: SdpRecord) -> Result<()> {
+        report(rec, self.records, self.progress, self.steps.cancel.as_ref())
+    }
+
+    /// One K̂-step SDP minimising `γ` with `V̂ = v`, recorded as `kind`. The outer error is a
+    /// malformed parameter; the inner one the solve's own outcome.
+    fn kstep(&mut self, v: &Polynomial, kind: StepKind, iteration: u32) -> Result<Result<(SosSolution, KStepResult)>> {
+        self.steps.kstep.set(v, &self.region, -1e3)?;
+        let r = self.steps.kstep.solve();
+        let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+        self.report(record_of(kind, self.p, iteration, &rr))?;
+        Ok(r)
+    }
 }
 
 /// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` (exact `c_i`) and of `P ≻ 0`.
@@ -290,13 +309,14 @@ pub fn attempt(
         return Err(crate::error::SynthError::Spec("attempt: no starting V̂".into()));
     };
     steps.set_accuracy(Accuracy::Scoring);
+    let region = spec.region_at_t(p);
+    let mut a = Attempt { steps, f, spec, p, region, records, progress };
     let mut v0 = first.clone();
     let mut pre = None;
     if starts.len() > 1 {
-        let region = spec.region_at_t(p);
         let mut best = f64::INFINITY;
         for v in starts {
-            let r = kstep_at(steps, v, &region, StepKind::Controller, p, 0, records, progress)?;
+            let r = a.kstep(v, StepKind::Controller, 0)?;
             let g = r.as_ref().map_or(f64::INFINITY, |(_, k)| k.gamma);
             if pre.is_none() || g < best {
                 best = g;
@@ -305,36 +325,32 @@ pub fn attempt(
             }
         }
     }
-    let mut last = v0.clone();
-    let mut best_v: Option<(Polynomial, f64)> = None;
-    let mut handed_over = false;
-    let mut out =
-        alternate(steps, f, spec, p, &v0, &mut last, &mut best_v, pre, true, &mut handed_over, records, progress)?;
+    let mut carry = Carry { last: v0.clone(), best_v: None, handed_over: false };
+    let mut out = a.alternate(&v0, &mut carry, pre, true)?;
     if out.certified.is_some()
         || spec.shape_search == 0
         || f.horizon.is_some()
         || out.best_gamma.is_nan()
         || out.best_gamma >= spec.shape_search_gap
     {
-        out.best_v = best_v.map(|(v, _)| v);
+        out.best_v = carry.best_v.map(|(v, _)| v);
         return Ok(out);
     }
-    let Some((v, g)) = search_shape(steps, f, spec, p, &last, out.best_gamma, records, progress)? else {
-        out.best_v = best_v.map(|(v, _)| v);
+    let last = carry.last.clone();
+    let Some((v, g)) = a.search_shape(&last, out.best_gamma)? else {
+        out.best_v = carry.best_v.map(|(v, _)| v);
         return Ok(out);
     };
-    if g >= out.best_gamma && handed_over {
+    if g >= out.best_gamma && carry.handed_over {
         // The shape search found nothing better than the alternation, which had handed over
         // early: let the alternation go on (measured on the vehicle, where it does certify).
-        let start = last.clone();
-        let mut again =
-            alternate(steps, f, spec, p, &start, &mut last, &mut best_v, None, false, &mut false, records, progress)?;
+        let mut again = a.alternate(&last, &mut carry, None, false)?;
         again.best_gamma = again.best_gamma.min(out.best_gamma);
-        again.best_v = best_v.map(|(v, _)| v);
+        again.best_v = carry.best_v.map(|(v, _)| v);
         return Ok(again);
     }
     if g >= -spec.feasibility_tol {
-        let keep = best_v.filter(|(_, bg)| *bg <= g).map_or(v, |(bv, _)| bv);
+        let keep = carry.best_v.filter(|(_, bg)| *bg <= g).map_or(v, |(bv, _)| bv);
         return Ok(AttemptOutcome {
             best_gamma: out.best_gamma.min(g),
             reason: format!("{}; shape search reached γ = {g:.4e}", out.reason),
@@ -342,71 +358,62 @@ pub fn attempt(
             ..out
         });
     }
-    let mut again =
-        alternate(steps, f, spec, p, &v, &mut last, &mut best_v, None, true, &mut false, records, progress)?;
+    let mut again = a.alternate(&v, &mut carry, None, true)?;
     again.best_gamma = again.best_gamma.min(out.best_gamma).min(g);
     if again.certified.is_some() {
         again.reason = "certified after the shape search".into();
     }
-    again.best_v = best_v.map(|(v, _)| v);
+    again.best_v = carry.best_v.map(|(v, _)| v);
     Ok(again)
 }
 
-/// The shape search at `p` from the quadratic `v`: the best `(V̂, γ)` it found (`None` if
-/// there is no shape to search).
-#[allow(clippy::too_many_arguments)]
-fn search_shape(
-    steps: &mut Steps,
-    f: &Formulation,
-    spec: &SynthesisSpec,
-    p: f64,
-    v: &Polynomial,
-    alternation_gamma: f64,
-    records: &mut Vec<SdpRecord>,
-    progress: &mut dyn FnMut(&ProgressEvent),
-) -> Result<Option<(Polynomial, f64)>> {
-    let Some(space) = super::shape::ShapeSpace::new(f, v, spec.max_condition) else { return Ok(None) };
-    let region = spec.region_at_t(p);
-    // Scoring a shape needs γ to ~1e-5, not a certificate.
-    steps.set_accuracy(Accuracy::Scoring);
-    let mut iteration = 0;
-    let mut failure: Option<crate::error::SynthError> = None;
-    let mut best: Option<(Polynomial, f64)> = None;
-    let mut cost = |theta: &[f64]| -> f64 {
-        let Some(pm) = space.matrix(theta) else { return f64::INFINITY };
-        let Ok(vq) = f.symmetrize(&f.quadratic(&pm)).with_vars(&f.vvars) else { return f64::INFINITY };
-        let r = match kstep_at(steps, &vq, &region, StepKind::Shape, p, iteration, records, progress) {
-            Ok(r) => r,
-            Err(e) => {
-                failure.get_or_insert(e);
-                return f64::INFINITY;
+impl Attempt<'_> {
+    /// The shape search at `p` from the quadratic `v`: the best `(V̂, γ)` it found (`None` if
+    /// there is no shape to search).
+    fn search_shape(&mut self, v: &Polynomial, alternation_gamma: f64) -> Result<Option<(Polynomial, f64)>> {
+        let (f, spec) = (self.f, self.spec);
+        let Some(space) = super::shape::ShapeSpace::new(f, v, spec.max_condition) else { return Ok(None) };
+        // Scoring a shape needs γ to ~1e-5, not a certificate.
+        self.steps.set_accuracy(Accuracy::Scoring);
+        let mut iteration = 0;
+        let mut failure: Option<crate::error::SynthError> = None;
+        let mut best: Option<(Polynomial, f64)> = None;
+        let mut cost = |theta: &[f64]| -> f64 {
+            let Some(pm) = space.matrix(theta) else { return f64::INFINITY };
+            let Ok(vq) = f.symmetrize(&f.quadratic(&pm)).with_vars(&f.vvars) else { return f64::INFINITY };
+            let r = match self.kstep(&vq, StepKind::Shape, iteration) {
+                Ok(r) => r,
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    return f64::INFINITY;
+                }
+            };
+            iteration += 1;
+            match r {
+                Ok((_, k)) => {
+                    if best.as_ref().is_none_or(|(_, g)| k.gamma < *g) {
+                        best = Some((vq, k.gamma));
+                    }
+                    k.gamma
+                }
+                Err(e) if e.info().is_some() => f64::INFINITY,
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    f64::INFINITY
+                }
             }
         };
-        iteration += 1;
-        match r {
-            Ok((_, k)) => {
-                if best.as_ref().is_none_or(|(_, g)| k.gamma < *g) {
-                    best = Some((vq, k.gamma));
-                }
-                k.gamma
-            }
-            Err(e) if e.info().is_some() => f64::INFINITY,
-            Err(e) => {
-                failure.get_or_insert(e);
-                f64::INFINITY
-            }
+        // Initial simplex steps of 1 in X (a factor e on a squared axis length, or a rotation of
+        // about 0.5 rad): large steps find a certifying shape in fewer SDPs. Measured on the
+        // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
+        // the same bound 0.738 every time.
+        let x0 = vec![0.0; space.dim()];
+        super::shape::nelder_mead(&x0, 1.0, spec.shape_search, -spec.feasibility_tol, alternation_gamma, &mut cost);
+        if let Some(e) = failure {
+            return Err(e);
         }
-    };
-    // Initial simplex steps of 1 in X (a factor e on a squared axis length, or a rotation of
-    // about 0.5 rad): large steps find a certifying shape in fewer SDPs. Measured on the
-    // pendulum (θ_r ≤ 0.5): step 0.15 → 127 SDPs, 0.3 → 104, 0.6 → 84, 1.0 → 72, 1.5 → 76,
-    // the same bound 0.738 every time.
-    let x0 = vec![0.0; space.dim()];
-    super::shape::nelder_mead(&x0, 1.0, spec.shape_search, -spec.feasibility_tol, alternation_gamma, &mut cost);
-    if let Some(e) = failure {
-        return Err(e);
+        Ok(best)
     }
-    Ok(best)
 }
 
 /// Where the rounds' `γ`s are heading, if they will not reach `target`: with the last two
@@ -428,165 +435,162 @@ pub(super) fn converges_above(rounds: &[f64], target: f64) -> Option<f64> {
     (c - 2.0 * tail > target).then_some(c - tail)
 }
 
-/// The alternation proper (see the module docs); `last` ends as the last `V̂` it used.
-#[allow(clippy::too_many_arguments)]
-fn alternate(
-    steps: &mut Steps,
-    f: &Formulation,
-    spec: &SynthesisSpec,
-    p: f64,
-    v0: &Polynomial,
-    last: &mut Polynomial,
-    best_v: &mut Option<(Polynomial, f64)>,
-    mut first: Option<Result<(SosSolution, KStepResult)>>,
-    may_hand_over: bool,
-    handed_over: &mut bool,
-    records: &mut Vec<SdpRecord>,
-    progress: &mut dyn FnMut(&ProgressEvent),
-) -> Result<AttemptOutcome> {
-    let region = spec.region_at_t(p);
-    let mut v = v0.clone();
-    let mut best = f64::INFINITY;
-    // γ of every round's K̂ step.
-    let mut rounds: Vec<f64> = Vec::new();
-    let stall_abs = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
-    // Near a certificate with the shape search available, hand over as soon as a round closes
-    // less than a quarter of the remaining gap to γ = −feasibility_tol: the shape search needs
-    // ~5–15 SDPs, a slow alternation many more.
-    let handover = may_hand_over && spec.shape_search > 0 && f.horizon.is_none();
-    let stall = |g: f64| {
-        if handover && g < spec.shape_search_gap {
-            stall_abs.max(0.25 * (g + spec.feasibility_tol))
-        } else {
-            stall_abs
-        }
-    };
-    for it in 0..spec.max_iterations {
-        let r = match first.take() {
-            // The caller already solved (and recorded) this K̂ step.
-            Some(r) => r,
-            None => kstep_at(steps, &v, &region, StepKind::Controller, p, it, records, progress)?,
-        };
-        let (_, kr) = match r {
-            Ok(x) => x,
-            Err(e) if e.info().is_some() => {
-                return Ok(AttemptOutcome {
-                    p,
-                    certified: None,
-                    best_gamma: best,
-                    reason: format!("K̂ step failed: {e}"),
-                    best_v: None,
-                })
+impl Attempt<'_> {
+    /// The alternation proper (see the module docs) from `v0`, the K̂ step of `first` already
+    /// solved if given; `carry.last` ends as the last `V̂` it used, `carry.best_v` as the best so
+    /// far, `carry.handed_over` says whether it stopped early for the shape search (only with
+    /// `may_hand_over`).
+    fn alternate(
+        &mut self,
+        v0: &Polynomial,
+        carry: &mut Carry,
+        mut first: Option<Result<(SosSolution, KStepResult)>>,
+        may_hand_over: bool,
+    ) -> Result<AttemptOutcome> {
+        let (f, spec, p) = (self.f, self.spec, self.p);
+        let mut v = v0.clone();
+        let mut best = f64::INFINITY;
+        // γ of every round's K̂ step.
+        let mut rounds: Vec<f64> = Vec::new();
+        let stall_abs = 0.02 * spec.feasibility_tol.max(1e-4) + 1e-4;
+        // Near a certificate with the shape search available, hand over as soon as a round closes
+        // less than a quarter of the remaining gap to γ = −feasibility_tol: the shape search needs
+        // ~5–15 SDPs, a slow alternation many more.
+        let handover = may_hand_over && spec.shape_search > 0 && f.horizon.is_none();
+        let stall = |g: f64| {
+            if handover && g < spec.shape_search_gap {
+                stall_abs.max(0.25 * (g + spec.feasibility_tol))
+            } else {
+                stall_abs
             }
-            Err(e) => return Err(e),
         };
-        let improvement = best - kr.gamma;
-        best = best.min(kr.gamma);
-        rounds.push(kr.gamma);
-        if best_v.as_ref().is_none_or(|(_, g)| kr.gamma < *g) {
-            *best_v = Some((v.clone(), kr.gamma));
-        }
-        if kr.gamma < -spec.feasibility_tol {
-            // Margin re-solve at γ*/2.
-            steps.kstep.set(&v, &region, -1e3)?;
-            steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
-            steps.set_accuracy(Accuracy::Certificate);
-            let m = steps.kstep.solve();
-            steps.set_accuracy(Accuracy::Scoring);
-            let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-            report(record_of(StepKind::Margin, p, it, &mr), records, progress, steps.cancel.as_ref())?;
-            if let Ok((sol, km)) = m {
-                let mut margins: Vec<(String, f64)> =
-                    sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
-                // A robust certificate: every Gram block clear of the PSD boundary.
-                let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
-                let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
-                    && sol.certificate().scalars.iter().all(|c| c.passed);
-                margins.extend(quadratic_margins(f, &v));
-                // `certified()` includes the rigorous check of every Gram block.
-                let ok = sol.certified()
-                    && robust
-                    && eq_ok
-                    && km.gamma < 0.0
-                    && margins.iter().all(|(_, m)| *m > 0.0)
-                    && quadratic_proved(f, &v);
-                if ok {
-                    return Ok(AttemptOutcome {
-                        p,
-                        certified: Some(CertifiedSolution {
-                            v: v.clone(),
-                            k: f.total_k(&km.k),
-                            gamma: km.gamma,
-                            status: sol.status().to_string(),
-                            margins,
-                            check: SosCheckLevel::Rigorous,
-                        }),
-                        best_gamma: best,
-                        reason: "certified".into(),
-                        best_v: None,
-                    });
-                }
-            }
-        } else if it > 0 && improvement < stall(kr.gamma) {
-            *handed_over = improvement >= stall_abs;
-            return Ok(AttemptOutcome {
-                p,
-                certified: None,
-                best_gamma: best,
-                reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
-                best_v: None,
-            });
-        } else if let Some(limit) = converges_above(&rounds, -spec.feasibility_tol) {
-            return Ok(AttemptOutcome {
-                p,
-                certified: None,
-                best_gamma: best,
-                reason: format!("converging to γ ≈ {limit:.4e} > 0 (γ = {:.4e})", kr.gamma),
-                best_v: None,
-            });
-        }
-        steps.vstep.set(&kr, &region, -1e3)?;
-        let r = steps.vstep.solve();
-        let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
-        report(record_of(StepKind::Lyapunov, p, it, &rr), records, progress, steps.cancel.as_ref())?;
-        match r {
-            Ok((_, g, vn)) => {
-                let gain = kr.gamma - g;
-                best = best.min(g);
-                v = vn;
-                *last = v.clone();
-                // A V̂ step that barely moved cannot give the next K̂ step room: stop here
-                // rather than spend one more SDP to confirm the stall.
-                if g >= -spec.feasibility_tol && gain < stall(g) {
-                    *handed_over = gain >= stall_abs;
+        for it in 0..spec.max_iterations {
+            let r = match first.take() {
+                // The caller already solved (and recorded) this K̂ step.
+                Some(r) => r,
+                None => self.kstep(&v, StepKind::Controller, it)?,
+            };
+            let (_, kr) = match r {
+                Ok(x) => x,
+                Err(e) if e.info().is_some() => {
                     return Ok(AttemptOutcome {
                         p,
                         certified: None,
                         best_gamma: best,
-                        reason: format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
+                        reason: format!("K̂ step failed: {e}"),
                         best_v: None,
-                    });
+                    })
                 }
+                Err(e) => return Err(e),
+            };
+            let improvement = best - kr.gamma;
+            best = best.min(kr.gamma);
+            rounds.push(kr.gamma);
+            if carry.best_v.as_ref().is_none_or(|(_, g)| kr.gamma < *g) {
+                carry.best_v = Some((v.clone(), kr.gamma));
             }
-            Err(e) if e.info().is_some() => {
+            if kr.gamma < -spec.feasibility_tol {
+                // Margin re-solve at γ*/2.
+                self.steps.kstep.set(&v, &self.region, -1e3)?;
+                self.steps.kstep.set_certificate(0.5 * kr.gamma, MARGIN_CAP)?;
+                self.steps.set_accuracy(Accuracy::Certificate);
+                let m = self.steps.kstep.solve();
+                self.steps.set_accuracy(Accuracy::Scoring);
+                let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
+                self.report(record_of(StepKind::Margin, p, it, &mr))?;
+                if let Ok((sol, km)) = m {
+                    let mut margins: Vec<(String, f64)> =
+                        sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
+                    // A robust certificate: every Gram block clear of the PSD boundary.
+                    let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
+                    let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
+                        && sol.certificate().scalars.iter().all(|c| c.passed);
+                    margins.extend(quadratic_margins(f, &v));
+                    // `certified()` includes the rigorous check of every Gram block.
+                    let ok = sol.certified()
+                        && robust
+                        && eq_ok
+                        && km.gamma < 0.0
+                        && margins.iter().all(|(_, m)| *m > 0.0)
+                        && quadratic_proved(f, &v);
+                    if ok {
+                        return Ok(AttemptOutcome {
+                            p,
+                            certified: Some(CertifiedSolution {
+                                v: v.clone(),
+                                k: f.total_k(&km.k),
+                                gamma: km.gamma,
+                                status: sol.status().to_string(),
+                                margins,
+                                check: SosCheckLevel::Rigorous,
+                            }),
+                            best_gamma: best,
+                            reason: "certified".into(),
+                            best_v: None,
+                        });
+                    }
+                }
+            } else if it > 0 && improvement < stall(kr.gamma) {
+                carry.handed_over = improvement >= stall_abs;
                 return Ok(AttemptOutcome {
                     p,
                     certified: None,
                     best_gamma: best,
-                    reason: format!("V̂ step failed: {e}"),
+                    reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
                     best_v: None,
-                })
+                });
+            } else if let Some(limit) = converges_above(&rounds, -spec.feasibility_tol) {
+                return Ok(AttemptOutcome {
+                    p,
+                    certified: None,
+                    best_gamma: best,
+                    reason: format!("converging to γ ≈ {limit:.4e} > 0 (γ = {:.4e})", kr.gamma),
+                    best_v: None,
+                });
             }
-            Err(e) => return Err(e),
+            self.steps.vstep.set(&kr, &self.region, -1e3)?;
+            let r = self.steps.vstep.solve();
+            let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
+            self.report(record_of(StepKind::Lyapunov, p, it, &rr))?;
+            match r {
+                Ok((_, g, vn)) => {
+                    let gain = kr.gamma - g;
+                    best = best.min(g);
+                    v = vn;
+                    carry.last = v.clone();
+                    // A V̂ step that barely moved cannot give the next K̂ step room: stop here
+                    // rather than spend one more SDP to confirm the stall.
+                    if g >= -spec.feasibility_tol && gain < stall(g) {
+                        carry.handed_over = gain >= stall_abs;
+                        return Ok(AttemptOutcome {
+                            p,
+                            certified: None,
+                            best_gamma: best,
+                            reason: format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
+                            best_v: None,
+                        });
+                    }
+                }
+                Err(e) if e.info().is_some() => {
+                    return Ok(AttemptOutcome {
+                        p,
+                        certified: None,
+                        best_gamma: best,
+                        reason: format!("V̂ step failed: {e}"),
+                        best_v: None,
+                    })
+                }
+                Err(e) => return Err(e),
+            }
         }
+        Ok(AttemptOutcome {
+            p,
+            certified: None,
+            best_gamma: best,
+            reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
+            best_v: None,
+        })
     }
-    Ok(AttemptOutcome {
-        p,
-        certified: None,
-        best_gamma: best,
-        reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
-        best_v: None,
-    })
 }
 
 #[cfg(test)]

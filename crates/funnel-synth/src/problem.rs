@@ -601,21 +601,39 @@ impl RegionParams {
     }
 }
 
-/// Adds `p − Σ μ_k g_k` SOS with SOS multipliers of `degree` in `vars`. With `split` (an
-/// invariant condition under the formulation's symmetry) the multipliers and the Gram matrix of
-/// the condition are block-diagonal over the parity classes of their bases.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn add_with_boxes(
-    prog: &mut SosProgram,
-    f: &Formulation,
-    name: &str,
-    p: AffinePolynomial,
-    g: &[AffinePolynomial],
-    vars: &[String],
-    degree: u32,
-    split: bool,
-) -> Result<()> {
-    let split = split && f.symmetry.is_some();
+/// Where a condition must hold, and how the S-procedure proves it there: on the set
+/// `{g_k ≥ 0 for every k}` (the region's boxes), with SOS multipliers `μ_k` of `degree` in
+/// `vars`. With `split` (a condition invariant under the formulation's symmetry) the
+/// multipliers and the condition's Gram matrix are block-diagonal over the parity classes of
+/// their bases.
+pub(super) struct OnBoxes<'a> {
+    /// The box polynomials `g_k`.
+    pub g: &'a [AffinePolynomial],
+    /// The variables of the multipliers.
+    pub vars: &'a [String],
+    /// The multipliers' degree.
+    pub degree: u32,
+    /// Block-diagonal Grams under the symmetry.
+    pub split: bool,
+}
+
+impl OnBoxes<'_> {
+    /// Adds "`p ≥ 0` on the boxes", named `name`: `p − Σ μ_k g_k` SOS, `μ_k` SOS.
+    pub(super) fn require_nonnegative(
+        &self,
+        prog: &mut SosProgram,
+        f: &Formulation,
+        name: &str,
+        p: AffinePolynomial,
+    ) -> Result<()> {
+        add_with_boxes(prog, f, name, p, self)
+    }
+}
+
+/// [`OnBoxes::require_nonnegative`].
+fn add_with_boxes(prog: &mut SosProgram, f: &Formulation, name: &str, p: AffinePolynomial, on: &OnBoxes) -> Result<()> {
+    let (g, vars, degree) = (on.g, on.vars, on.degree);
+    let split = on.split && f.symmetry.is_some();
     let mut rest = p;
     for gk in g {
         let mu = if split {
@@ -703,18 +721,31 @@ impl Objective {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The input limits of both steps: for every input `j` with `u_j ∈ [lo, hi]` (`ρ` its
+/// half-width), `hi + γρ − K̂_j − σ⁺_j(1 − V̂) ≥ 0` and `K̂_j − lo + γρ − σ⁻_j(1 − V̂) ≥ 0` on the
+/// region's boxes: inside the funnel the input stays within its limits once `γ ≤ 0`.
+struct InputLimits<'a> {
+    /// `γ`.
+    gamma: Var,
+    /// `V̂` (fixed or a decision polynomial, by step).
+    v: &'a AffinePolynomial,
+    /// `K̂` without its feed-forward term.
+    k: &'a [AffinePolynomial],
+    /// `σ⁺_0, σ⁻_0, σ⁺_1, …`.
+    sigma: &'a [AffinePolynomial],
+}
+
+/// Adds the [`InputLimits`] to `prog`, over the region `rp` sets.
 fn input_constraints(
     prog: &mut SosProgram,
     f: &Formulation,
     spec: &SynthesisSpec,
     rp: &RegionParams,
-    gamma: Var,
-    v: &AffinePolynomial,
-    k: &[AffinePolynomial],
-    sigma: &[AffinePolynomial],
+    limits: InputLimits,
 ) -> Result<()> {
+    let InputLimits { gamma, v, k, sigma } = limits;
     let g = rp.boxes(f, &f.ivars)?;
+    let on = OnBoxes { g: &g, vars: &f.ivars, degree: spec.degree_input_multiplier, split: false };
     let one_minus_v = &AffinePolynomial::from(1.0) - v;
     for (j, kj) in k.iter().enumerate() {
         let kj = &match &f.feedforward[j] {
@@ -725,10 +756,10 @@ fn input_constraints(
         let rho = 0.5 * b.width();
         let up = &(&AffinePolynomial::from(b.hi) + &(AffinePolynomial::from(gamma) * rho)) - kj;
         let up = &up - &sigma[2 * j].try_mul(&one_minus_v)?;
-        add_with_boxes(prog, f, &format!("input {j} upper"), up, &g, &f.ivars, spec.degree_input_multiplier, false)?;
+        on.require_nonnegative(prog, f, &format!("input {j} upper"), up)?;
         let lo = &(kj - &AffinePolynomial::from(b.lo)) + &(AffinePolynomial::from(gamma) * rho);
         let lo = &lo - &sigma[2 * j + 1].try_mul(&one_minus_v)?;
-        add_with_boxes(prog, f, &format!("input {j} lower"), lo, &g, &f.ivars, spec.degree_input_multiplier, false)?;
+        on.require_nonnegative(prog, f, &format!("input {j} lower"), lo)?;
     }
     Ok(())
 }
@@ -779,7 +810,8 @@ impl KStep {
         let main =
             &(&AffinePolynomial::from(gamma) - &vdot) - &lambda.try_mul(&(&vp - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
-        add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
+        OnBoxes { g: &g, vars: &f.mvars, degree: spec.degree_multiplier, split: true }
+            .require_nonnegative(&mut prog, f, "decrease", main)?;
         let mut sigma = Vec::new();
         let iv = Formulation::refs(&f.ivars);
         for _ in 0..2 * f.input_bounds.len() {
@@ -787,7 +819,7 @@ impl KStep {
             sigma.push(s.with_vars(&f.ivars)?);
         }
         let sp: Vec<AffinePolynomial> = sigma.clone();
-        input_constraints(&mut prog, f, spec, &region, gamma, &vp, &k, &sp)?;
+        input_constraints(&mut prog, f, spec, &region, InputLimits { gamma, v: &vp, k: &k, sigma: &sp })?;
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(KStep { solver, v, k, lambda, sigma, objective, region })
     }
@@ -886,9 +918,10 @@ impl VStep {
         let main = &(&AffinePolynomial::from(gamma) - &vdot)
             - &lambda.polynomial().try_mul(&(&v - &AffinePolynomial::from(1.0)))?;
         let g = region.boxes(f, &f.mvars)?;
-        add_with_boxes(&mut prog, f, "decrease", main, &g, &f.mvars, spec.degree_multiplier, true)?;
+        OnBoxes { g: &g, vars: &f.mvars, degree: spec.degree_multiplier, split: true }
+            .require_nonnegative(&mut prog, f, "decrease", main)?;
         let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial()).collect();
-        input_constraints(&mut prog, f, spec, &region, gamma, &v, &kp, &sp)?;
+        input_constraints(&mut prog, f, spec, &region, InputLimits { gamma, v: &v, k: &kp, sigma: &sp })?;
         // Tracking containment P − E_ii/c_i² ⪰ 0 (with a 0.1 % back-off, checked exactly later).
         let nu = prog.new_variable("nu");
         let n2 = f.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));

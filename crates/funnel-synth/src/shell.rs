@@ -30,7 +30,7 @@
 //! offset's can shrink — hence the level `c` and the box `B` of references where it holds.
 
 use super::alternation::MARGIN_CAP;
-use super::problem::{add_with_boxes, Formulation, Objective, RegionParams};
+use super::problem::{Formulation, Objective, OnBoxes, RegionParams};
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SynthError};
 use funnel_core::generator::SosCheckLevel;
@@ -194,7 +194,12 @@ pub fn certify_shell_claim(
     let cond =
         &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?) - &s_out.try_mul(&below_1)?;
     let boxes = rp.boxes(&f, &f.mvars)?;
-    add_with_boxes(&mut prog, &f, "shell decrease", cond, &boxes, &f.mvars, spec.degree_multiplier, false)?;
+    OnBoxes { g: &boxes, vars: &f.mvars, degree: spec.degree_multiplier, split: false }.require_nonnegative(
+        &mut prog,
+        &f,
+        "shell decrease",
+        cond,
+    )?;
     let mut solver = SosSolver::new(&prog, settings.clone())?;
     rp.set(&mut solver, &region)?;
     objective.set_minimize(&mut solver, -1e3)?;
