@@ -558,7 +558,7 @@ fn lambda_min(m: &DMatrix<f64>) -> f64 {
 /// the floating-point pre-filter on every SOS block, the rigorous check on those that pass it.
 pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) -> Certificate {
     let mut cert = Certificate::default();
-    for s in &program.sos {
+    for s in program.sos_records() {
         let p = s.poly.eval_coefficients(x, theta);
         let mut res: HashMap<Vec<u32>, f64> = p.terms().map(|(m, c)| (m.exponents().to_vec(), c)).collect();
         let scale = p.max_abs_coefficient().max(1.0);
@@ -568,7 +568,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
         let mut lmin = f64::INFINITY;
         let mut diag: f64 = 0.0;
         for &g in &s.grams {
-            let gram = &program.grams[g];
+            let gram = &program.gram(g);
             let k = gram.order();
             let q = DMatrix::from_fn(k, k, |i, j| x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
             for j in 0..k {
@@ -582,7 +582,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
                         }
                         // A reduced basis: Q′_ij carries the polynomial w_ij·b_i b_j.
                         Some(face) => {
-                            for (a, c) in &face.products_f64[j * (j + 1) / 2 + i] {
+                            for (a, c) in &face.products_f64[crate::program::upper_index(i, j)] {
                                 *res.entry(a.clone()).or_insert(0.0) -= c * q[(i, j)];
                                 matched.insert(a.clone());
                             }
@@ -622,7 +622,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
             passed: false,
         });
     }
-    for gram in program.grams.iter().filter(|g| g.origin == GramOrigin::Multiplier) {
+    for gram in program.grams().iter().filter(|g| g.origin == GramOrigin::Multiplier) {
         let n = gram.order();
         let q = DMatrix::from_fn(n, n, |i, j| x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
         let lmin = lambda_min(&q);
@@ -643,9 +643,9 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
     // The rigorous check of every block that passed the pre-filter (program-wide: the repair of
     // unmatched coefficients may perturb a multiplier shared by several constraints).
     // A constraint with a reduced basis gets the exact check instead ([`face`]).
-    let nc = program.sos.len();
+    let nc = program.sos_records().len();
     let faced: Vec<bool> =
-        program.sos.iter().map(|s| s.grams.iter().any(|&g| program.grams[g].face.is_some())).collect();
+        program.sos_records().iter().map(|s| s.grams.iter().any(|&g| program.gram(g).face.is_some())).collect();
     let run: Vec<bool> = cert.sos[..nc].iter().zip(&faced).map(|(c, &f)| c.float_passed && !f).collect();
     let run_face: Vec<bool> = cert.sos[..nc].iter().zip(&faced).map(|(c, &f)| c.float_passed && f).collect();
     let run_mult: Vec<bool> = cert.sos[nc..].iter().map(|c| c.float_passed).collect();
@@ -655,7 +655,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
         for (c, r) in cert.sos.iter_mut().zip(constraints.into_iter().chain(multipliers)) {
             c.rigorous = r;
         }
-        for (k, s) in program.sos.iter().enumerate().filter(|(k, _)| run_face[*k]) {
+        for (k, s) in program.sos_records().iter().enumerate().filter(|(k, _)| run_face[*k]) {
             cert.sos[k].rigorous = face::check_constraint(program, s, x, theta, &repaired);
         }
         cert.rigorous_time = t0.elapsed();
@@ -663,13 +663,13 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
     for c in &mut cert.sos {
         c.passed = c.float_passed && c.rigorous.proved();
     }
-    for e in &program.equalities {
+    for e in program.equality_records() {
         let d = e.diff.eval_coefficients(x, theta);
         let v = d.terms().map(|(_, c)| c.abs()).fold(0.0, f64::max);
         let v = if d.terms().any(|(_, c)| c.is_nan()) { f64::NAN } else { v };
         cert.equalities.push(ResidualCheck { name: e.name.clone(), violation: v, passed: v <= tol });
     }
-    for s in &program.scalars {
+    for s in program.scalar_records() {
         let val = s.expr.eval(x, theta);
         let v = match s.kind {
             ScalarKind::Zero => val.abs(),

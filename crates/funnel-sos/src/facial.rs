@@ -232,14 +232,14 @@ fn reduce(
     let cert = sol.certificate();
     let mut out = program.clone();
     let mut rounds = Vec::new();
-    for (s, chk) in program.sos.iter().zip(cert.sos.iter().filter(|c| c.kind == CheckKind::Constraint)) {
+    for (s, chk) in program.sos_records().iter().zip(cert.sos.iter().filter(|c| c.kind == CheckKind::Constraint)) {
         // (NaN counts as not singular.)
         let singular = chk.lambda_min <= fs.kernel_tol * chk.gram_scale;
         if chk.passed || !singular {
             continue;
         }
         for &g in &s.grams {
-            let gram = &program.grams[g];
+            let gram = &program.gram(g);
             let n = gram.order();
             let q =
                 DMatrix::from_fn(n, n, |i, j| sol.values().get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
@@ -253,7 +253,7 @@ fn reduce(
             let face = compose(gram, w2);
             let round =
                 FacialRound { gram: gram.name.clone(), from: n, to: face.order(), basis: basis_strings(gram, &face) };
-            out.grams[g].face = Some(Arc::new(face));
+            out.set_face(g, Arc::new(face));
             rounds.push(round);
         }
     }

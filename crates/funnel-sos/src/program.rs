@@ -73,6 +73,14 @@ impl MarginScope {
     }
 }
 
+/// The position of `Q_ij` (`i ≤ j`; either triangle) in the column-wise upper triangle of a
+/// symmetric matrix, `j(j+1)/2 + i` — Clarabel's svec order, and the order of a Gram block's
+/// decision variables. The one place that formula is written.
+pub(crate) fn upper_index(i: usize, j: usize) -> usize {
+    let (i, j) = if i <= j { (i, j) } else { (j, i) };
+    j * (j + 1) / 2 + i
+}
+
 /// A Gram matrix block: `Q` (symmetric, order `n = basis.len()`) with its upper triangle
 /// `Q_ij, i ≤ j` stored as the decision variables `first + j(j+1)/2 + i` (column-wise, the
 /// order of Clarabel's svec).
@@ -139,7 +147,7 @@ impl Gram {
     /// Decision variable of `Q_ij` (either triangle).
     pub fn var(&self, i: usize, j: usize) -> u32 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        self.first + (j * (j + 1) / 2 + i) as u32
+        self.first + upper_index(i, j) as u32
     }
     /// `mᵀQm` as an affine polynomial: `Σ_i Q_ii m_i² + Σ_{i<j} 2 Q_ij m_i m_j`.
     pub fn quadratic_form(&self) -> AffinePolynomial {
@@ -237,7 +245,7 @@ impl SosPolynomial {
             return None;
         }
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        Some(Var(self.first + (j * (j + 1) / 2 + i) as u32))
+        Some(Var(self.first + upper_index(i, j) as u32))
     }
 }
 
@@ -308,14 +316,57 @@ impl ParameterPolynomial {
 /// [`SosSolver`].
 #[derive(Clone, Debug, Default)]
 pub struct SosProgram {
-    pub(crate) vars: Vec<VarInfo>,
-    pub(crate) params: Vec<ParamInfo>,
-    pub(crate) grams: Vec<Gram>,
-    pub(crate) sos: Vec<SosData>,
-    pub(crate) equalities: Vec<EqData>,
-    pub(crate) scalars: Vec<ScalarData>,
-    pub(crate) objective: Option<(Sense, AffineExpr)>,
-    pub(crate) gram_margin: Option<(Var, MarginScope)>,
+    vars: Vec<VarInfo>,
+    params: Vec<ParamInfo>,
+    grams: Vec<Gram>,
+    sos: Vec<SosData>,
+    equalities: Vec<EqData>,
+    scalars: Vec<ScalarData>,
+    objective: Option<(Sense, AffineExpr)>,
+    gram_margin: Option<(Var, MarginScope)>,
+}
+
+/// The program's representation as the compiler ([`crate::sdp`]), the solution and the
+/// certificate check read it: the records of the decision variables, parameters, Gram blocks
+/// and constraints, in index order. Only the builder methods above write them (and
+/// [`SosProgram::set_face`], facial reduction's re-basing of one Gram).
+impl SosProgram {
+    /// Every decision variable, by index.
+    pub(crate) fn var_records(&self) -> &[VarInfo] {
+        &self.vars
+    }
+    /// Every Gram block, by index.
+    pub(crate) fn grams(&self) -> &[Gram] {
+        &self.grams
+    }
+    /// Gram block `g`.
+    pub(crate) fn gram(&self, g: usize) -> &Gram {
+        &self.grams[g]
+    }
+    /// Every SOS constraint, by index ([`SosConstraint`]).
+    pub(crate) fn sos_records(&self) -> &[SosData] {
+        &self.sos
+    }
+    /// Every polynomial equality.
+    pub(crate) fn equality_records(&self) -> &[EqData] {
+        &self.equalities
+    }
+    /// Every scalar constraint.
+    pub(crate) fn scalar_records(&self) -> &[ScalarData] {
+        &self.scalars
+    }
+    /// The objective, if one was set.
+    pub(crate) fn objective_record(&self) -> Option<&(Sense, AffineExpr)> {
+        self.objective.as_ref()
+    }
+    /// The Gram margin variable and its scope, if one was set.
+    pub(crate) fn gram_margin_record(&self) -> Option<(Var, MarginScope)> {
+        self.gram_margin
+    }
+    /// Puts Gram block `g` over the reduced polynomial basis `face` (facial reduction).
+    pub(crate) fn set_face(&mut self, g: usize, face: std::sync::Arc<FaceBasis>) {
+        self.grams[g].face = Some(face);
+    }
 }
 
 fn owned(vars: &[&str]) -> Result<Vec<String>> {

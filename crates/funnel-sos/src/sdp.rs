@@ -126,16 +126,16 @@ impl Compiled {
     fn new(program: &SosProgram) -> Result<Compiled> {
         let t0 = Instant::now();
         let program = program.clone();
-        let has_constraints = !program.sos.is_empty()
-            || !program.equalities.is_empty()
-            || !program.scalars.is_empty()
-            || !program.grams.is_empty();
+        let has_constraints = !program.sos_records().is_empty()
+            || !program.equality_records().is_empty()
+            || !program.scalar_records().is_empty()
+            || !program.grams().is_empty();
         if !has_constraints {
             return Err(SosError::Malformed(
                 "empty program: add an SOS, equality or scalar constraint before solving".into(),
             ));
         }
-        if program.vars.is_empty() {
+        if program.var_records().is_empty() {
             return Err(SosError::Malformed(
                 "the program has no decision variables: nothing to solve — for a fixed \
                  polynomial use add_sos, which creates its Gram matrix, or add a variable"
@@ -146,7 +146,7 @@ impl Compiled {
             Builder { trip: Vec::new(), b: Vec::new(), intern: HashMap::new(), pmonos: vec![Vec::new()], row: 0 };
         let mut origins = Vec::new();
         // Zero cone: coefficient matching.
-        for s in &program.sos {
+        for s in program.sos_records() {
             let mut row_of: HashMap<Vec<u32>, usize> = HashMap::new();
             for (m, e) in s.poly.terms() {
                 let r = bld.next();
@@ -157,7 +157,7 @@ impl Compiled {
                 bld.expr(r, e, 1.0);
             }
             for &g in &s.grams {
-                let gram = &program.grams[g];
+                let gram = &program.gram(g);
                 let n = gram.order();
                 let mut row = |a: Vec<u32>, bld: &mut Builder| match row_of.get(&a) {
                     Some(&r) => r,
@@ -188,7 +188,7 @@ impl Compiled {
                     Some(face) => {
                         for j in 0..n {
                             for i in 0..=j {
-                                for (a, c) in &face.products_f64[j * (j + 1) / 2 + i] {
+                                for (a, c) in &face.products_f64[crate::program::upper_index(i, j)] {
                                     let r = row(a.clone(), &mut bld);
                                     bld.trip.push((r, gram.var(i, j), 0, -c));
                                 }
@@ -199,14 +199,14 @@ impl Compiled {
             }
         }
         // The variable slots a reduced Gram does not use: fixed to zero.
-        for gram in &program.grams {
+        for gram in program.grams() {
             for v in gram.unused_slots() {
                 let r = bld.next();
                 origins.push(Origin { what: format!("unused slot x{v} of the reduced Gram `{}`", gram.name) });
                 bld.trip.push((r, v, 0, 1.0));
             }
         }
-        for e in &program.equalities {
+        for e in program.equality_records() {
             for (m, c) in e.diff.terms() {
                 let r = bld.next();
                 origins.push(Origin {
@@ -215,20 +215,20 @@ impl Compiled {
                 bld.expr(r, c, 1.0);
             }
         }
-        for s in program.scalars.iter().filter(|s| s.kind == ScalarKind::Zero) {
+        for s in program.scalar_records().iter().filter(|s| s.kind == ScalarKind::Zero) {
             let r = bld.next();
             origins.push(Origin { what: format!("scalar equality `{}`", s.name) });
             bld.expr(r, &s.expr, 1.0);
         }
         let nzero = bld.row;
         // Nonnegative cone.
-        for s in program.scalars.iter().filter(|s| s.kind == ScalarKind::Nonneg) {
+        for s in program.scalar_records().iter().filter(|s| s.kind == ScalarKind::Nonneg) {
             let r = bld.next();
             bld.expr(r, &s.expr, -1.0);
         }
-        let margin = program.gram_margin.map(|(m, scope)| (m.index() as u32, scope));
-        let mut layout = vec![Layout::Empty; program.grams.len()];
-        for (g, gram) in program.grams.iter().enumerate() {
+        let margin = program.gram_margin_record().map(|(m, scope)| (m.index() as u32, scope));
+        let mut layout = vec![Layout::Empty; program.grams().len()];
+        for (g, gram) in program.grams().iter().enumerate() {
             if gram.order() == 1 {
                 let r = bld.next();
                 bld.trip.push((r, gram.var(0, 0), 0, -1.0));
@@ -241,7 +241,7 @@ impl Compiled {
         let nnonneg = bld.row - nzero;
         // Second-order cones for 2×2 blocks: s = (a + c, 2b, a − c).
         let mut nsoc = 0;
-        for (g, gram) in program.grams.iter().enumerate() {
+        for (g, gram) in program.grams().iter().enumerate() {
             if gram.order() == 2 {
                 let r = bld.row;
                 bld.row += 3;
@@ -261,7 +261,7 @@ impl Compiled {
         }
         // PSD triangle cones: s = svec(Q).
         let mut psd = Vec::new();
-        for (g, gram) in program.grams.iter().enumerate() {
+        for (g, gram) in program.grams().iter().enumerate() {
             let n = gram.order();
             if n >= 3 {
                 let base = bld.row;
@@ -269,10 +269,10 @@ impl Compiled {
                 for j in 0..n {
                     for i in 0..=j {
                         let w = if i == j { -1.0 } else { -std::f64::consts::SQRT_2 };
-                        bld.trip.push((base + j * (j + 1) / 2 + i, gram.var(i, j), 0, w));
+                        bld.trip.push((base + crate::program::upper_index(i, j), gram.var(i, j), 0, w));
                     }
                     if let Some((m, _)) = margin.filter(|(_, scope)| scope.lifts(gram.origin)) {
-                        bld.trip.push((base + j * (j + 1) / 2 + j, m, 0, 1.0));
+                        bld.trip.push((base + crate::program::upper_index(j, j), m, 0, 1.0));
                     }
                 }
                 layout[g] = Layout::Psd(base);
@@ -282,7 +282,7 @@ impl Compiled {
         let nrows = bld.row;
         // Objective.
         let mut q_terms = Vec::new();
-        if let Some((sense, e)) = &program.objective {
+        if let Some((sense, e)) = program.objective_record() {
             let sign = if *sense == Sense::Minimize { 1.0 } else { -1.0 };
             for (k, c) in e.terms() {
                 if let Some(v) = k.var {
@@ -292,7 +292,7 @@ impl Compiled {
             }
         }
         // CSC pattern: sort triplets by (column, row), one slot per distinct position.
-        let ncols = program.vars.len();
+        let ncols = program.var_records().len();
         let mut trip = std::mem::take(&mut bld.trip);
         trip.sort_unstable_by_key(|&(r, c, _, _)| (c, r));
         let mut colptr = vec![0usize; ncols + 1];
@@ -342,7 +342,7 @@ impl Compiled {
             nonneg_rows: self.nnonneg,
             soc_cones: self.nsoc,
             psd_orders: self.psd.clone(),
-            gram_orders: self.program.grams.iter().map(|g| g.order()).collect(),
+            gram_orders: self.program.grams().iter().map(|g| g.order()).collect(),
         }
     }
 }
@@ -430,7 +430,7 @@ impl SosSolver {
     pub fn describe_bases(&self) -> String {
         let p = &self.compiled.program;
         let mut out = String::new();
-        for g in &p.grams {
+        for g in p.grams() {
             let _ = writeln!(
                 out,
                 "{:<28} order {:>3}  {}",
@@ -439,7 +439,7 @@ impl SosSolver {
                 crate::certificate::basis_to_string(&g.basis, &g.vars)
             );
         }
-        for s in &p.sos {
+        for s in p.sos_records() {
             let _ = writeln!(
                 out,
                 "{:<28} Newton basis {} of full {} ({} candidates, {} hull LPs)",
@@ -608,8 +608,8 @@ impl SosSolver {
         let s = &sol.s;
         let shift = num.dropped;
         // With a Gram margin the slack is Q − mI: add m back on the diagonal.
-        let margin = c.program.gram_margin.map(|(m, scope)| (sol.x[m.index()], scope));
-        for (g, gram) in c.program.grams.iter().enumerate() {
+        let margin = c.program.gram_margin_record().map(|(m, scope)| (sol.x[m.index()], scope));
+        for (g, gram) in c.program.grams().iter().enumerate() {
             let m = margin.filter(|(_, scope)| scope.lifts(gram.origin)).map_or(0.0, |(m, _)| m);
             match c.layout[g] {
                 Layout::Empty => {}
@@ -624,7 +624,7 @@ impl SosSolver {
                     let n = gram.order();
                     for j in 0..n {
                         for i in 0..=j {
-                            let v = s[base - shift + j * (j + 1) / 2 + i];
+                            let v = s[base - shift + crate::program::upper_index(i, j)];
                             x[gram.var(i, j) as usize] =
                                 if i == j { v + m } else { v * std::f64::consts::FRAC_1_SQRT_2 };
                         }
@@ -636,7 +636,7 @@ impl SosSolver {
                 x[v as usize] = 0.0;
             }
         }
-        info.objective = match &c.program.objective {
+        info.objective = match c.program.objective_record() {
             Some((_, e)) => e.eval(&x, &self.theta),
             None => 0.0,
         };

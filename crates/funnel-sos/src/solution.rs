@@ -279,8 +279,8 @@ impl SosSolution {
     /// The reduced basis polynomials `b = Wᵀm` of an SOS constraint's first Gram block and its
     /// Gram `Q′` (`p ≈ bᵀQ′b`), if facial reduction reduced it.
     pub fn reduced_gram(&self, c: SosConstraint) -> Option<(Vec<String>, DMatrix<f64>)> {
-        let g = *self.compiled.program.sos.get(c.0)?.grams.first()?;
-        let gram = &self.compiled.program.grams[g];
+        let g = *self.compiled.program.sos_records().get(c.0)?.grams.first()?;
+        let gram = &self.compiled.program.gram(g);
         let face = gram.face.as_ref()?;
         let n = face.order();
         let q = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
@@ -314,7 +314,7 @@ impl SosSolution {
 
     /// The Gram over the monomial basis; for a reduced Gram `Q′`, `WQ′Wᵀ` (rounded).
     fn gram_matrix(&self, g: usize) -> GramMatrix {
-        let gram = &self.compiled.program.grams[g];
+        let gram = &self.compiled.program.gram(g);
         let n = gram.order();
         let q = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
         let matrix = match &gram.face {
@@ -330,7 +330,7 @@ impl SosSolution {
     /// The Gram matrix of an SOS constraint (its first block for a block-diagonal Gram;
     /// `None` for a constraint with an empty basis or a handle of another program).
     pub fn gram(&self, c: SosConstraint) -> Option<GramMatrix> {
-        let g = *self.compiled.program.sos.get(c.0)?.grams.first()?;
+        let g = *self.compiled.program.sos_records().get(c.0)?.grams.first()?;
         Some(self.gram_matrix(g))
     }
 
@@ -338,12 +338,12 @@ impl SosSolution {
     /// inspection: which monomials a near-singular certificate cannot use, what a multiplier
     /// came out as.
     pub fn grams(&self) -> Vec<GramMatrix> {
-        (0..self.compiled.program.grams.len()).map(|g| self.gram_matrix(g)).collect()
+        (0..self.compiled.program.grams().len()).map(|g| self.gram_matrix(g)).collect()
     }
 
     /// The Gram matrix of an SOS polynomial (multiplier).
     pub fn multiplier_gram(&self, s: &SosPolynomial) -> Option<GramMatrix> {
-        (s.gram < self.compiled.program.grams.len()).then(|| self.gram_matrix(s.gram))
+        (s.gram < self.compiled.program.grams().len()).then(|| self.gram_matrix(s.gram))
     }
 
     /// The program that was solved.

@@ -187,7 +187,7 @@ pub(crate) fn check_constraint(
     theta: &[f64],
     repaired: &HashMap<u32, f64>,
 ) -> RigorousCheck {
-    let basis: usize = s.grams.iter().map(|&g| program.grams[g].order()).sum();
+    let basis: usize = s.grams.iter().map(|&g| program.gram(g).order()).sum();
     let mut out = RigorousCheck {
         status: RigorousStatus::Proved,
         residual_bound: f64::NAN,
@@ -215,7 +215,7 @@ pub(crate) fn check_constraint(
     let mut y0: Vec<Rat> = Vec::new();
     let mut blocks: Vec<(usize, usize)> = Vec::new(); // (offset in y, order)
     for &g in &s.grams {
-        let gram = &program.grams[g];
+        let gram = &program.gram(g);
         let n = gram.order();
         blocks.push((y0.len(), n));
         for j in 0..n {
@@ -226,7 +226,7 @@ pub(crate) fn check_constraint(
                 };
                 y0.push(v);
                 let terms: Vec<(Vec<u32>, Rat)> = match &gram.face {
-                    Some(face) => face.products[j * (j + 1) / 2 + i].clone(),
+                    Some(face) => face.products[crate::program::upper_index(i, j)].clone(),
                     None => {
                         let w = if i == j { 1 } else { 2 };
                         vec![(gram.basis[i].mul(&gram.basis[j]).into_exponents(), Rat::from_integer(w.into()))]
@@ -269,7 +269,7 @@ pub(crate) fn check_constraint(
         let mut q = vec![Rat::zero(); n * n];
         for j in 0..n {
             for i in 0..=j {
-                let v = &y[off + j * (j + 1) / 2 + i];
+                let v = &y[off + crate::program::upper_index(i, j)];
                 q[i * n + j] = v.clone();
                 q[j * n + i] = v.clone();
             }

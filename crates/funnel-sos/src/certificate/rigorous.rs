@@ -106,7 +106,7 @@ fn products(program: &SosProgram, s: &SosData) -> Vec<Vec<Vec<u32>>> {
     s.grams
         .iter()
         .map(|&g| {
-            let gram = &program.grams[g];
+            let gram = &program.gram(g);
             let k = gram.order();
             let mut out = Vec::with_capacity(k * (k + 1) / 2);
             for j in 0..k {
@@ -157,15 +157,19 @@ pub(crate) fn check_program(
 ) -> (Vec<RigorousCheck>, Vec<RigorousCheck>, HashMap<u32, f64>) {
     let is_multiplier_entry = |v: u32| {
         program
-            .vars
+            .var_records()
             .get(v as usize)
-            .is_some_and(|i| matches!(i.kind, VarKind::Gram(g) if program.grams[g].origin == GramOrigin::Multiplier))
+            .is_some_and(|i| matches!(i.kind, VarKind::Gram(g) if program.gram(g).origin == GramOrigin::Multiplier))
     };
-    let prods: Vec<Vec<Vec<Vec<u32>>>> =
-        program.sos.iter().zip(run).map(|(s, &r)| if r { products(program, s) } else { Vec::new() }).collect();
+    let prods: Vec<Vec<Vec<Vec<u32>>>> = program
+        .sos_records()
+        .iter()
+        .zip(run)
+        .map(|(s, &r)| if r { products(program, s) } else { Vec::new() })
+        .collect();
     // 1. Unmatched coefficients.
-    let mut unmatched: Vec<Vec<(Vec<u32>, Unmatched)>> = Vec::with_capacity(program.sos.len());
-    for (c, s) in program.sos.iter().enumerate() {
+    let mut unmatched: Vec<Vec<(Vec<u32>, Unmatched)>> = Vec::with_capacity(program.sos_records().len());
+    for (c, s) in program.sos_records().iter().enumerate() {
         let mut out = Vec::new();
         if run[c] {
             let matched: HashSet<&[u32]> = prods[c].iter().flatten().map(Vec::as_slice).collect();
@@ -194,9 +198,9 @@ pub(crate) fn check_program(
     }
     let mut radius: HashMap<u32, f64> = HashMap::new();
     // Per constraint: every unmatched coefficient zero or repaired, and the largest repair.
-    let mut repaired_ok = vec![true; program.sos.len()];
-    let mut repair_size = vec![0.0f64; program.sos.len()];
-    let mut unmatched_bound = vec![0.0f64; program.sos.len()];
+    let mut repaired_ok = vec![true; program.sos_records().len()];
+    let mut repair_size = vec![0.0f64; program.sos_records().len()];
+    let mut unmatched_bound = vec![0.0f64; program.sos_records().len()];
     for (c, list) in unmatched.iter().enumerate() {
         for (_, u) in list {
             if u.zero {
@@ -224,8 +228,8 @@ pub(crate) fn check_program(
     }
     let vals = Values { x, radius };
     // 3. Matched residuals and Rump's test, per constraint.
-    let mut checks = Vec::with_capacity(program.sos.len());
-    for (c, s) in program.sos.iter().enumerate() {
+    let mut checks = Vec::with_capacity(program.sos_records().len());
+    for (c, s) in program.sos_records().iter().enumerate() {
         if !run[c] {
             checks.push(RigorousCheck::SKIPPED);
             continue;
@@ -253,7 +257,7 @@ pub(crate) fn check_program(
         }
         let mut blocks = Vec::with_capacity(s.grams.len());
         for (b, &g) in s.grams.iter().enumerate() {
-            let gram = &program.grams[g];
+            let gram = &program.gram(g);
             let k = gram.order();
             let q = gram_values(gram, x);
             let mut t = 0;
@@ -292,7 +296,7 @@ pub(crate) fn check_program(
     // Multipliers: σ = mᵀQm by construction; Q (perturbed by the repair within its radius) is
     // proved positive definite.
     let mut mult = Vec::new();
-    for (k, gram) in program.grams.iter().filter(|g| g.origin == GramOrigin::Multiplier).enumerate() {
+    for (k, gram) in program.grams().iter().filter(|g| g.origin == GramOrigin::Multiplier).enumerate() {
         if !run_mult.get(k).copied().unwrap_or(false) {
             mult.push(RigorousCheck::SKIPPED);
             continue;
