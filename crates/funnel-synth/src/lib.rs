@@ -8,6 +8,9 @@
 //! * [`error`]: [`SynthError`] — the spec, a size refusal, a call's arguments, cancellation,
 //!   and the SOS layer's and the core's errors as variants of their own;
 //! * [`spec`]: the `[synthesis]` table as a typed [`SynthesisSpec`];
+//! * [`spec_builder`]: the same spec set up in Rust without TOML,
+//!   [`SynthesisSpec::builder`] → [`SynthesisSpecBuilder`], one setter per key, checked by the
+//!   very code that reads the table;
 //! * [`problem`]: the formulation and the SOS programs of the K̂ step and the V̂ step, with
 //!   the remainders lumped (`lumping`) and a sign symmetry detected (`symmetry`);
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
@@ -57,6 +60,7 @@ pub mod shape;
 pub mod shell;
 pub mod size;
 pub mod spec;
+pub mod spec_builder;
 mod symmetry;
 
 pub use alternation::{AttemptOutcome, CertifiedSolution};
@@ -64,6 +68,7 @@ pub use error::{Result, SynthError};
 pub use problem::Formulation;
 pub use size::SizeEstimate;
 pub use spec::SynthesisSpec;
+pub use spec_builder::{SynthesisSpecBuilder, TimeBound};
 
 use funnel_core::{Certificate, FunnelGenerator, NamedBox, Region, System, SystemRef};
 use funnel_sos::settings::SosSettings;

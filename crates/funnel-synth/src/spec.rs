@@ -43,6 +43,9 @@
 //! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
 //! ```
 //!
+//! From Rust the same table is set up key by key with [`SynthesisSpec::builder`]
+//! ([`super::spec_builder`]), which goes through [`SynthesisSpec::from_table`] below.
+//!
 //! The admissible region at scale `p` is `R^s_p = (r* ⊕ p·R^expand) ∩ R^max`: the nominal
 //! reference grown by `p` times the expansion box, clipped to the largest region
 //! (docs/GUIDE.md §3 outlines the synthesis).
@@ -356,7 +359,8 @@ fn positive(t: &toml::Table, key: &str, default: Option<f64>) -> Result<Option<f
     }
 }
 
-const KEYS: &[&str] = &[
+/// The keys of the `[synthesis]` table (the builder has one setter for each).
+pub(crate) const KEYS: &[&str] = &[
     "tracking",
     "nominal",
     "region_max",
