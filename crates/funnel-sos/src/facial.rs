@@ -24,7 +24,14 @@
 //!    more than [`FacialSettings::rational_tol`]; each rational kernel vector must still nearly be a
 //!    kernel vector of the solved Gram (`‖Qv‖_∞ ≤ rational_tol·max Q_ii·‖v‖`). `W`, exact, spans the
 //!    rational null space of the echelon rows: one basis polynomial `b_f = m_f − Σ_r R_rf m_{p_r}`
-//!    per non-pivot monomial `m_f`. (On a Gram already reduced, `W ← W·W″`.)
+//!    per non-pivot monomial `m_f`, divided by a power of two to a norm near 1 (so that the
+//!    re-solve is well scaled). (On a Gram already reduced, `W ← W·W″`.) If the widest gap
+//!    does not rationalise, the other cuts are tried, widest first, and an echelon row that
+//!    does not rationalise is dropped (its pivot turns free): a near-zero eigenvalue that is
+//!    not forced — the polynomial's near-minimiser, when the objective bound is close to the
+//!    optimum — can fall below the widest gap, and its eigenvector is not a rational kernel
+//!    vector. The first cut whose rows all rationalise is taken, otherwise the one that keeps
+//!    the most rows.
 //! 4. Re-solve with the Gram over `b` (same variables, parameters and settings; the reduced
 //!    Gram keeps the variable slots, [`crate::program`]), and check: a reduced constraint gets
 //!    the exact check of [`crate::certificate`]'s `face` module (exact projection onto the
@@ -243,11 +250,31 @@ fn reduce(
             let n = gram.order();
             let q =
                 DMatrix::from_fn(n, n, |i, j| sol.values().get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
-            let Some(kernel) = kernel(&q, fs.kernel_tol) else { continue };
-            if kernel.ncols() == n {
+            let kernels = kernels(&q, fs.kernel_tol);
+            if kernels.is_empty() {
+                continue;
+            }
+            if kernels[0].ncols() == n {
                 return Err(FacialStop::WholeBasis { gram: gram.name.clone() });
             }
-            let Some(w2) = rational_complement(&q, &kernel, fs) else {
+            // The widest gap first; a cut that does not rationalise (a near-zero that is not
+            // forced, such as the polynomial's near-minimiser, fell below the gap) falls back
+            // to the next widest.
+            // (Module doc, step 3: the first cut whose rows all rationalise, otherwise the one
+            // that keeps the most rows.)
+            let mut best: Option<Vec<Vec<Rat>>> = None;
+            for k in kernels.iter().filter(|k| k.ncols() < n) {
+                let Some(w2) = rational_complement(&q, k, fs) else { continue };
+                let cols = w2.first().map_or(0, Vec::len);
+                if cols == n - k.ncols() {
+                    best = Some(w2);
+                    break;
+                }
+                if best.as_ref().is_none_or(|b| cols < b.first().map_or(0, Vec::len)) {
+                    best = Some(w2);
+                }
+            }
+            let Some(w2) = best else {
                 return Err(FacialStop::KernelNotRational { gram: gram.name.clone() });
             };
             let face = compose(gram, w2);
@@ -264,13 +291,13 @@ fn reduce(
     }
 }
 
-/// The numerical kernel of a symmetric block: the eigenvectors of the `k` smallest
-/// eigenvalues, `k` where the ratio `λ_k / λ_{k−1}` is largest among the eigenvalues below
-/// `tol·max_i Q_ii` (`None`: none below, or not finite).
-fn kernel(q: &DMatrix<f64>, tol: f64) -> Option<DMatrix<f64>> {
+/// The candidate numerical kernels of a symmetric block: for every `k` with the `k` smallest
+/// eigenvalues at most `tol·max_i Q_ii`, the eigenvectors of those `k`, ordered by the ratio
+/// `λ_k / λ_{k−1}` (the gap above the cut), largest first (empty: none below, or not finite).
+fn kernels(q: &DMatrix<f64>, tol: f64) -> Vec<DMatrix<f64>> {
     let n = q.nrows();
     if n == 0 || q.iter().any(|v| !v.is_finite()) {
-        return None;
+        return Vec::new();
     }
     let scale = (0..n).map(|i| q[(i, i)].abs()).fold(0.0, f64::max);
     let e = q.clone().symmetric_eigen();
@@ -278,18 +305,12 @@ fn kernel(q: &DMatrix<f64>, tol: f64) -> Option<DMatrix<f64>> {
     idx.sort_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]));
     let lam: Vec<f64> = idx.iter().map(|&i| e.eigenvalues[i]).collect();
     let below = lam.iter().take_while(|&&l| l <= tol * scale).count();
-    if below == 0 {
-        return None;
-    }
     // Ratios against a floor, so that zero or slightly negative eigenvalues compare.
     let floor = (f64::EPSILON * scale).max(f64::MIN_POSITIVE);
-    let k = (1..=below)
-        .max_by(|&a, &b| {
-            let r = |k: usize| lam.get(k).map_or(f64::INFINITY, |&next| next.max(floor) / lam[k - 1].max(floor));
-            r(a).total_cmp(&r(b))
-        })
-        .unwrap_or(below);
-    Some(DMatrix::from_fn(n, k, |i, j| e.eigenvectors[(i, idx[j])]))
+    let ratio = |k: usize| lam.get(k).map_or(f64::INFINITY, |&next| next.max(floor) / lam[k - 1].max(floor));
+    let mut ks: Vec<usize> = (1..=below).collect();
+    ks.sort_by(|&a, &b| ratio(b).total_cmp(&ratio(a)));
+    ks.into_iter().map(|k| DMatrix::from_fn(n, k, |i, j| e.eigenvectors[(i, idx[j])])).collect()
 }
 
 /// The smallest common denominator `d ≤ max_den` with every `d·v_c` within `tol` of an
@@ -310,8 +331,9 @@ fn common_denominator(v: &[f64], tol: f64, max_den: u64) -> Option<Vec<Rat>> {
     })
 }
 
-/// An exact `W` (`n × (n − k)`) whose columns span the orthogonal complement of a rational
-/// approximation of the numerical kernel `K` (`n × k`), or `None` if `K` does not rationalise.
+/// An exact `W` whose columns span the orthogonal complement of a rational approximation of
+/// the numerical kernel `K` (`n × k`): `n × (n − k)` if every row of `K`'s echelon form
+/// rationalises, one column more for every row that does not (`None`: none does).
 fn rational_complement(q: &DMatrix<f64>, kernel: &DMatrix<f64>, fs: &FacialSettings) -> Option<Vec<Vec<Rat>>> {
     let (n, k) = (kernel.nrows(), kernel.ncols());
     // Reduced row echelon form of Kᵀ with full pivoting.
@@ -346,45 +368,54 @@ fn rational_complement(q: &DMatrix<f64>, kernel: &DMatrix<f64>, fs: &FacialSetti
         }
         pivot_cols.push(pc);
     }
-    // Rationalise, with the pivot structure exact (1 on the pivot, 0 in the other pivot columns).
-    let mut rows: Vec<Vec<Rat>> = Vec::with_capacity(k);
+    // Rationalise, with the pivot structure exact (1 on the pivot, 0 in the other pivot
+    // columns). Each rational vector must still be nearly in the Gram's kernel: the solver's
+    // error pollutes the float kernel by up to the rounding allowed (10⁻⁴ on the Motzkin
+    // product), so the test is at that level; it catches a gross misrounding, and soundness
+    // does not rest on it. A row that fails either is dropped (its pivot column turns free):
+    // the kept rows still span part of the kernel.
+    let scale = (0..n).map(|i| q[(i, i)].abs()).fold(0.0, f64::max);
+    let near_kernel = |row: &[Rat]| {
+        let v: Vec<f64> = row.iter().map(to_f64).collect();
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let qv = (0..n).map(|i| (0..n).map(|j| q[(i, j)] * v[j]).sum::<f64>().abs()).fold(0.0, f64::max);
+        qv <= fs.rational_tol * scale * norm
+    };
+    let mut kept: Vec<(usize, Vec<Rat>)> = Vec::with_capacity(k);
     for (r, row) in a.iter().enumerate() {
         let mut v = row.clone();
         for (pr, &pc) in pivot_cols.iter().enumerate() {
             v[pc] = if pr == r { 1.0 } else { 0.0 };
         }
-        rows.push(common_denominator(&v, fs.rational_tol, fs.max_denominator)?);
-    }
-    // Each rational vector must still be nearly in the Gram's kernel: the solver's error
-    // pollutes the float kernel by up to the rounding allowed (10⁻⁴ on the Motzkin product), so
-    // the test is at that level; it catches a gross misrounding, and soundness does not rest
-    // on it.
-    let scale = (0..n).map(|i| q[(i, i)].abs()).fold(0.0, f64::max);
-    for row in &rows {
-        let v: Vec<f64> = row.iter().map(to_f64).collect();
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let qv = (0..n).map(|i| (0..n).map(|j| q[(i, j)] * v[j]).sum::<f64>().abs()).fold(0.0, f64::max);
-        let near_kernel = qv <= fs.rational_tol * scale * norm;
-        if !near_kernel {
-            return None;
+        if let Some(rat_row) = common_denominator(&v, fs.rational_tol, fs.max_denominator) {
+            if near_kernel(&rat_row) {
+                kept.push((pivot_cols[r], rat_row));
+            }
         }
     }
-    // The null space of the rows: one column per free (non-pivot) column f.
-    let free: Vec<usize> = (0..n).filter(|c| !pivot_cols.contains(c)).collect();
+    if kept.is_empty() {
+        return None;
+    }
+    // The null space of the kept rows: one column per free (non-pivot) column f.
+    let free: Vec<usize> = (0..n).filter(|c| !kept.iter().any(|(pc, _)| pc == c)).collect();
     let mut w = vec![vec![Rat::zero(); free.len()]; n];
     for (col, &f) in free.iter().enumerate() {
         w[f][col] = Rat::one();
-        for (r, &pc) in pivot_cols.iter().enumerate() {
-            w[pc][col] = -rows[r][f].clone();
+        for (pc, row) in &kept {
+            w[*pc][col] = -row[f].clone();
         }
     }
     Some(integral_columns(w))
 }
 
 /// `W` with every column scaled by the least common multiple of its denominators (and divided
-/// by the gcd of its numerators): the same face, and integer basis polynomials, so that the
-/// products `b_i b_j` the solver sees are exact in `f64` (small integers). With rounded
-/// coefficients a face without an interior point can turn infeasible.
+/// by the gcd of its numerators), then divided by the power of two nearest its norm: the same
+/// face, and basis polynomials whose coefficients are small integers over a power of two, so
+/// that the products `b_i b_j` the solver sees are exact in `f64`. With rounded coefficients a
+/// face without an interior point can turn infeasible. The power of two keeps every column's
+/// norm within `√2` of 1: with integer columns alone, Goldstein–Price's `27y⁴ + 13x³y − 14x⁴`
+/// (norm 33) scaled its Gram entries by `10⁻³` against the monomials', and the re-solve on the
+/// face stopped at reduced accuracy (`max|r| = 5·10⁻²`, against `10⁻⁴` normalised).
 fn integral_columns(mut w: Vec<Vec<Rat>>) -> Vec<Vec<Rat>> {
     let cols = w.first().map_or(0, Vec::len);
     for c in 0..cols {
@@ -400,6 +431,15 @@ fn integral_columns(mut w: Vec<Vec<Rat>>) -> Vec<Vec<Rat>> {
         let f = Rat::new(den.clone(), BigInt::one()) / Rat::new(num.clone(), BigInt::one());
         for row in &mut w {
             row[c] = &row[c] * &f;
+        }
+        // Divided by the power of two 2ᵏ (k ≥ 0) with ‖w_c‖²/4ᵏ in (1/2, 2].
+        let norm2: f64 = w.iter().map(|row| to_f64(&row[c]).powi(2)).sum();
+        let k = ((norm2.log2() - 1.0) / 2.0 - 1e-9).ceil();
+        if k > 0.0 && k.is_finite() {
+            let f = Rat::new(BigInt::one(), BigInt::one() << (k as usize));
+            for row in &mut w {
+                row[c] = &row[c] * &f;
+            }
         }
     }
     w

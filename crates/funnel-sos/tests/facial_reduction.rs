@@ -168,26 +168,45 @@ fn a_polynomial_one_ulp_off_the_face_is_rejected() {
     assert!(!off.certified());
 }
 
-/// Goldstein–Price (degree 8, Newton basis 15, 45 monomials): the first reduction finds the
-/// face of the top-degree zeros (`x + y = 0`, `2x = 3y`: basis 15 → 13, with
-/// `27y⁴ + 13x³y − 14x⁴` among the new polynomials), but the re-solve on it is too inaccurate
-/// for a second rational kernel, so the bound `γ* = 3` is not certified yet. No false proof
-/// comes out.
+/// Goldstein–Price (degree 8, Newton basis 15, 45 monomials) is `A(x + y)·B(2x − 3y)` with
+/// `A`, `B` univariate quartics, so its Gram lives on the 9 polynomials `sⁱuʲ` (`s = x + y`,
+/// `u = 2x − 3y`, `i, j ≤ 2`), a face reached in two reductions (singularity degree 2): the
+/// first finds the top-degree zeros at infinity (`s⁴`, `u⁴` forced to vanish: basis 15 → 13,
+/// with `(27y⁴ + 13x³y − 14x⁴)/32` among the new polynomials), the second the four it then
+/// forces (`s³`, `u³`, `s³u`, `su³`: 13 → 9, with `s²u²/16`). The bound certifies exactly on
+/// that face at `γ̄ = 2.99` (measured: γ = 2.99 + 9·10⁻⁹, 3 solves). The tolerance `γ ≥ 2.989`
+/// is the cap less the solver's accuracy; `γ* = 3`, so a certified `γ > 3` would be a false
+/// proof. Closer to `γ*` the near-minimiser `(0, −1)` makes a near-zero eigenvalue of its own
+/// (`(p(0, −1) − γ)/‖b(0, −1)‖²`), which at `γ̄ = 2.993` (measured) is no longer separated from
+/// the forced ones; at `γ̄ = 2.999` it rationalises to the evaluation at `(0, −1)`, a face that
+/// forces `γ = 3` exactly, and the exact check refuses the solver's `γ`: no false proof.
 #[test]
-fn goldstein_price_finds_its_first_face_and_certifies_nothing_false() {
-    let (mut solver, gamma, cap, _) = lower_bound_program(&goldstein_price());
+fn goldstein_prices_lower_bound_certifies_on_its_second_face() {
+    let (mut solver, gamma, cap, c) = lower_bound_program(&goldstein_price());
     let g1 = solver.solve().unwrap().value(gamma);
     assert!((g1 - 3.0).abs() < 1e-3, "γ₁ = {g1}");
-    // γ̄ = 2.99: at γ̄ = γ₁ − 10⁻² the kernel did not rationalise (measured): the first face
-    // is found only when the solver's kernel happens to be accurate enough.
     solver.set_parameter(cap, 2.99).unwrap();
     let sol = solver.solve_with_facial_reduction(&FacialSettings::default()).unwrap();
     let report = sol.facial_reduction().unwrap().clone();
-    println!("Goldstein–Price: γ = {}\n{report:?}\n{}", sol.value(gamma), sol.certificate());
+    let g = sol.value(gamma);
+    println!("Goldstein–Price: γ = {g}\n{report:?}\n{}", sol.certificate());
+    sol.require_certified().unwrap();
+    assert!((2.989..=3.0).contains(&g), "γ = {g}");
+    assert_eq!(report.stop, FacialStop::Certified);
     let first = &report.rounds[0];
     assert_eq!((first.from, first.to), (15, 13));
-    assert!(first.basis.iter().any(|b| b == "27*y^4 + 13*x^3*y - 14*x^4"), "{:?}", first.basis);
-    if sol.certified() {
-        assert!(sol.value(gamma) <= 3.0);
+    assert!(first.basis.iter().any(|b| b == "27/32*y^4 + 13/32*x^3*y - 7/16*x^4"), "{:?}", first.basis);
+    assert_eq!(report.rounds.last().unwrap().to, 9, "{report:?}");
+    let chk = sol.certificate().sos.iter().find(|c| c.kind == CheckKind::Constraint).unwrap();
+    assert!(matches!(chk.rigorous.proof, ProofMethod::ExactOnFace { basis: 9, .. }), "{:?}", chk.rigorous);
+    let (basis, _) = sol.reduced_gram(c).unwrap();
+    assert_eq!(basis.len(), 9, "{basis:?}");
+
+    // At γ̄ = 2.999, closer than the near-minimiser's eigenvalue allows: nothing false.
+    solver.set_parameter(cap, 2.999).unwrap();
+    let near = solver.solve_with_facial_reduction(&FacialSettings::default()).unwrap();
+    println!("γ̄ = 2.999: γ = {}\n{:?}\n{}", near.value(gamma), near.facial_reduction(), near.certificate());
+    if near.certified() {
+        assert!(near.value(gamma) <= 3.0, "false proof: γ = {}", near.value(gamma));
     }
 }
