@@ -176,10 +176,13 @@ fn a_polynomial_one_ulp_off_the_face_is_rejected() {
 /// forces (`s³`, `u³`, `s³u`, `su³`: 13 → 9, with `s²u²/16`). The bound certifies exactly on
 /// that face at `γ̄ = 2.99` (measured: γ = 2.99 + 9·10⁻⁹, 3 solves). The tolerance `γ ≥ 2.989`
 /// is the cap less the solver's accuracy; `γ* = 3`, so a certified `γ > 3` would be a false
-/// proof. Closer to `γ*` the near-minimiser `(0, −1)` makes a near-zero eigenvalue of its own
-/// (`(p(0, −1) − γ)/‖b(0, −1)‖²`), which at `γ̄ = 2.993` (measured) is no longer separated from
-/// the forced ones; at `γ̄ = 2.999` it rationalises to the evaluation at `(0, −1)`, a face that
-/// forces `γ = 3` exactly, and the exact check refuses the solver's `γ`: no false proof.
+/// proof. Closer to `γ*` (measured): at `γ̄ = 2.993` the face of 9 is reached, but `λ_min(Q′)`
+/// (shrinking with `3 − γ`) is `1.3·10⁻³` against `max|r| = 1.8·10⁻⁴` (solver stopped at
+/// reduced accuracy, tighter tolerances do not change it), and the floating-point pre-filter
+/// `λ_min ≥ N·max|r|` fails before the exact check runs; from `γ̄ = 2.995` the near-minimiser
+/// `(0, −1)` makes an unforced near-zero eigenvalue that rationalises to the evaluation at
+/// `(0, −1)`, a face that forces `γ = 3` exactly, and the exact check refuses the solver's `γ`
+/// — no false proof, checked at `γ̄ = 2.999`.
 #[test]
 fn goldstein_prices_lower_bound_certifies_on_its_second_face() {
     let (mut solver, gamma, cap, c) = lower_bound_program(&goldstein_price());
