@@ -48,19 +48,13 @@ pub struct Sections {
     pub caption: String,
 }
 
-/// The centre of the region at time `t` for every reference state (0 where unrestricted).
-fn nominal_reference(g: &FunnelGenerator, t: f64) -> Vec<f64> {
-    let at = g.region.at(t);
-    g.ref_state_vars.iter().map(|n| at.get(n).map_or(0.0, |iv| 0.5 * (iv.lo + iv.hi))).collect()
-}
-
 /// The cross-sections of `g` (see the module documentation).
 pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> {
     if g.error_vars.len() < 2 {
         bail!("the picture needs two error coordinates; `{}` has {}", g.name, g.error_vars.len());
     }
     let ev = g.evaluator()?;
-    let base = nominal_reference(g, 0.0);
+    let base = g.reference_centre(0.0, &funnel_core::NamedBox::new());
     let half_widths = (0..g.error_vars.len())
         .map(|i| ev.project(0.0, &base, &[i]).map(|e| e.shape[(0, 0)].max(0.0).sqrt()))
         .collect::<funnel_core::Result<Vec<_>>>()?;
@@ -71,7 +65,7 @@ pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> 
     if let Some(h) = g.horizon {
         for k in 0..SECTIONS {
             let t = h * k as f64 / (SECTIONS - 1) as f64;
-            points.push((format!("t = {t:.2} s"), t, nominal_reference(g, t)));
+            points.push((format!("t = {t:.2} s"), t, g.reference_centre(t, &funnel_core::NamedBox::new())));
         }
         caption = format!("cross-sections at {SECTIONS} times over the horizon T = {h} s");
     } else {

@@ -54,32 +54,10 @@ pub struct LadderInto {
     pub worst: usize,
 }
 
-/// The reference state in the middle of `bx` ∩ `g`'s region at `t = 0` (0 for a variable
-/// neither bounds): where the switches of [`ladder_into`] are evaluated.
-pub fn box_centre(g: &FunnelGenerator, bx: &NamedBox) -> Vec<f64> {
-    g.ref_state_vars
-        .iter()
-        .map(|v| {
-            let region = g.region.bounds().iter().position(|b| &b.name == v).map(|k| g.region.bounds_at(k, 0.0));
-            let (lo, hi) = match (bx.get(v), region) {
-                (Some(iv), Some((rlo, rhi))) => (iv.lo.max(rlo), iv.hi.min(rhi)),
-                (Some(iv), None) => (iv.lo, iv.hi),
-                (None, Some(r)) => r,
-                (None, None) => (0.0, 0.0),
-            };
-            let mid = 0.5 * (lo + hi);
-            if mid.is_finite() {
-                mid
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
 /// The ladder of shell levels ([`ladder`], `rungs` of them) that takes `g`'s level bound below
 /// [`BELOW_SWITCH`] times the level a switch into each of `others` needs ([`best_switch`] over
-/// 21 clocks of a time-varying generator), at the reference [`box_centre`]. For `V̂` that does
+/// 21 clocks of a time-varying generator), at the reference in the middle of `bx` ∩ `g`'s
+/// region at `t = 0` ([`FunnelGenerator::reference_centre`]). For `V̂` that does
 /// not depend on the reference (every generator synthesis makes today) the point does not
 /// matter. Errors: no others, another system's generator (other reference states or errors),
 /// a switch no level can make sound (funnels that are not quadratic forms and do not nest).
@@ -93,7 +71,7 @@ pub fn ladder_into(
     if others.is_empty() {
         return Err(bad("no generator to switch into".into()));
     }
-    let xr = box_centre(g, bx);
+    let xr = g.reference_centre(0.0, bx);
     let eg = g.evaluator()?;
     let mut worst: Option<(usize, BestSwitch)> = None;
     for (i, o) in others.iter().enumerate() {

@@ -197,6 +197,12 @@ impl ShellRate {
 }
 
 impl Certificate {
+    /// Adds a shell, replacing one of the same level and box (a shell certified again).
+    pub fn add_shell(&mut self, shell: ShellRate) {
+        self.shells.retain(|o| !(o.level == shell.level && o.region == shell.region));
+        self.shells.push(shell);
+    }
+
     /// A generator is certified when its SOS check passed — the rigorous check for every file
     /// that records [`Certificate::check`]; a file without the field predates it and was
     /// checked in floating point only, which is still accepted (see
@@ -333,6 +339,29 @@ impl FunnelGenerator {
         std::iter::once(TIME_VAR.to_string())
             .chain(self.error_vars.iter().cloned())
             .chain(self.ref_state_vars.iter().cloned())
+            .collect()
+    }
+
+    /// The reference state in the middle of the region at time `t`, narrowed to `within` on
+    /// the variables it bounds; 0 for a state neither bounds (unrestricted, such as a
+    /// position) or whose middle is not finite.
+    pub fn reference_centre(&self, t: f64, within: &crate::interval::NamedBox) -> Vec<f64> {
+        let region = self.region.at(t);
+        self.ref_state_vars
+            .iter()
+            .map(|v| {
+                let (lo, hi) = match (within.get(v), region.get(v)) {
+                    (Some(w), Some(r)) => (w.lo.max(r.lo), w.hi.min(r.hi)),
+                    (Some(iv), None) | (None, Some(iv)) => (iv.lo, iv.hi),
+                    (None, None) => (0.0, 0.0),
+                };
+                let mid = 0.5 * (lo + hi);
+                if mid.is_finite() {
+                    mid
+                } else {
+                    0.0
+                }
+            })
             .collect()
     }
 
