@@ -115,8 +115,7 @@ pub fn run(a: &DwellArgs) -> Result<bool> {
                     r.time.as_secs_f64(),
                     shell_dwell_text(&s)
                 );
-                g.certificate.shells.retain(|o| !(o.level == s.level && o.region == s.region));
-                g.certificate.shells.push(s);
+                g.certificate.add_shell(s);
             }
             None => {
                 all = false;

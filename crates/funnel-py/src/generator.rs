@@ -398,7 +398,7 @@ impl FunnelGenerator {
             .certify_shell(py, level, &bx)?
             .map_err(|reason| fail(format!("no shell certified at level {level}: {reason}")))?;
         let mut data = self.data.clone();
-        add_shell(&mut data, shell);
+        data.certificate.add_shell(shell);
         Self::wrap(data)
     }
 
@@ -446,7 +446,7 @@ impl FunnelGenerator {
         let last = into.levels.len().saturating_sub(1);
         for (k, &level) in into.levels.iter().enumerate() {
             match self.certify_shell(py, level, &bx)? {
-                Ok(shell) => add_shell(&mut data, shell),
+                Ok(shell) => data.certificate.add_shell(shell),
                 Err(reason) if k == last => {
                     return Err(fail(format!(
                         "the switch into generator {} needs V̂/β ≤ {:.4}; its lowest shell, at level {level:.4}, did not certify: {reason}",
@@ -479,12 +479,6 @@ impl FunnelGenerator {
 }
 
 /// `t` defaults to 0.
-/// Adds `shell`, replacing one of the same level and box.
-fn add_shell(data: &mut CoreGenerator, shell: funnel_core::ShellRate) {
-    data.certificate.shells.retain(|o| !(o.level == shell.level && o.region == shell.region));
-    data.certificate.shells.push(shell);
-}
-
 /// A shell's box from Python: `None` (the whole region) or a dict `{name: (lo, hi)}`.
 fn shell_box(b: Option<&Bound<'_, PyAny>>) -> PyResult<funnel_core::NamedBox> {
     let mut bx = funnel_core::NamedBox::new();
