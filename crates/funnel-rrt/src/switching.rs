@@ -95,13 +95,19 @@ pub fn switch_level(
     xr: &[f64],
 ) -> Result<f64, CoreError> {
     let rho = inclusion_ratio(a, t_a, b, t_b, xr)?;
-    Ok(if rho <= 1.0 - SWITCH_MARGIN {
+    Ok(switch_level_of_ratio(rho, a.is_quadratic_form() && b.is_quadratic_form()))
+}
+
+/// [`switch_level`] from the inclusion ratio `ρ` already computed, and whether both `V̂` are
+/// quadratic forms.
+pub fn switch_level_of_ratio(rho: f64, quadratic_forms: bool) -> f64 {
+    if rho <= 1.0 - SWITCH_MARGIN {
         1.0
-    } else if a.is_quadratic_form() && b.is_quadratic_form() {
+    } else if quadratic_forms {
         (1.0 - 2.0 * SWITCH_MARGIN) / (rho * rho)
     } else {
         0.0
-    })
+    }
 }
 
 /// A switch A → B at the clocks that suit it best.

@@ -2,7 +2,7 @@
 //! the level rule of [`crate::switching`] passes there.
 //!
 //! At a joint A → B with inclusion ratio `ρ` the old generator's level must be at most
-//! `ℓ* = (1 − 2·margin)/ρ²` ([`crate::switching::switch_level`]; a switch with `ρ < 1` needs
+//! `ℓ* = (1 − 2·margin)/ρ²` ([`crate::switching::switch_level_of_ratio`]; a switch with `ρ < 1` needs
 //! nothing). A's certified shells with
 //! one box (the same `region`) bring the level bound down while the reference stays in that
 //! box; two windows are candidates:
@@ -19,7 +19,7 @@
 
 use super::{Schedule, TrajoptProblem};
 use crate::reference_box::ReferenceBox;
-use crate::switching::{best_level_after, inclusion_ratio, switch_level};
+use crate::switching::{best_level_after, inclusion_ratio, switch_level_of_ratio};
 use funnel_core::{Region, ShellRate};
 
 /// Samples `k0..=k1` (and the inputs of steps `k0..k1`) inside a box.
@@ -68,9 +68,10 @@ pub(crate) fn dwell_windows(p: &TrajoptProblem, s: &Schedule, gos: &[usize]) -> 
         let (ga, gb) = (gos[a], gos[b]);
         let (ea, eb) = (&p.evaluators[ga], &p.evaluators[gb]);
         let rho = inclusion_ratio(ea, 0.0, eb, 0.0, &p.start).map_err(|e| e.to_string())?;
-        let target = switch_level(ea, 0.0, eb, 0.0, &p.start).map_err(|e| e.to_string())?;
+        let quadratic = ea.is_quadratic_form() && eb.is_quadratic_form();
+        let target = switch_level_of_ratio(rho, quadratic);
         if target >= 1.0 {
-            level = if ea.is_quadratic_form() && eb.is_quadratic_form() { rho * rho } else { 1.0 };
+            level = if quadratic { rho * rho } else { 1.0 };
             continue;
         }
         if target <= 0.0 {
