@@ -149,22 +149,6 @@ fn record_of(step: StepKind, p: f64, iteration: u32, r: &Result<(SosSolution, f6
     }
 }
 
-/// Reports one SDP to the progress callback and keeps its record; then stops the synthesis if
-/// it was cancelled (every SDP passes here, so a cancel is seen within one SDP's time).
-fn report(
-    rec: SdpRecord,
-    records: &mut Vec<SdpRecord>,
-    progress: &mut dyn FnMut(&ProgressEvent),
-    cancel: Option<&funnel_core::CancelFlag>,
-) -> Result<()> {
-    progress(&ProgressEvent::Sdp(rec.clone()));
-    records.push(rec);
-    if cancel.is_some_and(|c| c.is_cancelled()) {
-        return Err(crate::error::SynthError::Interrupted);
-    }
-    Ok(())
-}
-
 /// What every SDP of one attempt at a region scale `p` shares: the compiled programs, the
 /// formulation and the spec, the region at `p`, and where its records and progress go.
 struct Attempt<'a> {
@@ -188,9 +172,17 @@ struct Carry {
 }
 
 impl Attempt<'_> {
-    /// Reports one SDP of this attempt ([`report`]).
-    fn report(&mut self, rec: SdpRecord) -> Result<()> {
-        report(rec, self.records, self.progress, self.steps.cancel.as_ref())
+    /// Reports one SDP of this attempt, recorded as `kind`, to the progress callback and keeps
+    /// its record; then stops the synthesis if it was cancelled (every SDP passes here, so a
+    /// cancel is seen within one SDP's time).
+    fn report(&mut self, kind: StepKind, iteration: u32, r: &Result<(SosSolution, f64)>) -> Result<()> {
+        let rec = record_of(kind, self.p, iteration, r);
+        (self.progress)(&ProgressEvent::Sdp(rec.clone()));
+        self.records.push(rec);
+        if self.steps.cancel.as_ref().is_some_and(|c| c.is_cancelled()) {
+            return Err(crate::error::SynthError::Interrupted);
+        }
+        Ok(())
     }
 
     /// One K̂-step SDP minimising `γ` with `V̂ = v`, recorded as `kind`. The outer error is a
@@ -199,7 +191,7 @@ impl Attempt<'_> {
         self.steps.kstep.set(v, &self.region, -1e3)?;
         let r = self.steps.kstep.solve();
         let rr = r.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-        self.report(record_of(kind, self.p, iteration, &rr))?;
+        self.report(kind, iteration, &rr)?;
         Ok(r)
     }
 }
@@ -497,7 +489,7 @@ impl Attempt<'_> {
                 let m = self.steps.kstep.solve();
                 self.steps.set_accuracy(Accuracy::Scoring);
                 let mr = m.as_ref().map(|(s, k)| (s.clone(), k.gamma)).map_err(Clone::clone);
-                self.report(record_of(StepKind::Margin, p, it, &mr))?;
+                self.report(StepKind::Margin, it, &mr)?;
                 if let Ok((sol, km)) = m {
                     let mut margins: Vec<(String, f64)> =
                         sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
@@ -551,7 +543,7 @@ impl Attempt<'_> {
             self.steps.vstep.set(&kr, &self.region, -1e3)?;
             let r = self.steps.vstep.solve();
             let rr = r.as_ref().map(|(s, g, _)| (s.clone(), *g)).map_err(Clone::clone);
-            self.report(record_of(StepKind::Lyapunov, p, it, &rr))?;
+            self.report(StepKind::Lyapunov, it, &rr)?;
             match r {
                 Ok((_, g, vn)) => {
                     let gain = kr.gamma - g;
