@@ -12,14 +12,13 @@
 //! improves `γ` by less than the stall tolerance. Where it stalls close to a certificate
 //! (`γ < shape_search_gap`), the **shape search** ([`super::shape`]) looks for a better `V̂`.
 
+pub use super::containment::{quadratic_margins, quadratic_proved};
 use super::problem::{Formulation, KStep, KStepResult, VStep};
 use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::error::Result;
 use funnel_core::generator::SosCheckLevel;
 use funnel_core::{Polynomial, TimePolynomial};
-use funnel_sos::certificate::cholesky::verify_pd;
-use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up, Interval};
 use funnel_sos::settings::SosSettings;
 use funnel_sos::solution::{SolveInfo, SosSolution};
 use std::time::Duration;
@@ -196,91 +195,6 @@ impl Attempt<'_> {
     }
 }
 
-/// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` (exact `c_i`) and of `P ≻ 0`.
-///
-/// With a horizon `V̂ = eᵀP(t)e` is affine in `t`, so `λ_min` of these matrices is concave in
-/// `t` and its minimum over `[0, T]` is at an end: both ends are checked.
-pub fn quadratic_margins(f: &Formulation, v: &Polynomial) -> Vec<(String, f64)> {
-    let mut out = Vec::new();
-    for t in f.check_times() {
-        let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
-        let p = f.matrix_of(&f.v_at(v, t));
-        for (i, c) in f.tracking_radius.iter().enumerate() {
-            if let Some(c) = c {
-                let mut q = p.clone();
-                q[(i, i)] -= 1.0 / (c * c);
-                out.push((format!("tracking {}{at}", f.evars[i]), q.symmetric_eigenvalues().min()));
-            }
-        }
-        out.push((format!("P positive definite{at}"), p.symmetric_eigenvalues().min()));
-    }
-    out
-}
-
-/// Proves the tracking LMIs `P(t) − E_ii/c_i² ≻ 0` and `P(t) ≻ 0` of [`quadratic_margins`] at
-/// every check time, rigorously: `P(t) = P₀ + tP₁` is read off `V̂`'s coefficients (exact `f64`
-/// numbers; off-diagonal entries halved, which is exact), its entries and `1/c_i²` are
-/// enclosed with directed rounding, and Rump's verified Cholesky test
-/// ([`funnel_sos::certificate::cholesky`]) proves positive definite every symmetric matrix within
-/// the enclosures (the lower ends as the centre, the largest width as the radius).
-///
-/// `V̂` is taken as exact; terms of `V̂` that are not quadratic in `e` (none in the
-/// formulation) are ignored, as [`quadratic_margins`] does.
-pub fn quadratic_proved(f: &Formulation, v: &Polynomial) -> bool {
-    let n = f.evars.len();
-    let Ok(v) = v.with_vars(&f.vvars) else { return false };
-    let time = super::problem::TIME;
-    for t in f.check_times() {
-        // Enclosures of the entries of P(t) (row-major).
-        let mut lo = vec![0.0; n * n];
-        let mut hi = vec![0.0; n * n];
-        for i in 0..n {
-            for k in 0..n {
-                let pair: Vec<(&str, u32)> = if i == k {
-                    vec![(f.evars[i].as_str(), 2)]
-                } else {
-                    vec![(f.evars[i].as_str(), 1), (f.evars[k].as_str(), 1)]
-                };
-                let c0 = v.coefficient_of(&pair);
-                let mut with_t = pair.clone();
-                with_t.push((time, 1));
-                let c1 = if f.horizon.is_some() { v.coefficient_of(&with_t) } else { 0.0 };
-                let mut e = Interval::point(c0) + Interval::point(c1).mul_point(t);
-                if i != k {
-                    e = e.mul_point(0.5);
-                }
-                lo[i * n + k] = e.lo;
-                hi[i * n + k] = e.hi;
-            }
-        }
-        let proved = |lo: &[f64], hi: &[f64]| {
-            let r = lo.iter().zip(hi).map(|(l, h)| sub_up(*h, *l)).fold(0.0, f64::max);
-            verify_pd(lo, n, r).is_ok()
-        };
-        for (i, c) in f.tracking_radius.iter().enumerate() {
-            if let Some(c) = c {
-                // 1/c² ∈ [1/up(c²), 1/down(c²)], rounded outward.
-                let (c2lo, c2hi) = (mul_down(*c, *c), mul_up(*c, *c));
-                if c2lo.is_nan() || c2lo <= 0.0 {
-                    return false;
-                }
-                let inv_lo = (1.0 / c2hi).next_down();
-                let inv_hi = div_up(1.0, c2lo);
-                let (mut l, mut h) = (lo.clone(), hi.clone());
-                l[i * n + i] = sub_down(lo[i * n + i], inv_hi);
-                h[i * n + i] = sub_up(hi[i * n + i], inv_lo);
-                if !proved(&l, &h) {
-                    return false;
-                }
-            }
-        }
-        if !proved(&lo, &hi) {
-            return false;
-        }
-    }
-    true
-}
-
 /// Runs the alternation at `p` from `v0`, recording every SDP; when it ends without a
 /// certificate but close to one (`γ < shape_search_gap`), searches `V̂`'s shape
 /// ([`super::shape`]) and, if a shape reaches `γ < 0`, alternates once more from it.
@@ -364,6 +278,13 @@ impl Attempt<'_> {
     /// there is no shape to search).
     fn search_shape(&mut self, v: &Polynomial, alternation_gamma: f64) -> Result<Option<(Polynomial, f64)>> {
         let (f, spec) = (self.f, self.spec);
+        // With P(x_r) the search moves P at the region's centre; its candidates are constant
+        // shapes, and the alternation from the best one brings the dependence back.
+        let centre: Vec<(String, f64)> = super::containment::reference_box(f, &self.region)
+            .iter()
+            .map(|(x, iv)| (x.to_string(), iv.mid()))
+            .collect();
+        let v = &f.v_at_reference(v, &centre);
         let Some(space) = super::shape::ShapeSpace::new(f, v, spec.max_condition) else { return Ok(None) };
         // Scoring a shape needs γ to ~1e-5, not a certificate.
         self.steps.set_accuracy(Accuracy::Scoring);
@@ -497,14 +418,14 @@ impl Attempt<'_> {
                     let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
                     let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
                         && sol.certificate().scalars.iter().all(|c| c.passed);
-                    margins.extend(quadratic_margins(f, &v));
+                    margins.extend(quadratic_margins(f, &v, &self.region));
                     // `certified()` includes the rigorous check of every Gram block.
                     let ok = sol.certified()
                         && robust
                         && eq_ok
                         && km.gamma < 0.0
                         && margins.iter().all(|(_, m)| *m > 0.0)
-                        && quadratic_proved(f, &v);
+                        && quadratic_proved(f, &v, &self.region);
                     if ok {
                         return Ok(AttemptOutcome {
                             p,

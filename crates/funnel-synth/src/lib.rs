@@ -52,6 +52,7 @@
 
 pub mod alternation;
 pub mod bisection;
+pub mod containment;
 pub mod defaults;
 pub mod error;
 mod lumping;

@@ -35,8 +35,8 @@
 pub use super::lumping::LumpedBall;
 use super::lumping::{lump, Lumping};
 use super::spec::SynthesisSpec;
-use super::symmetry::detect_symmetry;
 pub use super::symmetry::Symmetry;
+use super::symmetry::{detect_symmetry, extend_to_rates};
 use crate::error::{Result, SynthError};
 use funnel_core::{ErrorDynamics, Interval, Polynomial, System, TimePolynomial};
 use funnel_sos::basis::full_basis;
@@ -91,8 +91,20 @@ pub struct Formulation {
     /// The horizon `T` of a time-varying generator (`t` is then a variable of `V̂` only; every
     /// condition is imposed at `t = 0` and `t = T`).
     pub horizon: Option<f64>,
-    /// Variables of `V̂`: the errors, and `t` with a horizon (`V̂ = eᵀ(P₀ + tP₁)e`).
+    /// Variables of `V̂`: the errors, `t` with a horizon (`V̂ = eᵀ(P₀ + tP₁)e`), and the
+    /// reference states of [`Self::vref_vars`] (`V̂ = eᵀP(x_r)e`).
     pub vvars: Vec<String>,
+    /// The restricted reference states `P(x_r)` depends on (`degree_v_ref > 0`): those among
+    /// [`Self::region_vars`]. Empty otherwise.
+    pub vref_vars: Vec<String>,
+    /// `ẋ_r` of each of [`Self::vref_vars`] (the reference model), for `∂V̂/∂x_r · ẋ_r` in `V̂̇`.
+    pub vref_rates: Vec<Polynomial>,
+    /// Reference variables that occur only in [`Self::vref_rates`] (for the pendulum `ω_r`, as
+    /// `θ̇_r = ω_r`): variables of the decrease condition, with their region boxes, but not of
+    /// `K̂`.
+    pub rate_vars: Vec<String>,
+    /// The degree of `P(x_r)` in [`Self::vref_vars`].
+    pub degree_v_ref: u32,
 }
 
 /// The time variable of time-varying generators.
@@ -107,6 +119,48 @@ pub(super) fn same_poly(a: &Polynomial, b: &Polynomial) -> bool {
 
 fn zero_aware_vars(polys: &[Polynomial], candidates: &[String]) -> Vec<String> {
     candidates.iter().filter(|v| polys.iter().any(|p| p.depends_on(v))).cloned().collect()
+}
+
+/// What `V̂ = eᵀP(x_r)e` depends on (`degree_v_ref > 0`): the restricted reference states among
+/// `region_vars`, their rates `ẋ_r` from the reference model, and the variables of those rates
+/// that are not already variables of `K̂`.
+fn reference_dependence(
+    system: &System,
+    spec: &SynthesisSpec,
+    dynamics: &ErrorDynamics,
+    region_vars: &[String],
+    kvars: &[String],
+) -> Result<(Vec<String>, Vec<Polynomial>, Vec<String>)> {
+    if spec.degree_v_ref == 0 {
+        return Ok((Vec::new(), Vec::new(), Vec::new()));
+    }
+    let states = &system.reference.states;
+    let vref: Vec<String> = region_vars.iter().filter(|v| states.contains(v)).cloned().collect();
+    if vref.is_empty() {
+        return Err(SynthError::Spec(
+            "[synthesis].degree_v_ref: no bounded reference state occurs in the error dynamics, so \
+             V̂ has nothing to depend on (use 0)"
+                .into(),
+        ));
+    }
+    let mut rates = Vec::new();
+    let mut rate_vars: Vec<String> = Vec::new();
+    for x in &vref {
+        let i = states.iter().position(|s| s == x).expect("a reference state");
+        let Some(r) = dynamics.reference_dynamics.get(i).cloned().flatten() else {
+            return Err(SynthError::Spec(format!(
+                "[synthesis].degree_v_ref: the reference dynamics of `{x}` are not polynomial, so \
+                 ∂V̂/∂{x} · d{x}/dt cannot enter the decrease condition"
+            )));
+        };
+        for y in r.used_vars() {
+            if !kvars.iter().any(|k| k == y) && !rate_vars.iter().any(|k| k == y) {
+                rate_vars.push(y.to_string());
+            }
+        }
+        rates.push(r);
+    }
+    Ok((vref, rates, rate_vars))
 }
 
 impl Formulation {
@@ -211,7 +265,15 @@ impl Formulation {
         if spec.horizon.is_some() {
             vvars.push(TIME.to_string());
         }
-        let mvars: Vec<String> = kvars.iter().chain(&unit_vars).cloned().collect();
+        let (vref_vars, vref_rates, rate_vars) = reference_dependence(system, spec, &dynamics, &region_vars, &kvars)?;
+        if let Some(x) = rate_vars.iter().find(|v| region_box.get(v).is_none()) {
+            return Err(SynthError::Spec(format!(
+                "[synthesis].degree_v_ref: V̂ depends on the reference, so its rate needs `{x}` bounded, \
+                 but region_max has no bound for it"
+            )));
+        }
+        vvars.extend(vref_vars.iter().cloned());
+        let mvars: Vec<String> = kvars.iter().chain(&rate_vars).chain(&unit_vars).cloned().collect();
         let mut ivars = kvars.clone();
         for u in feedforward.iter().flatten() {
             if !ivars.contains(u) {
@@ -220,6 +282,7 @@ impl Formulation {
         }
         let symmetry = if spec.symmetry {
             detect_symmetry(&f0, &fu, &evars, &region_vars, &unit_vars, &system.input_bounds, spec)
+                .and_then(|s| extend_to_rates(s, &vref_vars, &vref_rates, &rate_vars, spec))
         } else {
             None
         };
@@ -244,6 +307,10 @@ impl Formulation {
             choices,
             horizon: spec.horizon,
             vvars,
+            vref_vars,
+            vref_rates,
+            rate_vars,
+            degree_v_ref: spec.degree_v_ref,
         };
         f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?).with_vars(&f.vvars)?;
         Ok(f)
@@ -407,20 +474,42 @@ impl Formulation {
         v.iter().map(String::as_str).collect()
     }
 
-    /// Monomials of `V̂` over [`Self::vvars`]: `e_i e_j`, and `t e_i e_j` with a horizon.
+    /// Monomials of `V̂` over [`Self::vvars`]: `e_i e_j`, `t e_i e_j` with a horizon, and
+    /// `e_i e_j m(x_r)` for the monomials `m` of degree up to `degree_v_ref` in
+    /// [`Self::vref_vars`]; those odd under the symmetry are left out.
     fn quadratic_basis(&self) -> Vec<funnel_core::Monomial> {
-        let q = self.with_parity(&self.evars, full_basis(self.evars.len(), 2, 2), false);
+        let n = self.evars.len();
+        let with_t = usize::from(self.horizon.is_some());
+        let refs = full_basis(self.vref_vars.len(), 0, self.degree_v_ref);
         let mut out = Vec::new();
-        for m in &q {
-            let mut e = m.exponents().to_vec();
-            if self.horizon.is_some() {
-                e.push(0);
-                out.push(funnel_core::Monomial::new(e.clone()));
-                e[self.evars.len()] = 1;
+        for m in &full_basis(n, 2, 2) {
+            for t in 0..=with_t {
+                for r in &refs {
+                    let mut e = m.exponents().to_vec();
+                    if with_t == 1 {
+                        e.push(t as u32);
+                    }
+                    e.extend_from_slice(r.exponents());
+                    out.push(funnel_core::Monomial::new(e));
+                }
             }
-            out.push(funnel_core::Monomial::new(e));
         }
-        out
+        self.with_parity(&self.vvars, out, false)
+    }
+
+    /// `V̂` at the reference state `xr` (named values of [`Self::vref_vars`]; itself when `V̂`
+    /// does not depend on the reference).
+    pub fn v_at_reference(&self, v: &Polynomial, xr: &[(String, f64)]) -> Polynomial {
+        let mut out = v.clone();
+        for (x, val) in xr {
+            out = out.substitute(x, &Polynomial::constant(*val));
+        }
+        if xr.is_empty() {
+            out
+        } else {
+            let rest: Vec<&String> = self.vvars.iter().filter(|x| !xr.iter().any(|(n, _)| n == *x)).collect();
+            out.with_vars(&rest).unwrap_or(out)
+        }
     }
 
     /// `V̂` at time `t` (itself without a horizon).
@@ -464,7 +553,7 @@ impl Formulation {
         Polynomial::from_terms(self.kvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0))).expect("unique")
     }
 
-    /// `∇_e V̂ · F(K̂)`.
+    /// `V̂̇ = ∇_e V̂ · F(K̂) + ∂V̂/∂t + ∇_{x_r} V̂ · ẋ_r`.
     pub(super) fn vdot(&self, v: &AffinePolynomial, k: &[AffinePolynomial]) -> Result<AffinePolynomial> {
         let mut out = AffinePolynomial::zero();
         for (i, e) in self.evars.iter().enumerate() {
@@ -478,6 +567,9 @@ impl Formulation {
         }
         if self.horizon.is_some() {
             out = &out + &v.derivative(TIME);
+        }
+        for (x, rate) in self.vref_vars.iter().zip(&self.vref_rates) {
+            out = &out + &v.derivative(x).mul_poly(rate);
         }
         Ok(out)
     }
@@ -503,7 +595,7 @@ impl RegionParams {
         let mut params = Vec::new();
         let mut hull = Vec::new();
         let shape = spec.region_at_t(spec.p_max);
-        for v in f.ivars.iter().chain(&f.region_vars).filter(|v| !f.evars.contains(v)) {
+        for v in f.ivars.iter().chain(&f.region_vars).chain(&f.rate_vars).filter(|v| !f.evars.contains(v)) {
             if params.iter().any(|(n, _, _): &(String, Vec<Param>, Vec<Param>)| n == v) {
                 continue;
             }
@@ -630,9 +722,25 @@ impl OnBoxes<'_> {
     }
 }
 
+/// The degree of the box multipliers of a condition of degree `p_degree`: `degree`, or more
+/// where `μ_k g_k` would not reach the condition's degree. A box term must be able to dominate
+/// the condition's leading terms: with `V̂ = eᵀP(x_r)e` of degree `2 + d`, `λ(V̂ − 1)` has degree
+/// `4 + d`, and multipliers of degree 2 leave every Gram block that carries a leading reference
+/// monomial singular (measured on the pendulum with `P(θ_r)`: Gram margins −10⁻⁶, no robust
+/// certificate at any `p`). For every condition with `V̂ = eᵀPe` the given degree already
+/// reaches the condition's, so nothing changes there.
+fn multiplier_degree(degree: u32, p_degree: u32, g: &[AffinePolynomial]) -> u32 {
+    let box_degree = g.iter().map(AffinePolynomial::degree).max().unwrap_or(0);
+    let needed = p_degree.saturating_sub(box_degree);
+    degree.max(needed.div_ceil(2) * 2)
+}
+
 /// [`OnBoxes::require_nonnegative`].
 fn add_with_boxes(prog: &mut SosProgram, f: &Formulation, name: &str, p: AffinePolynomial, on: &OnBoxes) -> Result<()> {
-    let (g, vars, degree) = (on.g, on.vars, on.degree);
+    let (g, vars) = (on.g, on.vars);
+    // The multipliers do not depend on t, and the condition is imposed at fixed clocks.
+    let p_degree = if f.horizon.is_some() { p.substitute(TIME, 1.0).degree() } else { p.degree() };
+    let degree = multiplier_degree(on.degree, p_degree, g);
     let split = on.split && f.symmetry.is_some();
     let mut rest = p;
     for gk in g {
@@ -880,19 +988,22 @@ impl VStep {
         let v = prog.new_free_polynomial_with_basis(&vv, &quad)?;
         // V̂ at the check times (V̂ is affine in t, so conditions affine in V̂ hold on [0, T]
         // when they hold at both ends).
-        let v_ends: Vec<AffinePolynomial> = f
-            .check_times()
-            .iter()
-            .map(|&t| {
-                let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
-                for (m, c) in v.terms() {
-                    let mut e = m.exponents().to_vec();
-                    let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
-                    terms.push((e, c.clone() * w));
-                }
-                AffinePolynomial::from_terms(f.evars.clone(), terms)
-            })
-            .collect::<funnel_sos::Result<Vec<_>>>()?;
+        let v_ends: Vec<AffinePolynomial> = if !f.vref_vars.is_empty() {
+            Vec::new()
+        } else {
+            f.check_times()
+                .iter()
+                .map(|&t| {
+                    let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
+                    for (m, c) in v.terms() {
+                        let mut e = m.exponents().to_vec();
+                        let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
+                        terms.push((e, c.clone() * w));
+                    }
+                    AffinePolynomial::from_terms(f.evars.clone(), terms)
+                })
+                .collect::<funnel_sos::Result<Vec<_>>>()?
+        };
         let mut k = Vec::new();
         for j in 0..f.input_bounds.len() {
             k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &f.k_support(spec.degree_k, j))?);
@@ -923,23 +1034,43 @@ impl VStep {
         let sp: Vec<AffinePolynomial> = sigma.iter().map(|s| s.polynomial()).collect();
         input_constraints(&mut prog, f, spec, &region, InputLimits { gamma, v: &v, k: &kp, sigma: &sp })?;
         // Tracking containment P − E_ii/c_i² ⪰ 0 (with a 0.1 % back-off, checked exactly later).
+        // With P(x_r) each is "eᵀ(P(x_r) − E_ii/c_i²)e ≥ 0 on the box of V̂'s reference states"
+        // (S-procedure, multipliers of degree 2 in (e, x_r)); otherwise an LMI at each check time.
         let nu = prog.new_variable("nu");
         let n2 = f.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
-        for (ve, t) in v_ends.iter().zip(f.check_times()) {
-            let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
+        let ref_boxes = region.boxes(f, &f.vref_vars)?;
+        let on_ref = OnBoxes { g: &ref_boxes, vars: &f.vvars, degree: 2, split: true };
+        let ends: Vec<(String, AffinePolynomial)> = if f.vref_vars.is_empty() {
+            v_ends
+                .into_iter()
+                .zip(f.check_times())
+                .map(|(ve, t)| (if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() }, ve))
+                .collect()
+        } else {
+            vec![(String::new(), v.clone())]
+        };
+        let require = |prog: &mut SosProgram, name: String, q: AffinePolynomial| -> Result<()> {
+            if f.vref_vars.is_empty() {
+                prog.add_sos_with_basis(&name, &q, &ev, &lin)?;
+                Ok(())
+            } else {
+                on_ref.require_nonnegative(prog, f, &name, q)
+            }
+        };
+        for (at, ve) in &ends {
             for (i, c) in f.tracking_radius.iter().enumerate() {
                 if let Some(c) = c {
                     let c = c * (1.0 - 1e-3);
                     let ei = Polynomial::var(&f.evars[i]);
                     let q = ve - &AffinePolynomial::from(&(&(&ei * &ei) * (1.0 / (c * c))));
-                    prog.add_sos_with_basis(&format!("tracking {}{at}", f.evars[i]), &q, &ev, &lin)?;
+                    require(&mut prog, format!("tracking {}{at}", f.evars[i]), q)?;
                 }
             }
             // Conditioning: νI ⪯ P ⪯ κνI.
             let lower = ve - &(AffinePolynomial::from(nu).mul_poly(&n2));
-            prog.add_sos_with_basis(&format!("P >= nu I{at}"), &lower, &ev, &lin)?;
+            require(&mut prog, format!("P >= nu I{at}"), lower)?;
             let upper = &(AffinePolynomial::from(nu).mul_poly(&n2) * spec.max_condition) - ve;
-            prog.add_sos_with_basis(&format!("P <= kappa nu I{at}"), &upper, &ev, &lin)?;
+            require(&mut prog, format!("P <= kappa nu I{at}"), upper)?;
         }
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(VStep { solver, v, k, lambda, sigma, objective, region })

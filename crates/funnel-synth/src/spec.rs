@@ -10,6 +10,8 @@
 //!                             # nominal and region_max bounds may be polynomials in t given
 //!                             # as strings, e.g. v_r = ["1.0*(1 - t)", "2.0*(1 - t)"]
 //! degree_v = 2                # degree of V̂ in the errors (quadratic only so far)
+//! degree_v_ref = 0            # degree of V̂'s coefficients in the restricted reference states
+//!                             # that occur in the error dynamics: V̂ = eᵀP(x_r)e (0: P constant)
 //! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
 //! # optional, with their defaults (keys marked "chosen" are chosen from the system when
 //! # absent — synthesis prints what it chose and why, see `super::defaults`):
@@ -104,6 +106,9 @@ pub struct SynthesisSpec {
     pub horizon: Option<f64>,
     /// Degree of V̂ in the errors.
     pub degree_v: u32,
+    /// Degree of `P(x_r)` in `V̂ = eᵀP(x_r)e`, in the restricted reference states that occur in
+    /// the error dynamics (0: `P` constant).
+    pub degree_v_ref: u32,
     /// Degree of K̂.
     pub degree_k: u32,
     /// Taylor order of the sin/cos models.
@@ -367,6 +372,7 @@ pub(crate) const KEYS: &[&str] = &[
     "region_expand",
     "horizon",
     "degree_v",
+    "degree_v_ref",
     "degree_k",
     "taylor_degree",
     "degree_lambda",
@@ -601,6 +607,13 @@ impl SynthesisSpec {
         }
         let degree_v = uint(t, "degree_v", 2, 2..=2)
             .map_err(|e| SynthError::Spec(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)")))?;
+        let degree_v_ref = uint(t, "degree_v_ref", 0, 0..=2)?;
+        if degree_v_ref > 0 && horizon.is_some() {
+            return Err(err(
+                "degree_v_ref",
+                "a time-varying generator's V̂ cannot depend on the reference yet (use 0 with a horizon)",
+            ));
+        }
         let degree_k = uint(t, "degree_k", 3, 1..=5)?;
         let taylor_degree = uint(t, "taylor_degree", 3, 0..=9)?;
         let degree_lambda = uint(t, "degree_lambda", 2, 0..=4)?;
@@ -640,6 +653,7 @@ impl SynthesisSpec {
             error_vars,
             horizon,
             degree_v,
+            degree_v_ref,
             degree_k,
             taylor_degree,
             degree_lambda,

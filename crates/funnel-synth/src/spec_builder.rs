@@ -205,6 +205,12 @@ impl<'a> SynthesisSpecBuilder<'a> {
         self.set_uint("degree_v", degree)
     }
 
+    /// `degree_v_ref`: the degree of `P(x_r)` in `V̂ = eᵀP(x_r)e` in the restricted reference
+    /// states (0 to 2; 0, the default, is `P` constant).
+    pub fn degree_v_ref(&mut self, degree: u32) -> &mut Self {
+        self.set_uint("degree_v_ref", degree)
+    }
+
     /// `degree_k`: the degree of K̂ (1 to 5).
     pub fn degree_k(&mut self, degree: u32) -> &mut Self {
         self.set_uint("degree_k", degree)

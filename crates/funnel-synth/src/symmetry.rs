@@ -83,3 +83,40 @@ pub(super) fn detect_symmetry(
     }
     None
 }
+
+/// `sym` extended to the variables of the reference rates `ẋ_r` that `V̂ = eᵀP(x_r)e` brings into
+/// the decrease condition: each of `rate_vars` flips or not so that every rate is equivariant,
+/// `ẋ_r(Sz) = ±ẋ_r(z)` with the sign of `x_r`'s own flip (then `∇_{x_r}V̂ · ẋ_r` is invariant
+/// with `V̂`). `None` when no choice of flips does it (the formulation then has no symmetry); a
+/// rate variable flips only if its box is symmetric about 0.
+pub(super) fn extend_to_rates(
+    sym: Symmetry,
+    vref_vars: &[String],
+    rates: &[Polynomial],
+    rate_vars: &[String],
+    spec: &SynthesisSpec,
+) -> Option<Symmetry> {
+    if vref_vars.is_empty() {
+        return Some(sym);
+    }
+    let n = rate_vars.len();
+    if n > 16 {
+        return None;
+    }
+    for mask in 0u64..(1u64 << n) {
+        if (0..n).any(|k| mask & (1 << k) != 0 && !spec.symmetric_about_zero(&rate_vars[k])) {
+            continue;
+        }
+        let mut flipped = sym.flipped.clone();
+        flipped.extend((0..n).filter(|&k| mask & (1 << k) != 0).map(|k| rate_vars[k].clone()));
+        let flip = |v: &str| flipped.iter().any(|f| f == v);
+        let ok = vref_vars.iter().zip(rates).all(|(x, r)| {
+            let s = if flip(x) { -1.0 } else { 1.0 };
+            same_poly(&flip_poly(r, &flip), &(r * s))
+        });
+        if ok {
+            return Some(Symmetry { flipped, input_odd: sym.input_odd });
+        }
+    }
+    None
+}

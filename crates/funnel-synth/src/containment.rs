@@ -1,0 +1,205 @@
+//! The funnel's tracking containment, `{V̂ ≤ 1} ⊂ {|e_i| ≤ c_i}`, and `V̂ ≻ 0` in the errors,
+//! for `V̂ = eᵀP(t, x_r)e`: the matrices `P(t, x_r) − E_ii/c_i²` and `P(t, x_r)` must be positive
+//! definite at every clock and every reference state of the region.
+//!
+//! * `P` independent of `x_r`: `P(t) = P₀ + tP₁` is affine in `t`, so `λ_min` of each matrix is
+//!   concave in `t` and its minimum over `[0, T]` is at an end; both ends are checked.
+//! * `P(x_r)` (`degree_v_ref > 0`): the box of `V̂`'s reference states at the certified scale is
+//!   cut into cells. On a cell every entry of `P` is enclosed rigorously
+//!   ([`funnel_core::taylor::poly_range`]), and Rump's verified Cholesky test proves positive
+//!   definite every symmetric matrix within the enclosures. A cell where the test fails is halved
+//!   along its widest side, up to [`MAX_CELLS`] cells; the proof fails if a cell of that size
+//!   still fails.
+//!
+//! [`quadratic_margins`] is the floating-point estimate of the same margins (the acceptance
+//! test's "every margin positive" and the numbers the generator file records), on a grid of
+//! reference states; [`quadratic_proved`] is the proof.
+
+use super::problem::{Formulation, TIME};
+use funnel_core::interval::NamedBox;
+use funnel_core::{Interval as Enclosure, Polynomial, TimePolynomial};
+use funnel_sos::certificate::cholesky::verify_pd;
+use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up};
+use nalgebra::DMatrix;
+
+/// The most cells the proof cuts the reference box into.
+pub const MAX_CELLS: usize = 4096;
+
+/// Grid points per reference variable of [`quadratic_margins`].
+const GRID: usize = 9;
+
+/// The box of `V̂`'s reference states in `region` (at `t = 0`: `degree_v_ref > 0` has no
+/// horizon); empty when `V̂` does not depend on the reference.
+pub fn reference_box(f: &Formulation, region: &[(String, TimePolynomial, TimePolynomial)]) -> NamedBox {
+    let mut b = NamedBox::new();
+    for x in &f.vref_vars {
+        if let Some((_, lo, hi)) = region.iter().find(|(n, _, _)| n == x) {
+            b.set(x, Enclosure { lo: lo.eval(0.0), hi: hi.eval(0.0) });
+        }
+    }
+    b
+}
+
+/// The matrices whose smallest eigenvalue is a margin, with their names: per tracked error
+/// `P − E_ii/c_i²` (exact `c_i`), then `P`.
+fn named_matrices(f: &Formulation, p: &DMatrix<f64>, at: &str) -> Vec<(String, DMatrix<f64>)> {
+    let mut out = Vec::new();
+    for (i, c) in f.tracking_radius.iter().enumerate() {
+        if let Some(c) = c {
+            let mut q = p.clone();
+            q[(i, i)] -= 1.0 / (c * c);
+            out.push((format!("tracking {}{at}", f.evars[i]), q));
+        }
+    }
+    out.push((format!("P positive definite{at}"), p.clone()));
+    out
+}
+
+/// Grid points of `bx`, `GRID` per variable (its corners included).
+fn grid(bx: &NamedBox) -> Vec<Vec<(String, f64)>> {
+    let mut points = vec![Vec::new()];
+    for (name, iv) in bx.iter() {
+        let mut next = Vec::new();
+        for pt in &points {
+            for k in 0..GRID {
+                let x = iv.lo + (iv.hi - iv.lo) * k as f64 / (GRID - 1) as f64;
+                let mut q: Vec<(String, f64)> = pt.clone();
+                q.push((name.to_string(), x));
+                next.push(q);
+            }
+        }
+        points = next;
+    }
+    points
+}
+
+/// Margins of the tracking LMIs `P − E_ii/c_i² ⪰ 0` and of `P ≻ 0`: the smallest eigenvalue of
+/// each matrix over the check times and, for `P(x_r)`, over a grid of the region's reference
+/// states (an estimate between grid points; [`quadratic_proved`] is the proof).
+pub fn quadratic_margins(
+    f: &Formulation,
+    v: &Polynomial,
+    region: &[(String, TimePolynomial, TimePolynomial)],
+) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = Vec::new();
+    let points = grid(&reference_box(f, region));
+    for t in f.check_times() {
+        let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
+        let vt = f.v_at(v, t);
+        let mut worst: Vec<(String, f64)> = Vec::new();
+        for pt in &points {
+            let p = f.matrix_of(&f.v_at_reference(&vt, pt));
+            for (k, (name, q)) in named_matrices(f, &p, &at).into_iter().enumerate() {
+                let m = q.symmetric_eigenvalues().min();
+                match worst.get_mut(k) {
+                    Some((_, w)) => *w = w.min(m),
+                    None => worst.push((name, m)),
+                }
+            }
+        }
+        out.extend(worst);
+    }
+    out
+}
+
+/// Enclosures `[lo, hi]` (row-major) of the entries of `P` over `cell` at clock `t`: `P_ik` is
+/// the coefficient of `e_i e_k` (halved off the diagonal, which is exact), a polynomial in `t`
+/// and `V̂`'s reference states, enclosed by [`funnel_core::taylor::poly_range`] with `t` a point.
+fn entry_enclosures(f: &Formulation, v: &Polynomial, t: f64, cell: &NamedBox) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = f.evars.len();
+    let mut domain = cell.clone();
+    domain.set(TIME, Enclosure::point(t));
+    let coeffs = v.coefficients_in(&f.evars);
+    let (mut lo, mut hi) = (vec![0.0; n * n], vec![0.0; n * n]);
+    for i in 0..n {
+        for k in i..n {
+            let mut ex = vec![0u32; n];
+            ex[i] += 1;
+            ex[k] += 1;
+            let c = coeffs.iter().find(|(m, _)| *m == ex).map_or_else(Polynomial::zero, |(_, q)| q.clone());
+            let mut e = funnel_core::taylor::poly_range(&c, &domain).ok()?;
+            if i != k {
+                e = Enclosure { lo: 0.5 * e.lo, hi: 0.5 * e.hi };
+            }
+            for (a, b) in [(i, k), (k, i)] {
+                lo[a * n + b] = e.lo;
+                hi[a * n + b] = e.hi;
+            }
+        }
+    }
+    Some((lo, hi))
+}
+
+/// Proves positive definite every symmetric matrix within `[lo, hi]` (the lower ends as the
+/// centre, the largest width as the radius), each tracking matrix `P − E_ii/c_i²` and `P`.
+fn cell_proved(f: &Formulation, lo: &[f64], hi: &[f64]) -> bool {
+    let n = f.evars.len();
+    let proved = |lo: &[f64], hi: &[f64]| {
+        let r = lo.iter().zip(hi).map(|(l, h)| sub_up(*h, *l)).fold(0.0, f64::max);
+        verify_pd(lo, n, r).is_ok()
+    };
+    for (i, c) in f.tracking_radius.iter().enumerate() {
+        if let Some(c) = c {
+            // 1/c² ∈ [1/up(c²), 1/down(c²)], rounded outward.
+            let (c2lo, c2hi) = (mul_down(*c, *c), mul_up(*c, *c));
+            if c2lo.is_nan() || c2lo <= 0.0 {
+                return false;
+            }
+            let inv_lo = (1.0 / c2hi).next_down();
+            let inv_hi = div_up(1.0, c2lo);
+            let (mut l, mut h) = (lo.to_vec(), hi.to_vec());
+            l[i * n + i] = sub_down(lo[i * n + i], inv_hi);
+            h[i * n + i] = sub_up(hi[i * n + i], inv_lo);
+            if !proved(&l, &h) {
+                return false;
+            }
+        }
+    }
+    proved(lo, hi)
+}
+
+/// `cell` halved along its widest side.
+fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
+    let (name, iv) = cell.iter().max_by(|a, b| a.1.width().total_cmp(&b.1.width()))?;
+    if iv.width() <= 0.0 {
+        return None;
+    }
+    let mid = iv.mid();
+    let (mut a, mut b) = (cell.clone(), cell.clone());
+    a.set(name, Enclosure { lo: iv.lo, hi: mid });
+    b.set(name, Enclosure { lo: mid, hi: iv.hi });
+    Some((a, b))
+}
+
+/// Proves the tracking LMIs `P(t, x_r) − E_ii/c_i² ≻ 0` and `P(t, x_r) ≻ 0` at every check time
+/// and, for `P(x_r)`, on the whole reference box of `region` (see the module doc): `V̂`'s
+/// coefficients are exact `f64` numbers, every entry of `P` and `1/c_i²` is enclosed with
+/// outward rounding, and Rump's verified Cholesky test
+/// ([`funnel_sos::certificate::cholesky`]) decides.
+///
+/// Terms of `V̂` that are not quadratic in `e` (none in the formulation) are ignored, as
+/// [`quadratic_margins`] does.
+pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, TimePolynomial, TimePolynomial)]) -> bool {
+    let bx = reference_box(f, region);
+    if bx.len() != f.vref_vars.len() {
+        return false;
+    }
+    for t in f.check_times() {
+        let mut cells = vec![bx.clone()];
+        let mut count = 1;
+        while let Some(cell) = cells.pop() {
+            let Some((lo, hi)) = entry_enclosures(f, v, t, &cell) else { return false };
+            if cell_proved(f, &lo, &hi) {
+                continue;
+            }
+            if count >= MAX_CELLS {
+                return false;
+            }
+            let Some((a, b)) = halves(&cell) else { return false };
+            cells.push(a);
+            cells.push(b);
+            count += 1;
+        }
+    }
+    true
+}
