@@ -16,6 +16,7 @@
 use super::problem::Formulation;
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SynthError};
+use funnel_core::Polynomial;
 use std::fmt;
 
 /// Default of `[synthesis].max_gram_order`: the largest Gram block order allowed (a block of
@@ -115,29 +116,41 @@ impl SizeEstimate {
                 deg_f = deg_f.max(q.degree() + spec.degree_k);
             }
         }
-        let deg_main = (1 + deg_f).max(spec.degree_lambda + 2).max(spec.degree_multiplier + 2);
-        let deg_input = spec.degree_k.max(spec.degree_input_multiplier + 2);
+        // V̂ = eᵀP(x_r)e has degree 2 + d; its rate term ∇_{x_r}V̂·ẋ_r adds the rates' degree.
+        let d = if f.vref_vars.is_empty() { 0 } else { spec.degree_v_ref };
+        let deg_rate = f.vref_rates.iter().map(Polynomial::degree).max().unwrap_or(0);
+        let deg_main = (1 + d + deg_f).max(spec.degree_lambda + 2 + d).max(1 + d + deg_rate);
+        // The box multipliers reach the condition's degree (`problem::multiplier_degree`).
+        let even = |k: u32| k.div_ceil(2) * 2;
+        let mult_main = spec.degree_multiplier.max(even(deg_main.saturating_sub(2)));
+        let deg_main = deg_main.max(mult_main + 2);
+        let deg_input = spec.degree_k.max(spec.degree_input_multiplier + 2 + d);
+        let mult_input = spec.degree_input_multiplier.max(even(deg_input.saturating_sub(2)));
+        let deg_input = deg_input.max(mult_input + 2);
         // Boxes: one per region variable (two when its bound varies in time) and unit variable,
         // and the lumped remainders' ball.
         let boxes_over = |vars: &[String]| -> usize {
             let per_region = if f.horizon.is_some() { 2 } else { 1 };
             let ball = f.lumped_ball.as_ref().is_some_and(|b| b.terms.iter().all(|(n, _)| vars.contains(n)));
-            f.region_vars.iter().filter(|v| vars.contains(v)).count() * per_region
+            f.region_vars.iter().chain(&f.rate_vars).filter(|v| vars.contains(v)).count() * per_region
                 + f.unit_vars.iter().filter(|v| vars.contains(v)).count()
                 + usize::from(ball)
         };
         let mut t = Tally { largest: (0, String::new()), blocks: 0, columns: 0, memory: 0.0 };
         t.gram("decrease", monomials(nm, half(deg_main)), times);
-        t.gram("decrease multipliers", monomials(nm, spec.degree_multiplier / 2), boxes_over(&f.mvars));
+        t.gram("decrease multipliers", monomials(nm, mult_main / 2), boxes_over(&f.mvars));
         t.gram("input limits", monomials(ni, half(deg_input)), 2 * inputs * times);
         t.gram("input-limit multipliers σ", monomials(ni, spec.degree_input_multiplier / 2), 2 * inputs);
-        t.gram(
-            "input-limit box multipliers",
-            monomials(ni, spec.degree_input_multiplier / 2),
-            2 * inputs * boxes_over(&f.ivars),
-        );
+        t.gram("input-limit box multipliers", monomials(ni, mult_input / 2), 2 * inputs * boxes_over(&f.ivars));
         let tracked = f.tracking_radius.iter().filter(|c| c.is_some()).count();
-        t.gram("tracking and conditioning", ne, (tracked + 2) * times);
+        if f.vref_vars.is_empty() {
+            t.gram("tracking and conditioning", ne, (tracked + 2) * times);
+        } else {
+            // On the reference box: over (e, x_r), with multipliers of degree 2 + d.
+            let nv = ne + f.vref_vars.len();
+            t.gram("tracking and conditioning", monomials(nv, half(4 + d)), tracked + 2);
+            t.gram("tracking multipliers", monomials(nv, half(2 + d)), (tracked + 2) * f.vref_vars.len());
+        }
         let free = inputs.saturating_mul(monomials(nk, spec.degree_k))
             + monomials(nm, spec.degree_lambda)
             + times * ne * (ne + 1) / 2;

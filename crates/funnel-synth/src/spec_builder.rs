@@ -338,6 +338,7 @@ mod tests {
             .region_expand("u_r", -1.0, 1.0)
             .horizon(f64::INFINITY)
             .degree_v(2)
+            .degree_v_ref(0)
             .degree_k(1)
             .taylor_degree(3)
             .degree_lambda(2)
