@@ -72,6 +72,13 @@ pub(crate) fn check_coords(
     };
     let model = LinearModel::detect(system).map_err(|e| PlanError(format!("the reference model: {e}")))?;
     let ws = plan.scene.workspace;
+    // The funnel against the scene: by its geometry (the outer funnel of a V̂ that depends on
+    // the reference, as the planner padded it).
+    let shapes: Vec<FunnelEvaluator> = plan
+        .generators
+        .iter()
+        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError(e.to_string())))
+        .collect::<Result<_, _>>()?;
     let interval = |ev: &FunnelEvaluator, clock: f64, xr: &[f64]| -> Result<(f64, f64), PlanError> {
         let e = ev.project(clock, xr, &[coord]).map_err(|e| PlanError(e.to_string()))?;
         let w = e.shape[(0, 0)].max(0.0).sqrt();
@@ -86,7 +93,6 @@ pub(crate) fn check_coords(
     let mut pt = Vec::new();
     'segments: for (k, seg) in plan.segments.iter().enumerate() {
         let g = &plan.generators[seg.generator];
-        let ev = &evaluators[seg.generator];
         for (j, u) in seg.inputs.iter().enumerate() {
             let hs = seg.dt / SUB as f64;
             let mut y = seg.states[j].clone();
@@ -110,7 +116,7 @@ pub(crate) fn check_coords(
                     system.f_ref(&y, u, &mut f0);
                     system.f_ref(&next, u, &mut f1);
                     let delta = 0.5 * hs * f0[coord].abs().max(f1[coord].abs());
-                    let (lo, hi) = interval(ev, clock, &y)?;
+                    let (lo, hi) = interval(&shapes[seg.generator], clock, &y)?;
                     let (lo, hi) = (lo - delta, hi + delta);
                     report.scene_samples += 1;
                     if !(ws[1] <= lo && hi <= ws[3]) || t < ws[0] || t > ws[2] {
@@ -154,7 +160,7 @@ pub(crate) fn check_coords(
     // The goal.
     let last = plan.segments.last().expect("validated: non-empty");
     let xr = last.states.last().expect("validated");
-    let (lo, hi) = interval(&evaluators[last.generator], last.clock0 + last.dt * last.steps() as f64, xr)?;
+    let (lo, hi) = interval(&shapes[last.generator], last.clock0 + last.dt * last.steps() as f64, xr)?;
     let t_end = last.t0 + last.dt * last.steps() as f64;
     let tol = 1e-9 * (1.0 + t_end.abs());
     if !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= lo && hi <= goal[3]) {
@@ -249,10 +255,11 @@ pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>,
     plan.validate()?;
     let system = crate::check::plan_system(plan)?;
     let Some(coord) = time_and_state(plan, &system)? else { return Ok(None) };
+    // Drawn as checked: by the funnel's geometry (`crate::section::geometry_evaluator`).
     let evaluators: Vec<FunnelEvaluator> = plan
         .generators
         .iter()
-        .map(|g| g.evaluator().map_err(|e| PlanError(e.to_string())))
+        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError(e.to_string())))
         .collect::<Result<_, _>>()?;
     let mut sections = Vec::new();
     let mut reference = Vec::new();

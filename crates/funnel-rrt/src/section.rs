@@ -8,17 +8,34 @@
 //! the projection of `{e : V̂(e, x_r) ≤ β}` onto the position errors. For a `difference` map it
 //! is `p_r + c` with shape `Σ`.
 //!
-//! When `V̂` depends on neither `t` nor `x_r` (every generator synthesis makes today), `(c, Σ)`
-//! is computed once and every query is a 2×2 rotation: no allocation, no factorisation but the
-//! 2×2 Cholesky of [`Ellipse::new`]. Otherwise each query projects `V̂` afresh.
+//! When `V̂` does not depend on `t`, `(c, Σ)` is computed once and every query is a 2×2
+//! rotation: no allocation, no factorisation but the 2×2 Cholesky of [`Ellipse::new`].
+//! Otherwise each query projects `V̂` afresh.
+//!
+//! A `V̂ = eᵀP(x_r)e` that depends on the reference (`degree_v_ref`) is drawn and checked by its
+//! reference-free outer funnel ([`FunnelGenerator::reference_free_outer`]): one fixed shape
+//! that holds the funnel at every reference state of the region. That is sound for every check
+//! here (each cross-section lies inside the outer one) and makes the swept bound between samples
+//! apply; it is conservative by how much `P` varies over the region. Levels and feedback
+//! ([`FunnelSection::evaluator`]) stay the generator's own.
 
 use crate::collision::Ellipse;
 use funnel_core::{ErrorMapKind, FunnelEvaluator, FunnelGenerator, System};
+
+/// The evaluator of `g`'s funnel geometry: `g`'s own, or its reference-free outer funnel's when
+/// `V̂` depends on the reference (see the module doc). Every check of a funnel against a scene
+/// goes through it; levels and feedback use `g.evaluator()`.
+pub fn geometry_evaluator(g: &FunnelGenerator) -> funnel_core::Result<FunnelEvaluator> {
+    g.reference_free_outer()?.evaluator()
+}
 
 /// The position cross-section of one generator's funnel.
 #[derive(Clone, Debug)]
 pub struct FunnelSection {
     evaluator: FunnelEvaluator,
+    /// The evaluator of the funnel's geometry: the generator's, or its reference-free outer
+    /// funnel's when `V̂` depends on the reference.
+    geometry: FunnelEvaluator,
     map: ErrorMapKind,
     /// `(c, Σ)` in error coordinates when `V̂` is independent of `t` and `x_r`.
     fixed: Option<([f64; 2], [[f64; 2]; 2])>,
@@ -51,14 +68,16 @@ impl FunnelSection {
             )));
         }
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
-        let on_reference = g.ref_state_vars.iter().any(|x| g.v.depends_on(x));
-        let depends = g.v.depends_on(funnel_core::generator::TIME_VAR) || on_reference;
-        let between_samples = !on_reference && g.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
+        let outer = g.reference_free_outer().map_err(|e| err(e.to_string()))?;
+        let geometry = geometry_evaluator(g).map_err(|e| err(e.to_string()))?;
+        let on_reference = outer.ref_state_vars.iter().any(|x| outer.v.depends_on(x));
+        let depends = outer.v.depends_on(funnel_core::generator::TIME_VAR) || on_reference;
+        let between_samples = !on_reference && outer.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
         let (fixed, reach) = if depends {
             (None, None)
         } else {
             let zeros = vec![0.0; g.ref_state_vars.len()];
-            let el = evaluator.project(0.0, &zeros, &[0, 1]).map_err(|e| err(e.to_string()))?;
+            let el = geometry.project(0.0, &zeros, &[0, 1]).map_err(|e| err(e.to_string()))?;
             let c = [el.center[0], el.center[1]];
             let s = [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]];
             let probe =
@@ -66,7 +85,7 @@ impl FunnelSection {
             let a = probe.semi_axes().0;
             (Some((c, s)), Some(c[0].hypot(c[1]) + a))
         };
-        Ok(Self { evaluator, map: system.error_map, fixed, reach, between_samples })
+        Ok(Self { evaluator, geometry, map: system.error_map, fixed, reach, between_samples })
     }
 
     /// The same section grown to contain `E ⊕ B(δ)` at every reference (for a fixed section):
@@ -79,6 +98,7 @@ impl FunnelSection {
         let a = g.semi_axes().0;
         Some(Self {
             evaluator: self.evaluator.clone(),
+            geometry: self.geometry.clone(),
             map: self.map,
             fixed: Some((c, g.shape())),
             reach: Some(c[0].hypot(c[1]) + a),
@@ -86,13 +106,14 @@ impl FunnelSection {
         })
     }
 
-    /// The compiled generator.
+    /// The compiled generator (its own `V̂`, for levels and feedback).
     pub fn evaluator(&self) -> &FunnelEvaluator {
         &self.evaluator
     }
 
     /// True if the cross-section's shape in the reference frame is the same everywhere (`V̂`
-    /// independent of `t` and `x_r`), which the swept-volume bound between samples needs.
+    /// independent of `t`; one that depends on `x_r` is taken by its outer funnel), which the
+    /// swept-volume bound between samples needs.
     pub fn is_fixed(&self) -> bool {
         self.fixed.is_some()
     }
@@ -120,7 +141,7 @@ impl FunnelSection {
         let (c, s) = match self.fixed {
             Some(cs) => cs,
             None => {
-                let el = self.evaluator.project(t, xr, &[0, 1]).ok()?;
+                let el = self.geometry.project(t, xr, &[0, 1]).ok()?;
                 (
                     [el.center[0], el.center[1]],
                     [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]],
@@ -178,5 +199,40 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_reference_dependent_funnel_is_checked_by_an_outer_section_that_holds_it() {
+        // V̂ = eᵀ(P₀ + θ_r²P₂)e (degree_v_ref = 2), θ_r ∈ [−0.5, 0.5].
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/fixtures/pendulum_theta05_vref.json");
+        let g = FunnelGenerator::load(std::path::Path::new(path)).unwrap();
+        let sys = g.system().unwrap();
+        let sec = FunnelSection::new(&g, &sys).unwrap();
+        assert!(sec.is_fixed() && sec.bounded_between_samples());
+        let ev = g.evaluator().unwrap();
+        let mut tightest = f64::INFINITY;
+        for k in 0..=20 {
+            let xr = [-0.5 + 0.05 * k as f64, 0.3];
+            let outer = sec.at(0.0, &xr).unwrap();
+            let exact = ev.world_ellipse(&sys, 0.0, &xr, &[0, 1]).unwrap();
+            let exact = Ellipse::new(
+                [exact.center[0], exact.center[1]],
+                [[exact.shape[(0, 0)], exact.shape[(0, 1)]], [exact.shape[(1, 0)], exact.shape[(1, 1)]]],
+            )
+            .unwrap();
+            // The outer section holds the funnel's: its support is no smaller in any direction.
+            for a in 0..72 {
+                let ang = a as f64 * std::f64::consts::TAU / 72.0;
+                let n = [ang.cos(), ang.sin()];
+                let (so, se) = (outer.support(n), exact.support(n));
+                assert!(so >= se - 1e-12, "θ_r = {}: support {so} < {se}", xr[0]);
+                tightest = tightest.min(so - se);
+            }
+        }
+        // And it is tight where P is smallest (θ_r = 0): not a vacuous box.
+        assert!(tightest < 1e-3, "{tightest}");
+        // Levels stay the generator's own.
+        let e = [0.001, -0.001];
+        assert_eq!(sec.evaluator().value(0.0, &e, &[0.4, 0.0]).unwrap(), ev.value(0.0, &e, &[0.4, 0.0]).unwrap());
     }
 }

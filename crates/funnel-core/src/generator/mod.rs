@@ -772,5 +772,8 @@ impl FunnelEvaluator {
     }
 }
 
+mod outer;
+pub use outer::outer_quadratic;
+
 #[cfg(test)]
 mod tests;

@@ -407,13 +407,6 @@ impl TrajoptProblem {
                     "its error map is not `difference`; the funnel interval in a state needs e = x − x_r".into(),
                 ));
             }
-            if let Some(v) = g.ref_state_vars.iter().find(|v| g.v.depends_on(v)) {
-                return Err(gen_err(
-                    i,
-                    g,
-                    format!("V̂ depends on the reference state `{v}`; trajectory optimisation pads by a fixed interval"),
-                ));
-            }
             let ev = g.evaluator().map_err(|e| gen_err(i, g, e.to_string()))?;
             let rb = ReferenceBox::of(g, &g.region);
             let (lo, hi) = rb.stacked();
@@ -465,7 +458,10 @@ impl TrajoptProblem {
                     }
                 })
                 .collect();
-            let e = ev.project(0.0, &centre, &[coord]).map_err(|e| gen_err(i, g, e.to_string()))?;
+            // The padding is one interval for the whole region: for V̂ = eᵀP(x_r)e, the outer
+            // funnel's, which holds the funnel at every reference state.
+            let shape = crate::section::geometry_evaluator(g).map_err(|e| gen_err(i, g, e.to_string()))?;
+            let e = shape.project(0.0, &centre, &[coord]).map_err(|e| gen_err(i, g, e.to_string()))?;
             let w = e.shape[(0, 0)].max(0.0).sqrt();
             (l.off_lo, l.off_hi) = (e.center[0] - w, e.center[0] + w);
             evaluators.push(ev);
