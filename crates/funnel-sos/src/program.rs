@@ -331,6 +331,11 @@ pub struct SosProgram {
 /// and constraints, in index order. Only the builder methods above write them (and
 /// [`SosProgram::set_face`], facial reduction's re-basing of one Gram).
 impl SosProgram {
+    /// The name and order of every Gram block, in index order: what a caller bounds before it
+    /// compiles the program (the compiled SDP's dense blocks grow with the order's fourth power).
+    pub fn gram_orders(&self) -> Vec<(&str, usize)> {
+        self.grams.iter().map(|g| (g.name.as_str(), g.basis.len())).collect()
+    }
     /// Every decision variable, by index.
     pub(crate) fn var_records(&self) -> &[VarInfo] {
         &self.vars

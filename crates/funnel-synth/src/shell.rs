@@ -200,6 +200,9 @@ pub fn certify_shell_claim(
         "shell decrease",
         cond,
     )?;
+    // Bounded work: the shell's multipliers rise with V̂'s degree (V̂ = eᵀP(x_r)e), so its SDP is
+    // sized before it is compiled, against the same limits as synthesis.
+    super::size::SizeEstimate::of_program(&prog).check(spec)?;
     let mut solver = SosSolver::new(&prog, settings.clone())?;
     rp.set(&mut solver, &region)?;
     objective.set_minimize(&mut solver, -1e3)?;

@@ -162,6 +162,21 @@ impl SizeEstimate {
         }
     }
 
+    /// The sizes of a program already built (its Gram blocks' orders, exact; the free
+    /// variables are not counted), for programs the estimate does not cover — the shells'.
+    pub fn of_program(prog: &funnel_sos::program::SosProgram) -> SizeEstimate {
+        let mut t = Tally { largest: (0, String::new()), blocks: 0, columns: 0, memory: 0.0 };
+        for (name, order) in prog.gram_orders() {
+            t.gram(name, order, 1);
+        }
+        SizeEstimate {
+            largest_gram: t.largest,
+            gram_blocks: t.blocks,
+            columns: t.columns,
+            memory_mib: t.memory / (1024.0 * 1024.0),
+        }
+    }
+
     /// Refuses an estimate past the spec's limits (`max_gram_order`, `max_sdp_columns`,
     /// `max_sdp_memory_mb`), naming the estimate, the limit and the option that raises it.
     pub fn check(&self, spec: &SynthesisSpec) -> Result<()> {

@@ -105,3 +105,18 @@ fn no_shell_where_the_offset_reaches_it_and_bad_requests_are_refused() {
         assert!(e.contains(why), "{why}: {e}");
     }
 }
+
+/// Bounded work: the shell's SDP is sized before it is compiled and refused past the spec's
+/// limits, naming the limit. (A generator with `V̂ = eᵀP(x_r)e` and degree-4 multipliers asked
+/// for Gram blocks of order 205 here and was killed for memory before the check existed.)
+#[test]
+fn a_shell_sdp_past_the_size_limits_is_refused_before_it_is_built() {
+    let g = generator();
+    let system = g.system().unwrap();
+    let mut spec = SynthesisSpec::from_system(&system).unwrap();
+    spec.max_gram_order = 10;
+    let e = certify_shell(&system, &spec, &g, 0.5, &NamedBox::new(), &SosSettings::default()).unwrap_err();
+    let text = e.to_string();
+    assert!(matches!(e, funnel_synth::SynthError::TooLarge(_)), "{e:?}");
+    assert!(text.contains("max_gram_order") && text.contains("shell decrease"), "{text}");
+}
