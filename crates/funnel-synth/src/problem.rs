@@ -440,18 +440,7 @@ impl Formulation {
 
     /// `eᵀPe` as a polynomial.
     pub fn quadratic(&self, p: &DMatrix<f64>) -> Polynomial {
-        let n = self.evars.len();
-        let mut terms = Vec::new();
-        for i in 0..n {
-            for k in i..n {
-                let mut ex = vec![0u32; n];
-                ex[i] += 1;
-                ex[k] += 1;
-                let c = if i == k { p[(i, i)] } else { p[(i, k)] + p[(k, i)] };
-                terms.push((ex, c));
-            }
-        }
-        Polynomial::from_terms(self.evars.clone(), terms).expect("unique")
+        Polynomial::quadratic_form(&self.evars, p).expect("P is square of the errors' number")
     }
 
     /// `P` of a quadratic form `eᵀPe`.

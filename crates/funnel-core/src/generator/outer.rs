@@ -142,18 +142,8 @@ impl FunnelGenerator {
     /// Only its funnel's geometry means anything: its certificate is the original's.
     pub fn reference_free_outer(&self) -> Result<FunnelGenerator> {
         let Some(p) = outer_quadratic(self)? else { return Ok(self.clone()) };
-        let n = self.error_vars.len();
-        let mut terms = Vec::new();
-        for i in 0..n {
-            for k in i..n {
-                let mut ex = vec![0u32; n];
-                ex[i] += 1;
-                ex[k] += 1;
-                terms.push((ex, if i == k { p[(i, i)] } else { 2.0 * p[(i, k)] }));
-            }
-        }
         let mut out = self.clone();
-        out.v = Polynomial::from_terms(self.error_vars.clone(), terms)?;
+        out.v = Polynomial::quadratic_form(&self.error_vars, &p)?;
         Ok(out)
     }
 }

@@ -93,6 +93,29 @@ impl Polynomial {
         Self::from_terms(vars.iter().map(|s| s.to_string()).collect(), [(exponents.to_vec(), c)])
     }
 
+    /// The quadratic form `zᵀPz = Σ_i P_ii z_i² + Σ_{i<k} (P_ik + P_ki) z_i z_k` over `vars`
+    /// (`P` square of their number; an asymmetric `P` is read by its symmetric part).
+    pub fn quadratic_form<S: AsRef<str>>(vars: &[S], p: &nalgebra::DMatrix<f64>) -> Result<Self> {
+        let n = vars.len();
+        if p.nrows() != n || p.ncols() != n {
+            return Err(CoreError::InvalidPolynomial(format!(
+                "a {}×{} matrix for {n} variables",
+                p.nrows(),
+                p.ncols()
+            )));
+        }
+        let mut terms = Vec::new();
+        for i in 0..n {
+            for k in i..n {
+                let mut ex = vec![0u32; n];
+                ex[i] += 1;
+                ex[k] += 1;
+                terms.push((ex, if i == k { p[(i, i)] } else { p[(i, k)] + p[(k, i)] }));
+            }
+        }
+        Self::from_terms(vars.iter().map(|v| v.as_ref().to_string()).collect(), terms)
+    }
+
     /// Builds a polynomial from a variable list and `(exponent vector, coefficient)` pairs.
     /// Repeated exponent vectors are summed; zero coefficients are dropped.
     ///
