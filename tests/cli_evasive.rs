@@ -149,3 +149,29 @@ fn dwell_into_certifies_the_ladder_a_switch_needs() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("a switch needs the same"), "{err}");
 }
+
+/// A funnel whose shape depends on the reference (`V̂ = eᵀ(P₀ + θ_r²P₂)e`, degree_v_ref = 2)
+/// plans and checks: trajectory optimisation pads it by its reference-free outer funnel, the
+/// plan keeps the generator itself, and `check-plan` passes it (levels by the real `V̂`, the
+/// scene by the outer funnel). The obstacle forbids θ > 0.3 for t ∈ [3, 4].
+#[test]
+fn a_funnel_that_depends_on_the_reference_plans_and_checks() {
+    let scene = tmp("vref_scene.json");
+    std::fs::write(
+        &scene,
+        r#"{"workspace": [0, -1.5, 10, 1.5], "coords": ["t", "theta"], "obstacles": [{"box": [3, 0.3, 4, 10]}],
+            "start": [0, 0], "goal": {"box": [8.0, -0.25, 9.0, 0.25]}}"#,
+    )
+    .unwrap();
+    let plan = tmp("vref.plan.json");
+    let gen = "tests/fixtures/pendulum_theta05_vref.json";
+    let (code, text, err) =
+        funnel(&["plan", scene.to_str().unwrap(), "-g", gen, "--sequence", "0", "-o", plan.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("certified         yes"), "{text}");
+    let p = funnel_rrt::plan::Plan::load(&plan).unwrap();
+    assert!(p.generators[0].v.depends_on("theta_r"), "the plan must keep the generator's own V̂");
+    let (code, text, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--trials", "200"]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("result            PASS") && text.contains("collisions        0"), "{text}");
+}
