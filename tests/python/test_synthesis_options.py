@@ -76,3 +76,22 @@ def test_verify_returns_a_report_with_the_result_recorded(scalar):
     mc = report.generator.certificate["monte_carlo"]
     assert mc["trials"] == 100 and mc["funnel_escapes"] == 0 and mc["seed"] == 4
     assert report.generator.certified
+
+
+def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python():
+    # ẋ = x²/2 + u: the error dynamics change with x_r, so V̂ = p(x_r)e² certifies more.
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "quadratic_drift.toml").read_text()
+    system = funnelgen.System.from_toml(text)
+    plain = funnelgen.synthesize(system)
+    rich = funnelgen.synthesize(system, degree_v_ref=2)
+    assert plain.certified and rich.certified
+    assert rich.p_certified > plain.p_certified + 0.02
+    g = rich.generator
+    # The same error is inside the funnel by a different margin at two reference states.
+    e = [0.05]
+    assert g.value(e, [0.0]) != pytest.approx(g.value(e, [0.5]), rel=1e-3)
+    assert g.verify(trials=200).passed
+    with pytest.raises(funnelgen.FunnelError, match="degree_v_ref"):
+        funnelgen.synthesize(system, degree_v_ref=3)
