@@ -102,25 +102,19 @@ pub fn quadratic_margins(
     out
 }
 
-/// Enclosures `[lo, hi]` (row-major) of the entries of `P` over `cell` at clock `t`: `P_ik` is
-/// the coefficient of `e_i e_k` (halved off the diagonal, which is exact), a polynomial in `t`
-/// and `V̂`'s reference states, enclosed by [`funnel_core::taylor::poly_range`] with `t` a point.
+/// Enclosures `[lo, hi]` (row-major) of the entries of `P` over `cell` at clock `t`: `P_ik`
+/// ([`Polynomial::quadratic_form_entries`]) is a polynomial in `t` and `V̂`'s reference states,
+/// enclosed by [`funnel_core::taylor::poly_range`] with `t` a point. `None` if `V̂` has a term
+/// not quadratic in `e` (the formulation makes none).
 fn entry_enclosures(f: &Formulation, v: &Polynomial, t: f64, cell: &NamedBox) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = f.evars.len();
     let mut domain = cell.clone();
     domain.set(TIME, Enclosure::point(t));
-    let coeffs = v.coefficients_in(&f.evars);
+    let p = v.quadratic_form_entries(&f.evars).ok()?;
     let (mut lo, mut hi) = (vec![0.0; n * n], vec![0.0; n * n]);
-    for i in 0..n {
-        for k in i..n {
-            let mut ex = vec![0u32; n];
-            ex[i] += 1;
-            ex[k] += 1;
-            let c = coeffs.iter().find(|(m, _)| *m == ex).map_or_else(Polynomial::zero, |(_, q)| q.clone());
-            let mut e = funnel_core::taylor::poly_range(&c, &domain).ok()?;
-            if i != k {
-                e = Enclosure { lo: 0.5 * e.lo, hi: 0.5 * e.hi };
-            }
+    for (i, row) in p.iter().enumerate() {
+        for (k, entry) in row.iter().enumerate().skip(i) {
+            let e = funnel_core::taylor::poly_range(entry, &domain).ok()?;
             for (a, b) in [(i, k), (k, i)] {
                 lo[a * n + b] = e.lo;
                 hi[a * n + b] = e.hi;
@@ -177,8 +171,7 @@ fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
 /// outward rounding, and Rump's verified Cholesky test
 /// ([`funnel_sos::certificate::cholesky`]) decides.
 ///
-/// Terms of `V̂` that are not quadratic in `e` (none in the formulation) are ignored, as
-/// [`quadratic_margins`] does.
+/// A `V̂` with a term that is not quadratic in `e` (the formulation makes none) is not proved.
 pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, TimePolynomial, TimePolynomial)]) -> bool {
     let bx = reference_box(f, region);
     if bx.len() != f.vref_vars.len() {

@@ -51,28 +51,24 @@ pub fn outer_quadratic(g: &FunnelGenerator) -> Result<Option<DMatrix<f64>>> {
         }
     }
     let n = g.error_vars.len();
-    let coeffs = g.v.coefficients_in(&g.error_vars);
-    if let Some((m, _)) = coeffs.iter().find(|(m, q)| m.iter().sum::<u32>() != 2 && !q.is_zero()) {
-        return bad(format!("V̂ has a term of degree {} in the errors: it is not eᵀP(x_r)e", m.iter().sum::<u32>()));
-    }
+    let entries = g
+        .v
+        .quadratic_form_entries(&g.error_vars)
+        .map_err(|d| CoreError::Generator(format!("V̂ has a term of degree {d} in the errors: it is not eᵀP(x_r)e")))?;
     // The monomials of P's entries (exponents over the reference states), with P_m per monomial.
     let refs: Vec<String> = on.iter().map(|x| x.to_string()).collect();
     let mut monos: Vec<(Vec<u32>, DMatrix<f64>)> = Vec::new();
-    for (ex, q) in &coeffs {
-        let (i, k) = pair_of(ex);
-        let q = q.with_vars(&refs)?;
-        for (m, c) in q.terms() {
-            let c = if i == k { c } else { 0.5 * c };
-            let at = match monos.iter().position(|(e, _)| e.as_slice() == m.exponents()) {
-                Some(at) => at,
-                None => {
-                    monos.push((m.exponents().to_vec(), DMatrix::zeros(n, n)));
-                    monos.len() - 1
-                }
-            };
-            monos[at].1[(i, k)] += c;
-            if i != k {
-                monos[at].1[(k, i)] += c;
+    for (i, row) in entries.iter().enumerate() {
+        for (k, q) in row.iter().enumerate() {
+            for (m, c) in q.with_vars(&refs)?.terms() {
+                let at = match monos.iter().position(|(e, _)| e.as_slice() == m.exponents()) {
+                    Some(at) => at,
+                    None => {
+                        monos.push((m.exponents().to_vec(), DMatrix::zeros(n, n)));
+                        monos.len() - 1
+                    }
+                };
+                monos[at].1[(i, k)] += c;
             }
         }
     }
@@ -93,8 +89,7 @@ pub fn outer_quadratic(g: &FunnelGenerator) -> Result<Option<DMatrix<f64>>> {
         .map(|mask| {
             at(&|j| match free.iter().position(|&f| f == j) {
                 Some(b) if mask & (1 << b) != 0 => ranges[j].hi,
-                Some(_) => ranges[j].lo,
-                None => ranges[j].lo,
+                _ => ranges[j].lo,
             })
         })
         .collect();
@@ -128,13 +123,6 @@ pub fn outer_quadratic(g: &FunnelGenerator) -> Result<Option<DMatrix<f64>>> {
 
 /// The most monomials of `P(x_r)` (the corners are `2^k`).
 const MAX_MONOMIALS: usize = 12;
-
-/// `(i, k)`, `i ≤ k`, of the error monomial `e_i e_k` (exponents summing to 2).
-fn pair_of(ex: &[u32]) -> (usize, usize) {
-    let i = ex.iter().position(|&a| a > 0).expect("degree 2");
-    let k = if ex[i] == 2 { i } else { i + 1 + ex[i + 1..].iter().position(|&a| a > 0).expect("degree 2") };
-    (i, k)
-}
 
 impl FunnelGenerator {
     /// The generator with `V̂` replaced by its reference-free outer funnel `eᵀP_lo e`

@@ -116,6 +116,31 @@ impl Polynomial {
         Self::from_terms(vars.iter().map(|v| v.as_ref().to_string()).collect(), terms)
     }
 
+    /// The entries `P_ik` of `self = Σ_{i,k} P_ik z_i z_k`, a quadratic form in `vars` whose
+    /// coefficients are polynomials in the other variables: `P` symmetric, an off-diagonal
+    /// term's coefficient halved (exact). With constant coefficients, the inverse of
+    /// [`Self::quadratic_form`]. `Err(d)`: a term has degree `d ≠ 2` in `vars`.
+    pub fn quadratic_form_entries<S: AsRef<str>>(&self, vars: &[S]) -> std::result::Result<Vec<Vec<Polynomial>>, u32> {
+        let n = vars.len();
+        let mut p = vec![vec![Polynomial::zero(); n]; n];
+        for (ex, q) in self.coefficients_in(vars) {
+            if q.is_zero() {
+                continue;
+            }
+            let mut at = ex.iter().enumerate().flat_map(|(i, &a)| std::iter::repeat_n(i, a as usize));
+            match (at.next(), at.next(), at.next()) {
+                (Some(i), Some(k), None) if i == k => p[i][i] = q,
+                (Some(i), Some(k), None) => {
+                    let half = &q * 0.5;
+                    p[i][k] = half.clone();
+                    p[k][i] = half;
+                }
+                _ => return Err(ex.iter().sum()),
+            }
+        }
+        Ok(p)
+    }
+
     /// Builds a polynomial from a variable list and `(exponent vector, coefficient)` pairs.
     /// Repeated exponent vectors are summed; zero coefficients are dropped.
     ///
