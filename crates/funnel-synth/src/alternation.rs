@@ -64,6 +64,14 @@ pub struct AttemptOutcome {
     pub best_v: Option<Polynomial>,
 }
 
+impl AttemptOutcome {
+    /// An attempt at `p` that ended without a certificate, its best `γ` and why; `best_v` is
+    /// filled in by [`attempt`].
+    fn failed(p: f64, best_gamma: f64, reason: impl Into<String>) -> Self {
+        AttemptOutcome { p, certified: None, best_gamma, reason: reason.into(), best_v: None }
+    }
+}
+
 /// The compiled programs of one synthesis.
 pub struct Steps {
     /// The K̂ step.
@@ -386,13 +394,7 @@ impl Attempt<'_> {
             let (_, kr) = match r {
                 Ok(x) => x,
                 Err(e) if e.info().is_some() => {
-                    return Ok(AttemptOutcome {
-                        p,
-                        certified: None,
-                        best_gamma: best,
-                        reason: format!("K̂ step failed: {e}"),
-                        best_v: None,
-                    })
+                    return Ok(AttemptOutcome::failed(p, best, format!("K̂ step failed: {e}")))
                 }
                 Err(e) => return Err(e),
             };
@@ -445,21 +447,17 @@ impl Attempt<'_> {
                 }
             } else if it > 0 && improvement < stall(kr.gamma) {
                 carry.handed_over = improvement >= stall_abs;
-                return Ok(AttemptOutcome {
+                return Ok(AttemptOutcome::failed(
                     p,
-                    certified: None,
-                    best_gamma: best,
-                    reason: format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
-                    best_v: None,
-                });
+                    best,
+                    format!("stalled at γ = {:.4e} (improvement {improvement:.2e})", kr.gamma),
+                ));
             } else if let Some(limit) = converges_above(&rounds, -spec.feasibility_tol) {
-                return Ok(AttemptOutcome {
+                return Ok(AttemptOutcome::failed(
                     p,
-                    certified: None,
-                    best_gamma: best,
-                    reason: format!("converging to γ ≈ {limit:.4e} > 0 (γ = {:.4e})", kr.gamma),
-                    best_v: None,
-                });
+                    best,
+                    format!("converging to γ ≈ {limit:.4e} > 0 (γ = {:.4e})", kr.gamma),
+                ));
             }
             self.steps.vstep.set(&kr, &self.region, -1e3)?;
             let r = self.steps.vstep.solve();
@@ -475,34 +473,24 @@ impl Attempt<'_> {
                     // rather than spend one more SDP to confirm the stall.
                     if g >= -spec.feasibility_tol && gain < stall(g) {
                         carry.handed_over = gain >= stall_abs;
-                        return Ok(AttemptOutcome {
+                        return Ok(AttemptOutcome::failed(
                             p,
-                            certified: None,
-                            best_gamma: best,
-                            reason: format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
-                            best_v: None,
-                        });
+                            best,
+                            format!("stalled at γ = {g:.4e} (V̂ step improved by {gain:.2e})"),
+                        ));
                     }
                 }
                 Err(e) if e.info().is_some() => {
-                    return Ok(AttemptOutcome {
-                        p,
-                        certified: None,
-                        best_gamma: best,
-                        reason: format!("V̂ step failed: {e}"),
-                        best_v: None,
-                    })
+                    return Ok(AttemptOutcome::failed(p, best, format!("V̂ step failed: {e}")))
                 }
                 Err(e) => return Err(e),
             }
         }
-        Ok(AttemptOutcome {
+        Ok(AttemptOutcome::failed(
             p,
-            certified: None,
-            best_gamma: best,
-            reason: format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
-            best_v: None,
-        })
+            best,
+            format!("no certificate after {} iterations (best γ = {best:.4e})", spec.max_iterations),
+        ))
     }
 }
 
