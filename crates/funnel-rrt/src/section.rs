@@ -43,7 +43,8 @@ pub struct FunnelSection {
     /// fixed: `|c| + a` with `a` the largest semi-axis.
     reach: Option<f64>,
     /// Whether the funnel between two samples is bounded by the two samples' funnels: a fixed
-    /// shape, or `V̂` free of `x_r` and affine in `t` (see [`crate::validity`]).
+    /// shape (the outer funnel's, for `V̂` depending on `x_r`), or `V̂` affine in `t` (see
+    /// [`crate::validity`]).
     between_samples: bool,
 }
 
@@ -69,10 +70,10 @@ impl FunnelSection {
         }
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
         let outer = g.reference_free_outer().map_err(|e| err(e.to_string()))?;
-        let geometry = geometry_evaluator(g).map_err(|e| err(e.to_string()))?;
-        let on_reference = outer.ref_state_vars.iter().any(|x| outer.v.depends_on(x));
-        let depends = outer.v.depends_on(funnel_core::generator::TIME_VAR) || on_reference;
-        let between_samples = !on_reference && outer.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
+        let geometry = outer.evaluator().map_err(|e| err(e.to_string()))?;
+        // The outer funnel depends on no reference state: only t can move its shape.
+        let depends = outer.v.depends_on(funnel_core::generator::TIME_VAR);
+        let between_samples = outer.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
         let (fixed, reach) = if depends {
             (None, None)
         } else {
@@ -119,8 +120,9 @@ impl FunnelSection {
     }
 
     /// True when the funnel between two samples lies in the union of the two samples' funnels
-    /// (each grown by the motion margin): a fixed shape, or `V̂ = eᵀP(t)e + …` free of `x_r`
-    /// with `P` affine in `t`, so that over a step `P(t)` is a convex combination of its ends'.
+    /// (each grown by the motion margin): a fixed shape (for `V̂ = eᵀP(x_r)e`, its outer
+    /// funnel's), or `V̂ = eᵀP(t)e + …` free of `x_r` with `P` affine in `t`, so that over a
+    /// step `P(t)` is a convex combination of its ends'.
     /// The planners and the checker's test between samples need it.
     pub fn bounded_between_samples(&self) -> bool {
         self.between_samples

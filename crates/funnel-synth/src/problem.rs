@@ -975,24 +975,6 @@ impl VStep {
         let lin = full_basis(f.evars.len(), 1, 1);
         let vv = Formulation::refs(&f.vvars);
         let v = prog.new_free_polynomial_with_basis(&vv, &quad)?;
-        // V̂ at the check times (V̂ is affine in t, so conditions affine in V̂ hold on [0, T]
-        // when they hold at both ends).
-        let v_ends: Vec<AffinePolynomial> = if !f.vref_vars.is_empty() {
-            Vec::new()
-        } else {
-            f.check_times()
-                .iter()
-                .map(|&t| {
-                    let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
-                    for (m, c) in v.terms() {
-                        let mut e = m.exponents().to_vec();
-                        let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
-                        terms.push((e, c.clone() * w));
-                    }
-                    AffinePolynomial::from_terms(f.evars.clone(), terms)
-                })
-                .collect::<funnel_sos::Result<Vec<_>>>()?
-        };
         let mut k = Vec::new();
         for j in 0..f.input_bounds.len() {
             k.push(prog.new_parameter_polynomial_from(&format!("K{j}"), &f.k_support(spec.degree_k, j))?);
@@ -1029,12 +1011,23 @@ impl VStep {
         let n2 = f.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
         let ref_boxes = region.boxes(f, &f.vref_vars)?;
         let on_ref = OnBoxes { g: &ref_boxes, vars: &f.vvars, degree: 2, split: true };
+        // The tracking conditions' V̂: at the check times, named by them (V̂ is affine in t, so
+        // conditions affine in V̂ hold on [0, T] when they hold at both ends); with P(x_r), V̂
+        // itself (no horizon then).
         let ends: Vec<(String, AffinePolynomial)> = if f.vref_vars.is_empty() {
-            v_ends
+            f.check_times()
                 .into_iter()
-                .zip(f.check_times())
-                .map(|(ve, t)| (if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() }, ve))
-                .collect()
+                .map(|t| {
+                    let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
+                    for (m, c) in v.terms() {
+                        let mut e = m.exponents().to_vec();
+                        let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
+                        terms.push((e, c.clone() * w));
+                    }
+                    let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
+                    Ok((at, AffinePolynomial::from_terms(f.evars.clone(), terms)?))
+                })
+                .collect::<Result<Vec<_>>>()?
         } else {
             vec![(String::new(), v.clone())]
         };

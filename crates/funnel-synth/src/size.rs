@@ -117,7 +117,7 @@ impl SizeEstimate {
             }
         }
         // V̂ = eᵀP(x_r)e has degree 2 + d; its rate term ∇_{x_r}V̂·ẋ_r adds the rates' degree.
-        let d = if f.vref_vars.is_empty() { 0 } else { spec.degree_v_ref };
+        let d = f.degree_v_ref;
         let deg_rate = f.vref_rates.iter().map(Polynomial::degree).max().unwrap_or(0);
         let deg_main = (1 + d + deg_f).max(spec.degree_lambda + 2 + d).max(1 + d + deg_rate);
         // The box multipliers reach the condition's degree (`problem::multiplier_degree`).
