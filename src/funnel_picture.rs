@@ -11,8 +11,8 @@
 //! two errors. The tracking box `E` is drawn dashed in the same plane.
 //!
 //! Each cross-section is the exact projection of `{e : V̂(t, e, x_r) ≤ β}` when `V̂` is quadratic
-//! in `e` ([`funnel_core::FunnelEvaluator::project`]); the picture refuses other generators
-//! rather than draw something else.
+//! in `e` ([`funnel_core::FunnelEvaluator::project`]). For a quartic `V̂` it is the projection of
+//! the funnel's proved outer ellipse, and the caption says so.
 
 use anyhow::{bail, Result};
 use funnel_core::{ErrorMapKind, FunnelGenerator, System};
@@ -99,6 +99,11 @@ pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> 
         }
     }
 
+    let caption = if ev.projection_is_exact() {
+        caption
+    } else {
+        format!("{caption}; V̂ is quartic in the errors: each section is the projection of its proved outer ellipse")
+    };
     let vehicle = system.error_map == ErrorMapKind::PlanarVehicle;
     let mut sections = Vec::new();
     for (label, t, mut xr) in points {

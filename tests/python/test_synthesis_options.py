@@ -3,6 +3,8 @@ result object."""
 
 import pickle
 
+import numpy as np
+
 import pytest
 
 import funnelgen
@@ -95,3 +97,28 @@ def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python():
     assert g.verify(trials=200).passed
     with pytest.raises(funnelgen.FunnelError, match="degree_v_ref"):
         funnelgen.synthesize(system, degree_v_ref=3)
+
+
+def test_a_quartic_v_certifies_more_and_projects_to_an_outer_ellipse_from_python():
+    # ẋ = x²/2 + u: V̂ with e³ and e⁴ terms fits the funnel to error dynamics that are not odd.
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "quadratic_drift.toml").read_text()
+    system = funnelgen.System.from_toml(text)
+    plain = funnelgen.synthesize(system)
+    quartic = funnelgen.synthesize(system, degree_v=4)
+    assert plain.certified and quartic.certified
+    assert quartic.p_certified > plain.p_certified + 0.03
+    g = quartic.generator
+    assert plain.generator.projection_is_exact and not g.projection_is_exact
+    # The projection holds every error of the funnel, and not much more.
+    centre, shape = g.project([0.0], [0])
+    half = float(np.sqrt(shape[0, 0]))
+    es = np.linspace(-0.2, 0.2, 4001)
+    inside = es[g.contains_error(es[:, None], np.zeros((es.size, 1)))]
+    assert inside.size > 0
+    assert np.all(np.abs(inside - centre[0]) <= half)
+    assert np.max(np.abs(inside)) > 0.99 * half
+    assert g.verify(trials=200).passed
+    with pytest.raises(funnelgen.FunnelError, match="degree_v"):
+        funnelgen.synthesize(system, degree_v=3)

@@ -205,6 +205,13 @@ impl FunnelGenerator {
         self.data.beta
     }
 
+    /// True when `project` and `world_ellipse` are exact (`V̂` quadratic in the errors);
+    /// false for a quartic `V̂`, whose cross-sections are those of a proved outer ellipse.
+    #[getter]
+    fn projection_is_exact(&self) -> bool {
+        self.eval.projection_is_exact()
+    }
+
     /// True only if the certificate check passed (every SOS margin positive, γ < 0) and the
     /// Monte Carlo check, if it ran, saw no escape.
     #[getter]
@@ -319,7 +326,8 @@ impl FunnelGenerator {
 
     /// The funnel's cross-section at `(t, x_r)` projected on the error coordinates `coords`
     /// (indices into `error_vars`): `(centre (k,), shape (k, k))` of the ellipse
-    /// `{c + y : yᵀ shape⁻¹ y ≤ 1}`, exact for `V̂` quadratic in `e`.
+    /// `{c + y : yᵀ shape⁻¹ y ≤ 1}`, exact for `V̂` quadratic in `e`; for a quartic `V̂` the
+    /// same projection of a proved outer ellipse of the funnel (see `projection_is_exact`).
     #[pyo3(signature = (x_r, coords, t = 0.0))]
     fn project<'py>(
         &self,

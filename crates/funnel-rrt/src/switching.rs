@@ -59,6 +59,13 @@ pub fn inclusion_ratio(
             b.num_errors()
         )));
     }
+    if !b.projection_is_exact() {
+        // B's projection would be an outer bound of its funnel: A inside it says nothing.
+        return Err(CoreError::Generator(
+            "switching into a generator whose V̂ has terms of degree 3 or 4 in the errors is not supported: only an              outer ellipse of its funnel is known"
+                .into(),
+        ));
+    }
     let all: Vec<usize> = (0..n).collect();
     let ea = a.project(t_a, xr, &all)?;
     let eb = b.project(t_b, xr, &all)?;

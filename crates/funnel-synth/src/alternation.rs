@@ -420,14 +420,16 @@ impl Attempt<'_> {
                     let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
                     let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
                         && sol.certificate().scalars.iter().all(|c| c.passed);
-                    margins.extend(quadratic_margins(f, &v, &self.region));
+                    let (containment, proved) =
+                        super::containment::containment_checked(f, &v, &self.region, &self.steps.settings)?;
+                    margins.extend(containment);
                     // `certified()` includes the rigorous check of every Gram block.
                     let ok = sol.certified()
                         && robust
                         && eq_ok
                         && km.gamma < 0.0
                         && margins.iter().all(|(_, m)| *m > 0.0)
-                        && quadratic_proved(f, &v, &self.region);
+                        && proved;
                     if ok {
                         return Ok(AttemptOutcome {
                             p,

@@ -14,12 +14,27 @@
 //! [`quadratic_margins`] is the floating-point estimate of the same margins (the acceptance
 //! test's "every margin positive" and the numbers the generator file records), on a grid of
 //! reference states; [`quadratic_proved`] is the proof.
+//!
+//! A **quartic `V̂`** (`degree_v = 4`) has no matrix `P`: its conditions are polynomial
+//! inequalities, proved by an SOS certificate of their own ([`quartic_checked`]),
+//!
+//! ```text
+//! V̂ − e_i²/c_i²  SOS   ⇒  V̂ ≥ e_i²/c_i² everywhere, so {V̂ ≤ 1} ⊂ {|e_i| ≤ c_i}
+//! V̂              SOS   ⇒  V̂ ≥ m·|z(e)|² ≥ m·|e|² > 0 for e ≠ 0 (z ∋ the linear monomials)
+//! ```
+//!
+//! over the monomials `z(e)` of degree 1 and 2, every Gram's smallest eigenvalue maximised, and
+//! the rigorous check of [`funnel_sos::certificate`] deciding.
 
 use super::problem::{Formulation, TIME};
 use funnel_core::interval::NamedBox;
 use funnel_core::{Interval as Enclosure, Polynomial, TimePolynomial};
+use funnel_sos::basis::full_basis;
 use funnel_sos::certificate::cholesky::verify_pd;
 use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up};
+use funnel_sos::poly::AffinePolynomial;
+use funnel_sos::program::{MarginScope, SosProgram};
+use funnel_sos::settings::SosSettings;
 use nalgebra::DMatrix;
 
 /// The most cells the proof cuts the reference box into.
@@ -195,4 +210,59 @@ pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, Time
         }
     }
     true
+}
+
+/// The containment margins of `V̂` and whether they are proved: [`quadratic_margins`] and
+/// [`quadratic_proved`] for `V̂ = eᵀP(t, x_r)e`, [`quartic_checked`] for a quartic `V̂`.
+pub fn containment_checked(
+    f: &Formulation,
+    v: &Polynomial,
+    region: &[(String, TimePolynomial, TimePolynomial)],
+    settings: &SosSettings,
+) -> crate::error::Result<(Vec<(String, f64)>, bool)> {
+    if f.degree_v > 2 {
+        quartic_checked(f, v, settings)
+    } else {
+        Ok((quadratic_margins(f, v, region), quadratic_proved(f, v, region)))
+    }
+}
+
+/// The SOS certificates of a quartic `V̂`'s tracking containment and positivity (the module
+/// doc): the margin `λ_min(Q) − N·max|residual|` of each, and whether every one passed the
+/// rigorous check. `V̂` is over the errors alone (a quartic `V̂` has no `t` and no `x_r`).
+pub fn quartic_checked(
+    f: &Formulation,
+    v: &Polynomial,
+    settings: &SosSettings,
+) -> crate::error::Result<(Vec<(String, f64)>, bool)> {
+    let ev: Vec<&str> = f.evars.iter().map(String::as_str).collect();
+    // A V̂ without quartic terms (the LQR start) is certified over the linear monomials.
+    let basis = full_basis(f.evars.len(), 1, v.degree().div_ceil(2));
+    let v = AffinePolynomial::from(&v.with_vars(&f.evars)?);
+    let mut prog = SosProgram::new();
+    for (i, c) in f.tracking_radius.iter().enumerate() {
+        if let Some(c) = c {
+            let ei = Polynomial::var(&f.evars[i]);
+            let q = &v - &AffinePolynomial::from(&(&(&ei * &ei) * (1.0 / (c * c))));
+            prog.add_sos_with_basis(&format!("tracking {}", f.evars[i]), &q, &ev, &basis)?;
+        }
+    }
+    prog.add_sos_with_basis("V positive definite", &v, &ev, &basis)?;
+    // Maximise the smallest Gram eigenvalue (capped: the program is otherwise unbounded only
+    // through it), so that the check sees a strictly feasible certificate.
+    let margin = prog.new_variable("gram_margin");
+    let cap = prog.new_parameter("gram_margin_cap", super::alternation::MARGIN_CAP)?;
+    prog.add_nonneg(margin)?;
+    prog.add_le(margin, cap)?;
+    prog.set_gram_margin(margin, MarginScope::All)?;
+    prog.maximize(margin)?;
+    let sol = match prog.solve(settings) {
+        Ok(sol) => sol,
+        // Infeasible (V̂ is not above e_i²/c_i² everywhere): not proved.
+        Err(e) if e.info().is_some() => return Ok((vec![("quartic containment".into(), f64::NEG_INFINITY)], false)),
+        Err(e) => return Err(e.into()),
+    };
+    let margins: Vec<(String, f64)> = sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
+    let proved = sol.certified() && margins.iter().all(|(_, m)| *m > 0.0);
+    Ok((margins, proved))
 }

@@ -30,14 +30,14 @@ pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, 
     let mut why = Vec::new();
     if spec.unset.degree_input_multiplier && spec.degree_k <= 2 {
         out.degree_input_multiplier = 0;
-        why.push(if spec.degree_v_ref == 0 {
+        why.push(if spec.degree_v_ref == 0 && spec.degree_v == 2 {
             format!(
                 "degree_input_multiplier = 0: K̂ has degree {} ≤ 2, so constant multipliers keep the input-limit conditions at degree 2",
                 spec.degree_k
             )
         } else {
             format!(
-                "degree_input_multiplier = 0: K̂ has degree {} ≤ 2, so σ± are constants (the box multipliers still rise to the degree V̂ = eᵀP(x_r)e gives the conditions)",
+                "degree_input_multiplier = 0: K̂ has degree {} ≤ 2, so σ± are constants (the box multipliers still rise to the degree V̂ gives the conditions)",
                 spec.degree_k
             )
         });

@@ -17,6 +17,13 @@
 //! an SOS constraint on the quadratic form `V̂ − e_i²/c_i²` with the linear basis; the
 //! conditioning cap is `νI ⪯ P ⪯ κνI`.
 //!
+//! **A quartic `V̂`** (`degree_v = 4`: terms of degree 2 to 4 in `e`, no horizon, no `x_r`):
+//! `{V̂ ≤ 1} ⊂ {|e_i| ≤ c_i}` becomes `V̂ − e_i²/c_i²` SOS over the monomials of degree 1 and 2
+//! (sufficient: then `V̂ ≥ e_i²/c_i²` everywhere); the cap becomes `V̂ − ν|e|²` SOS and
+//! `κν|e|² − eᵀPe` SOS on the quadratic part `eᵀPe`; and the quartic part is held above
+//! `ν·μ|e|⁴` ([`QUARTIC_FLOOR`]) so that the input-limit conditions, whose leading part is
+//! `σ·(quartic part)`, can have strictly positive definite Grams.
+//!
 //! Two programs are compiled once per synthesis and re-solved with new parameter values:
 //! the **K̂ step** ([`KStep`]: `V̂` a parameter polynomial; searches `K̂`, `λ`, the
 //! multipliers) and the **V̂ step** ([`VStep`]: `K̂`, `λ`, `σ±` parameter polynomials;
@@ -105,6 +112,8 @@ pub struct Formulation {
     pub rate_vars: Vec<String>,
     /// The degree of `P(x_r)` in [`Self::vref_vars`].
     pub degree_v_ref: u32,
+    /// The degree of `V̂` in the errors: 2 (`V̂ = eᵀPe`) or 4 (terms of degree 2 to 4 in `e`).
+    pub degree_v: u32,
 }
 
 /// The time variable of time-varying generators.
@@ -311,6 +320,7 @@ impl Formulation {
             vref_rates,
             rate_vars,
             degree_v_ref: spec.degree_v_ref,
+            degree_v: spec.degree_v,
         };
         f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?).with_vars(&f.vvars)?;
         Ok(f)
@@ -463,15 +473,16 @@ impl Formulation {
         v.iter().map(String::as_str).collect()
     }
 
-    /// Monomials of `V̂` over [`Self::vvars`]: `e_i e_j`, `t e_i e_j` with a horizon, and
-    /// `e_i e_j m(x_r)` for the monomials `m` of degree up to `degree_v_ref` in
-    /// [`Self::vref_vars`]; those odd under the symmetry are left out.
-    fn quadratic_basis(&self) -> Vec<funnel_core::Monomial> {
+    /// Monomials of `V̂` over [`Self::vvars`]: `e_i e_j` (and every monomial of degree 3 and 4
+    /// in `e` with `degree_v = 4`), `t e_i e_j` with a horizon, and `e_i e_j m(x_r)` for the
+    /// monomials `m` of degree up to `degree_v_ref` in [`Self::vref_vars`]; those odd under the
+    /// symmetry are left out.
+    fn v_basis(&self) -> Vec<funnel_core::Monomial> {
         let n = self.evars.len();
         let with_t = usize::from(self.horizon.is_some());
         let refs = full_basis(self.vref_vars.len(), 0, self.degree_v_ref);
         let mut out = Vec::new();
-        for m in &full_basis(n, 2, 2) {
+        for m in &full_basis(n, 2, self.degree_v) {
             for t in 0..=with_t {
                 for r in &refs {
                     let mut e = m.exponents().to_vec();
@@ -532,8 +543,8 @@ impl Formulation {
         full_basis(self.ivars.len(), 0, degree)
     }
 
-    fn quadratic_support(&self) -> Polynomial {
-        let basis = self.quadratic_basis();
+    fn v_support(&self) -> Polynomial {
+        let basis = self.v_basis();
         Polynomial::from_terms(self.vvars.clone(), basis.iter().map(|m| (m.exponents().to_vec(), 1.0))).expect("unique")
     }
 
@@ -563,6 +574,26 @@ impl Formulation {
         Ok(out)
     }
 }
+
+/// The terms of `v` of degree exactly `d` (of a `V̂` over the errors alone).
+fn part_of_degree(v: &AffinePolynomial, d: u32) -> Result<AffinePolynomial> {
+    let terms = v.terms().filter(|(m, _)| m.exponents().iter().sum::<u32>() == d);
+    Ok(AffinePolynomial::from_terms(v.vars().to_vec(), terms.map(|(m, c)| (m.exponents().to_vec(), c.clone())))?)
+}
+
+/// `eᵀPe` of a `V̂` over the errors alone.
+fn quadratic_part(v: &AffinePolynomial) -> Result<AffinePolynomial> {
+    part_of_degree(v, 2)
+}
+
+/// The quartic terms of a `V̂` over the errors alone.
+fn quartic_part(v: &AffinePolynomial) -> Result<AffinePolynomial> {
+    part_of_degree(v, 4)
+}
+
+/// The floor of a quartic `V̂`'s quartic part, relative to `ν/Σc_i²` (see the V̂ step): at the
+/// tracking box's corner it is this fraction of the quadratic floor `ν|e|²`.
+pub const QUARTIC_FLOOR: f64 = 1e-2;
 
 /// Region-bound parameters shared by the constraints of one program.
 ///
@@ -891,7 +922,7 @@ impl KStep {
     pub fn new(f: &Formulation, spec: &SynthesisSpec, settings: &SosSettings) -> Result<KStep> {
         let mut prog = SosProgram::new();
         let region = RegionParams::new(&mut prog, f, spec)?;
-        let v = prog.new_parameter_polynomial_from("V", &f.quadratic_support())?;
+        let v = prog.new_parameter_polynomial_from("V", &f.v_support())?;
         let vp = v.polynomial();
         let kv = Formulation::refs(&f.kvars);
         let mut k = Vec::new();
@@ -952,8 +983,8 @@ impl KStep {
     }
 }
 
-/// The V̂ step: `K̂`, `λ`, `σ±` fixed; search `V̂ = eᵀPe` and the box multipliers under the
-/// tracking LMIs and the conditioning cap; minimise `γ`.
+/// The V̂ step: `K̂`, `λ`, `σ±` fixed; search `V̂` (`eᵀPe`, `eᵀP(x_r)e` or quartic) and the box
+/// multipliers under the tracking containment and the conditioning cap; minimise `γ`.
 pub struct VStep {
     /// The compiled program.
     pub solver: SosSolver,
@@ -971,7 +1002,7 @@ impl VStep {
         let mut prog = SosProgram::new();
         let region = RegionParams::new(&mut prog, f, spec)?;
         let ev = Formulation::refs(&f.evars);
-        let quad = f.quadratic_basis();
+        let quad = f.v_basis();
         let lin = full_basis(f.evars.len(), 1, 1);
         let vv = Formulation::refs(&f.vvars);
         let v = prog.new_free_polynomial_with_basis(&vv, &quad)?;
@@ -1031,9 +1062,12 @@ impl VStep {
         } else {
             vec![(String::new(), v.clone())]
         };
+        // A quartic V̂'s conditions are SOS over the monomials of degree 1 and 2 in e.
+        let e_basis = full_basis(f.evars.len(), 1, f.degree_v / 2);
         let require = |prog: &mut SosProgram, name: String, q: AffinePolynomial| -> Result<()> {
             if f.vref_vars.is_empty() {
-                prog.add_sos_with_basis(&name, &q, &ev, &lin)?;
+                let basis = if q.degree() <= 2 { &lin } else { &e_basis };
+                prog.add_sos_with_basis(&name, &q, &ev, basis)?;
                 Ok(())
             } else {
                 on_ref.require_nonnegative(prog, f, &name, q)
@@ -1048,11 +1082,28 @@ impl VStep {
                     require(&mut prog, format!("tracking {}{at}", f.evars[i]), q)?;
                 }
             }
-            // Conditioning: νI ⪯ P ⪯ κνI.
+            // Conditioning: νI ⪯ P ⪯ κνI. A quartic V̂ is held above ν|e|² everywhere and its
+            // quadratic part P below κν|e|² (V̂ itself outgrows any quadratic).
             let lower = ve - &(AffinePolynomial::from(nu).mul_poly(&n2));
             require(&mut prog, format!("P >= nu I{at}"), lower)?;
-            let upper = &(AffinePolynomial::from(nu).mul_poly(&n2) * spec.max_condition) - ve;
+            let upper = &(AffinePolynomial::from(nu).mul_poly(&n2) * spec.max_condition) - &quadratic_part(ve)?;
             require(&mut prog, format!("P <= kappa nu I{at}"), upper)?;
+            if f.degree_v == 4 {
+                // The quartic part above ν·μ|e|⁴, μ = QUARTIC_FLOOR/Σc_i²: every later condition
+                // whose leading part is σ·(quartic part) (the input limits) then has a Gram
+                // that can be strictly positive definite; with a singular quartic part the
+                // certificate solve cannot lift it (measured on the pendulum: input-limit
+                // margins −10⁻³, no certificate).
+                let c2: f64 = f.tracking_radius.iter().flatten().map(|c| c * c).sum();
+                let floor = AffinePolynomial::from(nu).mul_poly(&(&n2 * &n2)) * (QUARTIC_FLOOR / c2);
+                let quartic = &quartic_part(ve)? - &floor;
+                prog.add_sos_with_basis(
+                    &format!("quartic part >= nu mu |e|^4{at}"),
+                    &quartic,
+                    &ev,
+                    &full_basis(f.evars.len(), 2, 2),
+                )?;
+            }
         }
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(VStep { solver, v, k, lambda, sigma, objective, region })

@@ -116,15 +116,17 @@ impl SizeEstimate {
                 deg_f = deg_f.max(q.degree() + spec.degree_k);
             }
         }
-        // V̂ = eᵀP(x_r)e has degree 2 + d; its rate term ∇_{x_r}V̂·ẋ_r adds the rates' degree.
+        // V̂ = eᵀP(x_r)e has degree 2 + d (a quartic V̂ degree 4); its rate term ∇_{x_r}V̂·ẋ_r
+        // adds the rates' degree.
         let d = f.degree_v_ref;
+        let dv = f.degree_v + d;
         let deg_rate = f.vref_rates.iter().map(Polynomial::degree).max().unwrap_or(0);
-        let deg_main = (1 + d + deg_f).max(spec.degree_lambda + 2 + d).max(1 + d + deg_rate);
+        let deg_main = (dv - 1 + deg_f).max(spec.degree_lambda + dv).max(dv - 1 + deg_rate);
         // The box multipliers reach the condition's degree (`problem::multiplier_degree`).
         let even = |k: u32| k.div_ceil(2) * 2;
         let mult_main = spec.degree_multiplier.max(even(deg_main.saturating_sub(2)));
         let deg_main = deg_main.max(mult_main + 2);
-        let deg_input = spec.degree_k.max(spec.degree_input_multiplier + 2 + d);
+        let deg_input = spec.degree_k.max(spec.degree_input_multiplier + dv);
         let mult_input = spec.degree_input_multiplier.max(even(deg_input.saturating_sub(2)));
         let deg_input = deg_input.max(mult_input + 2);
         // Boxes: one per region variable (two when its bound varies in time) and unit variable,
@@ -143,7 +145,11 @@ impl SizeEstimate {
         t.gram("input-limit multipliers σ", monomials(ni, spec.degree_input_multiplier / 2), 2 * inputs);
         t.gram("input-limit box multipliers", monomials(ni, mult_input / 2), 2 * inputs * boxes_over(&f.ivars));
         let tracked = f.tracking_radius.iter().filter(|c| c.is_some()).count();
-        if f.vref_vars.is_empty() {
+        if f.degree_v == 4 {
+            // Over the monomials of degree 1 and 2 in e, and the quartic floor over degree 2.
+            t.gram("tracking and conditioning", monomials(ne, 2) - 1, tracked + 2);
+            t.gram("quartic floor", monomials(ne, 2) - monomials(ne, 1), 1);
+        } else if f.vref_vars.is_empty() {
             t.gram("tracking and conditioning", ne, (tracked + 2) * times);
         } else {
             // On the reference box: over (e, x_r), with multipliers of degree 2 + d.
@@ -153,7 +159,7 @@ impl SizeEstimate {
         }
         let free = inputs.saturating_mul(monomials(nk, spec.degree_k))
             + monomials(nm, spec.degree_lambda)
-            + times * ne * (ne + 1) / 2;
+            + times * (monomials(ne, f.degree_v) - monomials(ne, 1));
         SizeEstimate {
             largest_gram: t.largest,
             gram_blocks: t.blocks,

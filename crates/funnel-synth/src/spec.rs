@@ -9,7 +9,8 @@
 //! horizon = "infinite"        # or T in seconds: a time-varying generator on [0, T]; then
 //!                             # nominal and region_max bounds may be polynomials in t given
 //!                             # as strings, e.g. v_r = ["1.0*(1 - t)", "2.0*(1 - t)"]
-//! degree_v = 2                # degree of V̂ in the errors (quadratic only so far)
+//! degree_v = 2                # degree of V̂ in the errors: 2 (V̂ = eᵀPe) or 4 (a quartic
+//!                             # V̂ = eᵀPe + terms of degree 3 and 4; no horizon, no degree_v_ref)
 //! degree_v_ref = 0            # degree of V̂'s coefficients in the restricted reference states
 //!                             # that occur in the error dynamics: V̂ = eᵀP(x_r)e (0: P constant)
 //! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
@@ -605,9 +606,26 @@ impl SynthesisSpec {
                 }
             }
         }
-        let degree_v = uint(t, "degree_v", 2, 2..=2)
-            .map_err(|e| SynthError::Spec(format!("{e} (only quadratic V̂ = eᵀPe is implemented so far)")))?;
+        let degree_v = uint(t, "degree_v", 2, 2..=4)?;
+        if degree_v == 3 {
+            return Err(err(
+                "degree_v",
+                "3: V̂ must be even in the errors to be positive definite (2: V̂ = eᵀPe, 4: quartic)",
+            ));
+        }
         let degree_v_ref = uint(t, "degree_v_ref", 0, 0..=2)?;
+        if degree_v == 4 && horizon.is_some() {
+            return Err(err(
+                "degree_v",
+                "a time-varying generator's V̂ is quadratic in the errors (use 2 with a horizon)",
+            ));
+        }
+        if degree_v == 4 && degree_v_ref > 0 {
+            return Err(err(
+                "degree_v",
+                "a quartic V̂ cannot depend on the reference as well yet (use degree_v_ref = 0 with degree_v = 4)",
+            ));
+        }
         if degree_v_ref > 0 && horizon.is_some() {
             return Err(err(
                 "degree_v_ref",

@@ -8,7 +8,7 @@
 //! takes the same default (or is chosen from the system, see [`super::defaults`]) as a key
 //! left out of the TOML, a value is checked by the same range and consistency checks, and a
 //! bad value is refused with the same message, naming the key
-//! (`[synthesis].degree_v: 3 must be in 2..=2 …`). A builder and a TOML table with the same
+//! (`[synthesis].degree_v: 5 must be in 2..=4`). A builder and a TOML table with the same
 //! keys give equal specs.
 //!
 //! ```
@@ -46,8 +46,8 @@
 //! assert_eq!(spec.bisection_tol, 0.005); // the TOML default
 //!
 //! // A bad value is refused with the key named, as in a TOML table.
-//! let e = SynthesisSpec::builder(&system).tracking("x", -0.2, 0.2).degree_v(3).build().unwrap_err();
-//! assert!(e.to_string().starts_with("[synthesis].degree_v: 3 must be in 2..=2"));
+//! let e = SynthesisSpec::builder(&system).tracking("x", -0.2, 0.2).degree_v(5).build().unwrap_err();
+//! assert!(e.to_string().starts_with("[synthesis].degree_v: 5 must be in 2..=4"));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -200,7 +200,8 @@ impl<'a> SynthesisSpecBuilder<'a> {
         }
     }
 
-    /// `degree_v`: the degree of V̂ in the errors (2, the only one implemented).
+    /// `degree_v`: the degree of V̂ in the errors, 2 (`V̂ = eᵀPe`, the default) or 4 (a quartic
+    /// `V̂`, time-invariant and independent of the reference).
     pub fn degree_v(&mut self, degree: u32) -> &mut Self {
         self.set_uint("degree_v", degree)
     }

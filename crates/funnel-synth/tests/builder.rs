@@ -135,7 +135,10 @@ fn bad_values_are_refused_naming_the_key() {
 
     let mut b = base();
     b.degree_v(3);
-    assert_same_error(&b, &format!("{base_toml}degree_v = 3"), "degree_v", &["3 must be in 2..=2", "quadratic"]);
+    assert_same_error(&b, &format!("{base_toml}degree_v = 3"), "degree_v", &["even in the errors"]);
+    let mut b = base();
+    b.degree_v(5);
+    assert_same_error(&b, &format!("{base_toml}degree_v = 5"), "degree_v", &["5 must be in 2..=4"]);
 
     let mut b = base();
     b.tracking("y", -0.1, 0.1);

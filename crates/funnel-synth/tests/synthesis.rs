@@ -94,7 +94,9 @@ fn infeasible_spec_gives_no_certificate() {
 fn malformed_synthesis_tables_name_the_key() {
     for (extra, key) in [
         ("bogus = 1", "bogus"),
-        ("degree_v = 4", "degree_v"),
+        ("degree_v = 3", "degree_v"),
+        ("degree_v = 6", "degree_v"),
+        ("degree_v = 4\nhorizon = 2.0", "degree_v"),
         ("bisection_tol = -1", "bisection_tol"),
         ("horizon = -1.0", "horizon"),
         ("max_iterations = 0", "max_iterations"),

@@ -515,6 +515,29 @@ pub struct FunnelEvaluator {
     /// depends on the errors alone (no `t`, no `x_r`): evaluated in straight loops, without
     /// the general compiled form (a batch of a million pendulum levels from Python).
     fixed: Option<FixedQuadratic>,
+    /// For a `V̂` of degree 3 or 4 in `e`: the generator, and its outer ellipse `P_lo`
+    /// ([`outer_quadratic`]) once a projection has asked for it (the proof runs once).
+    outer: Option<std::sync::Arc<OuterEllipse>>,
+}
+
+/// The outer ellipse of a quartic generator's funnel, computed on first use.
+#[derive(Debug)]
+struct OuterEllipse {
+    generator: FunnelGenerator,
+    p: std::sync::OnceLock<std::result::Result<DMatrix<f64>, String>>,
+}
+
+impl OuterEllipse {
+    fn matrix(&self) -> Result<DMatrix<f64>> {
+        self.p
+            .get_or_init(|| match outer_quadratic(&self.generator) {
+                Ok(Some(p)) => Ok(p),
+                Ok(None) => Err("V̂ has no outer ellipse".to_string()),
+                Err(e) => Err(e.to_string()),
+            })
+            .clone()
+            .map_err(CoreError::Generator)
+    }
 }
 
 /// A quadratic form with constant coefficients: `Σ q_ij e_i e_j + Σ b_i e_i + c`.
@@ -560,8 +583,10 @@ impl FunnelEvaluator {
         let k_vars = g.k_vars();
         let v = CompiledPolynomial::new(&g.v, &v_vars)?;
         let k = g.k.iter().map(|p| CompiledPolynomial::new(p, &k_vars)).collect::<Result<_>>()?;
-        let (quadratic, fixed) = if g.v.degree_in_set(&g.error_vars.iter().map(String::as_str).collect::<Vec<_>>()) <= 2
-        {
+        let quadratic_in_e = g.v.degree_in_set(&g.error_vars.iter().map(String::as_str).collect::<Vec<_>>()) <= 2;
+        let outer = (!quadratic_in_e)
+            .then(|| std::sync::Arc::new(OuterEllipse { generator: g.clone(), p: std::sync::OnceLock::new() }));
+        let (quadratic, fixed) = if quadratic_in_e {
             let parts = g.v.coefficients_in(&g.error_vars);
             let fixed = FixedQuadratic::new(&parts);
             let compiled = parts
@@ -581,6 +606,7 @@ impl FunnelEvaluator {
             n_ur: g.ref_input_vars.len(),
             quadratic,
             fixed,
+            outer,
         })
     }
 
@@ -593,6 +619,12 @@ impl FunnelEvaluator {
             Some(f) => f.linear.iter().all(|&(_, c)| c == 0.0) && f.constant == 0.0,
             None => self.quadratic.as_ref().is_some_and(|parts| parts.iter().all(|(m, _)| m.iter().sum::<u32>() == 2)),
         }
+    }
+
+    /// True when [`Self::project`] is the exact projection of the funnel (`V̂` at most quadratic
+    /// in `e`); false for a quartic `V̂`, whose projection is an outer ellipse.
+    pub fn projection_is_exact(&self) -> bool {
+        self.quadratic.is_some()
     }
 
     /// The level `β`.
@@ -725,15 +757,19 @@ impl FunnelEvaluator {
     /// For `V̂ = eᵀPe + bᵀe + c` (quadratic in `e` at fixed `t, x_r`) with `P ≻ 0` the
     /// cross-section is the ellipsoid centred at `e₀ = −½P⁻¹b` with shape `Σ = ρP⁻¹`,
     /// `ρ = β − c + ¼bᵀP⁻¹b`; its projection onto coordinates `I` is exactly the ellipsoid with
-    /// centre `e₀[I]` and shape `Σ[I, I]`. Fails if `V̂` is not quadratic in `e`, `P` is not
-    /// positive definite, or the cross-section is empty (`ρ ≤ 0`).
+    /// centre `e₀[I]` and shape `Σ[I, I]`. For a `V̂` of degree 3 or 4 in `e` it is the same
+    /// projection of the proved outer ellipse `{eᵀP_lo e ≤ β}` ([`outer_quadratic`]; computed
+    /// on the first call), a sound but not exact bound. Fails if `P` is not positive definite,
+    /// the cross-section is empty (`ρ ≤ 0`), or a quartic `V̂`'s outer ellipse is not proved.
     pub fn project(&self, t: f64, xr: &[f64], coords: &[usize]) -> Result<Ellipsoid> {
-        let parts = self.quadratic.as_ref().ok_or_else(|| {
-            CoreError::Generator("V is not quadratic in the errors; no exact ellipse projection".into())
-        })?;
         if let Some(&i) = coords.iter().find(|&&i| i >= self.n_e) {
             return Err(CoreError::Generator(format!("coordinate {i} is not an error index (< {})", self.n_e)));
         }
+        let Some(parts) = self.quadratic.as_ref() else {
+            let outer = self.outer.as_ref().expect("a V̂ of degree > 2 in e has an outer ellipse");
+            let p = outer.matrix()?;
+            return self.ellipse_of(t, xr, p, DVector::zeros(self.n_e), 0.0, coords);
+        };
         let mut buf = [0.0; MAX_EVAL_VARS];
         let zeros = [0.0; MAX_EVAL_VARS];
         let n = self.pack(t, &zeros[..self.n_e], xr, &[], &mut buf)?;
@@ -755,6 +791,19 @@ impl FunnelEvaluator {
                 _ => unreachable!("degree ≤ 2 in e by construction"),
             }
         }
+        self.ellipse_of(t, xr, p, b, c, coords)
+    }
+
+    /// The projection onto `coords` of `{e : eᵀPe + bᵀe + c ≤ β}` (see [`Self::project`]).
+    fn ellipse_of(
+        &self,
+        t: f64,
+        xr: &[f64],
+        p: DMatrix<f64>,
+        b: DVector<f64>,
+        c: f64,
+        coords: &[usize],
+    ) -> Result<Ellipsoid> {
         let ch = p.clone().cholesky().ok_or_else(|| {
             CoreError::Generator(format!("V's quadratic part is not positive definite at t = {t}, x_r = {xr:?}"))
         })?;
@@ -773,6 +822,7 @@ impl FunnelEvaluator {
 }
 
 mod outer;
+mod outer_quartic;
 pub use outer::outer_quadratic;
 
 #[cfg(test)]

@@ -28,12 +28,18 @@ use crate::interval::NamedBox;
 use crate::polynomial::Polynomial;
 use nalgebra::DMatrix;
 
-/// `P_lo` of the module doc for `g`, or `None` when `V̂` depends on no reference state.
+/// `P_lo` of the module doc for `g`, or `None` when `V̂` depends on no reference state; for a
+/// `V̂` with terms of degree 3 or 4 in the errors, the outer ellipse of
+/// [`super::outer_quartic`].
 ///
 /// Errors when `V̂` is not a quadratic form in `e`, depends on `t` as well, depends on a
 /// reference state the region leaves unbounded, or when `P_lo` is not positive definite (the
 /// funnel's union over the region is then not inside any ellipsoid this bound can give).
 pub fn outer_quadratic(g: &FunnelGenerator) -> Result<Option<DMatrix<f64>>> {
+    let errors: Vec<&str> = g.error_vars.iter().map(String::as_str).collect();
+    if g.v.degree_in_set(&errors) > 2 {
+        return super::outer_quartic::quartic_outer(g).map(Some);
+    }
     let on: Vec<&String> = g.ref_state_vars.iter().filter(|x| g.v.depends_on(x)).collect();
     if on.is_empty() {
         return Ok(None);
@@ -184,6 +190,6 @@ mod tests {
         let mut quartic = fixture("pendulum_theta05_vref.json");
         quartic.v = &quartic.v + &(&Polynomial::var("e_theta").pow(4) * &Polynomial::var("theta_r"));
         let e = outer_quadratic(&quartic).unwrap_err().to_string();
-        assert!(e.contains("degree 4 in the errors"), "{e}");
+        assert!(e.contains("degree 3 or 4 in the errors") && e.contains("theta_r"), "{e}");
     }
 }
