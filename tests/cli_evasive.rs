@@ -156,22 +156,35 @@ fn dwell_into_certifies_the_ladder_a_switch_needs() {
 /// scene by the outer funnel). The obstacle forbids θ > 0.3 for t ∈ [3, 4].
 #[test]
 fn a_funnel_that_depends_on_the_reference_plans_and_checks() {
-    let scene = tmp("vref_scene.json");
+    let p = plans_and_checks("vref", "tests/fixtures/pendulum_theta05_vref.json");
+    assert!(p.generators[0].v.depends_on("theta_r"), "the plan must keep the generator's own V̂");
+}
+
+#[test]
+fn a_quartic_funnel_plans_and_checks() {
+    // V̂ with terms of degree 4 in e: the planner pads and checks by its proved outer ellipse.
+    let p = plans_and_checks("quartic", "tests/fixtures/pendulum_theta05_quartic.json");
+    assert_eq!(p.generators[0].v.degree(), 4, "the plan must keep the generator's own V̂");
+}
+
+/// Plans past a box that forbids θ > 0.3 for t ∈ [3, 4] with the one generator `gen`, and
+/// checks the plan with 200 closed-loop runs.
+fn plans_and_checks(name: &str, gen: &str) -> funnel_rrt::plan::Plan {
+    let scene = tmp(&format!("{name}_scene.json"));
     std::fs::write(
         &scene,
         r#"{"workspace": [0, -1.5, 10, 1.5], "coords": ["t", "theta"], "obstacles": [{"box": [3, 0.3, 4, 10]}],
             "start": [0, 0], "goal": {"box": [8.0, -0.25, 9.0, 0.25]}}"#,
     )
     .unwrap();
-    let plan = tmp("vref.plan.json");
-    let gen = "tests/fixtures/pendulum_theta05_vref.json";
+    let plan = tmp(&format!("{name}.plan.json"));
     let (code, text, err) =
         funnel(&["plan", scene.to_str().unwrap(), "-g", gen, "--sequence", "0", "-o", plan.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}{err}");
     assert!(text.contains("certified         yes"), "{text}");
     let p = funnel_rrt::plan::Plan::load(&plan).unwrap();
-    assert!(p.generators[0].v.depends_on("theta_r"), "the plan must keep the generator's own V̂");
     let (code, text, err) = funnel(&["check-plan", plan.to_str().unwrap(), "--trials", "200"]);
     assert_eq!(code, 0, "{text}{err}");
     assert!(text.contains("result            PASS") && text.contains("collisions        0"), "{text}");
+    p
 }

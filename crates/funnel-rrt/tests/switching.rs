@@ -30,3 +30,19 @@ fn the_best_switch_into_a_time_varying_generator_searches_its_clock() {
     let one = best_switch(&m, &em, &s, &es, &xr, 1).unwrap();
     assert_eq!((one.level, one.t_b), (at0, 0.0));
 }
+
+#[test]
+fn a_switch_into_a_quartic_funnel_is_refused_and_out_of_one_is_judged_by_its_outer_ellipse() {
+    // The same pendulum task, V̂ quadratic and V̂ quartic in e (both θ_r ≤ 0.5, u_r ≤ 0.738).
+    let (quadratic, quartic) = (fixture("pendulum_theta05.json"), fixture("pendulum_theta05_quartic.json"));
+    let (eq, e4) = (quadratic.evaluator().unwrap(), quartic.evaluator().unwrap());
+    let xr = [0.0, 0.0];
+    // Into the quartic one: its projection is only an outer bound of its funnel, so no
+    // inclusion in it can be shown this way.
+    let m = switch_level(&eq, 0.0, &e4, 0.0, &xr).unwrap_err().to_string();
+    assert!(m.contains("degree 3 or 4"), "{m}");
+    // Out of it: its outer ellipse inside the quadratic funnel is sufficient; the level is
+    // whatever the two shapes give, and it is never more than the whole funnel.
+    let level = switch_level(&e4, 0.0, &eq, 0.0, &xr).unwrap();
+    assert!((0.0..=1.0).contains(&level), "{level}");
+}

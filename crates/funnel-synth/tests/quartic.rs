@@ -85,3 +85,19 @@ fn degree_v_4_is_refused_where_it_is_not_implemented() {
     let e = SynthesisSpec::from_system(&System::from_toml_str(&stopping).unwrap()).unwrap_err().to_string();
     assert!(e.starts_with("[synthesis].degree_v:") && e.contains("time-varying"), "{e}");
 }
+
+#[test]
+fn the_quartic_pendulum_example_builds_within_the_size_limits() {
+    // examples/pendulum_quartic.toml (the solve takes minutes; its result is the fixture
+    // tests/fixtures/pendulum_theta05_quartic.json): it parses, its formulation has V̂ of
+    // degree 4 in the errors, and its SDPs pass the size limits.
+    let text = std::fs::read_to_string(format!("{}/../../examples/pendulum_quartic.toml", env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+    let system = System::from_toml_str(&text).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    assert_eq!((spec.degree_v, spec.degree_input_multiplier), (4, 2));
+    let f = Formulation::new(&system, &spec).unwrap();
+    assert_eq!(f.degree_v, 4);
+    let size = funnel_synth::SizeEstimate::new(&f, &spec);
+    assert!(size.largest_gram.0 <= 150, "{size:?}");
+}

@@ -7,17 +7,19 @@
 //!
 //! The funnel lies in the tracking box `B` (its certificate proves `V̂ ≥ e_i²/c_i²`), so the
 //! inclusion holds iff no point of `B` outside the ellipse is in the funnel. That is proved by
-//! branch and bound: `B` is cut into cells, and a cell is done when it lies inside the ellipse
-//! (`eᵀP_lo e ≤ β` on the whole cell) or outside the funnel (`V̂ > β` on the whole cell), both
-//! decided by rigorous enclosures ([`crate::taylor::poly_range`], outward rounding); any other
-//! cell is halved along its widest side. `c` starts from a sampled estimate of the tightest
+//! branch and bound in the coordinates `y = Lᵀe` (`M = LLᵀ`), where the funnel is nearly a ball
+//! ([`Whitening`]): a box covering `LᵀB` is cut into cells, and a cell is done when its errors
+//! miss `B`, lie inside the ellipse (`eᵀP_lo e ≤ β` on the whole cell) or outside the funnel
+//! (`V̂ > β` on the whole cell), each decided by an interval enclosure with outward rounding (a
+//! mean-value form, `S⁻¹ = L⁻ᵀ` itself enclosed); any other cell is halved along its widest
+//! side. `c` starts from a sampled estimate of the tightest
 //! value, `β / max_{V̂ ≤ β} eᵀMe` (the largest radius of the funnel along rays in the metric
 //! `M`, a ray scanned out to `B`'s boundary so that a funnel that is not star-shaped is still
 //! seen), backed off by a factor `1 + δ`; `δ` grows when the proof runs out of cells.
 
 use super::FunnelGenerator;
 use crate::error::{CoreError, Result};
-use crate::interval::{Interval, NamedBox};
+use crate::interval::Interval;
 use crate::polynomial::{CompiledPolynomial, Polynomial};
 use nalgebra::{DMatrix, DVector};
 
@@ -71,9 +73,11 @@ pub(super) fn quartic_outer(g: &FunnelGenerator) -> Result<DMatrix<f64>> {
     if !(s.is_finite() && s > 0.0) {
         return bad(format!("the funnel's extent in V̂'s quadratic metric is {s}: no outer ellipse"));
     }
+    let whiten = Whitening::new(&ch.l().transpose());
     for delta in BACK_OFFS {
         let p = &m * (g.beta / (s * (1.0 + delta)));
-        if proved(&v, &p, &g.error_vars, &bx, g.beta)? {
+        let q = Polynomial::quadratic_form(&g.error_vars, &p)?;
+        if whiten.proved(&Terms::of(&v), &Terms::of(&q), &bx, g.beta) {
             return Ok(p);
         }
     }
@@ -163,39 +167,131 @@ fn sphere_points(n: usize) -> Vec<DVector<f64>> {
     out
 }
 
-/// Whether branch and bound proves that every point of the box with `eᵀPe > β` has `V̂ > β`.
-fn proved(v: &Polynomial, p: &DMatrix<f64>, vars: &[String], bx: &[Interval], beta: f64) -> Result<bool> {
-    let q = Polynomial::quadratic_form(vars, p)?;
-    let named = |cell: &[Interval]| {
-        let mut b = NamedBox::new();
-        for (x, iv) in vars.iter().zip(cell) {
-            b.set(x, *iv);
-        }
-        b
-    };
-    let mut cells = vec![bx.to_vec()];
-    let mut count = 1;
-    while let Some(cell) = cells.pop() {
-        let b = named(&cell);
-        if crate::taylor::poly_range(&q, &b)?.hi <= beta || crate::taylor::poly_range(v, &b)?.lo > beta {
-            continue;
-        }
-        if count >= MAX_CELLS {
-            return Ok(false);
-        }
-        let (i, iv) = cell.iter().enumerate().max_by(|a, b| a.1.width().total_cmp(&b.1.width())).expect("n ≥ 1");
-        let mid = iv.mid();
-        if !(iv.lo < mid && mid < iv.hi) {
-            return Ok(false);
-        }
-        let (mut a, mut c) = (cell.clone(), cell.clone());
-        a[i] = Interval { lo: iv.lo, hi: mid };
-        c[i] = Interval { lo: mid, hi: iv.hi };
-        cells.push(a);
-        cells.push(c);
-        count += 2;
+/// A polynomial's terms `(α, c_α)` over the errors, for interval evaluation.
+struct Terms(Vec<(Vec<u32>, f64)>);
+
+impl Terms {
+    fn of(p: &Polynomial) -> Terms {
+        Terms(p.terms().map(|(m, c)| (m.exponents().to_vec(), c)).collect())
     }
-    Ok(true)
+
+    /// `Σ c_α E^α` in interval arithmetic (outward rounding).
+    fn range(&self, e: &[Interval]) -> Interval {
+        self.0.iter().fold(Interval::point(0.0), |acc, (a, c)| acc + monomial(*c, a, e, None))
+    }
+
+    /// `∂/∂e_i Σ c_α e^α` over `E`, in interval arithmetic.
+    fn derivative_range(&self, i: usize, e: &[Interval]) -> Interval {
+        self.0
+            .iter()
+            .filter(|(a, _)| a[i] > 0)
+            .fold(Interval::point(0.0), |acc, (a, c)| acc + monomial(*c, a, e, Some(i)))
+    }
+}
+
+/// `c·E^α`, or with `Some(i)` its derivative `c·α_i·E^{α − e_i}`, in interval arithmetic.
+fn monomial(c: f64, a: &[u32], e: &[Interval], d: Option<usize>) -> Interval {
+    let mut t = match d {
+        Some(i) => Interval::point(c).scale(a[i] as f64),
+        None => Interval::point(c),
+    };
+    for (k, (&ak, ek)) in a.iter().zip(e).enumerate() {
+        let p = if d == Some(k) { ak - 1 } else { ak };
+        if p > 0 {
+            t = t * ek.powi(p);
+        }
+    }
+    t
+}
+
+/// The coordinates `y = S e` (`S = Lᵀ`, `M = LLᵀ` the quadratic part of `V̂`) in which the
+/// funnel is nearly a ball: branch and bound runs there, since in `e` a needle-shaped funnel
+/// (the pendulum's: axes 0.2 and 0.005) would need cells as thin as its short axis all along
+/// its length. `S` is upper triangular and its entries are exact data; `S⁻¹` is only ever
+/// enclosed, by interval back substitution, so every statement about `e = S⁻¹y` is rigorous.
+struct Whitening {
+    s: DMatrix<f64>,
+    /// Enclosures of the entries of `S⁻¹`.
+    s_inv: Vec<Vec<Interval>>,
+}
+
+impl Whitening {
+    fn new(s: &DMatrix<f64>) -> Whitening {
+        let n = s.nrows();
+        // Column j of S⁻¹ solves S x = e_j, from the last row up.
+        let columns: Vec<Vec<Interval>> = (0..n)
+            .map(|j| {
+                let mut x = vec![Interval::point(0.0); n];
+                for i in (0..n).rev() {
+                    let mut r = Interval::point(if i == j { 1.0 } else { 0.0 });
+                    for k in i + 1..n {
+                        r = r - x[k].scale(s[(i, k)]);
+                    }
+                    let d = s[(i, i)];
+                    x[i] = r * Interval { lo: (1.0 / d).next_down(), hi: (1.0 / d).next_up() };
+                }
+                x
+            })
+            .collect();
+        let s_inv = (0..n).map(|i| columns.iter().map(|c| c[i]).collect()).collect();
+        Whitening { s: s.clone(), s_inv }
+    }
+
+    /// `S⁻¹Y` enclosed.
+    fn errors(&self, y: &[Interval]) -> Vec<Interval> {
+        (0..y.len()).map(|i| (0..y.len()).fold(Interval::point(0.0), |acc, j| acc + self.s_inv[i][j] * y[j])).collect()
+    }
+
+    /// An enclosure of `f(S⁻¹y)` over the cell `Y` by the mean-value form
+    /// `f(S⁻¹m) + Σ_j (Σ_i (S⁻¹)_ij ∂_i f(E)) (Y_j − m_j)` (`m` the centre, `E ⊇ S⁻¹Y`),
+    /// intersected with the direct enclosure `f(E)`.
+    fn range(&self, f: &Terms, y: &[Interval], e: &[Interval]) -> Interval {
+        let n = y.len();
+        let m: Vec<Interval> = y.iter().map(|iv| Interval::point(iv.mid())).collect();
+        let mut out = f.range(&self.errors(&m));
+        let grad: Vec<Interval> = (0..n).map(|i| f.derivative_range(i, e)).collect();
+        for j in 0..n {
+            let gj = (0..n).fold(Interval::point(0.0), |acc, i| acc + self.s_inv[i][j] * grad[i]);
+            out = out + gj * (y[j] - m[j]);
+        }
+        out.intersect(&f.range(e)).unwrap_or(out)
+    }
+
+    /// Whether branch and bound proves that every error of the box `B` outside the ellipse
+    /// `{q ≤ β}` has `V̂ > β`: the cover `S·B` of `B` in `y` is cut into cells; a cell is done
+    /// when its errors miss `B`, lie inside the ellipse (`q ≤ β` on it) or outside the funnel
+    /// (`V̂ > β` on it).
+    fn proved(&self, v: &Terms, q: &Terms, bx: &[Interval], beta: f64) -> bool {
+        let n = bx.len();
+        let cover: Vec<Interval> =
+            (0..n).map(|i| (i..n).fold(Interval::point(0.0), |acc, k| acc + bx[k].scale(self.s[(i, k)]))).collect();
+        let mut cells = vec![cover];
+        let mut count = 1;
+        while let Some(cell) = cells.pop() {
+            let e = self.errors(&cell);
+            if e.iter().zip(bx).any(|(ei, bi)| ei.intersect(bi).is_none())
+                || self.range(q, &cell, &e).hi <= beta
+                || self.range(v, &cell, &e).lo > beta
+            {
+                continue;
+            }
+            if count >= MAX_CELLS {
+                return false;
+            }
+            let (i, iv) = cell.iter().enumerate().max_by(|a, b| a.1.width().total_cmp(&b.1.width())).expect("n ≥ 1");
+            let mid = iv.mid();
+            if !(iv.lo < mid && mid < iv.hi) {
+                return false;
+            }
+            let (mut a, mut c) = (cell.clone(), cell.clone());
+            a[i] = Interval { lo: iv.lo, hi: mid };
+            c[i] = Interval { lo: mid, hi: iv.hi };
+            cells.push(a);
+            cells.push(c);
+            count += 2;
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -275,6 +371,14 @@ mod tests {
         let c = p[(0, 0)] / m[(0, 0)];
         assert!((&p - &m * c).abs().max() <= 1e-9 * p.abs().max());
         assert!(c >= 0.99, "c = {c}");
+        // The proof is not vacuous: an ellipse 2 % smaller in level than the one proved is
+        // refused (the funnel pokes out of it, by the grid's measure above).
+        let v = g.v.with_vars(&g.error_vars).unwrap();
+        let whiten = Whitening::new(&m.clone().cholesky().unwrap().l().transpose());
+        let bx: Vec<Interval> = g.tracking_bounds.iter().map(|b| b.unwrap()).collect();
+        let q = |k: f64| Terms::of(&Polynomial::quadratic_form(&g.error_vars, &(&p * k)).unwrap());
+        assert!(whiten.proved(&Terms::of(&v), &q(1.0), &bx, g.beta));
+        assert!(!whiten.proved(&Terms::of(&v), &q(1.02), &bx, g.beta));
     }
 
     #[test]
