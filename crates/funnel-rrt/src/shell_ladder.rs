@@ -58,8 +58,8 @@ pub struct LadderInto {
 /// [`BELOW_SWITCH`] times the level a switch into each of `others` needs ([`best_switch`] over
 /// 21 clocks of a time-varying generator), at the reference in the middle of `bx` ∩ `g`'s
 /// region at `t = 0` ([`FunnelGenerator::reference_centre`]). For `V̂` that does
-/// not depend on the reference (every generator synthesis makes today) the point does not
-/// matter. Errors: no others, another system's generator (other reference states or errors),
+/// not depend on the reference (every generator synthesis makes with `degree_v_ref = 0`) the
+/// point does not matter. Errors: no others, another system's generator (other reference states or errors),
 /// a switch no level can make sound (funnels that are not quadratic forms and do not nest).
 pub fn ladder_into(
     g: &FunnelGenerator,

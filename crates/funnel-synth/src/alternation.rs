@@ -302,6 +302,7 @@ impl Attempt<'_> {
         let mut cost = |theta: &[f64]| -> f64 {
             let Some(pm) = space.matrix(theta) else { return f64::INFINITY };
             let Ok(vq) = f.symmetrize(&f.quadratic(&pm)).with_vars(&f.vvars) else { return f64::INFINITY };
+            let vq = f.with_quartic_floor(&vq);
             let r = match self.kstep(&vq, StepKind::Shape, iteration) {
                 Ok(r) => r,
                 Err(e) => {

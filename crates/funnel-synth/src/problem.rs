@@ -448,6 +448,33 @@ impl Formulation {
         Ok(self.quadratic(&(l.p * s)))
     }
 
+    /// A quadratic `V̂ = eᵀPe` made a candidate of the shape search for a quartic `V̂`
+    /// (`degree_v = 4`): `V̂ + μ·λ_min(P)·|e|⁴`, whose quartic part meets the V̂ step's floor
+    /// `ν·μ|e|⁴` with `ν = λ_min(P)`, so the V̂ step after its K̂ step can keep it. From the
+    /// quadratic candidate itself the K̂ step's multipliers fit a funnel the floor excludes,
+    /// and the V̂ step was measured infeasible (the pendulum with θ_r ≤ 0.9). The LQR start is
+    /// left quadratic: floored, it stalled the quadratic drift at 0.641 instead of 0.691. Any
+    /// other `V̂` is returned as it is.
+    pub fn with_quartic_floor(&self, v: &Polynomial) -> Polynomial {
+        if self.degree_v != 4 || v.degree() > 2 {
+            return v.clone();
+        }
+        let lmin = self.matrix_of(v).symmetric_eigenvalues().min();
+        if lmin.is_nan() || lmin <= 0.0 {
+            return v.clone();
+        }
+        let n2 =
+            self.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
+        let floor = &(&n2 * &n2) * (lmin * self.quartic_floor_scale());
+        (v + &floor).with_vars(&self.vvars).unwrap_or_else(|_| v.clone())
+    }
+
+    /// `μ = QUARTIC_FLOOR/Σc_i²` of the quartic floor `ν·μ|e|⁴`.
+    pub(super) fn quartic_floor_scale(&self) -> f64 {
+        let c2: f64 = self.tracking_radius.iter().flatten().map(|c| c * c).sum();
+        QUARTIC_FLOOR / c2
+    }
+
     /// `eᵀPe` as a polynomial.
     pub fn quadratic(&self, p: &DMatrix<f64>) -> Polynomial {
         Polynomial::quadratic_form(&self.evars, p).expect("P is square of the errors' number")
@@ -1094,8 +1121,7 @@ impl VStep {
                 // that can be strictly positive definite; with a singular quartic part the
                 // certificate solve cannot lift it (measured on the pendulum: input-limit
                 // margins −10⁻³, no certificate).
-                let c2: f64 = f.tracking_radius.iter().flatten().map(|c| c * c).sum();
-                let floor = AffinePolynomial::from(nu).mul_poly(&(&n2 * &n2)) * (QUARTIC_FLOOR / c2);
+                let floor = AffinePolynomial::from(nu).mul_poly(&(&n2 * &n2)) * f.quartic_floor_scale();
                 let quartic = &quartic_part(ve)? - &floor;
                 prog.add_sos_with_basis(
                     &format!("quartic part >= nu mu |e|^4{at}"),

@@ -30,10 +30,10 @@ pub const MAX_CELLS: usize = 200_000;
 const BACK_OFFS: [f64; 5] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.25];
 
 /// Points per ray of the sampled estimate.
-const RAY_STEPS: usize = 256;
+const RAY_STEPS: usize = 64;
 
 /// The most rays of the sampled estimate.
-const MAX_RAYS: usize = 20_000;
+const MAX_RAYS: usize = 4_000;
 
 /// `P_lo` of the module doc for a generator whose `V̂` has degree 3 or 4 in the errors.
 ///
