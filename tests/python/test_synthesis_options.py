@@ -80,13 +80,19 @@ def test_verify_returns_a_report_with_the_result_recorded(scalar):
     assert report.generator.certified
 
 
-def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python():
-    # ẋ = x²/2 + u: the error dynamics change with x_r, so V̂ = p(x_r)e² certifies more.
+@pytest.fixture(scope="module")
+def drift():
+    """`ẋ = x²/2 + u` (tests/fixtures/quadratic_drift.toml) and its synthesis with V̂ = pe²."""
     from pathlib import Path
 
     text = (Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "quadratic_drift.toml").read_text()
     system = funnelgen.System.from_toml(text)
-    plain = funnelgen.synthesize(system)
+    return system, funnelgen.synthesize(system)
+
+
+def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python(drift):
+    # ẋ = x²/2 + u: the error dynamics change with x_r, so V̂ = p(x_r)e² certifies more.
+    system, plain = drift
     rich = funnelgen.synthesize(system, degree_v_ref=2)
     assert plain.certified and rich.certified
     assert rich.p_certified > plain.p_certified + 0.02
@@ -99,13 +105,9 @@ def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python():
         funnelgen.synthesize(system, degree_v_ref=3)
 
 
-def test_a_quartic_v_certifies_more_and_projects_to_an_outer_ellipse_from_python():
+def test_a_quartic_v_certifies_more_and_projects_to_an_outer_ellipse_from_python(drift):
     # ẋ = x²/2 + u: V̂ with e³ and e⁴ terms fits the funnel to error dynamics that are not odd.
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "quadratic_drift.toml").read_text()
-    system = funnelgen.System.from_toml(text)
-    plain = funnelgen.synthesize(system)
+    system, plain = drift
     quartic = funnelgen.synthesize(system, degree_v=4)
     assert plain.certified and quartic.certified
     assert quartic.p_certified > plain.p_certified + 0.03
