@@ -459,7 +459,8 @@ impl TrajoptProblem {
                 })
                 .collect();
             // The padding is one interval for the whole region: for V̂ = eᵀP(x_r)e, the outer
-            // funnel's, which holds the funnel at every reference state.
+            // funnel's, which holds the funnel at every reference state; for a quartic V̂, its
+            // proved outer ellipse's.
             let shape = crate::section::geometry_evaluator(g).map_err(|e| gen_err(i, g, e.to_string()))?;
             let e = shape.project(0.0, &centre, &[coord]).map_err(|e| gen_err(i, g, e.to_string()))?;
             let w = e.shape[(0, 0)].max(0.0).sqrt();
