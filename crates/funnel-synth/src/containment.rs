@@ -29,7 +29,6 @@
 use super::problem::{Formulation, TIME};
 use funnel_core::interval::NamedBox;
 use funnel_core::{Interval as Enclosure, Polynomial, TimePolynomial};
-use funnel_sos::basis::full_basis;
 use funnel_sos::certificate::cholesky::verify_pd;
 use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up};
 use funnel_sos::poly::AffinePolynomial;
@@ -237,7 +236,7 @@ pub fn quartic_checked(
 ) -> crate::error::Result<(Vec<(String, f64)>, bool)> {
     let ev: Vec<&str> = f.evars.iter().map(String::as_str).collect();
     // A V̂ without quartic terms (the LQR start) is certified over the linear monomials.
-    let basis = full_basis(f.evars.len(), 1, v.degree().div_ceil(2));
+    let basis = f.error_sos_basis(v.degree());
     let v = AffinePolynomial::from(&v.with_vars(&f.evars)?);
     let mut prog = SosProgram::new();
     for (i, c) in f.tracking_radius.iter().enumerate() {

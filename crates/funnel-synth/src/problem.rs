@@ -463,10 +463,20 @@ impl Formulation {
         if lmin.is_nan() || lmin <= 0.0 {
             return v.clone();
         }
-        let n2 =
-            self.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
+        let n2 = self.squared_error_norm();
         let floor = &(&n2 * &n2) * (lmin * self.quartic_floor_scale());
         (v + &floor).with_vars(&self.vvars).unwrap_or_else(|_| v.clone())
+    }
+
+    /// `|e|² = Σ e_i²`.
+    pub(super) fn squared_error_norm(&self) -> Polynomial {
+        self.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)))
+    }
+
+    /// The Gram basis of a condition over the errors alone of degree `degree` (2 or 4): the
+    /// monomials of degree 1 to `degree/2` in `e` (a quadratic form needs the linear ones only).
+    pub(super) fn error_sos_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
+        full_basis(self.evars.len(), 1, degree.div_ceil(2))
     }
 
     /// `μ = QUARTIC_FLOOR/Σc_i²` of the quartic floor `ν·μ|e|⁴`.
@@ -1030,7 +1040,6 @@ impl VStep {
         let region = RegionParams::new(&mut prog, f, spec)?;
         let ev = Formulation::refs(&f.evars);
         let quad = f.v_basis();
-        let lin = full_basis(f.evars.len(), 1, 1);
         let vv = Formulation::refs(&f.vvars);
         let v = prog.new_free_polynomial_with_basis(&vv, &quad)?;
         let mut k = Vec::new();
@@ -1066,7 +1075,7 @@ impl VStep {
         // With P(x_r) each is "eᵀ(P(x_r) − E_ii/c_i²)e ≥ 0 on the box of V̂'s reference states"
         // (S-procedure, multipliers of degree 2 in (e, x_r)); otherwise an LMI at each check time.
         let nu = prog.new_variable("nu");
-        let n2 = f.evars.iter().fold(Polynomial::zero(), |acc, e| &acc + &(&Polynomial::var(e) * &Polynomial::var(e)));
+        let n2 = f.squared_error_norm();
         let ref_boxes = region.boxes(f, &f.vref_vars)?;
         let on_ref = OnBoxes { g: &ref_boxes, vars: &f.vvars, degree: 2, split: true };
         // The tracking conditions' V̂: at the check times, named by them (V̂ is affine in t, so
@@ -1089,12 +1098,9 @@ impl VStep {
         } else {
             vec![(String::new(), v.clone())]
         };
-        // A quartic V̂'s conditions are SOS over the monomials of degree 1 and 2 in e.
-        let e_basis = full_basis(f.evars.len(), 1, f.degree_v / 2);
         let require = |prog: &mut SosProgram, name: String, q: AffinePolynomial| -> Result<()> {
             if f.vref_vars.is_empty() {
-                let basis = if q.degree() <= 2 { &lin } else { &e_basis };
-                prog.add_sos_with_basis(&name, &q, &ev, basis)?;
+                prog.add_sos_with_basis(&name, &q, &ev, &f.error_sos_basis(q.degree()))?;
                 Ok(())
             } else {
                 on_ref.require_nonnegative(prog, f, &name, q)
