@@ -39,13 +39,15 @@ use funnel_core::{FunnelEvaluator, FunnelGenerator, System};
 /// Largest difference allowed between a stored reference state and the re-integrated one.
 pub const REFERENCE_TOLERANCE: f64 = 1e-6;
 
-/// Most integration steps of one closed-loop run (`duration / dt`): a run keeps its trajectory
-/// (about 100 bytes a step for the vehicle), so this bounds its memory to about 100 MB. A plan
-/// longer than `MAX_RUN_STEPS · dt` (2000 s at the default step) is refused, naming the limit.
-pub const MAX_RUN_STEPS: f64 = 1e6;
+/// Most integration steps of one closed-loop run (`duration / dt`): the same memory bound as
+/// `funnel verify`'s runs, since a run here keeps its trajectory in the same way. A plan longer
+/// than `MAX_RUN_STEPS · dt` (2000 s at the default step) is refused, naming the limit.
+pub use funnel_core::verify::MAX_RUN_STEPS;
 
 /// Most integration steps of all closed-loop runs together (`trials · duration / dt`), which
-/// bounds the checker's time to minutes; more is refused with the limit named.
+/// bounds the checker's time to minutes; more is refused with the limit named. Lower than
+/// [`funnel_core::verify::MAX_TOTAL_STEPS`]: each step here also checks the funnel against the
+/// scene.
 pub const MAX_TOTAL_STEPS: f64 = 2e9;
 
 /// Options of [`check_plan`].
