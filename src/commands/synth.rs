@@ -274,7 +274,7 @@ pub fn synthesize_with_progress(
                     }
                 }
             }
-            ProgressEvent::Planned(_) if !verbose => match &plain {
+            ProgressEvent::Planned(_) | ProgressEvent::Stage(_) if !verbose => match &plain {
                 Some(h) => h.line(&ev.to_string()),
                 None => bar.println(ev.to_string()),
             },

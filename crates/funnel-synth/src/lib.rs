@@ -150,6 +150,9 @@ pub enum ProgressEvent {
     /// The SDP sizes were estimated and are within the spec's limits; the programs are built
     /// next, then solved.
     Planned(SizeEstimate),
+    /// A stage of the synthesis starts: a quartic `V̂` first synthesises the quadratic one
+    /// ([`synthesize`]). What the stage does.
+    Stage(String),
     /// An attempt at region scale `p` starts.
     AttemptStarted {
         /// Region scale.
@@ -175,6 +178,7 @@ impl fmt::Display for ProgressEvent {
         match self {
             ProgressEvent::Chosen(c) => write!(f, "chosen from the system: {}", c.join("; ")),
             ProgressEvent::Planned(e) => write!(f, "SDP sizes (estimated upper bounds): {e}"),
+            ProgressEvent::Stage(s) => write!(f, "stage: {s}"),
             ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
             ProgressEvent::Sdp(r) => write!(f, "{r}"),
             ProgressEvent::AttemptFinished { p, certified, reason, .. } => {
@@ -226,7 +230,7 @@ pub struct SynthesisResult {
     pub margins: Vec<(String, f64)>,
     /// Every SDP, in order.
     pub sdps: Vec<SdpRecord>,
-    /// Every attempt (one per `p` tried).
+    /// Every attempt (one per `p` tried), those of the quadratic stage of a quartic `V̂` first.
     pub attempts: Vec<AttemptOutcome>,
     /// Wall time, including formulation and compilation.
     pub total_time: Duration,
@@ -237,7 +241,8 @@ pub struct SynthesisResult {
     /// True if the bisection stopped at [`bisection::MAX_BISECTION_STEPS`] halvings before the
     /// bracket was as narrow as `bisection_tol`.
     pub bisection_capped: bool,
-    /// What was chosen for the tuning keys the spec left out, each with why ([`defaults`]).
+    /// What was chosen for the tuning keys the spec left out, each with why ([`defaults`]),
+    /// and, for a quartic `V̂`, which `V̂` the generator has and why ([`synthesize`]).
     pub choices: Vec<String>,
 }
 
@@ -256,6 +261,16 @@ impl SynthesisResult {
 /// Synthesises a funnel generator: formulation, the size check ([`size`]), LQR start,
 /// bisection over `p` with bilinear alternation at each `p`, margin re-solve and certificate
 /// check.
+///
+/// A quartic `V̂` (`degree_v = 4`) is synthesised in two stages: first the same spec with a
+/// quadratic `V̂`, then the quartic; the generator keeps whichever certifies the larger `p`
+/// (the quadratic on a tie: its funnel is an ellipse, projected exactly). The quartic programs
+/// are larger and their alternation, from the same LQR start, can stall below what the
+/// quadratic reaches (θ_r ≤ 0.9: 0.374 against 0.460), so `degree_v = 4` never certifies less
+/// than `degree_v = 2`, at the cost of the quadratic's seconds. Starting the quartic from the
+/// quadratic's certificate instead was measured and kept nothing of the quartic's gain where
+/// it has one (`quadratic_drift`: 0.643 against 0.691 from the LQR start).
+/// [`SynthesisResult::choices`] says which `V̂` the generator has.
 ///
 /// Fails only for malformed input (spec, dynamics), SDPs past the spec's size limits, or
 /// solver setup errors; "no certificate at any `p`" is a successful result with
@@ -277,13 +292,54 @@ pub fn synthesize(
     let size_estimate = SizeEstimate::new(&f, spec);
     size_estimate.check(spec)?;
     progress(&ProgressEvent::Planned(size_estimate.clone()));
-    // One pair of compiled programs per thread.
-    let mut steps = (0..options.thread_count())
-        .map(|_| alternation::Steps::new(&f, spec, &options.settings, options.cancel.clone()))
-        .collect::<Result<Vec<_>>>()?;
-    let setup_time = t0.elapsed();
     let mut sdps = Vec::new();
-    let b = bisection::bisect(&mut steps, &f, spec, &mut sdps, progress)?;
+    let mut attempts = Vec::new();
+    let mut setup_time = t0.elapsed();
+    let quadratic = if spec.degree_v > 2 {
+        progress(&ProgressEvent::Stage(
+            "a quadratic V̂ first (degree_v = 2, every other key the same); the generator keeps whichever V̂ \
+             certifies more"
+                .into(),
+        ));
+        let mut quadratic = spec.clone();
+        quadratic.degree_v = 2;
+        let t = Instant::now();
+        let fq = Formulation::new(system, &quadratic)?;
+        setup_time += t.elapsed();
+        let (mut b, setup) = run_bisection(&fq, &quadratic, options, &mut sdps, progress)?;
+        setup_time += setup;
+        attempts.append(&mut b.attempts);
+        Some(b)
+    } else {
+        None
+    };
+    let stage_sdps = sdps.len();
+    let b = match quadratic {
+        // The quadratic already holds the whole of R^max: a quartic cannot certify more.
+        Some(q) if certified_p(&q).is_some_and(|p| p >= spec.p_max) => {
+            choices.push(format!(
+                "V̂ quadratic: it certifies all of region_max (p = {:.4}), so the quartic V̂ was not tried",
+                spec.p_max
+            ));
+            q
+        }
+        quadratic => {
+            if quadratic.is_some() {
+                progress(&ProgressEvent::Stage("the quartic V̂".into()));
+            }
+            let (mut b, setup) = run_bisection(&f, spec, options, &mut sdps, progress)?;
+            setup_time += setup;
+            attempts.append(&mut b.attempts);
+            match quadratic {
+                None => b,
+                Some(q) => {
+                    let (kept, why) = better_of(q, b);
+                    choices.push(format!("{why} ({stage_sdps} + {} SDPs)", sdps.len() - stage_sdps));
+                    kept
+                }
+            }
+        }
+    };
     let (generator, p_certified, region, margins) = match &b.best {
         Some((p, c)) => {
             let region = spec.region_at(*p);
@@ -343,11 +399,91 @@ pub fn synthesize(
         region,
         margins,
         sdps,
-        attempts: b.attempts,
+        attempts,
         total_time: t0.elapsed(),
         setup_time,
         size_estimate,
         bisection_capped: b.capped,
         choices,
     })
+}
+
+/// The largest `p` a bisection certified.
+fn certified_p(b: &bisection::BisectionResult) -> Option<f64> {
+    b.best.as_ref().map(|(p, _)| *p)
+}
+
+/// The quadratic or the quartic `V̂`'s bisection, whichever certified the larger `p` (the
+/// quadratic on a tie), and a line saying which and both `p`s.
+fn better_of(
+    quadratic: bisection::BisectionResult,
+    quartic: bisection::BisectionResult,
+) -> (bisection::BisectionResult, String) {
+    let (p2, p4) = (certified_p(&quadratic), certified_p(&quartic));
+    let show = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
+    if p4 > p2 {
+        (quartic, format!("V̂ quartic: it certifies p = {}, the quadratic V̂ {}", show(p4), show(p2)))
+    } else {
+        (quadratic, format!("V̂ quadratic: it certifies p = {}, the quartic V̂ {}", show(p2), show(p4)))
+    }
+}
+
+/// Compiles `f`'s programs (one pair per thread) and runs the bisection; returns it with the
+/// time the programs took to compile.
+fn run_bisection(
+    f: &Formulation,
+    spec: &SynthesisSpec,
+    options: &SynthesisOptions,
+    sdps: &mut Vec<SdpRecord>,
+    progress: &mut dyn FnMut(&ProgressEvent),
+) -> Result<(bisection::BisectionResult, Duration)> {
+    let t0 = Instant::now();
+    let mut steps = (0..options.thread_count())
+        .map(|_| alternation::Steps::new(f, spec, &options.settings, options.cancel.clone()))
+        .collect::<Result<Vec<_>>>()?;
+    let setup = t0.elapsed();
+    Ok((bisection::bisect(&mut steps, f, spec, sdps, progress)?, setup))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::alternation::CertifiedSolution;
+    use super::better_of;
+    use super::bisection::BisectionResult;
+    use funnel_core::generator::SosCheckLevel;
+    use funnel_core::Polynomial;
+
+    fn ended_at(p: Option<f64>, degree: u32) -> BisectionResult {
+        let best = p.map(|p| {
+            let v = Polynomial::var("e").pow(degree);
+            (
+                p,
+                CertifiedSolution {
+                    v,
+                    k: vec![],
+                    gamma: -1.0,
+                    status: String::new(),
+                    margins: vec![],
+                    check: SosCheckLevel::Rigorous,
+                },
+            )
+        });
+        BisectionResult { best, p_failed: None, attempts: vec![], capped: false }
+    }
+
+    #[test]
+    fn the_generator_keeps_the_v_that_certifies_more_and_the_quadratic_on_a_tie() {
+        let degree = |b: &BisectionResult| b.best.as_ref().map(|(_, c)| c.v.degree());
+        let (b, why) = better_of(ended_at(Some(0.46), 2), ended_at(Some(0.374), 4));
+        assert_eq!(degree(&b), Some(2));
+        assert_eq!(why, "V̂ quadratic: it certifies p = 0.4600, the quartic V̂ 0.3740");
+        let (b, why) = better_of(ended_at(Some(0.641), 2), ended_at(Some(0.691), 4));
+        assert_eq!(degree(&b), Some(4), "{why}");
+        assert_eq!(degree(&better_of(ended_at(Some(0.5), 2), ended_at(Some(0.5), 4)).0), Some(2));
+        // Either one alone certifying is kept; neither: no certificate, and the line says so.
+        assert_eq!(degree(&better_of(ended_at(None, 2), ended_at(Some(0.1), 4)).0), Some(4));
+        assert_eq!(degree(&better_of(ended_at(Some(0.1), 2), ended_at(None, 4)).0), Some(2));
+        let (b, why) = better_of(ended_at(None, 2), ended_at(None, 4));
+        assert!(b.best.is_none() && why.contains("none"), "{why}");
+    }
 }

@@ -11,6 +11,7 @@ use funnel_synth::problem::Formulation;
 use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};
 
 const DRIFT: &str = include_str!("../../../tests/fixtures/quadratic_drift.toml");
+const SCALAR: &str = include_str!("../../../tests/fixtures/scalar.toml");
 
 fn with_key(text: &str, line: &str) -> System {
     System::from_toml_str(&format!("{text}\n{line}\n")).unwrap()
@@ -19,6 +20,26 @@ fn with_key(text: &str, line: &str) -> System {
 fn run(system: &System) -> funnel_synth::SynthesisResult {
     let spec = SynthesisSpec::from_system(system).unwrap();
     synthesize(system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap()
+}
+
+#[test]
+fn a_quartic_synthesis_keeps_the_quadratic_v_when_that_already_holds_the_whole_region() {
+    // ẋ = u + d tracks every |u_r| < 0.7; with region_max |u_r| ≤ 0.5 the quadratic V̂
+    // certifies p_max, and a quartic V̂ cannot certify more: it is not tried.
+    let text = SCALAR
+        .replace("region_max = { x_r = [-5, 5], u_r = [-1, 1] }", "region_max = { x_r = [-5, 5], u_r = [-0.5, 0.5] }");
+    let quartic = with_key(&text, "degree_v = 4");
+    let r = run(&quartic);
+    // (p_max = 0.5: the region's expansion reaches region_max there.)
+    assert_eq!(r.p_certified, Some(SynthesisSpec::from_system(&quartic).unwrap().p_max));
+    let g = r.generator.expect("certified");
+    assert_eq!(g.v.degree(), 2, "V̂ = {}", g.v);
+    assert!(g.certificate.is_certified());
+    assert!(r.choices.iter().any(|c| c.contains("was not tried")), "{:?}", r.choices);
+    // Every SDP was the quadratic's.
+    let plain = run(&System::from_toml_str(&text).unwrap());
+    assert_eq!(r.sdps.len(), plain.sdps.len());
+    assert_eq!(g.v, plain.generator.unwrap().v);
 }
 
 #[test]
@@ -36,6 +57,10 @@ fn a_quartic_v_certifies_more_on_the_quadratic_drift_and_the_closed_loop_respect
     assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
     // Measured 0.6406 against 0.6914; the bisection's tolerance is 0.005.
     assert!(pb > pa + 0.03, "quartic certified {pb}, quadratic {pa}");
+    // The quartic synthesis ran the quadratic first (its SDPs are counted) and says which V̂
+    // it kept.
+    assert!(b.sdps.len() > a.sdps.len(), "{} SDPs against {}", b.sdps.len(), a.sdps.len());
+    assert!(b.choices.iter().any(|c| c.starts_with("V̂ quartic: it certifies")), "{:?}", b.choices);
     // The containment certificates are recorded with the others.
     let spec = SynthesisSpec::from_system(&quartic).unwrap();
     let f = Formulation::new(&quartic, &spec).unwrap();
