@@ -1,5 +1,6 @@
-//! End-to-end syntheses, spec → certified generator: the pendulum (examples/pendulum.toml,
-//! θ_r ∈ [−0.5, 0.5]; examples/pendulum_theta09.toml, θ_r ∈ [−0.9, 0.9]) and the vehicle's
+//! End-to-end syntheses, spec → certified generator: the pendulum (examples/pendulum.toml and
+//! examples/pendulum_cubic.toml, θ_r ∈ [−0.5, 0.5], the built-in's quadratic K̂ and the cubic
+//! one `funnel reproduce` runs; examples/pendulum_theta09.toml, θ_r ∈ [−0.9, 0.9]) and the vehicle's
 //! manoeuvring task (examples/bicycle.toml). Prints one instrumented run of each (the bound,
 //! the SDP count, the time per SDP), then criterion.
 //!
@@ -41,6 +42,7 @@ fn bench(c: &mut Criterion) {
     let opts = SynthesisOptions::default();
     let tasks = [
         ("pendulum theta_r<=0.5 end to end", "pendulum.toml", true),
+        ("pendulum theta_r<=0.5 cubic K end to end", "pendulum_cubic.toml", false),
         ("pendulum theta_r<=0.9 end to end", "pendulum_theta09.toml", false),
         ("vehicle manoeuvring end to end", "bicycle.toml", false),
     ];

@@ -23,8 +23,8 @@ struct Task {
 const TASKS: &[Task] = &[
     Task {
         name: "pendulum, θ_r ∈ [−0.5, 0.5]",
-        spec_file: "examples/pendulum.toml",
-        spec: include_str!("../../examples/pendulum.toml"),
+        spec_file: "examples/pendulum_cubic.toml",
+        spec: include_str!("../../examples/pendulum_cubic.toml"),
         variable: "u_r",
         paper: "u_r ∈ [−0.7, 0.7]",
     },

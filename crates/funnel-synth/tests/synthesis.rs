@@ -155,6 +155,26 @@ fn sampled_decrease(system: &System, g: &FunnelGenerator, v: &funnel_core::Polyn
 }
 
 #[test]
+fn the_reproduced_theta_05_spec_certifies_more_than_the_built_in_one_with_a_robust_rigorous_certificate() {
+    // examples/pendulum_cubic.toml (what `funnel reproduce` runs): cubic K̂, quadratic
+    // input-limit multipliers, finer tolerances. Measured 0.7451; the built-in spec's 0.738
+    // and the quadratic K̂'s 0.7412 with the same tolerances are below 0.744, and the limit of
+    // any funnel is about 0.75 (docs/REPRODUCTION.md), so the bound must land in between.
+    let system = System::load(&examples("pendulum_cubic.toml")).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let r = run(&system, &spec);
+    let p = r.p_certified.unwrap();
+    assert!((0.744..0.755).contains(&p), "certified u_r bound {p}");
+    let g = r.generator.expect("certified");
+    assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
+    let smallest = r.margins.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
+    assert!(smallest >= spec.min_gram_margin, "smallest margin {smallest}");
+    let opts = funnel_core::VerifyOptions { trials: 300, ..Default::default() };
+    let report = funnel_core::verify(&g, &system, &opts).unwrap();
+    assert!(report.passed(), "{report:?}");
+}
+
+#[test]
 fn pendulum_theta_05_certifies_and_decreases_along_the_true_dynamics() {
     let system = System::load(&examples("pendulum.toml")).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
