@@ -33,6 +33,13 @@ pub struct BisectionResult {
     pub capped: bool,
 }
 
+impl BisectionResult {
+    /// The largest certified `p`.
+    pub fn p_certified(&self) -> Option<f64> {
+        self.best.as_ref().map(|(p, _)| *p)
+    }
+}
+
 /// The region scales one round tries: `p_max` and `p_max·i/k` in the first round, then `k`
 /// points splitting the bracket `[lo, hi]` into `k + 1` equal parts (the midpoint for one).
 fn probes(lo: f64, hi: Option<f64>, p_max: f64, k: usize) -> Vec<f64> {

@@ -316,7 +316,7 @@ pub fn synthesize(
     let stage_sdps = sdps.len();
     let b = match quadratic {
         // The quadratic already holds the whole of R^max: a quartic cannot certify more.
-        Some(q) if certified_p(&q).is_some_and(|p| p >= spec.p_max) => {
+        Some(q) if q.p_certified().is_some_and(|p| p >= spec.p_max) => {
             choices.push(format!(
                 "V̂ quadratic: it certifies all of region_max (p = {:.4}), so the quartic V̂ was not tried",
                 spec.p_max
@@ -408,18 +408,13 @@ pub fn synthesize(
     })
 }
 
-/// The largest `p` a bisection certified.
-fn certified_p(b: &bisection::BisectionResult) -> Option<f64> {
-    b.best.as_ref().map(|(p, _)| *p)
-}
-
 /// The quadratic or the quartic `V̂`'s bisection, whichever certified the larger `p` (the
 /// quadratic on a tie), and a line saying which and both `p`s.
 fn better_of(
     quadratic: bisection::BisectionResult,
     quartic: bisection::BisectionResult,
 ) -> (bisection::BisectionResult, String) {
-    let (p2, p4) = (certified_p(&quadratic), certified_p(&quartic));
+    let (p2, p4) = (quadratic.p_certified(), quartic.p_certified());
     let show = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     if p4 > p2 {
         (quartic, format!("V̂ quartic: it certifies p = {}, the quadratic V̂ {}", show(p4), show(p2)))
