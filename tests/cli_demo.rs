@@ -42,5 +42,7 @@ fn synth_without_a_certificate_exits_3_and_writes_nothing() {
     let (code, _, err) = funnel(&["synth", spec, "-o", out.to_str().unwrap()]);
     assert_eq!(code, 3, "{err}");
     assert!(err.contains("no certificate"), "{err}");
+    // It says how the easiest region scale failed (the unrestricted pendulum: a stall, γ > 0).
+    assert!(err.contains("at the smallest p tried: ") && err.contains("γ"), "{err}");
     assert!(!out.exists());
 }

@@ -339,6 +339,9 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
                 r.p_certified.map_or_else(|| "none".to_string(), |p| format!("{p:.4}")),
                 r.p_failed.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"))
             );
+            if let Some(why) = r.why_uncertified() {
+                eprintln!("  at the smallest p tried: {why}");
+            }
             Ok(ExitCode::from(NO_CERTIFICATE))
         }
     }

@@ -8,6 +8,12 @@
 //! * `taylor_degree`: the plain default 3, or the highest lower degree whose SDPs pass the
 //!   spec's size limits (`super::size`) where 3 would not — a rigorous remainder covers what
 //!   the lower degree leaves out.
+//! * `degree_lambda`: the plain default 2, or `max_i deg F_i − 1` (at most 4) where the
+//!   closed-loop dynamics `F = f₀ + f_u·K̂` have higher degree. The decrease condition's
+//!   leading part is that of `−V̂̇`, of degree `deg V̂ − 1 + max_i deg F_i` and of no sign;
+//!   only `λ(V̂ − 1)`, of degree `deg λ + deg V̂`, can cancel it, so a lower `λ` leaves the
+//!   program with no SOS solution at any `p` (the pendulum with `taylor_degree = 5`: a
+//!   coefficient of `e_θ⁵e_ω` no Gram product reaches).
 //! * `lump_scale`: chosen by the formulation itself, which knows the remainders
 //!   ([`super::Formulation::choices`]): the first state `x = x_r + e` that factors out of every
 //!   lumped equation's remainders.
@@ -19,7 +25,7 @@
 
 use super::problem::Formulation;
 use super::size::SizeEstimate;
-use super::spec::SynthesisSpec;
+use super::spec::{SynthesisSpec, MAX_DEGREE_LAMBDA};
 use crate::error::Result;
 use funnel_core::System;
 
@@ -62,6 +68,22 @@ pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, 
                 ));
                 out.taylor_degree = d;
             }
+        }
+    }
+    if spec.unset.degree_lambda {
+        let deg_f = Formulation::new(system, &out)?.closed_loop_degree(out.degree_k);
+        let needed = deg_f.saturating_sub(1).min(MAX_DEGREE_LAMBDA);
+        if needed > out.degree_lambda {
+            why.push(format!(
+                "degree_lambda = {needed}: the closed-loop dynamics have degree {deg_f}, so only λ(V̂ − 1) of degree \
+                 deg V̂ + {needed} can cancel the leading part of V̂'s rate{}",
+                if deg_f - 1 > MAX_DEGREE_LAMBDA {
+                    " (the largest degree_lambda; lower taylor_degree or degree_k)"
+                } else {
+                    ""
+                }
+            ));
+            out.degree_lambda = needed;
         }
     }
     Ok((out, why))

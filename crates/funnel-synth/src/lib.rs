@@ -252,6 +252,16 @@ impl SynthesisResult {
         (self.p_certified, self.p_failed)
     }
 
+    /// Why nothing was certified: how the attempt at the smallest `p` tried ended (the
+    /// easiest region, so its failure is the one that binds — an infeasible program, a stall, a
+    /// size). `None` when a generator was certified or nothing was tried.
+    pub fn why_uncertified(&self) -> Option<&str> {
+        if self.generator.is_some() {
+            return None;
+        }
+        self.attempts.iter().min_by(|a, b| a.p.total_cmp(&b.p)).map(|a| a.reason.as_str())
+    }
+
     /// Total SDP time (assembly, solver, check).
     pub fn sdp_time(&self) -> Duration {
         self.sdps.iter().map(|r| r.time).sum()

@@ -359,6 +359,20 @@ impl Formulation {
         }
     }
 
+    /// `max_i deg F_i` of the closed-loop error dynamics `F = f₀ + f_u·K̂` with `K̂` of degree
+    /// `degree_k` (feed-forward folded into `f₀`): `V̂̇ = ∇_e V̂ · F` has degree
+    /// `deg V̂ − 1 + max_i deg F_i`.
+    pub fn closed_loop_degree(&self, degree_k: u32) -> u32 {
+        let mut deg = 0;
+        for (f0, fu) in self.f0.iter().zip(&self.fu) {
+            deg = deg.max(f0.degree());
+            for q in fu.iter().filter(|q| !q.is_zero()) {
+                deg = deg.max(q.degree() + degree_k);
+            }
+        }
+        deg
+    }
+
     /// The total inputs `u_r,j + feedback_j` (feedback alone without feed-forward).
     pub fn total_k(&self, feedback: &[Polynomial]) -> Vec<Polynomial> {
         feedback

@@ -109,13 +109,7 @@ impl SizeEstimate {
         let (nm, nk, ni, ne) = (f.mvars.len(), f.kvars.len(), f.ivars.len(), f.evars.len());
         let inputs = f.input_bounds.len();
         let times = if f.horizon.is_some() { 2 } else { 1 };
-        let mut deg_f = 0;
-        for (i, f0) in f.f0.iter().enumerate() {
-            deg_f = deg_f.max(f0.degree());
-            for q in f.fu[i].iter().filter(|q| !q.is_zero()) {
-                deg_f = deg_f.max(q.degree() + spec.degree_k);
-            }
-        }
+        let deg_f = f.closed_loop_degree(spec.degree_k);
         // V̂ = eᵀP(x_r)e has degree 2 + d (a quartic V̂ degree 4); its rate term ∇_{x_r}V̂·ẋ_r
         // adds the rates' degree.
         let d = f.degree_v_ref;

@@ -18,7 +18,8 @@
 //! # absent — synthesis prints what it chose and why, see `super::defaults`):
 //! taylor_degree = 3           # Taylor order of sin/cos models; chosen: 3, or lower where
 //!                             # the SDPs at 3 would pass the size limits
-//! degree_lambda = 2           # degree of the free multiplier of V̂ = 1
+//! degree_lambda = 2           # degree of the free multiplier of V̂ = 1; chosen: 2, or
+//!                             # max deg F_i − 1 where the dynamics have higher degree
 //! degree_multiplier = 2       # degree of the SOS box multipliers
 //! degree_input_multiplier = 2 # degree of the SOS multipliers of the input-limit conditions;
 //!                             # chosen: 0 when degree_k ≤ 2 (degree-2 conditions), else 2
@@ -84,6 +85,8 @@ pub struct UnsetKeys {
     pub taylor_degree: bool,
     /// `degree_input_multiplier` absent.
     pub degree_input_multiplier: bool,
+    /// `degree_lambda` absent.
+    pub degree_lambda: bool,
     /// `lump_scale` absent.
     pub lump_scale: bool,
 }
@@ -365,6 +368,9 @@ fn positive(t: &toml::Table, key: &str, default: Option<f64>) -> Result<Option<f
     }
 }
 
+/// The largest `degree_lambda` a spec may give (and the defaults choose).
+pub(crate) const MAX_DEGREE_LAMBDA: u32 = 4;
+
 /// The keys of the `[synthesis]` table (the builder has one setter for each).
 pub(crate) const KEYS: &[&str] = &[
     "tracking",
@@ -634,7 +640,7 @@ impl SynthesisSpec {
         }
         let degree_k = uint(t, "degree_k", 3, 1..=5)?;
         let taylor_degree = uint(t, "taylor_degree", 3, 0..=9)?;
-        let degree_lambda = uint(t, "degree_lambda", 2, 0..=4)?;
+        let degree_lambda = uint(t, "degree_lambda", 2, 0..=MAX_DEGREE_LAMBDA)?;
         let degree_multiplier = uint(t, "degree_multiplier", 2, 0..=4)?;
         if degree_multiplier % 2 == 1 {
             return Err(err("degree_multiplier", "SOS multipliers have even degree"));
@@ -695,6 +701,7 @@ impl SynthesisSpec {
             unset: UnsetKeys {
                 taylor_degree: !t.contains_key("taylor_degree"),
                 degree_input_multiplier: !t.contains_key("degree_input_multiplier"),
+                degree_lambda: !t.contains_key("degree_lambda"),
                 lump_scale: !t.contains_key("lump_scale"),
             },
             max_gram_order: uint(t, "max_gram_order", super::size::DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,

@@ -83,3 +83,54 @@ fn an_unseen_rover_certifies_without_tuning_keys() {
     let w = certified_width("rover.toml", "steer_r");
     assert!(w >= 0.6, "steer_r ≤ {w}");
 }
+
+/// `ẋ = x⁵ + u`: the closed loop has degree 5, so `−V̂̇` has a leading part of degree 6 and of
+/// no sign, which only `λ(V̂ − 1)` with `deg λ = 4` can cancel.
+const QUINTIC: &str = r#"
+[system]
+name = "quintic"
+states = ["x"]
+inputs = ["u"]
+disturbances = []
+error = "difference"
+[system.dynamics]
+x = "x^5 + u"
+[system.bounds]
+u = [-1, 1]
+[reference]
+states = ["x_r"]
+inputs = ["u_r"]
+[reference.dynamics]
+x_r = "u_r"
+[synthesis]
+tracking = { x = [-0.2, 0.2] }
+region_max = { x_r = [-1, 1], u_r = [-1, 1] }
+region_expand = { x_r = [-1, 1], u_r = [-1, 1] }
+degree_k = 1
+"#;
+
+#[test]
+fn the_free_multiplier_rises_to_the_degree_of_the_dynamics() {
+    let system = System::from_toml_str(QUINTIC).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let (chosen, why) = resolve(&system, &spec).unwrap();
+    assert_eq!(chosen.degree_lambda, 4, "{why:?}");
+    assert!(why.iter().any(|w| w.starts_with("degree_lambda = 4") && w.contains("degree 5")), "{why:?}");
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    println!("quintic: chosen {:?}; bracket {:?}, {} SDPs", r.choices, r.bracket(), r.sdps.len());
+    assert_eq!(r.why_uncertified(), None);
+    let g = r.generator.as_ref().expect("certified with the chosen degree_lambda");
+    assert!(g.certificate.is_certified() && r.p_certified.unwrap() > 0.1, "{:?}", r.bracket());
+
+    // Given, the key is kept: with deg λ = 2 no p certifies, and the result says why.
+    let text = QUINTIC.replace("degree_k = 1", "degree_k = 1\ndegree_lambda = 2");
+    let system = System::from_toml_str(&text).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let (kept, why) = resolve(&system, &spec).unwrap();
+    assert!(kept.degree_lambda == 2 && why.iter().all(|w| !w.starts_with("degree_lambda")), "{why:?}");
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    assert!(r.generator.is_none(), "{:?}", r.bracket());
+    let reason = r.why_uncertified().expect("a reason");
+    println!("quintic with degree_lambda = 2: {reason}");
+    assert!(reason.contains("infeasible"), "{reason}");
+}
