@@ -1,5 +1,7 @@
 """Synthesis from Python: `funnelgen.synthesize` on a system with a known answer."""
 
+import pickle
+
 import pytest
 
 import funnelgen
@@ -51,6 +53,9 @@ def test_no_certificate_is_a_result_not_an_error():
     # |d| <= 1.2 > |u|: no funnel exists at any p.
     r = funnelgen.synthesize(funnelgen.System.from_toml(SCALAR.format(delta=1.2)))
     assert r.generator is None and r.p_certified is None and r.region == {}
+    # It says how the easiest region scale failed; pickling keeps it.
+    assert r.why_uncertified and "γ" in r.why_uncertified, r.why_uncertified
+    assert pickle.loads(pickle.dumps(r)).why_uncertified == r.why_uncertified
 
 
 def test_a_system_without_a_synthesis_table_is_refused():

@@ -67,6 +67,7 @@ def test_the_result_pickles_with_its_generator(scalar):
     assert back.generator.to_json() == r.generator.to_json()
     assert [s.gamma for s in back.sdps] == [s.gamma for s in r.sdps]
     assert back.chosen == r.chosen
+    assert back.why_uncertified is None and r.why_uncertified is None
     assert "certified=true" in repr(back)
 
 

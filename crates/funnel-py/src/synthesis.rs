@@ -110,6 +110,9 @@ pub(crate) struct SynthesisResult {
     /// What synthesis chose for the tuning keys the spec left out, one line each with why
     /// (docs/GUIDE.md §3, "Defaults that certify"); empty when the spec gave them all.
     chosen: Vec<String>,
+    /// Without a certificate, how the attempt at the smallest `p` tried ended (an infeasible
+    /// program, a stall, …); `None` when certified.
+    why_uncertified: Option<String>,
 }
 
 #[pymethods]
@@ -153,6 +156,7 @@ impl SynthesisResult {
             s.seconds,
             s.system.clone(),
             s.chosen.clone(),
+            s.why_uncertified.clone(),
         );
         let ctor = py.get_type::<SynthesisResult>().getattr("_from_state")?.unbind();
         Ok((ctor, (state,).into_pyobject(py)?.into_any().unbind()))
@@ -173,9 +177,11 @@ impl SynthesisResult {
             f64,
             String,
             Vec<String>,
+            Option<String>,
         ),
     ) -> PyResult<Self> {
-        let (gen_json, p_certified, p_failed, region, gamma, margins, sdps, seconds, system, chosen) = state;
+        let (gen_json, p_certified, p_failed, region, gamma, margins, sdps, seconds, system, chosen, why_uncertified) =
+            state;
         let generator = match gen_json {
             Some(j) => {
                 Some(Py::new(py, FunnelGenerator::wrap(funnel_core::FunnelGenerator::from_json(&j).map_err(err)?)?)?)
@@ -202,7 +208,19 @@ impl SynthesisResult {
                 }
             })
             .collect();
-        Ok(Self { generator, p_certified, p_failed, region, gamma, margins, sdps, seconds, system, chosen })
+        Ok(Self {
+            generator,
+            p_certified,
+            p_failed,
+            region,
+            gamma,
+            margins,
+            sdps,
+            seconds,
+            system,
+            chosen,
+            why_uncertified,
+        })
     }
 
     fn __repr__(&self, py: Python<'_>) -> String {
@@ -296,6 +314,7 @@ pub(crate) fn synthesize(
     }
     let r = r.map_err(err)?;
     let gamma = r.generator.as_ref().and_then(|g| g.certificate.gamma);
+    let why_uncertified = r.why_uncertified().map(str::to_string);
     let generator = r.generator.map(|g| FunnelGenerator::wrap(g).and_then(|g| Py::new(py, g))).transpose()?;
     let region = r
         .region
@@ -313,5 +332,6 @@ pub(crate) fn synthesize(
         seconds: r.total_time.as_secs_f64(),
         system: sys.name.clone(),
         chosen: r.choices.clone(),
+        why_uncertified,
     })
 }

@@ -179,6 +179,7 @@ class SynthesisResult:
     seconds: float
     system: str
     chosen: list[str]
+    why_uncertified: Optional[str]
     @property
     def certified(self) -> bool: ...
 
