@@ -19,9 +19,10 @@ system with θ_r held at one value and only u_r adversarial. The certificate ask
 decrease on the funnel's boundary at every point of the region, and (θ_r, ω_r = 0, u_r) is one
 for every u_r, where θ̇_r = ω_r = 0 makes `V̂`'s rate that of the frozen system. So each slice
 {e : V̂(e, θ_r) ≤ β} is invariant for the frozen system at its θ_r, whatever `V̂`'s shape, and
-no such funnel exists at a p where the frozen kernel at some θ_r ∈ [−θ̄, θ̄] loses e = 0. (The
-pendulum's error dynamics contain no ω_r, so `V̂` has no reason to depend on it; a `V̂` that
-did would see u_r in its rate and is not bounded by this.)
+no such funnel exists at a p where the frozen kernel at some θ_r ∈ [−θ̄, θ̄] loses e = 0. (A `V̂`
+that depends on ω_r as well is not bounded by this: its rate has the term ∂V̂/∂ω_r · u_r, and
+its slices may use that a reference cannot hold u_r = −p near θ_r = θ̄ for long without leaving
+the region. `degree_v_ref` builds no such `V̂`.)
 
 The kernel is computed on a grid (Saint-Pierre's scheme): a point stays when, for every
 adversary value (a grid of θ_r and both ends of u_r; fewer values than the region has, which
@@ -50,7 +51,7 @@ import sys
 
 import numpy as np
 
-TASKS = ((0.5, "0.738 (0.741 with a quartic V)"), (0.9, "0.460"))
+TASKS = ((0.5, "0.745"), (0.9, "0.460"))
 """θ̄ of each task and the best bound synthesis certifies for it (docs/REPRODUCTION.md)."""
 
 CENTRAL, OUTER = 0.5, 1.1
