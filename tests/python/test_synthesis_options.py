@@ -104,6 +104,11 @@ def test_degree_v_ref_makes_the_funnel_depend_on_the_reference_from_python(drift
     assert g.verify(trials=200).passed
     with pytest.raises(funnelgen.FunnelError, match="degree_v_ref"):
         funnelgen.synthesize(system, degree_v_ref=3)
+    # v_ref_states names what P depends on; a name that is no reference state is refused.
+    with pytest.raises(funnelgen.FunnelError, match="v_ref_states.*`u_r` is not a reference state"):
+        funnelgen.synthesize(system, degree_v_ref=2, v_ref_states=["u_r"])
+    named = funnelgen.synthesize(system, degree_v_ref=2, v_ref_states=["x_r"])
+    assert named.certified and named.p_certified == rich.p_certified
 
 
 def test_a_quartic_v_certifies_more_and_projects_to_an_outer_ellipse_from_python(drift):

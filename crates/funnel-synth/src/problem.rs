@@ -106,9 +106,9 @@ pub struct Formulation {
     pub vref_vars: Vec<String>,
     /// `ẋ_r` of each of [`Self::vref_vars`] (the reference model), for `∂V̂/∂x_r · ẋ_r` in `V̂̇`.
     pub vref_rates: Vec<Polynomial>,
-    /// Reference variables that occur only in [`Self::vref_rates`] (for the pendulum `ω_r`, as
-    /// `θ̇_r = ω_r`): variables of the decrease condition, with their region boxes, but not of
-    /// `K̂`.
+    /// Reference variables of `V̂` or of [`Self::vref_rates`] that `K̂` does not have (for the
+    /// pendulum `ω_r`, as `θ̇_r = ω_r`, or as `V̂` depends on it by `v_ref_states`): variables of
+    /// the decrease condition, with their region boxes, but not of `K̂`.
     pub rate_vars: Vec<String>,
     /// The degree of `P(x_r)` in [`Self::vref_vars`].
     pub degree_v_ref: u32,
@@ -130,9 +130,11 @@ fn zero_aware_vars(polys: &[Polynomial], candidates: &[String]) -> Vec<String> {
     candidates.iter().filter(|v| polys.iter().any(|p| p.depends_on(v))).cloned().collect()
 }
 
-/// What `V̂ = eᵀP(x_r)e` depends on (`degree_v_ref > 0`): the restricted reference states among
-/// `region_vars`, their rates `ẋ_r` from the reference model, and the variables of those rates
-/// that are not already variables of `K̂`.
+/// What `V̂ = eᵀP(x_r)e` depends on (`degree_v_ref > 0`): the spec's `v_ref_states`, else the
+/// restricted reference states among `region_vars`; their rates `ẋ_r` from the reference model;
+/// and the reference variables of `V̂` and of those rates that are not already variables of `K̂`
+/// (for the pendulum with `v_ref_states = ["theta_r", "omega_r"]`, `ω_r`: V̂ depends on it and
+/// `θ̇_r = ω_r`).
 fn reference_dependence(
     system: &System,
     spec: &SynthesisSpec,
@@ -144,7 +146,10 @@ fn reference_dependence(
         return Ok((Vec::new(), Vec::new(), Vec::new()));
     }
     let states = &system.reference.states;
-    let vref: Vec<String> = region_vars.iter().filter(|v| states.contains(v)).cloned().collect();
+    let vref: Vec<String> = match &spec.v_ref_states {
+        Some(given) => given.clone(),
+        None => region_vars.iter().filter(|v| states.contains(v)).cloned().collect(),
+    };
     if vref.is_empty() {
         return Err(SynthError::Spec(
             "[synthesis].degree_v_ref: no bounded reference state occurs in the error dynamics, so \
@@ -153,7 +158,7 @@ fn reference_dependence(
         ));
     }
     let mut rates = Vec::new();
-    let mut rate_vars: Vec<String> = Vec::new();
+    let mut rate_vars: Vec<String> = vref.iter().filter(|x| !kvars.contains(x)).cloned().collect();
     for x in &vref {
         let i = states.iter().position(|s| s == x).expect("a reference state");
         let Some(r) = dynamics.reference_dynamics.get(i).cloned().flatten() else {
@@ -284,7 +289,9 @@ impl Formulation {
         vvars.extend(vref_vars.iter().cloned());
         let mvars: Vec<String> = kvars.iter().chain(&rate_vars).chain(&unit_vars).cloned().collect();
         let mut ivars = kvars.clone();
-        for u in feedforward.iter().flatten() {
+        // V̂ is in the input-limit conditions too (σ(1 − V̂)): its reference states join them,
+        // with their boxes.
+        for u in feedforward.iter().flatten().chain(vref_vars.iter()) {
             if !ivars.contains(u) {
                 ivars.push(u.clone());
             }

@@ -13,6 +13,8 @@
 //!                             # V̂ = eᵀPe + terms of degree 3 and 4; no horizon, no degree_v_ref)
 //! degree_v_ref = 0            # degree of V̂'s coefficients in the restricted reference states
 //!                             # that occur in the error dynamics: V̂ = eᵀP(x_r)e (0: P constant)
+//! v_ref_states = ["theta_r", "omega_r"]  # with degree_v_ref > 0: the reference states P
+//!                             # depends on instead (each bounded by region_max)
 //! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
 //! # optional, with their defaults (keys marked "chosen" are chosen from the system when
 //! # absent — synthesis prints what it chose and why, see `super::defaults`):
@@ -113,6 +115,9 @@ pub struct SynthesisSpec {
     /// Degree of `P(x_r)` in `V̂ = eᵀP(x_r)e`, in the restricted reference states that occur in
     /// the error dynamics (0: `P` constant).
     pub degree_v_ref: u32,
+    /// The reference states `P(x_r)` depends on when the spec names them (`v_ref_states`);
+    /// `None`: those of the error dynamics that `region_max` bounds.
+    pub v_ref_states: Option<Vec<String>>,
     /// Degree of K̂.
     pub degree_k: u32,
     /// Taylor order of the sin/cos models.
@@ -368,6 +373,35 @@ fn positive(t: &toml::Table, key: &str, default: Option<f64>) -> Result<Option<f
     }
 }
 
+/// `v_ref_states`: distinct reference states, each bounded by `region_max`, and only with
+/// `degree_v_ref > 0`.
+fn v_ref_states(system: &System, spec: &SynthesisSpec, v: &toml::Value) -> Result<Vec<String>> {
+    let key = "v_ref_states";
+    if spec.degree_v_ref == 0 {
+        return Err(err(key, "names the reference states P(x_r) depends on, so it needs degree_v_ref > 0"));
+    }
+    let list = v.as_array().ok_or_else(|| err(key, format!("`{v}` is not a list of reference state names")))?;
+    let states = &system.reference.states;
+    let mut out: Vec<String> = Vec::new();
+    for x in list {
+        let name = x.as_str().ok_or_else(|| err(key, format!("`{x}` is not a reference state name")))?;
+        let Some(i) = states.iter().position(|s| s == name) else {
+            return Err(err(key, format!("`{name}` is not a reference state ({})", states.join(", "))));
+        };
+        if spec.region_max[i].is_none() {
+            return Err(err(key, format!("`{name}` has no bound in region_max, so V̂ cannot depend on it")));
+        }
+        if out.iter().any(|o| o == name) {
+            return Err(err(key, format!("`{name}` is named twice")));
+        }
+        out.push(name.to_string());
+    }
+    if out.is_empty() {
+        return Err(err(key, "is empty (leave it out for the reference states of the error dynamics)"));
+    }
+    Ok(out)
+}
+
 /// The largest `degree_lambda` a spec may give (and the defaults choose).
 pub(crate) const MAX_DEGREE_LAMBDA: u32 = 4;
 
@@ -380,6 +414,7 @@ pub(crate) const KEYS: &[&str] = &[
     "horizon",
     "degree_v",
     "degree_v_ref",
+    "v_ref_states",
     "degree_k",
     "taylor_degree",
     "degree_lambda",
@@ -678,6 +713,7 @@ impl SynthesisSpec {
             horizon,
             degree_v,
             degree_v_ref,
+            v_ref_states: None,
             degree_k,
             taylor_degree,
             degree_lambda,
@@ -708,6 +744,9 @@ impl SynthesisSpec {
             max_sdp_columns: uint(t, "max_sdp_columns", super::size::DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
             max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", super::size::DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
         };
+        if let Some(v) = t.get("v_ref_states") {
+            spec.v_ref_states = Some(v_ref_states(system, &spec, v)?);
+        }
         if let Some(v) = t.get("lump_scale").filter(|v| v.as_str() != Some("none")) {
             let name = v.as_str().ok_or_else(|| err("lump_scale", format!("`{v}` is not a state name")))?;
             let i =

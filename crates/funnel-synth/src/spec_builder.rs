@@ -212,6 +212,15 @@ impl<'a> SynthesisSpecBuilder<'a> {
         self.set_uint("degree_v_ref", degree)
     }
 
+    /// `v_ref_states`: the reference states `P(x_r)` depends on (with `degree_v_ref > 0`;
+    /// default: the bounded reference states of the error dynamics).
+    pub fn v_ref_states(&mut self, states: &[&str]) -> &mut Self {
+        self.set(
+            "v_ref_states",
+            toml::Value::Array(states.iter().map(|s| toml::Value::String(s.to_string())).collect()),
+        )
+    }
+
     /// `degree_k`: the degree of K̂ (1 to 5).
     pub fn degree_k(&mut self, degree: u32) -> &mut Self {
         self.set_uint("degree_k", degree)
@@ -336,10 +345,12 @@ mod tests {
         b.tracking("x", -0.2, 0.2)
             .nominal("u_r", 0.0)
             .region_max("u_r", -1.0, 1.0)
+            .region_max("x_r", -5.0, 5.0)
             .region_expand("u_r", -1.0, 1.0)
             .horizon(f64::INFINITY)
             .degree_v(2)
-            .degree_v_ref(0)
+            .degree_v_ref(1)
+            .v_ref_states(&["x_r"])
             .degree_k(1)
             .taylor_degree(3)
             .degree_lambda(2)

@@ -51,6 +51,35 @@ fn the_pendulum_v_depends_on_theta_r_and_its_rate_enters_the_decrease() {
 }
 
 #[test]
+fn v_ref_states_name_what_v_depends_on_and_those_k_lacks_join_both_conditions_with_their_boxes() {
+    let text = std::fs::read_to_string(examples("pendulum.toml")).unwrap();
+    let system = with_key(&text, "degree_v_ref = 2\nv_ref_states = [\"theta_r\", \"omega_r\"]");
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let f = Formulation::new(&system, &spec).unwrap();
+    assert_eq!(f.vref_vars, ["theta_r", "omega_r"]);
+    // ω_r is V̂'s own variable now, and K̂ still lacks it: it joins the decrease condition and,
+    // since σ(1 − V̂) carries it, the input-limit conditions, each with its region box.
+    assert_eq!(f.rate_vars, ["omega_r"]);
+    assert!(f.vvars.iter().any(|v| v == "omega_r") && !f.kvars.iter().any(|v| v == "omega_r"));
+    assert!(f.mvars.iter().any(|v| v == "omega_r") && f.ivars.iter().any(|v| v == "omega_r"));
+    // θ̇_r = ω_r and ω̇_r = u_r are equivariant when ω_r flips with θ_r and u_r.
+    let s = f.symmetry.as_ref().expect("the pendulum is symmetric");
+    assert!(s.flipped.iter().any(|v| v == "omega_r"));
+
+    // Errors name the key and the problem.
+    for (line, needle) in [
+        ("v_ref_states = [\"theta_r\"]", "needs degree_v_ref > 0"),
+        ("degree_v_ref = 2\nv_ref_states = [\"u_r\"]", "`u_r` is not a reference state"),
+        ("degree_v_ref = 2\nv_ref_states = [\"theta_r\", \"theta_r\"]", "named twice"),
+        ("degree_v_ref = 2\nv_ref_states = []", "is empty"),
+        ("degree_v_ref = 2\nv_ref_states = \"theta_r\"", "not a list"),
+    ] {
+        let e = SynthesisSpec::from_system(&with_key(&text, line)).unwrap_err().to_string();
+        assert!(e.contains("v_ref_states") && e.contains(needle), "{line}: {e}");
+    }
+}
+
+#[test]
 fn containment_is_proved_on_the_whole_reference_box_not_only_at_its_ends() {
     let (_, spec, f) = pendulum();
     let region = spec.region_at_t(0.5); // θ_r ∈ [−0.5, 0.5]
@@ -114,4 +143,34 @@ fn a_reference_dependent_v_certifies_more_and_the_closed_loop_respects_it() {
     assert!(report.passed(), "{report:?}");
     let back = funnel_core::FunnelGenerator::from_json(&g.to_json()).unwrap();
     assert_eq!(back, g);
+}
+
+#[test]
+fn a_v_that_depends_on_a_reference_state_outside_the_error_dynamics_certifies_and_holds() {
+    // The scalar fixture: ė = u + d − u_r has no x_r, so only `v_ref_states` can make V̂ depend
+    // on it; its rate ẋ_r = u_r enters the decrease, x_r joins both conditions with its box.
+    // Over the fixture's x_r ∈ [−5, 5] the unscaled monomials (x_r⁴ up to 625) leave Gram
+    // margins near 4·10⁻⁵, below min_gram_margin, and nothing above p = 0.23 is robust; the
+    // unit box keeps them clear.
+    let scalar = include_str!("../../../tests/fixtures/scalar.toml").replace("x_r = [-5, 5]", "x_r = [-1, 1]");
+    assert!(scalar.contains("x_r = [-1, 1]"));
+    let system = with_key(&scalar, "degree_v_ref = 2\nv_ref_states = [\"x_r\"]");
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let f = Formulation::new(&system, &spec).unwrap();
+    assert_eq!(
+        (f.vref_vars.as_slice(), f.rate_vars.as_slice()),
+        (["x_r".to_string()].as_slice(), ["x_r".to_string()].as_slice())
+    );
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    let p = r.p_certified.expect("certified");
+    println!("scalar with V̂(e, x_r): p = {p:.4}, {} SDPs, V̂ = {}", r.sdps.len(), r.generator.as_ref().unwrap().v);
+    // Every |u_r| < 1 − 0.3 is trackable (the fixture's header), none above; the default
+    // bisection tolerance is 0.005 and the feasibility margin costs a little more.
+    assert!((0.6..0.7).contains(&p), "p = {p}");
+    let g = r.generator.expect("certified");
+    assert!(g.certificate.is_certified() && g.certificate.sos_check_passed);
+    assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
+    let opts = funnel_core::VerifyOptions { trials: 500, ..Default::default() };
+    let report = funnel_core::verify(&g, &system, &opts).unwrap();
+    assert!(report.passed(), "{report:?}");
 }
