@@ -279,7 +279,10 @@ impl SynthesisResult {
 /// quadratic reaches (θ_r ≤ 0.9: 0.374 against 0.460), so `degree_v = 4` never certifies less
 /// than `degree_v = 2`, at the cost of the quadratic's seconds. Starting the quartic from the
 /// quadratic's certificate instead was measured and kept nothing of the quartic's gain where
-/// it has one (`quadratic_drift`: 0.643 against 0.691 from the LQR start).
+/// it has one (`quadratic_drift`: 0.643 against 0.691 from the LQR start). A `V̂` that
+/// depends on the reference (`degree_v_ref > 0`) runs against the reference-free one the same
+/// way ([`SimplerStage`]): its larger programs stall lower on the pendulum (θ_r ≤ 0.5 with
+/// `v_ref_states = ["theta_r", "omega_r"]`: 0.715 against 0.738).
 /// [`SynthesisResult::choices`] says which `V̂` the generator has.
 ///
 /// Fails only for malformed input (spec, dynamics), SDPs past the spec's size limits, or
@@ -305,48 +308,47 @@ pub fn synthesize(
     let mut sdps = Vec::new();
     let mut attempts = Vec::new();
     let mut setup_time = t0.elapsed();
-    let quadratic = if spec.degree_v > 2 {
-        progress(&ProgressEvent::Stage(
-            "a quadratic V̂ first (degree_v = 2, every other key the same); the generator keeps whichever V̂ \
-             certifies more"
-                .into(),
-        ));
-        let mut quadratic = spec.clone();
-        quadratic.degree_v = 2;
-        let t = Instant::now();
-        let fq = Formulation::new(system, &quadratic)?;
-        setup_time += t.elapsed();
-        let (mut b, setup) = run_bisection(&fq, &quadratic, options, &mut sdps, progress)?;
-        setup_time += setup;
-        attempts.append(&mut b.attempts);
-        Some(b)
-    } else {
-        None
+    let simpler = SimplerStage::of(spec);
+    let first = match &simpler {
+        Some(stage) => {
+            progress(&ProgressEvent::Stage(format!(
+                "a {} V̂ first ({}, every other key the same); the generator keeps whichever V̂ certifies more",
+                stage.simple, stage.keys
+            )));
+            let t = Instant::now();
+            let fs = Formulation::new(system, &stage.spec)?;
+            setup_time += t.elapsed();
+            let (mut b, setup) = run_bisection(&fs, &stage.spec, options, &mut sdps, progress)?;
+            setup_time += setup;
+            attempts.append(&mut b.attempts);
+            Some(b)
+        }
+        None => None,
     };
     let stage_sdps = sdps.len();
-    let b = match quadratic {
-        // The quadratic already holds the whole of R^max: a quartic cannot certify more.
-        Some(q) if q.p_certified().is_some_and(|p| p >= spec.p_max) => {
+    let b = match (first, &simpler) {
+        // The simpler V̂ already holds the whole of R^max: the richer one cannot certify more.
+        (Some(q), Some(stage)) if q.p_certified().is_some_and(|p| p >= spec.p_max) => {
             choices.push(format!(
-                "V̂ quadratic: it certifies all of region_max (p = {:.4}), so the quartic V̂ was not tried",
-                spec.p_max
+                "V̂ {}: it certifies all of region_max (p = {:.4}), so the {} V̂ was not tried",
+                stage.simple, spec.p_max, stage.rich
             ));
             q
         }
-        quadratic => {
-            if quadratic.is_some() {
-                progress(&ProgressEvent::Stage("the quartic V̂".into()));
+        (first, _) => {
+            if let Some(stage) = &simpler {
+                progress(&ProgressEvent::Stage(format!("the {} V̂", stage.rich)));
             }
             let (mut b, setup) = run_bisection(&f, spec, options, &mut sdps, progress)?;
             setup_time += setup;
             attempts.append(&mut b.attempts);
-            match quadratic {
-                None => b,
-                Some(q) => {
-                    let (kept, why) = better_of(q, b);
+            match (first, &simpler) {
+                (Some(q), Some(stage)) => {
+                    let (kept, why) = better_of(q, b, (stage.simple, stage.rich));
                     choices.push(format!("{why} ({stage_sdps} + {} SDPs)", sdps.len() - stage_sdps));
                     kept
                 }
+                _ => b,
             }
         }
     };
@@ -418,18 +420,54 @@ pub fn synthesize(
     })
 }
 
-/// The quadratic or the quartic `V̂`'s bisection, whichever certified the larger `p` (the
-/// quadratic on a tie), and a line saying which and both `p`s.
+/// The simpler or the richer `V̂`'s bisection ([`SimplerStage`]), whichever certified the larger
+/// `p` (the simpler on a tie), and a line saying which and both `p`s, by the two names.
 fn better_of(
-    quadratic: bisection::BisectionResult,
-    quartic: bisection::BisectionResult,
+    simple: bisection::BisectionResult,
+    rich: bisection::BisectionResult,
+    (simple_name, rich_name): (&str, &str),
 ) -> (bisection::BisectionResult, String) {
-    let (p2, p4) = (quadratic.p_certified(), quartic.p_certified());
+    let (ps, pr) = (simple.p_certified(), rich.p_certified());
     let show = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
-    if p4 > p2 {
-        (quartic, format!("V̂ quartic: it certifies p = {}, the quadratic V̂ {}", show(p4), show(p2)))
+    if pr > ps {
+        (rich, format!("V̂ {rich_name}: it certifies p = {}, the {simple_name} V̂ {}", show(pr), show(ps)))
     } else {
-        (quadratic, format!("V̂ quadratic: it certifies p = {}, the quartic V̂ {}", show(p2), show(p4)))
+        (simple, format!("V̂ {simple_name}: it certifies p = {}, the {rich_name} V̂ {}", show(ps), show(pr)))
+    }
+}
+
+/// The simpler `V̂` a richer one runs against, so that the richer never certifies less: a
+/// quartic `V̂` (`degree_v = 4`) against the quadratic, a `V̂` that depends on the reference
+/// (`degree_v_ref > 0`) against the reference-free one. The simpler is kept on a tie: its funnel
+/// is an ellipse the planners project exactly, without an outer funnel.
+struct SimplerStage {
+    /// The spec of the simpler `V̂` (every other key the same).
+    spec: SynthesisSpec,
+    /// The keys that differ, as the progress line shows them.
+    keys: &'static str,
+    /// What the two `V̂` are called in the `chosen` line.
+    simple: &'static str,
+    rich: &'static str,
+}
+
+impl SimplerStage {
+    fn of(spec: &SynthesisSpec) -> Option<SimplerStage> {
+        let mut simple = spec.clone();
+        if spec.degree_v > 2 {
+            simple.degree_v = 2;
+            Some(SimplerStage { spec: simple, keys: "degree_v = 2", simple: "quadratic", rich: "quartic" })
+        } else if spec.degree_v_ref > 0 {
+            simple.degree_v_ref = 0;
+            simple.v_ref_states = None;
+            Some(SimplerStage {
+                spec: simple,
+                keys: "degree_v_ref = 0",
+                simple: "reference-free",
+                rich: "reference-dependent",
+            })
+        } else {
+            None
+        }
     }
 }
 
@@ -478,6 +516,7 @@ mod tests {
 
     #[test]
     fn the_generator_keeps_the_v_that_certifies_more_and_the_quadratic_on_a_tie() {
+        let better_of = |a, b| better_of(a, b, ("quadratic", "quartic"));
         let degree = |b: &BisectionResult| b.best.as_ref().map(|(_, c)| c.v.degree());
         let (b, why) = better_of(ended_at(Some(0.46), 2), ended_at(Some(0.374), 4));
         assert_eq!(degree(&b), Some(2));

@@ -128,6 +128,13 @@ fn a_reference_dependent_v_certifies_more_and_the_closed_loop_respects_it() {
     let (a, b) = (run(&plain), run(&rich));
     let (pa, pb) = (a.p_certified.unwrap(), b.p_certified.unwrap());
     println!("P constant: p = {pa:.4}; P(x_r): p = {pb:.4}");
+    // The reference-free stage ran first and certified what the plain spec does; P(x_r) won.
+    assert!(
+        b.choices.iter().any(|c| c
+            .starts_with(&format!("V̂ reference-dependent: it certifies p = {pb:.4}, the reference-free V̂ {pa:.4}"))),
+        "{:?}",
+        b.choices
+    );
     let g = b.generator.expect("certified");
     assert!(g.v.depends_on("x_r"), "V̂ = {}", g.v);
     assert!(g.certificate.is_certified() && g.certificate.sos_check_passed);
@@ -146,9 +153,10 @@ fn a_reference_dependent_v_certifies_more_and_the_closed_loop_respects_it() {
 }
 
 #[test]
-fn a_v_that_depends_on_a_reference_state_outside_the_error_dynamics_certifies_and_holds() {
+fn v_ref_states_outside_the_error_dynamics_run_and_the_reference_free_v_is_kept_on_a_tie() {
     // The scalar fixture: ė = u + d − u_r has no x_r, so only `v_ref_states` can make V̂ depend
     // on it; its rate ẋ_r = u_r enters the decrease, x_r joins both conditions with its box.
+    // (The drift test above checks a reference-dependent V̂ that wins, end to end.)
     // Over the fixture's x_r ∈ [−5, 5] the unscaled monomials (x_r⁴ up to 625) leave Gram
     // margins near 4·10⁻⁵, below min_gram_margin, and nothing above p = 0.23 is robust; the
     // unit box keeps them clear.
@@ -167,6 +175,11 @@ fn a_v_that_depends_on_a_reference_state_outside_the_error_dynamics_certifies_an
     // Every |u_r| < 1 − 0.3 is trackable (the fixture's header), none above; the default
     // bisection tolerance is 0.005 and the feasibility margin costs a little more.
     assert!((0.6..0.7).contains(&p), "p = {p}");
+    // Both stages certify the same p (x_r changes nothing here), so the generator keeps the
+    // reference-free V̂, and the chosen line gives both.
+    let line = r.choices.iter().find(|c| c.starts_with("V̂ reference-free: it certifies p = ")).expect("a chosen line");
+    let rich = line.split("the reference-dependent V̂ ").nth(1).and_then(|t| t.split(' ').next()).unwrap();
+    assert_eq!(rich.parse::<f64>().unwrap(), (p * 1e4).round() / 1e4, "{line}");
     let g = r.generator.expect("certified");
     assert!(g.certificate.is_certified() && g.certificate.sos_check_passed);
     assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
