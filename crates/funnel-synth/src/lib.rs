@@ -282,8 +282,9 @@ impl SynthesisResult {
 /// it has one (`quadratic_drift`: 0.643 against 0.691 from the LQR start). A `V̂` that
 /// depends on the reference (`degree_v_ref > 0`) runs against the reference-free one the same
 /// way ([`SimplerStage`]): its larger programs stall lower on the pendulum (θ_r ≤ 0.5 with
-/// `v_ref_states = ["theta_r", "omega_r"]`: 0.715 against 0.738).
-/// [`SynthesisResult::choices`] says which `V̂` the generator has.
+/// `v_ref_states = ["theta_r", "omega_r"]`: 0.715 against 0.738). `simpler_first = false`
+/// runs only the `V̂` the spec asks for. [`SynthesisResult::choices`] says which `V̂` the
+/// generator has.
 ///
 /// Fails only for malformed input (spec, dynamics), SDPs past the spec's size limits, or
 /// solver setup errors; "no certificate at any `p`" is a successful result with
@@ -451,9 +452,12 @@ struct SimplerStage {
 }
 
 impl SimplerStage {
+    /// `None` when the spec asks for no richer `V̂`, or turns the race off (`simpler_first`).
     fn of(spec: &SynthesisSpec) -> Option<SimplerStage> {
         let mut simple = spec.clone();
-        if spec.degree_v > 2 {
+        if !spec.simpler_first {
+            None
+        } else if spec.degree_v > 2 {
             simple.degree_v = 2;
             Some(SimplerStage { spec: simple, keys: "degree_v = 2", simple: "quadratic", rich: "quartic" })
         } else if spec.degree_v_ref > 0 {

@@ -44,6 +44,9 @@
 //!                             # lumped equation's remainders, if one does
 //! lump_ball = true            # also bound the scaled lumped remainders of all equations
 //!                             # together by their Euclidean length (a ball inside the box)
+//! simpler_first = true        # with degree_v = 4 or degree_v_ref > 0, synthesise the
+//!                             # quadratic / reference-free V̂ first and keep the better
+//!                             # (false: only the V̂ asked for)
 //! max_gram_order = 150        # refuse SDPs whose estimated largest Gram block is larger
 //! max_sdp_columns = 100000    # … that have more decision variables (estimated)
 //! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
@@ -163,6 +166,9 @@ pub struct SynthesisSpec {
     /// Also bound the scaled lumped remainders of several equations jointly by their Euclidean
     /// length ([`super::problem::LumpedBall`]).
     pub lump_ball: bool,
+    /// With a quartic or reference-dependent `V̂`, run the quadratic / reference-free `V̂`
+    /// first and keep whichever certifies more (`false`: only the `V̂` the spec asks for).
+    pub simpler_first: bool,
     /// The tuning keys the table left out, which [`super::defaults::resolve`] chooses from
     /// the system (their fields above hold the plain defaults until then).
     pub unset: UnsetKeys,
@@ -433,6 +439,7 @@ pub(crate) const KEYS: &[&str] = &[
     "lump_remainders",
     "lump_scale",
     "lump_ball",
+    "simpler_first",
     "max_gram_order",
     "max_sdp_columns",
     "max_sdp_memory_mb",
@@ -734,6 +741,7 @@ impl SynthesisSpec {
             lump_remainders: boolean(t, "lump_remainders", true)?,
             lump_scale: None,
             lump_ball: boolean(t, "lump_ball", true)?,
+            simpler_first: boolean(t, "simpler_first", true)?,
             unset: UnsetKeys {
                 taylor_degree: !t.contains_key("taylor_degree"),
                 degree_input_multiplier: !t.contains_key("degree_input_multiplier"),

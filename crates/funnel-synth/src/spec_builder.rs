@@ -314,6 +314,12 @@ impl<'a> SynthesisSpecBuilder<'a> {
         self.set_bool("lump_ball", on)
     }
 
+    /// `simpler_first`: with `degree_v = 4` or `degree_v_ref > 0`, synthesise the quadratic /
+    /// reference-free `V̂` first and keep the better (`false`: only the `V̂` asked for).
+    pub fn simpler_first(&mut self, on: bool) -> &mut Self {
+        self.set_bool("simpler_first", on)
+    }
+
     /// `max_gram_order`: refuse SDPs whose estimated largest Gram block is larger.
     pub fn max_gram_order(&mut self, order: u32) -> &mut Self {
         self.set_uint("max_gram_order", order)
@@ -369,6 +375,7 @@ mod tests {
             .lump_remainders(true)
             .lump_scale("none")
             .lump_ball(true)
+            .simpler_first(true)
             .max_gram_order(150)
             .max_sdp_columns(100_000)
             .max_sdp_memory_mb(4096);

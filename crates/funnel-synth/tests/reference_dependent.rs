@@ -186,4 +186,15 @@ fn v_ref_states_outside_the_error_dynamics_run_and_the_reference_free_v_is_kept_
     let opts = funnel_core::VerifyOptions { trials: 500, ..Default::default() };
     let report = funnel_core::verify(&g, &system, &opts).unwrap();
     assert!(report.passed(), "{report:?}");
+
+    // `simpler_first = false`: only the V̂ asked for, with the reference-dependent stage's own
+    // bracket and SDPs.
+    let only = with_key(&scalar, "degree_v_ref = 2\nv_ref_states = [\"x_r\"]\nsimpler_first = false");
+    let spec = SynthesisSpec::from_system(&only).unwrap();
+    let o = synthesize(&only, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    assert!(o.choices.iter().all(|c| !c.starts_with("V̂ reference-")), "{:?}", o.choices);
+    assert_eq!(format!("{:.4}", o.p_certified.unwrap()), rich, "{line}");
+    assert!(o.sdps.len() < r.sdps.len(), "{} against {}", o.sdps.len(), r.sdps.len());
+    let g = o.generator.expect("certified");
+    assert!(g.certificate.is_certified() && funnel_core::verify(&g, &only, &opts).unwrap().passed());
 }
