@@ -72,12 +72,13 @@ pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, 
     }
     if spec.unset.degree_lambda {
         let deg_f = Formulation::new(system, &out)?.closed_loop_degree(out.degree_k);
-        let needed = deg_f.saturating_sub(1).min(MAX_DEGREE_LAMBDA);
+        let wanted = deg_f.saturating_sub(1);
+        let needed = wanted.min(MAX_DEGREE_LAMBDA);
         if needed > out.degree_lambda {
             why.push(format!(
                 "degree_lambda = {needed}: the closed-loop dynamics have degree {deg_f}, so only λ(V̂ − 1) of degree \
-                 deg V̂ + {needed} can cancel the leading part of V̂'s rate{}",
-                if deg_f - 1 > MAX_DEGREE_LAMBDA {
+                 deg V̂ + {wanted} can cancel the leading part of V̂'s rate{}",
+                if wanted > MAX_DEGREE_LAMBDA {
                     " (the largest degree_lambda; lower taylor_degree or degree_k)"
                 } else {
                     ""
