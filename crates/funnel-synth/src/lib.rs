@@ -309,8 +309,8 @@ pub fn synthesize(
     let mut sdps = Vec::new();
     let mut attempts = Vec::new();
     let mut setup_time = t0.elapsed();
-    let simpler = SimplerStage::of(spec);
-    let first = match &simpler {
+    // The simpler V̂'s stage and its bisection, when the spec asks for a richer V̂.
+    let first = match SimplerStage::of(spec) {
         Some(stage) => {
             progress(&ProgressEvent::Stage(format!(
                 "a {} V̂ first ({}, every other key the same); the generator keeps whichever V̂ certifies more",
@@ -322,34 +322,34 @@ pub fn synthesize(
             let (mut b, setup) = run_bisection(&fs, &stage.spec, options, &mut sdps, progress)?;
             setup_time += setup;
             attempts.append(&mut b.attempts);
-            Some(b)
+            Some((stage, b))
         }
         None => None,
     };
     let stage_sdps = sdps.len();
-    let b = match (first, &simpler) {
+    let b = match first {
         // The simpler V̂ already holds the whole of R^max: the richer one cannot certify more.
-        (Some(q), Some(stage)) if q.p_certified().is_some_and(|p| p >= spec.p_max) => {
+        Some((stage, q)) if q.p_certified().is_some_and(|p| p >= spec.p_max) => {
             choices.push(format!(
                 "V̂ {}: it certifies all of region_max (p = {:.4}), so the {} V̂ was not tried",
                 stage.simple, spec.p_max, stage.rich
             ));
             q
         }
-        (first, _) => {
-            if let Some(stage) = &simpler {
+        first => {
+            if let Some((stage, _)) = &first {
                 progress(&ProgressEvent::Stage(format!("the {} V̂", stage.rich)));
             }
             let (mut b, setup) = run_bisection(&f, spec, options, &mut sdps, progress)?;
             setup_time += setup;
             attempts.append(&mut b.attempts);
-            match (first, &simpler) {
-                (Some(q), Some(stage)) => {
+            match first {
+                Some((stage, q)) => {
                     let (kept, why) = better_of(q, b, (stage.simple, stage.rich));
                     choices.push(format!("{why} ({stage_sdps} + {} SDPs)", sdps.len() - stage_sdps));
                     kept
                 }
-                _ => b,
+                None => b,
             }
         }
     };
