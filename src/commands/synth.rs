@@ -108,7 +108,7 @@ pub struct SynthArgs {
     #[arg(long)]
     pub verbose: bool,
     /// Region scales tried at once, one thread each, at most 8 (default 1: the plain
-    /// bisection, which certifies the most where each region scale builds on the last).
+    /// bisection, the fewest SDPs where each region scale builds on the last).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
     pub threads: Option<u16>,
 }

@@ -6,8 +6,11 @@
 //! [`MAX_BISECTION_STEPS`] halvings whatever `p_max` and `bisection_tol` are (the bracket is
 //! then reported as it stands). With `k` threads each round tries `k` scales at once and cuts
 //! the bracket into `k + 1` parts ([`bisect`]). Each attempt starts from
-//! the best certified `V̂` so far (the LQR quadratic before the first certificate). Both SOS
-//! programs are compiled once; an attempt only changes parameter values.
+//! the best certified `V̂` so far (the LQR quadratic before the first certificate). A bracket
+//! does not close on a failure far from a certificate tried from a smaller scale's
+//! certificate: that scale is tried once more from the certificate at the bracket's lower end,
+//! and the bisection goes on above it if that certifies ([`owes_retry`]). Both SOS programs are compiled once; an attempt
+//! only changes parameter values.
 
 use super::alternation::{attempt, AttemptOutcome, CertifiedSolution, Steps};
 use super::problem::Formulation;
@@ -19,6 +22,33 @@ use crate::error::Result;
 /// certificate resolves, so the cap only stops a `bisection_tol` too small to reach (the
 /// default `0.005` with `p_max = 1` takes 8 halvings).
 pub const MAX_BISECTION_STEPS: usize = 40;
+
+/// A failed attempt, as the bisection remembers it.
+struct Failure {
+    /// Its region scale.
+    p: f64,
+    /// The certified scale whose `V̂` it started from (`None`: the LQR start).
+    p_from: Option<f64>,
+    /// It ended far from a certificate: best `γ ≥ shape_search_gap` (or none), so without
+    /// the shape search.
+    far: bool,
+}
+
+/// Whether the closed bracket `[lo, hi]` still owes `hi` a try from `lo`'s certificate.
+///
+/// The alternation is local: a failure says only that no certificate was found from the start
+/// it had. When `hi`'s last attempt started from a certificate below `lo` and ended far from a
+/// certificate, the certificates found since, within `bisection_tol` below it, contradict it,
+/// so `hi` is tried once more from `lo`'s certificate (and the bisection goes on above `hi` if
+/// that certifies). From `examples/pendulum_cubic.toml` with `p_max = 0.7505`, p = 0.6567 failed
+/// at γ = 0.065 from the certificate at 0.5629 and the bracket closed at [0.6563, 0.6567]; the
+/// retry certified 0.6567 and the bisection went on to 0.7428. A near miss has had the shape
+/// search and is not retried: retrying those too lifted `examples/bicycle_plain.toml` from 0.793
+/// to 0.801 but cost the vehicle's `examples/bicycle.toml` 36 SDPs (52 to 88) for nothing
+/// (docs/GUIDE.md §3).
+fn owes_retry(failures: &[Failure], hi: f64, lo: f64) -> bool {
+    failures.iter().rev().find(|x| x.p == hi).is_some_and(|x| x.far && x.p_from.is_none_or(|f| f < lo))
+}
 
 /// The result of the bisection.
 pub struct BisectionResult {
@@ -64,14 +94,16 @@ pub fn bisect(
 ) -> Result<BisectionResult> {
     let k = steps.len().max(1);
     let mut best: Option<(f64, CertifiedSolution)> = None;
-    let mut p_failed: Option<f64> = None;
+    let mut p_failed: Option<f64>;
     let mut attempts = Vec::new();
+    // Every failed scale, the latest attempt last.
+    let mut failures: Vec<Failure> = Vec::new();
     let mut failed_best: Option<funnel_core::Polynomial> = None;
     let mut rounds = 0;
     let mut capped = false;
+    let mut ps = probes(0.0, None, spec.p_max, k);
     loop {
-        let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
-        let ps = probes(lo, p_failed, spec.p_max, k);
+        let from_p = best.as_ref().map(|(p, _)| *p);
         // Start from the certified V̂ of the largest certified p (the LQR quadratic before
         // the first), or from the best V̂ of the smallest failed p if its K̂ step does better
         // here: it nearly certified a larger region, so it often certifies this one at once.
@@ -97,21 +129,31 @@ pub fn bisect(
                 best = Some((c.p, c.certified.clone().expect("certified")));
             }
         }
+        failures.extend(round.iter().filter(|a| a.certified.is_none()).map(|a| Failure {
+            p: a.p,
+            p_from: from_p,
+            far: a.best_gamma.is_nan() || a.best_gamma >= spec.shape_search_gap,
+        }));
         let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
+        p_failed = failures.iter().map(|x| x.p).filter(|p| *p > lo).min_by(f64::total_cmp);
         if let Some(fail) = round.iter().find(|a| a.certified.is_none() && a.p > lo) {
-            p_failed = Some(fail.p);
             // Only a near miss is worth an extra K̂ step at the next p.
             failed_best = fail.best_v.clone().filter(|_| fail.best_gamma < spec.shape_search_gap);
         }
         let Some(hi) = p_failed else { break };
-        if hi - lo <= spec.bisection_tol {
+        let next = if hi - lo > spec.bisection_tol {
+            probes(lo, p_failed, spec.p_max, k)
+        } else if best.is_some() && owes_retry(&failures, hi, lo) {
+            vec![hi]
+        } else {
             break;
-        }
+        };
         if rounds == MAX_BISECTION_STEPS {
             capped = true;
             break;
         }
         rounds += 1;
+        ps = next;
     }
     Ok(BisectionResult { best, p_failed, attempts, capped })
 }

@@ -198,10 +198,10 @@ pub struct SynthesisOptions {
     /// Raised to stop the synthesis after the SDP in progress ([`SynthError::Interrupted`]).
     pub cancel: Option<funnel_core::CancelFlag>,
     /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None` is one,
-    /// the plain bisection. More threads finish sooner but certify less where each `p` builds
-    /// on the one before: the pendulum (θ_r ≤ 0.5) certifies 0.738 with one and 0.665 with
-    /// two, since a probe at a third of the bracket starts far from the last certified `V̂`;
-    /// the vehicle 0.793 and 0.794.
+    /// the plain bisection. More threads try more scales per round, each probe farther from
+    /// the last certified `V̂`; on the paper's tasks they certify about as much in more SDPs:
+    /// the pendulum (θ_r ≤ 0.5) 0.738 in 61 SDPs with one and 0.741 in 115 with two, the
+    /// vehicle 0.793 in 52 and 0.794 in 84 (docs/BENCHMARKS.md).
     pub threads: Option<usize>,
 }
 

@@ -175,6 +175,31 @@ fn the_reproduced_theta_05_spec_certifies_more_than_the_built_in_one_with_a_robu
 }
 
 #[test]
+fn a_failure_far_from_a_certificate_is_retried_from_the_certificate_below_it() {
+    // With two threads the first round tries p = 0.5 and 1 from the LQR start, the second 2/3
+    // and 5/6 from the certificate at 0.5; 2/3 fails far from a certificate (γ above the shape
+    // search's gap), and the bracket below it closes at 0.6646. Closing there reported 0.665
+    // (docs/BENCHMARKS.md, before the retry); tried again from the certificate at 0.6646, 2/3
+    // certifies and the bisection goes on to the one-thread result's neighbourhood (0.738).
+    let system = System::load(&examples("pendulum.toml")).unwrap();
+    let spec = SynthesisSpec::from_system(&system).unwrap();
+    let options = SynthesisOptions { threads: Some(2), ..Default::default() };
+    let r = synthesize(&system, &spec, &options, &mut |_| {}).unwrap();
+    println!("two threads: bracket {:?}, {} SDPs", r.bracket(), r.sdps.len());
+    let twice: Vec<_> = r
+        .attempts
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| a.certified.is_some() && r.attempts[..*i].iter().any(|b| b.p == a.p && b.certified.is_none()))
+        .map(|(_, a)| a.p)
+        .collect();
+    assert!(!twice.is_empty(), "no failed scale certified on its retry");
+    let p = r.p_certified.unwrap();
+    assert!(p > 0.73, "two threads certified only {p}");
+    assert!(r.generator.expect("certified").certificate.is_certified());
+}
+
+#[test]
 fn pendulum_theta_05_certifies_and_decreases_along_the_true_dynamics() {
     let system = System::load(&examples("pendulum.toml")).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
