@@ -63,6 +63,13 @@ fn no_plan_exits_5_with_the_summary() {
     assert_eq!(code, 5, "{out}{err}");
     assert!(out.contains("NOT FOUND") && out.contains("time limit"), "{out}");
     assert!(!out_plan.exists());
+    // With --runs the summary says there was nothing to summarise or check: no NaN medians,
+    // no "all PASS" over zero plans.
+    let (code, out, err) =
+        funnel(&["plan", s(&scene), "-g", GEN, "--time-limit", "0.2", "--runs", "2", "--check-trials", "3"]);
+    assert_eq!(code, 5, "{out}{err}");
+    assert!(out.contains("success            0/2") && out.contains("no plan found in any run"), "{out}");
+    assert!(out.contains("no plan to check") && !out.contains("NaN") && !out.contains("PASS"), "{out}");
 }
 
 #[test]

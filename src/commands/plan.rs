@@ -275,23 +275,32 @@ fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCode> {
     } else {
         outln!("plan `{}`: {} runs (seeds 1..={n})", a.scene.display(), n);
         outln!("  success            {successes}/{n}");
-        outln!(
-            "  planning time      median {:.2} ms, p90 {:.2} ms, max {:.2} ms",
-            quantile(&ms, 0.5),
-            quantile(&ms, 0.9),
-            ms.last().copied().unwrap_or(f64::NAN)
-        );
-        outln!(
-            "  plan duration      median {:.2} s, max {:.2} s",
-            quantile(&dur, 0.5),
-            dur.last().copied().unwrap_or(f64::NAN)
-        );
-        if a.check_trials > 0 {
+        if ok.is_empty() {
+            // No NaN medians: say that there is nothing to summarise.
+            outln!("  planning time      no plan found in any run");
+        } else {
             outln!(
-                "  check-plan         {checked} plans × {} closed-loop runs: {}",
-                a.check_trials,
-                if all_passed { "all PASS" } else { "FAILURES" }
+                "  planning time      median {:.2} ms, p90 {:.2} ms, max {:.2} ms",
+                quantile(&ms, 0.5),
+                quantile(&ms, 0.9),
+                ms.last().copied().unwrap_or(f64::NAN)
             );
+            outln!(
+                "  plan duration      median {:.2} s, max {:.2} s",
+                quantile(&dur, 0.5),
+                dur.last().copied().unwrap_or(f64::NAN)
+            );
+        }
+        if a.check_trials > 0 {
+            if checked == 0 {
+                outln!("  check-plan         no plan to check");
+            } else {
+                outln!(
+                    "  check-plan         {checked} plans × {} closed-loop runs: {}",
+                    a.check_trials,
+                    if all_passed { "all PASS" } else { "FAILURES" }
+                );
+            }
         }
     }
     Ok(if !all_passed {
