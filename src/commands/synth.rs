@@ -294,7 +294,9 @@ pub fn synthesize_with_progress(
                 }
                 bar.set_message(msg);
             }
-            ProgressEvent::AttemptStarted { .. } | ProgressEvent::AttemptFinished { .. } => {
+            ProgressEvent::AttemptStarted { .. }
+            | ProgressEvent::Retry { .. }
+            | ProgressEvent::AttemptFinished { .. } => {
                 if let ProgressEvent::AttemptFinished { p, certified: true, .. } = ev {
                     best = Some(*p);
                 }

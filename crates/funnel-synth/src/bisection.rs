@@ -46,8 +46,12 @@ struct Failure {
 /// search and is not retried: retrying those too lifted `examples/bicycle_plain.toml` from 0.793
 /// to 0.801 but cost the vehicle's `examples/bicycle.toml` 36 SDPs (52 to 88) for nothing
 /// (docs/GUIDE.md §3).
-fn owes_retry(failures: &[Failure], hi: f64, lo: f64) -> bool {
-    failures.iter().rev().find(|x| x.p == hi).is_some_and(|x| x.far && x.p_from.is_none_or(|f| f < lo))
+///
+/// Returns the scale the failed attempt started from (`Some(None)`: the LQR start) when the
+/// retry is owed.
+fn owes_retry(failures: &[Failure], hi: f64, lo: f64) -> Option<Option<f64>> {
+    let last = failures.iter().rev().find(|x| x.p == hi)?;
+    (last.far && last.p_from.is_none_or(|f| f < lo)).then_some(last.p_from)
 }
 
 /// The result of the bisection.
@@ -143,7 +147,8 @@ pub fn bisect(
         let Some(hi) = p_failed else { break };
         let next = if hi - lo > spec.bisection_tol {
             probes(lo, p_failed, spec.p_max, k)
-        } else if best.is_some() && owes_retry(&failures, hi, lo) {
+        } else if let Some(first_from) = best.as_ref().and_then(|_| owes_retry(&failures, hi, lo)) {
+            progress(&ProgressEvent::Retry { p: hi, from: lo, first_from });
             vec![hi]
         } else {
             break;

@@ -158,6 +158,18 @@ pub enum ProgressEvent {
         /// Region scale.
         p: f64,
     },
+    /// The bisection tries region scale `p` once more, from the certificate at `from`: it
+    /// failed far from a certificate, started from the certificate at `first_from` (`None`:
+    /// the LQR start), and the bracket closed just below it ([`bisection`]). An
+    /// [`ProgressEvent::AttemptStarted`] follows.
+    Retry {
+        /// Region scale.
+        p: f64,
+        /// The certified scale whose `V̂` the retry starts from.
+        from: f64,
+        /// The certified scale the failed attempt started from.
+        first_from: Option<f64>,
+    },
     /// An SDP was solved (or failed).
     Sdp(SdpRecord),
     /// An attempt ended.
@@ -180,6 +192,11 @@ impl fmt::Display for ProgressEvent {
             ProgressEvent::Planned(e) => write!(f, "SDP sizes (estimated upper bounds): {e}"),
             ProgressEvent::Stage(s) => write!(f, "stage: {s}"),
             ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
+            ProgressEvent::Retry { p, from, first_from } => write!(
+                f,
+                "p = {p:.4}: tried again, from the certificate at p = {from:.4} (it failed far from a certificate, started from {})",
+                first_from.map_or_else(|| "the LQR quadratic".to_string(), |q| format!("the certificate at p = {q:.4}"))
+            ),
             ProgressEvent::Sdp(r) => write!(f, "{r}"),
             ProgressEvent::AttemptFinished { p, certified, reason, .. } => {
                 write!(f, "p = {p:.4}: {} ({reason})", if *certified { "CERTIFIED" } else { "failed" })

@@ -184,7 +184,15 @@ fn a_failure_far_from_a_certificate_is_retried_from_the_certificate_below_it() {
     let system = System::load(&examples("pendulum.toml")).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
     let options = SynthesisOptions { threads: Some(2), ..Default::default() };
-    let r = synthesize(&system, &spec, &options, &mut |_| {}).unwrap();
+    let mut retried = Vec::new();
+    let r = synthesize(&system, &spec, &options, &mut |ev| {
+        if let funnel_synth::ProgressEvent::Retry { p, from, .. } = ev {
+            println!("{ev}");
+            assert!(from < p, "a retry starts below the scale it retries");
+            retried.push(*p);
+        }
+    })
+    .unwrap();
     println!("two threads: bracket {:?}, {} SDPs", r.bracket(), r.sdps.len());
     let twice: Vec<_> = r
         .attempts
@@ -194,6 +202,7 @@ fn a_failure_far_from_a_certificate_is_retried_from_the_certificate_below_it() {
         .map(|(_, a)| a.p)
         .collect();
     assert!(!twice.is_empty(), "no failed scale certified on its retry");
+    assert!(twice.iter().all(|p| retried.contains(p)), "a retry was not announced: {twice:?} against {retried:?}");
     let p = r.p_certified.unwrap();
     assert!(p > 0.73, "two threads certified only {p}");
     assert!(r.generator.expect("certified").certificate.is_certified());
