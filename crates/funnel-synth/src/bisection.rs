@@ -9,8 +9,8 @@
 //! the best certified `V̂` so far (the LQR quadratic before the first certificate). A bracket
 //! does not close on a failure far from a certificate tried from a smaller scale's
 //! certificate: that scale is tried once more from the certificate at the bracket's lower end,
-//! and the bisection goes on above it if that certifies ([`owes_retry`]). Both SOS programs are compiled once; an attempt
-//! only changes parameter values.
+//! and the bisection goes on above it if that certifies ([`owes_retry`]). Both SOS programs
+//! are compiled once; an attempt only changes parameter values.
 
 use super::alternation::{attempt, AttemptOutcome, CertifiedSolution, Steps};
 use super::problem::Formulation;
@@ -154,7 +154,9 @@ pub fn bisect(
             break;
         };
         if rounds == MAX_BISECTION_STEPS {
-            capped = true;
+            // (Capped only if the bracket is still wider than the tolerance, not when the
+            // cap stops a retry.)
+            capped = hi - lo > spec.bisection_tol;
             break;
         }
         rounds += 1;
