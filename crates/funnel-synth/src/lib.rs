@@ -216,9 +216,9 @@ pub struct SynthesisOptions {
     pub cancel: Option<funnel_core::CancelFlag>,
     /// Region scales tried at once, one thread each ([`bisection::bisect`]); `None` is one,
     /// the plain bisection. More threads try more scales per round, each probe farther from
-    /// the last certified `V̂`; on the paper's tasks they certify about as much in more SDPs:
-    /// the pendulum (θ_r ≤ 0.5) 0.738 in 61 SDPs with one and 0.741 in 115 with two, the
-    /// vehicle 0.793 in 52 and 0.794 in 84 (docs/BENCHMARKS.md).
+    /// the last certified `V̂`, in more SDPs: the pendulum (θ_r ≤ 0.5) certifies 0.738 in 61
+    /// SDPs with one and 0.741 in 115 with two, the vehicle 0.793 in 52 and 0.794 in 84, but
+    /// θ_r ≤ 0.9 0.460 in 82 and 0.388 in 93 (docs/BENCHMARKS.md).
     pub threads: Option<usize>,
 }
 
