@@ -218,7 +218,25 @@ fn run_round(
 
 #[cfg(test)]
 mod tests {
-    use super::probes;
+    use super::{owes_retry, probes, Failure};
+
+    #[test]
+    fn only_a_far_failure_tried_from_below_the_bracket_is_retried_and_only_once() {
+        let f = |p, p_from, far| Failure { p, p_from, far };
+        // Far from a certificate, started from the certificate at 0.5, bracket [0.6646, 0.6667].
+        assert_eq!(owes_retry(&[f(0.6667, Some(0.5), true)], 0.6667, 0.6646), Some(Some(0.5)));
+        // From the LQR start.
+        assert_eq!(owes_retry(&[f(0.6667, None, true)], 0.6667, 0.6646), Some(None));
+        // A near miss has had the shape search: no retry.
+        assert_eq!(owes_retry(&[f(0.6667, Some(0.5), false)], 0.6667, 0.6646), None);
+        // Already tried from the bracket's lower end.
+        assert_eq!(owes_retry(&[f(0.6667, Some(0.6646), true)], 0.6667, 0.6646), None);
+        // The latest attempt counts: once retried from 0.6646, not again.
+        let both = [f(0.6667, Some(0.5), true), f(0.6667, Some(0.6646), true)];
+        assert_eq!(owes_retry(&both, 0.6667, 0.6646), None);
+        // A scale that never failed owes nothing.
+        assert_eq!(owes_retry(&[f(0.7, Some(0.5), true)], 0.6667, 0.6646), None);
+    }
 
     #[test]
     fn one_probe_is_the_plain_bisection() {
