@@ -65,6 +65,13 @@ pub struct AttemptOutcome {
 }
 
 impl AttemptOutcome {
+    /// Whether the attempt ended close to a certificate, best `γ < gap` (the spec's
+    /// `shape_search_gap`): where the shape search runs, and what the bisection calls a near
+    /// miss. An attempt that broke off (`γ` NaN) is not one.
+    pub fn near_miss(&self, gap: f64) -> bool {
+        self.best_gamma < gap
+    }
+
     /// An attempt at `p` that ended without a certificate, its best `γ` and why; `best_v` is
     /// filled in by [`attempt`].
     fn failed(p: f64, best_gamma: f64, reason: impl Into<String>) -> Self {
@@ -241,11 +248,7 @@ pub fn attempt(
     }
     let mut carry = Carry { last: v0.clone(), best_v: None, handed_over: false };
     let mut out = a.alternate(&v0, &mut carry, pre, true)?;
-    if out.certified.is_some()
-        || spec.shape_search == 0
-        || f.horizon.is_some()
-        || out.best_gamma.is_nan()
-        || out.best_gamma >= spec.shape_search_gap
+    if out.certified.is_some() || spec.shape_search == 0 || f.horizon.is_some() || !out.near_miss(spec.shape_search_gap)
     {
         out.best_v = carry.best_v.map(|(v, _)| v);
         return Ok(out);

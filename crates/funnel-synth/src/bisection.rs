@@ -136,13 +136,13 @@ pub fn bisect(
         failures.extend(round.iter().filter(|a| a.certified.is_none()).map(|a| Failure {
             p: a.p,
             p_from: from_p,
-            far: a.best_gamma.is_nan() || a.best_gamma >= spec.shape_search_gap,
+            far: !a.near_miss(spec.shape_search_gap),
         }));
         let lo = best.as_ref().map_or(0.0, |(p, _)| *p);
         p_failed = failures.iter().map(|x| x.p).filter(|p| *p > lo).min_by(f64::total_cmp);
         if let Some(fail) = round.iter().find(|a| a.certified.is_none() && a.p > lo) {
             // Only a near miss is worth an extra K̂ step at the next p.
-            failed_best = fail.best_v.clone().filter(|_| fail.best_gamma < spec.shape_search_gap);
+            failed_best = fail.best_v.clone().filter(|_| fail.near_miss(spec.shape_search_gap));
         }
         let Some(hi) = p_failed else { break };
         let next = if hi - lo > spec.bisection_tol {
