@@ -5,10 +5,8 @@
 #   C toolchain   build-essential, when there is no `cc` (Rust links with it; build scripts
 #                 compile C)
 #   OpenBLAS      libopenblas-dev and pkg-config: Clarabel's SDP support needs LAPACK, which
-#                 `openblas-src` (feature `system`) finds with pkg-config; the link also asks
-#                 for `-lgfortran`, so when the C compiler cannot find libgfortran.so we install
-#                 `gfortran`, which pulls the libgfortran-N-dev that matches the default gcc
-#                 (no release-specific package name)
+#                 crates/funnel-blas finds with pkg-config and links (the shared library, so
+#                 libgfortran comes as its dependency and no Fortran compiler is needed)
 #   test tooling  (test.sh only; demo.sh sets FUNNELGEN_SKIP_VENV=1) rustfmt and clippy
 #                 through rustup if they are missing, python3-venv when Python has no
 #                 `ensurepip`, and a venv in .venv with maturin and patchelf (which build the
@@ -27,15 +25,7 @@ deb_installed() {
 }
 
 need_apt=()
-if ! command -v cc >/dev/null 2>&1; then
-  need_apt+=(build-essential gfortran)
-else
-  gfortran_lib="$(cc -print-file-name=libgfortran.so 2>/dev/null || true)"
-  case "$gfortran_lib" in
-    /*) [ -e "$gfortran_lib" ] || need_apt+=(gfortran) ;;
-    *) need_apt+=(gfortran) ;;
-  esac
-fi
+command -v cc >/dev/null 2>&1 || need_apt+=(build-essential)
 deb_installed libopenblas-dev || need_apt+=(libopenblas-dev)
 command -v pkg-config >/dev/null 2>&1 || need_apt+=(pkg-config)
 if [ "$test_tooling" = "1" ] && [ ! -x "$root/.venv/bin/python" ] && ! python3 -c "import ensurepip" 2>/dev/null; then

@@ -9,6 +9,10 @@
 //! tie them together. See docs/ARCHITECTURE.md.
 #![warn(missing_docs)]
 
+// Clarabel (the trajectory optimiser's QP) is built with its SDP support, which calls LAPACK:
+// funnel-blas links the system's OpenBLAS.
+extern crate funnel_blas;
+
 pub mod check;
 mod check_coords;
 mod check_levels;

@@ -62,8 +62,8 @@
 //! ```
 #![warn(missing_docs)]
 
-// Clarabel's SDP support calls LAPACK; linking openblas-src with "system" uses Debian's OpenBLAS.
-extern crate openblas_src;
+// Clarabel's SDP support calls LAPACK: funnel-blas links the system's OpenBLAS.
+extern crate funnel_blas;
 
 pub mod basis;
 mod blas;
