@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # The whole test suite: formatting (cargo fmt --check, rustfmt.toml), Rust (unit, integration,
-# doc tests), clippy, the Python package built by maturin, and pytest. Heavy numerical code runs
-# optimised (see the test profile).
+# doc tests), clippy, the Python package built by maturin, and pytest.
+#
+# Rust builds in the release profile, tests and clippy alike: the heavy numerical tests run
+# optimised, they test the code as it ships, and clippy reuses the test build's build scripts
+# and proc macros. The test profile (dependencies at opt-level 3 with full debug info, the
+# workspace at 2, incremental) took 14 of a clean run's 29 minutes to build the tests on the
+# 2-core VM; the release profile takes 7 of 17.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"
@@ -11,10 +16,10 @@ echo "== cargo fmt --check"
 cargo fmt --all --check
 
 echo "== cargo test (workspace)"
-cargo test --workspace --exclude funnel-py
+cargo test --release --workspace --exclude funnel-py
 
 echo "== cargo clippy"
-cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --release --workspace --all-targets -- -D warnings
 
 echo "== Python: the release wheel, installed into a fresh venv, and pytest against that install"
 # The package is tested the way a user gets it: `maturin build --release` makes the abi3 wheel
