@@ -4,9 +4,9 @@
 #
 # Rust builds in the release profile, tests and clippy alike: the heavy numerical tests run
 # optimised, they test the code as it ships, and clippy reuses the test build's build scripts
-# and proc macros. The test profile (dependencies at opt-level 3 with full debug info, the
-# workspace at 2, incremental) took 14 of a clean run's 29 minutes to build the tests on the
-# 2-core VM; the release profile takes 7 of 17.
+# and proc macros. On the 2-core VM, in a clean clone, the test profile (dependencies at
+# opt-level 3 with full debug info, the workspace at 2, incremental) took 14 min to build the
+# tests and 29 min for the suite; the release profile, with crates/funnel-blas, takes 6 and 16.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"

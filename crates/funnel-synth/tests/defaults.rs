@@ -4,7 +4,7 @@
 //! (examples/bicycle_plain.toml) certifies, and so does a rover the defaults were never tuned on
 //! (examples/rover.toml: another wheelbase, other names, a speed state `s`).
 //!
-//! Run: `cargo test -p funnel-sos --test defaults --release -- --nocapture`
+//! Run: `cargo test -p funnel-synth --test defaults --release -- --nocapture`
 
 use funnel_core::System;
 use funnel_synth::defaults::resolve;

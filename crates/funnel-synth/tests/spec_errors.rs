@@ -3,7 +3,7 @@
 //! tracking bound given twice, names that clash with the remainder variables, typo'd keys,
 //! SDPs past the size limits. And the bisection stops after a bounded number of halvings.
 //!
-//! Run: `cargo test -p funnel-sos --test spec_errors --release`
+//! Run: `cargo test -p funnel-synth --test spec_errors --release`
 
 use funnel_core::System;
 use funnel_synth::{synthesize, SynthesisOptions, SynthesisSpec};

@@ -1,7 +1,7 @@
 //! Funnel-generator synthesis (issue 4): a known answer, failure paths, the pendulum with a
 //! sampled decrease check along the true dynamics.
 //!
-//! Run: `cargo test -p funnel-sos --test synthesis --release -- --nocapture`
+//! Run: `cargo test -p funnel-synth --test synthesis --release -- --nocapture`
 
 use funnel_core::{FunnelGenerator, System};
 use funnel_synth::SynthError;
