@@ -10,8 +10,8 @@
 use std::sync::Once;
 
 extern "C" {
-    // Exported by every OpenBLAS build (libopenblas). We link the system's OpenBLAS through
-    // `openblas-src` with its `system` feature (Clarabel's SDP path needs LAPACK; see lib.rs).
+    // Exported by every OpenBLAS build (libopenblas). funnel-blas links the system's OpenBLAS
+    // (Clarabel's SDP path needs LAPACK; see lib.rs).
     fn openblas_set_num_threads(n: std::os::raw::c_int);
 }
 
