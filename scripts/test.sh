@@ -2,11 +2,13 @@
 # The whole test suite: formatting (cargo fmt --check, rustfmt.toml), Rust (unit, integration,
 # doc tests), clippy, the Python package built by maturin, and pytest.
 #
-# Rust builds in the release profile, tests and clippy alike: the heavy numerical tests run
-# optimised, they test the code as it ships, and clippy reuses the test build's build scripts
-# and proc macros. On the 2-core VM, in a clean clone, the test profile (dependencies at
-# opt-level 3 with full debug info, the workspace at 2, incremental) took 14 min to build the
-# tests and 29 min for the suite; the release profile, with crates/funnel-blas, takes 6 and 16.
+# Rust builds in the `ci` profile (Cargo.toml), tests and clippy alike: the release build with
+# overflow checks and debug assertions in the workspace's own crates. The heavy numerical tests
+# run optimised, they test the code as it ships (plus the checks), and clippy reuses the test
+# build's build scripts and proc macros. On the 2-core VM, in a clean clone, the test profile
+# (dependencies at opt-level 3 with full debug info, the workspace at 2, incremental) took 14 min
+# to build the tests and 29 min for the suite; the release profile, with crates/funnel-blas,
+# takes 6 and 16.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"
@@ -16,10 +18,10 @@ echo "== cargo fmt --check"
 cargo fmt --all --check
 
 echo "== cargo test (workspace)"
-cargo test --release --workspace --exclude funnel-py
+cargo test --profile ci --workspace --exclude funnel-py
 
 echo "== cargo clippy"
-cargo clippy --release --workspace --all-targets -- -D warnings
+cargo clippy --profile ci --workspace --all-targets -- -D warnings
 
 echo "== Python: the release wheel, installed into a fresh venv, and pytest against that install"
 # The package is tested the way a user gets it: `maturin build --release` makes the abi3 wheel
@@ -35,7 +37,8 @@ fresh="$root/target/wheel-venv"
 python3 -m venv --clear "$fresh"
 "$fresh/bin/python" -m pip install -q --disable-pip-version-check "$wheel[plot,dask]" -r tests/python/requirements.txt
 set +e
-FUNNELGEN_TEST_INSTALLED=1 "$fresh/bin/python" -m pytest -q tests/python
+# The comparisons with the command line run the binary `cargo test` built above.
+FUNNEL_BIN="$root/target/ci/funnel" FUNNELGEN_TEST_INSTALLED=1 "$fresh/bin/python" -m pytest -q tests/python
 rc=$?
 set -e
 if [ $rc -eq 5 ]; then

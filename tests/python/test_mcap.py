@@ -1,8 +1,8 @@
 """The plan's MCAP file decodes with the standard Python readers (`mcap`, `mcap-protobuf-support`).
 
 The file comes from `$FUNNELGEN_MCAP_SAMPLE` if set, else from the `funnel plan` command of a
-built `funnel` binary (`target/debug/funnel` or `target/release/funnel`); without either the
-test fails. A sample file for the first way is written by
+built `funnel` binary (the one `tests/python/funnel_binary.py` finds: `$FUNNEL_BIN`, else the
+newest build under `target/`); without either the test fails. A sample file for the first way is written by
 
     cargo test -p funnel-rrt -- --ignored write_sample_mcap
 
@@ -18,6 +18,8 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
+
+from funnel_binary import funnel_binary
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -141,14 +143,6 @@ def check_mcap(path):
     return {"counts": counts, "stats": stats}
 
 
-def funnel_binary():
-    for profile in ("debug", "release"):
-        exe = ROOT / "target" / profile / "funnel"
-        if exe.is_file() and os.access(exe, os.X_OK):
-            return exe
-    return None
-
-
 def sample_file(tmp_path):
     """The MCAP file to check, or a skip saying why there is none."""
     env = os.environ.get("FUNNELGEN_MCAP_SAMPLE")
@@ -158,7 +152,7 @@ def sample_file(tmp_path):
         return Path(env)
     exe = funnel_binary()
     if exe is None:
-        pytest.fail("no `funnel` binary in target/debug or target/release: build it (scripts/test.sh does) or set FUNNELGEN_MCAP_SAMPLE")
+        pytest.fail("no `funnel` binary under target/ (ci, release, debug) nor in FUNNEL_BIN: build it (scripts/test.sh does) or set FUNNELGEN_MCAP_SAMPLE")
     args = shlex.split(os.environ["FUNNELGEN_PLAN_ARGS"]) if "FUNNELGEN_PLAN_ARGS" in os.environ else PLAN_ARGS
     out = tmp_path / "plan.mcap"
     run = subprocess.run(

@@ -1,9 +1,9 @@
 """Planning from Python: `Scene`, `plan`, `plan_many`, `Plan`, `Plan.check`, the exports.
 
 The plans come from the certified vehicle generator `tests/fixtures/bicycle.json` in the scene
-`examples/scenes/reach_avoid.json`. The comparisons with the `funnel` command use the newest
-built binary (`$FUNNEL_BIN`, `target/release/funnel` or `target/debug/funnel`) and are skipped
-without one.
+`examples/scenes/reach_avoid.json`. The comparisons with the `funnel` command use the binary
+`tests/python/funnel_binary.py` finds (`$FUNNEL_BIN`, else the newest build under `target/`) and
+are skipped without one.
 """
 
 import json
@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import funnelgen
+from funnel_binary import funnel_binary
 
 # The compiled core's planning API (re-exported by the package as `funnelgen.plan`, …).
 from funnelgen import _funnelgen as fg
@@ -49,18 +50,10 @@ def picklable():
     assert not missing, f"funnelgen/__init__.py must re-export {missing} for pickling"
 
 
-def funnel_binary():
-    """The newest `funnel` binary, or None."""
-    candidates = [Path(os.environ["FUNNEL_BIN"])] if "FUNNEL_BIN" in os.environ else []
-    candidates += [ROOT / "target" / p / "funnel" for p in ("release", "debug")]
-    found = [c for c in candidates if c.is_file() and os.access(c, os.X_OK)]
-    return max(found, key=lambda c: c.stat().st_mtime) if found else None
-
-
 def run_funnel(*args):
     exe = funnel_binary()
     if exe is None:
-        pytest.skip("no built `funnel` binary (set FUNNEL_BIN or build target/release/funnel)")
+        pytest.skip("no built `funnel` binary (set FUNNEL_BIN or build target/release/funnel, tests/python/funnel_binary.py)")
     return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 

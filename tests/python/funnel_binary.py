@@ -1,0 +1,21 @@
+"""The `funnel` binary the tests that compare with the command line run.
+
+`$FUNNEL_BIN` when set (scripts/test.sh sets it to the binary its `cargo test` built), else the
+newest of the builds under `target/`: `ci` (the test suite's profile), `release` and `debug`.
+"""
+
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+PROFILES = ("ci", "release", "debug")
+
+
+def funnel_binary():
+    """The `funnel` executable to run, or None when there is none."""
+    if "FUNNEL_BIN" in os.environ:
+        exe = Path(os.environ["FUNNEL_BIN"])
+        return exe if exe.is_file() and os.access(exe, os.X_OK) else None
+    found = [ROOT / "target" / p / "funnel" for p in PROFILES]
+    found = [c for c in found if c.is_file() and os.access(c, os.X_OK)]
+    return max(found, key=lambda c: c.stat().st_mtime) if found else None
