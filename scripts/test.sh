@@ -8,7 +8,9 @@
 # build's build scripts and proc macros. On the 2-core VM, in a clean clone, the test profile
 # (dependencies at opt-level 3 with full debug info, the workspace at 2, incremental) took 14 min
 # to build the tests and 29 min for the suite; the release profile, with crates/funnel-blas,
-# takes 6 and 16.
+# takes 6 and 16. The checks cost no build time and about 13 % of the tests' run time: on one
+# (slow) day, clean clones built the tests in 7 min 52 s (ci) against 7 min 58 s (release), ran
+# them in 165 s against 146 s, and took 20.4 min against 18.7 min for the whole suite.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"
