@@ -2,7 +2,8 @@
 
 The file comes from `$FUNNELGEN_MCAP_SAMPLE` if set, else from the `funnel plan` command of a
 built `funnel` binary (the one `tests/python/funnel_binary.py` finds: `$FUNNEL_BIN`, else the
-newest build under `target/`); without either the test fails. A sample file for the first way is written by
+newest build under `target/`); without either the test fails. A sample file for the first way
+is written by
 
     cargo test -p funnel-rrt -- --ignored write_sample_mcap
 
