@@ -20,7 +20,8 @@ echo "== cargo fmt --check"
 cargo fmt --all --check
 
 echo "== cargo test (workspace)"
-cargo test --profile ci --workspace --exclude funnel-py
+# deep_input.rs holds the build to its overflow checks when this is set.
+FUNNELGEN_EXPECT_OVERFLOW_CHECKS=1 cargo test --profile ci --workspace --exclude funnel-py
 
 echo "== cargo clippy"
 cargo clippy --profile ci --workspace --all-targets -- -D warnings

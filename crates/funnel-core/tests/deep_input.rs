@@ -3,7 +3,8 @@
 //! naming the limit — never a stack overflow, an arithmetic-overflow panic or a wrapped value.
 //!
 //! The tests run on the default test thread (2 MiB of stack, no `RUST_MIN_STACK`), and pass
-//! in every profile: `cargo test` (overflow checks on) and `cargo test --release`.
+//! in every profile: `cargo test` and `cargo test --profile ci` (overflow checks on), and
+//! `cargo test --release` (a wrapped value still fails the value assertions).
 
 use funnel_core::expr::{MAX_EXPR_DEPTH, MAX_EXPR_LEN};
 use funnel_core::polynomial::{MAX_DEGREE, MAX_PRODUCT_TERMS};
@@ -460,5 +461,27 @@ fn system_specs_with_deep_or_huge_dynamics_are_clean_errors() {
     assert_eq!(
         flat.dynamics[1].eval(&|n| Some(if n == "theta" { 0.5 } else { 1.0 })).unwrap(),
         0.5 * DEEP as f64 + 1.0
+    );
+}
+
+/// The test suite (`scripts/test.sh`) promises overflow checks in our crates: it builds in the
+/// `ci` profile and sets `FUNNELGEN_EXPECT_OVERFLOW_CHECKS=1`. This holds it to that promise, so
+/// that a suite quietly back on a wrapping build fails here. Without the variable (a developer's
+/// `cargo test --release`) there is nothing to check. (The two caught panics print a line each.)
+#[test]
+fn the_test_suite_runs_with_the_overflow_checks_it_promises() {
+    if std::env::var_os("FUNNELGEN_EXPECT_OVERFLOW_CHECKS").is_none() {
+        return;
+    }
+    let max = std::hint::black_box(u32::MAX);
+    let wrapped = std::panic::catch_unwind(|| max + std::hint::black_box(1));
+    assert!(
+        wrapped.is_err(),
+        "u32::MAX + 1 did not panic: this build has no overflow checks (scripts/test.sh builds in the ci profile)"
+    );
+    let debug = std::panic::catch_unwind(|| debug_assert!(std::hint::black_box(false)));
+    assert!(
+        debug.is_err(),
+        "debug_assert! did not fire: this build has no debug assertions (scripts/test.sh builds in the ci profile)"
     );
 }
