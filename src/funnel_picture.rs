@@ -7,8 +7,8 @@
 //! and the sections then coincide — the caption says so). The other reference states sit at the
 //! centre of their range, or at 0 when the region leaves them free. Which plane: for
 //! `planar_vehicle` errors, the position around the reference in world coordinates at heading
-//! 0 (forward is +y), the ellipse a collision checker uses; for `difference` errors, the first
-//! two errors. The tracking box `E` is drawn dashed in the same plane.
+//! 0 (the system's frame says which way that points), the ellipse a collision checker uses;
+//! for `difference` errors, the first two errors. The tracking box `E` is drawn dashed in the same plane.
 //!
 //! Each cross-section is the exact projection of `{e : V̂(t, e, x_r) ≤ β}` when `V̂` is quadratic
 //! in `e` ([`funnel_core::FunnelEvaluator::project`]). For a quartic `V̂` it is the projection of
@@ -104,17 +104,22 @@ pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> 
     } else {
         format!("{caption}; V̂ is quartic in the errors: each section is the projection of its proved outer ellipse")
     };
-    let vehicle = system.error_map == ErrorMapKind::PlanarVehicle;
+    // A vehicle is drawn in the world around its reference position at zero heading; its
+    // frame says which states are the position and which way zero heading points.
+    let vehicle = match system.error_map {
+        ErrorMapKind::PlanarVehicle => system.frame().and_then(|f| f.heading.map(|h| (f.plane(), h))),
+        ErrorMapKind::Difference => None,
+    };
     let mut sections = Vec::new();
     for (label, t, mut xr) in points {
-        let el = if vehicle {
-            // Around the reference position, heading 0 (forward is +y).
-            xr[0] = 0.0;
-            xr[1] = 0.0;
-            xr[2] = 0.0;
-            ev.world_ellipse(system, t, &xr, &[0, 1])?
-        } else {
-            ev.project(t, &xr, &[0, 1])?
+        let el = match vehicle {
+            Some((plane, h)) => {
+                xr[plane[0]] = 0.0;
+                xr[plane[1]] = 0.0;
+                xr[h.state] = 0.0;
+                ev.world_ellipse(system, t, &xr, &plane)?
+            }
+            None => ev.project(t, &xr, &[0, 1])?,
         };
         let s = &el.shape;
         sections.push(Section {
@@ -123,13 +128,42 @@ pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> 
             shape: [[s[(0, 0)], s[(0, 1)]], [s[(1, 0)], s[(1, 1)]]],
         });
     }
-    let (axes, tracking) = if vehicle {
-        // At heading 0: Δx = e_cross, Δy = e_along (the reference frame's axes).
-        let t = g.tracking_bounds.get(1).copied().flatten().zip(g.tracking_bounds.first().copied().flatten());
-        (["x − x_r [m]".to_string(), "y − y_r [m] (forward)".to_string()], t.map(|(x, y)| [x.lo, y.lo, x.hi, y.hi]))
-    } else {
-        let t = g.tracking_bounds.first().copied().flatten().zip(g.tracking_bounds.get(1).copied().flatten());
-        ([g.error_vars[0].clone(), g.error_vars[1].clone()], t.map(|(x, y)| [x.lo, y.lo, x.hi, y.hi]))
+    let (axes, tracking) = match vehicle {
+        Some((plane, h)) => {
+            // At zero heading Δp = e_along·t + e_cross·n with t = d₀ and n = σJd₀, each along an
+            // axis: the tracking box's image is the box of its corners' images.
+            let (t, n) = h.convention.axes(0.0);
+            let bounds = g.tracking_bounds.first().copied().flatten().zip(g.tracking_bounds.get(1).copied().flatten());
+            let tracking = bounds.map(|(a, c)| {
+                let mut out = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+                for ea in [a.lo, a.hi] {
+                    for ec in [c.lo, c.hi] {
+                        for k in 0..2 {
+                            let p = ea * t[k] + ec * n[k];
+                            out[k] = out[k].min(p);
+                            out[k + 2] = out[k + 2].max(p);
+                        }
+                    }
+                }
+                out
+            });
+            let name = |k: usize| {
+                let st = &system.states[plane[k]];
+                let fwd = if t[k] > 0.5 {
+                    " (forward)"
+                } else if t[k] < -0.5 {
+                    " (backward)"
+                } else {
+                    ""
+                };
+                format!("{st} − {} [m]{fwd}", system.reference.states[plane[k]])
+            };
+            ([name(0), name(1)], tracking)
+        }
+        None => {
+            let t = g.tracking_bounds.first().copied().flatten().zip(g.tracking_bounds.get(1).copied().flatten());
+            ([g.error_vars[0].clone(), g.error_vars[1].clone()], t.map(|(x, y)| [x.lo, y.lo, x.hi, y.hi]))
+        }
     };
     Ok(Sections { axes, sections, tracking, half_widths, caption })
 }

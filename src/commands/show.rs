@@ -53,6 +53,7 @@ pub fn run(a: &ShowArgs) -> Result<()> {
     outln!("generator `{}` ({})", g.name, a.generator.display());
     outln!("  system            {} (error map {})", g.system.name, g.error.as_str());
     outln!("  states            {}", g.state_vars.join(", "));
+    outln!("  frame             {}", super::frame_text(&system));
     outln!("  errors            {}", g.error_vars.join(", "));
     match g.horizon {
         Some(h) => outln!("  horizon           T = {h} s (V̂ and K̂ depend on t ∈ [0, T])"),

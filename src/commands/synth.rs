@@ -113,12 +113,13 @@ pub struct SynthArgs {
     pub threads: Option<u16>,
 }
 
-fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec) -> serde_json::Value {
+fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec, system: &System) -> serde_json::Value {
     let region = r.region.as_ref().map(|b| {
         b.iter().map(|(n, iv)| (n.to_string(), serde_json::json!([iv.lo, iv.hi]))).collect::<serde_json::Map<_, _>>()
     });
     serde_json::json!({
         "certified": r.generator.is_some(),
+        "frame": super::frame_text(system),
         "p_certified": r.p_certified,
         "p_failed": r.p_failed,
         "p_max": spec.p_max,
@@ -321,9 +322,13 @@ pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     let spec_path = Path::new(&a.spec);
     let inputs: Vec<&Path> = if spec_path.is_file() { vec![spec_path] } else { vec![] };
     crate::args::check_output(&a.output, &inputs)?;
+    if !a.json {
+        outln!("system `{}` (error map {})", system.name, system.error_map.as_str());
+        outln!("  frame               {}", super::frame_text(&system));
+    }
     let r = synthesize_with_progress(&system, &spec, a.verbose, a.threads.map(usize::from))?;
     if a.json {
-        outln!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec))?);
+        outln!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec, &system))?);
     } else {
         print_summary(&r, &spec);
     }

@@ -3,8 +3,8 @@
 //!
 //! # Construction
 //! The true state is written through the error map in terms of the errors and the reference
-//! (`difference`: `x = x_r + e`; `planar_vehicle`: `θ = θ_r + e_θ`, `x_i = x_r,i + e_i` for
-//! `i ≥ 3`, positions never enter). The dynamics expressions are then expanded by exact
+//! (`difference`: `x = x_r + e`; `planar_vehicle`: `θ = θ_r + e_θ` and `x_i = x_r,i + e_i` for
+//! every state but the position, which never enters). The dynamics expressions are then expanded by exact
 //! polynomial algebra, except `sin`/`cos`: each distinct `f(g)` is replaced by its Taylor
 //! model over the domain, `f(g) = p_f(g) + w_k`, where `w_k ∈ [lo_k, hi_k]` is the rigorous
 //! remainder ([`crate::taylor`]) and becomes a new variable. `F` is therefore *exact* given
@@ -16,10 +16,13 @@
 //! `ė = f(x_r + e, u, d) − f_r(x_r, u_r)`.
 //!
 //! # `planar_vehicle`
-//! With `s = sin θ_r`, `c = cos θ_r`, `ω_r = θ̇_r = f_r,θ(x_r, u_r)`, `Δẋ = ẋ − ẋ_r`:
+//! With the frame's axes `t(θ_r)`, `n(θ_r)` (linear in `s = sin θ_r`, `c = cos θ_r`; the
+//! position, the heading and its convention come from [`crate::frame`]),
+//! `ω_r = θ̇_r = f_r,θ(x_r, u_r)`, `Δṗ = ṗ − ṗ_r` on the plane:
 //!
-//! `ė_along = ω_r e_cross + s Δẋ + c Δẏ`, `ė_cross = −ω_r e_along + c Δẋ − s Δẏ`,
-//! `ė_θ = θ̇ − θ̇_r`, `ė_i = ẋ_i − ẋ_r,i`.
+//! `ė_along = ω_r e_cross + t·Δṗ`, `ė_cross = −ω_r e_along + n·Δṗ`,
+//! `ė_θ = θ̇ − θ̇_r`, `ė_i = ẋ_i − ẋ_r,i` for the other states, in state order. In the paper's
+//! convention (heading from +y, clockwise) `t = (s, c)`, `n = (c, −s)`.
 //!
 //! Every `sin(a)`/`cos(a)` whose argument contains the reference heading must have the form
 //! `a = k θ_r + g` (`k` an integer, `g` free of `θ_r`) and is expanded by angle addition,
@@ -291,13 +294,18 @@ impl ErrorDynamics {
                 heading_syms = None;
             }
             ErrorMapKind::PlanarVehicle => {
-                let th_r = r.states[2].clone();
+                let h = system.heading_state().expect("a planar_vehicle system has a heading");
+                let frame = system.frame().expect("a planar_vehicle system has a frame");
+                let [px, py] = frame.plane();
+                let conv = frame.heading.expect("checked").convention;
+                let th_r = r.states[h].clone();
                 let s_name = format!("sin({th_r})");
                 let c_name = format!("cos({th_r})");
-                let mut subs: Vec<(&str, TaylorModel)> =
-                    vec![(system.states[2].as_str(), tm(Polynomial::var(&th_r) + Polynomial::var(&evars[2])))];
-                for ((st, rs), ev) in system.states.iter().zip(&r.states).zip(&evars).skip(3) {
-                    subs.push((st.as_str(), tm(Polynomial::var(rs) + Polynomial::var(ev))));
+                let mut subs: Vec<(&str, TaylorModel)> = Vec::new();
+                for (i, (st, rs)) in system.states.iter().zip(&r.states).enumerate() {
+                    if let Some(j) = system.state_error(i) {
+                        subs.push((st.as_str(), tm(Polynomial::var(rs) + Polynomial::var(&evars[j]))));
+                    }
                 }
                 let mut hook = |f: Trig, a: &TaylorModel| -> Result<TaylorModel> {
                     let parts = a.poly.coefficients_in(&[th_r.as_str()]);
@@ -345,14 +353,20 @@ impl ErrorDynamics {
                     fr.push(r.dynamics[i].to_taylor_with(&exact_ctx, &[], &mut hook)?.poly);
                 }
                 let (s, c) = (Polynomial::var(&s_name), Polynomial::var(&c_name));
-                let w = &fr[2];
-                let (dvx, dvy) = (&fx[0] - &fr[0], &fx[1] - &fr[1]);
+                // The frame's axes t, n as linear combinations of (sin θ_r, cos θ_r).
+                let (tc, nc) = conv.axes_coefficients();
+                let lin = |k: [f64; 2]| &(&s * k[0]) + &(&c * k[1]);
+                let (tx, ty, nx, ny) = (lin(tc[0]), lin(tc[1]), lin(nc[0]), lin(nc[1]));
+                let w = &fr[h];
+                let (dvx, dvy) = (&fx[px] - &fr[px], &fx[py] - &fr[py]);
                 eqs = vec![
-                    w * &Polynomial::var(&evars[1]) + &s * &dvx + &c * &dvy,
-                    -(w * &Polynomial::var(&evars[0])) + &c * &dvx - &s * &dvy,
+                    w * &Polynomial::var(&evars[1]) + &tx * &dvx + &ty * &dvy,
+                    -(w * &Polynomial::var(&evars[0])) + &nx * &dvx + &ny * &dvy,
                 ];
-                for i in 2..n {
-                    eqs.push(&fx[i] - &fr[i]);
+                for i in 0..n {
+                    if system.state_error(i).is_some() {
+                        eqs.push(&fx[i] - &fr[i]);
+                    }
                 }
                 for e in eqs.iter_mut() {
                     *e = reduce_circle(e, &s_name, &c_name);

@@ -34,6 +34,7 @@
 //! above [`crate::polynomial::MAX_DEGREE`] are refused by the parser, and polynomials and Taylor
 //! models of an expression refuse degrees above that limit ([`CoreError::DegreeLimit`]).
 
+use crate::interval::Interval;
 use crate::error::{CoreError, Result};
 use crate::polynomial::{powu, Polynomial, MAX_DEGREE};
 use crate::taylor::{TaylorContext, TaylorModel};
@@ -218,6 +219,17 @@ impl Expr {
         }
     }
 
+    /// True if the variable `name` occurs inside the argument of some `sin`/`cos`.
+    pub fn occurs_inside_trig(&self, name: &str) -> bool {
+        let mut found = false;
+        self.visit(&mut |e| {
+            if let Expr::Fn(_, a) = e {
+                found |= a.variables().contains(name);
+            }
+        });
+        found
+    }
+
     fn visit(&self, f: &mut impl FnMut(&Expr)) {
         f(self);
         match self {
@@ -261,6 +273,57 @@ impl Expr {
             Expr::Pow(a, k) => powu(a.eval_in(value)?, *k),
             Expr::Fn(Trig::Sin, a) => a.eval_in(value)?.sin(),
             Expr::Fn(Trig::Cos, a) => a.eval_in(value)?.cos(),
+        })
+    }
+
+    /// An enclosure of the expression's values when every variable ranges over the interval
+    /// `value` gives it (natural interval extension, outward-rounded): every value at a point of
+    /// the box lies inside. An unbounded variable gives an unbounded result, except inside
+    /// `sin`/`cos`, whose values stay in `[−1, 1]`.
+    pub fn eval_interval(&self, value: &dyn Fn(&str) -> Option<Interval>) -> Result<Interval> {
+        self.interval_in(value).map_err(|e| *e)
+    }
+
+    fn interval_in(&self, value: &dyn Fn(&str) -> Option<Interval>) -> Res<Interval> {
+        let unbounded = |iv: Interval| iv.lo.is_nan() || iv.hi.is_nan();
+        Ok(match self {
+            Expr::Num(x) | Expr::Const(_, x) => Interval::point(*x),
+            Expr::Var(v) => value(v).ok_or_else(|| Box::new(CoreError::MissingVariable(v.clone())))?,
+            Expr::Neg(a) => -a.interval_in(value)?,
+            Expr::Sum(a, rest) => {
+                let mut acc = a.interval_in(value)?;
+                for (op, b) in rest {
+                    let b = b.interval_in(value)?;
+                    acc = match op {
+                        AddOp::Add => acc + b,
+                        AddOp::Sub => acc - b,
+                    };
+                }
+                acc
+            }
+            Expr::Product(a, rest) => {
+                let mut acc = a.interval_in(value)?;
+                for (op, b) in rest {
+                    let b = b.interval_in(value)?;
+                    acc = match op {
+                        MulOp::Mul => acc * b,
+                        // The parser makes divisors constants: a point interval.
+                        MulOp::Div => acc * Interval::new(1.0 / b.hi, 1.0 / b.lo).widen_ulp(),
+                    };
+                }
+                acc
+            }
+            Expr::Pow(a, k) => a.interval_in(value)?.powi(*k),
+            Expr::Fn(f, a) => {
+                let x = a.interval_in(value)?;
+                if unbounded(x) || !x.lo.is_finite() || !x.hi.is_finite() {
+                    Interval::new(-1.0, 1.0)
+                } else if *f == Trig::Sin {
+                    x.sin()
+                } else {
+                    x.cos()
+                }
+            }
         })
     }
 

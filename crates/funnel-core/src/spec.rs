@@ -41,8 +41,11 @@ use std::collections::BTreeMap;
 pub enum ErrorMapKind {
     /// `e = x − x_r`.
     Difference,
-    /// States `(x, y, θ, v, …)`, heading θ from the +y axis: `e_along = sin θ_r Δx + cos θ_r Δy`,
-    /// `e_cross = cos θ_r Δx − sin θ_r Δy`, `e_θ = wrap(θ − θ_r)`, then differences.
+    /// A vehicle in the plane: the position errors in the reference's frame,
+    /// `e_along = t(θ_r)·Δp`, `e_cross = n(θ_r)·Δp` ([`crate::frame`]: the position states, the
+    /// heading θ and its convention, declared or recognised), `e_θ = wrap(θ − θ_r)`, and
+    /// differences for the other states. For the paper's convention (heading from +y,
+    /// clockwise) `e_along = sin θ_r Δx + cos θ_r Δy`, `e_cross = cos θ_r Δx − sin θ_r Δy`.
     PlanarVehicle,
 }
 
@@ -93,6 +96,10 @@ pub struct ReferenceSection {
     pub inputs: Vec<String>,
     /// One expression per reference state.
     pub dynamics: BTreeMap<String, String>,
+    /// The frame (`[reference.frame]`): position states, heading and its convention; what is
+    /// left out is recognised from the dynamics ([`crate::frame`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<crate::frame::FrameSection>,
 }
 
 /// A parsed spec: the system and reference tables, other top-level tables raw, and the text.

@@ -6,6 +6,7 @@
 
 use crate::error::{CoreError, Result};
 use crate::expr::{CompiledExpr, Expr, Scope};
+use crate::frame::{Dynamics as FrameDynamics, Frame, HeadingConvention};
 use crate::interval::{Interval, NamedBox};
 pub use crate::spec::{ErrorMapKind, Spec};
 use std::f64::consts::PI;
@@ -55,6 +56,33 @@ pub struct System {
     pub spec: Spec,
     compiled: Vec<CompiledExpr>,
     compiled_ref: Vec<CompiledExpr>,
+    /// The frame, or why none was found (a system without a workspace position, such as the
+    /// pendulum, has none; a `planar_vehicle` always has one).
+    frame: std::result::Result<Frame, String>,
+    layout: ErrorLayout,
+}
+
+/// How the error vector is laid out over the states.
+#[derive(Clone, Debug)]
+struct ErrorLayout {
+    /// `planar_vehicle`: the plane's two position states, the heading and its convention;
+    /// their errors are `e_along`, `e_cross` (errors 0 and 1).
+    rotated: Option<([usize; 2], usize, HeadingConvention)>,
+    /// The states whose error is a difference (the heading's wrapped into `(−π, π]`), in error
+    /// order after the rotated pair.
+    additive: Vec<usize>,
+}
+
+impl ErrorLayout {
+    fn new(map: ErrorMapKind, frame: Option<&Frame>, n: usize) -> Self {
+        match (map, frame.and_then(|f| f.heading.map(|h| (f.plane(), h)))) {
+            (ErrorMapKind::PlanarVehicle, Some((plane, h))) => Self {
+                rotated: Some((plane, h.state, h.convention)),
+                additive: (0..n).filter(|i| !plane.contains(i)).collect(),
+            },
+            _ => Self { rotated: None, additive: (0..n).collect() },
+        }
+    }
 }
 
 fn spec_err(msg: String) -> CoreError {
@@ -169,44 +197,61 @@ impl System {
         };
         let input_bounds = s.inputs.iter().map(|n| bound(n, "input")).collect::<Result<Vec<_>>>()?;
         let disturbance_bounds = s.disturbances.iter().map(|n| bound(n, "disturbance")).collect::<Result<Vec<_>>>()?;
-        if s.error == ErrorMapKind::PlanarVehicle {
-            for (i, e) in dynamics.iter().enumerate() {
-                for p in &s.states[..2] {
-                    if e.variables().contains(p) {
-                        return Err(spec_err(format!(
-                            "planar_vehicle: dynamics of `{}` depend on the position `{p}`; the error map needs translation-invariant dynamics",
-                            s.states[i]
-                        )));
-                    }
-                }
-                if e.occurs_outside_trig(&s.states[2]) {
-                    return Err(spec_err(format!(
-                        "planar_vehicle: the heading `{}` appears outside sin/cos in the dynamics of `{}`",
-                        s.states[2], s.states[i]
-                    )));
-                }
-            }
-            for (i, e) in ref_dynamics.iter().enumerate() {
-                for p in &r.states[..2] {
-                    if e.variables().contains(p) {
-                        return Err(spec_err(format!(
-                            "planar_vehicle: reference dynamics of `{}` depend on the position `{p}`",
-                            r.states[i]
-                        )));
-                    }
-                }
-                if e.occurs_outside_trig(&r.states[2]) {
-                    return Err(spec_err(format!(
-                        "planar_vehicle: the reference heading `{}` appears outside sin/cos in the dynamics of `{}`",
-                        r.states[2], r.states[i]
-                    )));
-                }
-            }
-        }
         let slots: [&[String]; 3] = [&s.states, &s.inputs, &s.disturbances];
         let compiled = dynamics.iter().map(|e| e.compile(&slots)).collect::<Result<Vec<_>>>()?;
         let ref_slots: [&[String]; 2] = [&r.states, &r.inputs];
         let compiled_ref = ref_dynamics.iter().map(|e| e.compile(&ref_slots)).collect::<Result<Vec<_>>>()?;
+        let frame = {
+            let n = s.states.len();
+            let uses = |e: &Expr, name: &str| e.variables().contains(name);
+            let used_by = (0..n)
+                .map(|i| (0..n).find(|&k| uses(&dynamics[k], &s.states[i]) || uses(&ref_dynamics[k], &r.states[i])))
+                .collect();
+            let outside_trig = (0..n)
+                .map(|i| {
+                    (0..n).find(|&k| {
+                        dynamics[k].occurs_outside_trig(&s.states[i])
+                            || ref_dynamics[k].occurs_outside_trig(&r.states[i])
+                    })
+                })
+                .collect();
+            let inside_trig = (0..n)
+                .map(|i| {
+                    dynamics.iter().any(|e| e.occurs_inside_trig(&s.states[i]))
+                        || ref_dynamics.iter().any(|e| e.occurs_inside_trig(&r.states[i]))
+                })
+                .collect();
+            let ref_uses = (0..n).map(|i| (0..n).map(|j| uses(&ref_dynamics[i], &r.states[j])).collect()).collect();
+            let f_ref = |x: &[f64], u: &[f64], out: &mut [f64]| {
+                let args: [&[f64]; 2] = [x, u];
+                for (o, c) in out.iter_mut().zip(&compiled_ref) {
+                    *o = c.eval(&args);
+                }
+            };
+            let d = FrameDynamics {
+                error_map: s.error,
+                states: &s.states,
+                ref_states: &r.states,
+                ref_inputs: &r.inputs,
+                used_by,
+                outside_trig,
+                inside_trig,
+                ref_uses,
+                f_ref: &f_ref,
+            };
+            Frame::find(&d, r.frame.as_ref())
+        };
+        if s.error == ErrorMapKind::PlanarVehicle {
+            if let Err(why) = &frame {
+                return Err(spec_err(format!("planar_vehicle: {why}")));
+            }
+        } else if r.frame.is_some() {
+            // A declared frame must hold whatever the error map.
+            if let Err(why) = &frame {
+                return Err(spec_err(why.clone()));
+            }
+        }
+        let layout = ErrorLayout::new(s.error, frame.as_ref().ok(), s.states.len());
         let sys = System {
             name: s.name.clone(),
             states: s.states.clone(),
@@ -220,6 +265,8 @@ impl System {
             reference: ReferenceModel { states: r.states.clone(), inputs: r.inputs.clone(), dynamics: ref_dynamics },
             compiled,
             compiled_ref,
+            frame,
+            layout,
             spec: spec.clone(),
         };
         for e in sys.error_vars() {
@@ -292,17 +339,48 @@ impl System {
         b
     }
 
+    /// The system's frame: its position states and, for vehicles, its heading with its
+    /// convention; `None` for a system without a workspace position (see [`Self::frame_error`]).
+    pub fn frame(&self) -> Option<&Frame> {
+        self.frame.as_ref().ok()
+    }
+
+    /// Why the system has no frame, if it has none (what was recognised, which key to add).
+    pub fn frame_error(&self) -> Option<&str> {
+        self.frame.as_ref().err().map(String::as_str)
+    }
+
     /// Error variable names (docs/GUIDE.md §1): `e_<state>` for `difference`; for `planar_vehicle`
-    /// `e_along, e_cross, e_<heading>, e_<state 4>, …`.
+    /// `e_along, e_cross`, then `e_<state>` for every state but the plane's position, in state
+    /// order (`e_along, e_cross, e_theta, e_v` for the paper's vehicle).
     pub fn error_vars(&self) -> Vec<String> {
-        match self.error_map {
-            ErrorMapKind::Difference => self.states.iter().map(|s| format!("e_{s}")).collect(),
-            ErrorMapKind::PlanarVehicle => {
-                let mut v = vec!["e_along".to_string(), "e_cross".to_string()];
-                v.extend(self.states[2..].iter().map(|s| format!("e_{s}")));
-                v
-            }
+        let mut v = Vec::with_capacity(self.states.len());
+        if self.layout.rotated.is_some() {
+            v.push("e_along".to_string());
+            v.push("e_cross".to_string());
         }
+        v.extend(self.layout.additive.iter().map(|&i| format!("e_{}", self.states[i])));
+        v
+    }
+
+    /// The error variable of state `i` when `x_i = x_r,i + e_j` under the error map (every
+    /// state of a difference map; the states but the position of a vehicle's, the heading
+    /// up to wrapping): `j`.
+    pub fn state_error(&self, i: usize) -> Option<usize> {
+        let off = if self.layout.rotated.is_some() { 2 } else { 0 };
+        self.layout.additive.iter().position(|&k| k == i).map(|k| k + off)
+    }
+
+    /// The state whose difference error variable `j` is (see [`Self::state_error`]); `None` for
+    /// `e_along`, `e_cross`.
+    pub fn error_state(&self, j: usize) -> Option<usize> {
+        let off = if self.layout.rotated.is_some() { 2 } else { 0 };
+        j.checked_sub(off).and_then(|k| self.layout.additive.get(k).copied())
+    }
+
+    /// The heading state of a `planar_vehicle` error map, whose error is wrapped.
+    pub fn heading_state(&self) -> Option<usize> {
+        self.layout.rotated.map(|(_, h, _)| h)
     }
 
     /// Resolves a name for an error bound: an error variable, or for `difference` a state name.
@@ -316,55 +394,49 @@ impl System {
 
     /// The exact error map `e = φ(x, x_r)`:
     /// `difference`: `e = x − x_r`;
-    /// `planar_vehicle`: `e_along = sin θ_r Δx + cos θ_r Δy`, `e_cross = cos θ_r Δx − sin θ_r Δy`,
-    /// `e_θ = wrap(θ − θ_r) ∈ (−π, π]`, `e_i = x_i − x_r,i` for the rest.
+    /// `planar_vehicle`: `e_along = t(θ_r)·Δp`, `e_cross = n(θ_r)·Δp` with the frame's axes
+    /// ([`crate::frame`]; `sin θ_r Δx + cos θ_r Δy` and `cos θ_r Δx − sin θ_r Δy` in the paper's
+    /// convention), `e_θ = wrap(θ − θ_r) ∈ (−π, π]`, `e_i = x_i − x_r,i` for the rest.
     pub fn error(&self, x: &[f64], x_r: &[f64], e: &mut [f64]) {
-        match self.error_map {
-            ErrorMapKind::Difference => {
-                for i in 0..self.states.len() {
-                    e[i] = x[i] - x_r[i];
-                }
+        let off = match self.layout.rotated {
+            Some(([px, py], h, conv)) => {
+                let (t, n) = conv.axes(x_r[h]);
+                let (dx, dy) = (x[px] - x_r[px], x[py] - x_r[py]);
+                e[0] = t[0] * dx + t[1] * dy;
+                e[1] = n[0] * dx + n[1] * dy;
+                2
             }
-            ErrorMapKind::PlanarVehicle => {
-                let (s, c) = x_r[2].sin_cos();
-                let (dx, dy) = (x[0] - x_r[0], x[1] - x_r[1]);
-                e[0] = s * dx + c * dy;
-                e[1] = c * dx - s * dy;
-                e[2] = wrap_angle(x[2] - x_r[2]);
-                for i in 3..self.states.len() {
-                    e[i] = x[i] - x_r[i];
-                }
-            }
+            None => 0,
+        };
+        let heading = self.heading_state();
+        for (k, &i) in self.layout.additive.iter().enumerate() {
+            let d = x[i] - x_r[i];
+            e[off + k] = if Some(i) == heading { wrap_angle(d) } else { d };
         }
     }
 
     /// The inverse of [`System::error`]: `x = φ⁻¹(e, x_r)`. For `planar_vehicle`
-    /// `Δx = sin θ_r e_along + cos θ_r e_cross`, `Δy = cos θ_r e_along − sin θ_r e_cross`
-    /// (the rotation is its own inverse), `θ = θ_r + e_θ`.
+    /// `Δp = e_along t(θ_r) + e_cross n(θ_r)` (`t`, `n` orthonormal), `θ = θ_r + e_θ`.
     pub fn state_from_error(&self, e: &[f64], x_r: &[f64], x: &mut [f64]) {
-        match self.error_map {
-            ErrorMapKind::Difference => {
-                for i in 0..self.states.len() {
-                    x[i] = x_r[i] + e[i];
-                }
+        let off = match self.layout.rotated {
+            Some(([px, py], h, conv)) => {
+                let (t, n) = conv.axes(x_r[h]);
+                x[px] = x_r[px] + e[0] * t[0] + e[1] * n[0];
+                x[py] = x_r[py] + e[0] * t[1] + e[1] * n[1];
+                2
             }
-            ErrorMapKind::PlanarVehicle => {
-                let (s, c) = x_r[2].sin_cos();
-                x[0] = x_r[0] + s * e[0] + c * e[1];
-                x[1] = x_r[1] + c * e[0] - s * e[1];
-                x[2] = x_r[2] + e[2];
-                for i in 3..self.states.len() {
-                    x[i] = x_r[i] + e[i];
-                }
-            }
+            None => 0,
+        };
+        for (k, &i) in self.layout.additive.iter().enumerate() {
+            x[i] = x_r[i] + e[off + k];
         }
     }
 
     /// Exact error dynamics `ė` (real trig) at a true state, reference state, true input,
     /// disturbance and reference input:
     /// `difference`: `ė = f(x, u, d) − f_r(x_r, u_r)`;
-    /// `planar_vehicle` (`ω_r = θ̇_r`): `ė_along = ω_r e_cross + sin θ_r Δẋ + cos θ_r Δẏ`,
-    /// `ė_cross = −ω_r e_along + cos θ_r Δẋ − sin θ_r Δẏ`, `ė_i = ẋ_i − ẋ_r,i` for `i ≥ 2`.
+    /// `planar_vehicle` (`ω_r = θ̇_r`): `ė_along = ω_r e_cross + t(θ_r)·Δṗ`,
+    /// `ė_cross = −ω_r e_along + n(θ_r)·Δṗ`, `ė_i = ẋ_i − ẋ_r,i` for the other states.
     /// No heap allocation for up to 16 states.
     pub fn error_derivative(&self, x: &[f64], x_r: &[f64], u: &[f64], d: &[f64], u_r: &[f64], out: &mut [f64]) {
         let n = self.states.len();
@@ -379,24 +451,21 @@ impl System {
         let (fx, fr) = buf.split_at_mut(n);
         self.f(x, u, d, fx);
         self.f_ref(x_r, u_r, fr);
-        match self.error_map {
-            ErrorMapKind::Difference => {
-                for i in 0..n {
-                    out[i] = fx[i] - fr[i];
-                }
+        let off = match self.layout.rotated {
+            Some(([px, py], h, conv)) => {
+                let (t, nn) = conv.axes(x_r[h]);
+                let (dx, dy) = (x[px] - x_r[px], x[py] - x_r[py]);
+                let (ea, ec) = (t[0] * dx + t[1] * dy, nn[0] * dx + nn[1] * dy);
+                let w = fr[h];
+                let (dvx, dvy) = (fx[px] - fr[px], fx[py] - fr[py]);
+                out[0] = w * ec + t[0] * dvx + t[1] * dvy;
+                out[1] = -w * ea + nn[0] * dvx + nn[1] * dvy;
+                2
             }
-            ErrorMapKind::PlanarVehicle => {
-                let (s, c) = x_r[2].sin_cos();
-                let (dx, dy) = (x[0] - x_r[0], x[1] - x_r[1]);
-                let (ea, ec) = (s * dx + c * dy, c * dx - s * dy);
-                let w = fr[2];
-                let (dvx, dvy) = (fx[0] - fr[0], fx[1] - fr[1]);
-                out[0] = w * ec + s * dvx + c * dvy;
-                out[1] = -w * ea + c * dvx - s * dvy;
-                for i in 2..n {
-                    out[i] = fx[i] - fr[i];
-                }
-            }
+            None => 0,
+        };
+        for (k, &i) in self.layout.additive.iter().enumerate() {
+            out[off + k] = fx[i] - fr[i];
         }
     }
 }

@@ -1,12 +1,13 @@
 //! A generator's funnel cross-section on the scene's plane, ready for the planner's inner loop.
 //!
-//! The scene lives in the plane of the system's first two states (the position). For a
+//! The scene lives in the plane of the system's position states (its frame's plane,
+//! [`funnel_core::Frame`]; the first two states when a system has no frame). For a
 //! `planar_vehicle` error map the position errors live in the reference frame,
-//! `(e_along, e_cross) = M (Δx, Δy)` with the symmetric orthogonal
-//! `M(θ_r) = [[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]`, so the world cross-section at a
-//! reference `x_r` is the ellipse with centre `p_r + M c` and shape `M Σ M`, where `(c, Σ)` is
-//! the projection of `{e : V̂(e, x_r) ≤ β}` onto the position errors. For a `difference` map it
-//! is `p_r + c` with shape `Σ`.
+//! `Δp = R(θ_r) (e_along, e_cross)` with `R = [t n]` the frame's axes at the reference heading
+//! (`[[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]` in the paper's convention), so the world
+//! cross-section at a reference `x_r` is the ellipse with centre `p_r + R c` and shape `R Σ Rᵀ`,
+//! where `(c, Σ)` is the projection of `{e : V̂(e, x_r) ≤ β}` onto the position errors. For a
+//! `difference` map it is `p_r + c` with shape `Σ`.
 //!
 //! When `V̂` does not depend on `t`, `(c, Σ)` is computed once and every query is a 2×2
 //! rotation: no allocation, no factorisation but the 2×2 Cholesky of [`Ellipse::new`].
@@ -20,7 +21,7 @@
 //! ([`FunnelSection::evaluator`]) stay the generator's own.
 
 use crate::collision::Ellipse;
-use funnel_core::{ErrorMapKind, FunnelEvaluator, FunnelGenerator, System};
+use funnel_core::{FunnelEvaluator, FunnelGenerator, HeadingConvention, System};
 
 /// The evaluator of `g`'s funnel geometry: `g`'s own, or its reference-free outer funnel's when
 /// `V̂` depends on the reference (see the module doc). Every check of a funnel against a scene
@@ -36,7 +37,13 @@ pub struct FunnelSection {
     /// The evaluator of the funnel's geometry: the generator's, or its reference-free outer
     /// funnel's when `V̂` depends on the reference.
     geometry: FunnelEvaluator,
-    map: ErrorMapKind,
+    /// The position states of the plane.
+    plane: [usize; 2],
+    /// The error coordinates of the position: `e_along, e_cross` (0, 1) for a vehicle, the
+    /// plane's states' errors for a difference map.
+    coords: [usize; 2],
+    /// A vehicle's heading state and its convention: the position errors rotate with it.
+    heading: Option<(usize, HeadingConvention)>,
     /// `(c, Σ)` in error coordinates when `V̂` is independent of `t` and `x_r`.
     fixed: Option<([f64; 2], [[f64; 2]; 2])>,
     /// The largest distance from the reference position to a point of the cross-section, when
@@ -62,12 +69,7 @@ impl FunnelSection {
     /// The cross-section of `g`'s funnel for `system` (the system it was computed for).
     pub fn new(g: &FunnelGenerator, system: &System) -> Result<Self, SectionError> {
         let err = |m: String| SectionError { name: g.name.clone(), message: m };
-        if system.n_states() < 2 {
-            return Err(err(format!(
-                "the system `{}` has fewer than two states; there is no plane to plan in",
-                system.name
-            )));
-        }
+        let (plane, coords, heading) = position_plane(system).map_err(err)?;
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
         let outer = g.reference_free_outer().map_err(|e| err(e.to_string()))?;
         let geometry = outer.evaluator().map_err(|e| err(e.to_string()))?;
@@ -78,7 +80,7 @@ impl FunnelSection {
             (None, None)
         } else {
             let zeros = vec![0.0; g.ref_state_vars.len()];
-            let el = geometry.project(0.0, &zeros, &[0, 1]).map_err(|e| err(e.to_string()))?;
+            let el = geometry.project(0.0, &zeros, &coords).map_err(|e| err(e.to_string()))?;
             let c = [el.center[0], el.center[1]];
             let s = [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]];
             let probe =
@@ -86,7 +88,7 @@ impl FunnelSection {
             let a = probe.semi_axes().0;
             (Some((c, s)), Some(c[0].hypot(c[1]) + a))
         };
-        Ok(Self { evaluator, geometry, map: system.error_map, fixed, reach, between_samples })
+        Ok(Self { evaluator, geometry, plane, coords, heading, fixed, reach, between_samples })
     }
 
     /// The same section grown to contain `E ⊕ B(δ)` at every reference (for a fixed section):
@@ -100,7 +102,9 @@ impl FunnelSection {
         Some(Self {
             evaluator: self.evaluator.clone(),
             geometry: self.geometry.clone(),
-            map: self.map,
+            plane: self.plane,
+            coords: self.coords,
+            heading: self.heading,
             fixed: Some((c, g.shape())),
             reach: Some(c[0].hypot(c[1]) + a),
             between_samples: true,
@@ -134,37 +138,63 @@ impl FunnelSection {
         self.reach
     }
 
+    /// The position states of the plane the section lives in.
+    pub fn plane(&self) -> [usize; 2] {
+        self.plane
+    }
+
     /// The world cross-section at clock `t` and reference state `x_r`; `None` if `x_r` is not
     /// finite or the funnel has no ellipse there.
     pub fn at(&self, t: f64, xr: &[f64]) -> Option<Ellipse> {
-        if xr.len() < 2 || !xr.iter().all(|x| x.is_finite()) {
+        if xr.len() <= self.plane[0].max(self.plane[1]) || !xr.iter().all(|x| x.is_finite()) {
             return None;
         }
         let (c, s) = match self.fixed {
             Some(cs) => cs,
             None => {
-                let el = self.geometry.project(t, xr, &[0, 1]).ok()?;
+                let el = self.geometry.project(t, xr, &self.coords).ok()?;
                 (
                     [el.center[0], el.center[1]],
                     [[el.shape[(0, 0)], el.shape[(0, 1)]], [el.shape[(1, 0)], el.shape[(1, 1)]]],
                 )
             }
         };
-        match self.map {
-            ErrorMapKind::Difference => Ellipse::new([xr[0] + c[0], xr[1] + c[1]], s),
-            ErrorMapKind::PlanarVehicle => {
-                let (sn, cs) = xr.get(2)?.sin_cos();
-                // M = [[sn, cs], [cs, −sn]]: centre p_r + M c, and M Σ M in double angles,
-                // with Σ = [[a, b], [b, d]], C = cos 2θ = cs² − sn², S = sin 2θ = 2 sn cs:
-                // M Σ M = [[m + h C + b S, h' S + b C], [·, m − h C − b S]], m = (a + d)/2,
-                // h = (d − a)/2, h' = (a − d)/2.
-                let center = [xr[0] + sn * c[0] + cs * c[1], xr[1] + cs * c[0] - sn * c[1]];
-                let (c2, s2) = (cs * cs - sn * sn, 2.0 * sn * cs);
+        let p = [xr[self.plane[0]], xr[self.plane[1]]];
+        match self.heading {
+            None => Ellipse::new([p[0] + c[0], p[1] + c[1]], s),
+            Some((h, conv)) => {
+                // R = [t n]: centre p_r + R c, shape R Σ Rᵀ.
+                let (tv, nv) = conv.axes(*xr.get(h)?);
+                let center = [p[0] + tv[0] * c[0] + nv[0] * c[1], p[1] + tv[1] * c[0] + nv[1] * c[1]];
                 let (a, b, d) = (s[0][0], s[0][1], s[1][1]);
-                let (m, h) = (0.5 * (a + d), 0.5 * (d - a));
-                let off = -h * s2 + b * c2;
-                Ellipse::new(center, [[m + h * c2 + b * s2, off], [off, m - h * c2 - b * s2]])
+                // R Σ = [[a t₀ + b n₀, b t₀ + d n₀], [a t₁ + b n₁, b t₁ + d n₁]], then times Rᵀ.
+                let r0 = [a * tv[0] + b * nv[0], b * tv[0] + d * nv[0]];
+                let r1 = [a * tv[1] + b * nv[1], b * tv[1] + d * nv[1]];
+                let s00 = r0[0] * tv[0] + r0[1] * nv[0];
+                let s01 = r0[0] * tv[1] + r0[1] * nv[1];
+                let s11 = r1[0] * tv[1] + r1[1] * nv[1];
+                Ellipse::new(center, [[s00, s01], [s01, s11]])
             }
+        }
+    }
+}
+
+/// The plane a system's funnels are drawn and checked in: the position states, the error
+/// coordinates of the position, and a vehicle's heading (see the module doc).
+pub fn position_plane(system: &System) -> Result<([usize; 2], [usize; 2], Option<(usize, HeadingConvention)>), String> {
+    if system.n_states() < 2 {
+        return Err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name));
+    }
+    let Some(frame) = system.frame() else {
+        // No recognised position: the first two states, as before frames were recognised.
+        return Ok(([0, 1], [0, 1], None));
+    };
+    let plane = frame.plane();
+    match (system.error_map, frame.heading) {
+        (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => Ok((plane, [0, 1], Some((h.state, h.convention)))),
+        _ => {
+            let e = |i: usize| system.state_error(i).expect("a difference map's states are all additive");
+            Ok((plane, [e(plane[0]), e(plane[1])], None))
         }
     }
 }

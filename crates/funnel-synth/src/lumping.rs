@@ -263,10 +263,10 @@ fn auto_lump_scale(
     }
     let evars = system.error_vars();
     for (i, state) in system.states.iter().enumerate() {
-        if !super::spec::is_additive_state(system, i) {
+        let Some(j) = super::spec::additive_error(system, i) else {
             continue;
-        }
-        let (xr, e) = (&system.reference.states[i], &evars[i]);
+        };
+        let (xr, e) = (&system.reference.states[i], &evars[j]);
         let bounds = scaled_bounds(lumpable, dynamics, bx, xr, e)?;
         if bounds.iter().all(Option::is_some) {
             return Ok(Some((state.clone(), xr.clone(), e.clone(), bounds)));

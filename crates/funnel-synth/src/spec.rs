@@ -343,13 +343,14 @@ fn interval(key: &str, v: &toml::Value) -> Result<Interval> {
     Ok(Interval { lo, hi })
 }
 
-/// True if state `i` is `x_r + e` under the system's error map (every state of a difference
-/// map; the speed of the planar vehicle's, whose position and heading errors are rotated).
-pub(crate) fn is_additive_state(system: &System, i: usize) -> bool {
-    match system.error_map {
-        funnel_core::ErrorMapKind::Difference => true,
-        funnel_core::ErrorMapKind::PlanarVehicle => i >= 3,
+/// The error variable of state `i` when it is `x_r + e` under the system's error map and may
+/// scale lumped remainders: every state of a difference map; the states of a planar vehicle's
+/// but its position, whose errors are rotated, and its heading, whose error is wrapped.
+pub(crate) fn additive_error(system: &System, i: usize) -> Option<usize> {
+    if system.heading_state() == Some(i) {
+        return None;
     }
+    system.state_error(i)
 }
 
 fn uint(t: &toml::Table, key: &str, default: u32, range: std::ops::RangeInclusive<u32>) -> Result<u32> {
@@ -761,13 +762,13 @@ impl SynthesisSpec {
                 system.states.iter().position(|x| x == name).ok_or_else(|| {
                     err("lump_scale", format!("`{name}` is not a state ({})", system.states.join(", ")))
                 })?;
-            if !is_additive_state(system, i) {
+            let Some(j) = additive_error(system, i) else {
                 return Err(err(
                     "lump_scale",
                     format!("state `{name}` is not of the form x_r + e under the error map"),
                 ));
-            }
-            let e = system.error_vars()[i].clone();
+            };
+            let e = system.error_vars()[j].clone();
             spec.lump_scale = Some((system.reference.states[i].clone(), e));
         }
         if spec.feedforward && system.inputs.len() != system.reference.inputs.len() {

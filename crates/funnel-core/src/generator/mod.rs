@@ -719,9 +719,10 @@ impl FunnelEvaluator {
     ///
     /// For `difference` errors this is [`FunnelEvaluator::project`] on the same indices,
     /// centred at the reference. For `planar_vehicle` the position errors live in the
-    /// reference frame, `(e_along, e_cross) = M (Δx, Δy)` with the symmetric orthogonal
-    /// `M = [[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]`, so the world ellipse has centre
-    /// `p_r + M c` and shape `M Σ M` (only `states = [0, 1]`, the position, is supported).
+    /// reference frame, `Δp = R (e_along, e_cross)` with `R = [t n]` the frame's axes at the
+    /// reference heading ([`crate::frame`]; `R = [[sin θ_r, cos θ_r], [cos θ_r, −sin θ_r]]` in
+    /// the paper's convention), so the world ellipse has centre `p_r + R c` and shape `R Σ Rᵀ`
+    /// (only `states` = the frame's plane, the position, is supported).
     pub fn world_ellipse(&self, system: &System, t: f64, xr: &[f64], states: &[usize]) -> Result<Ellipsoid> {
         if xr.len() != system.n_states() {
             return Err(CoreError::Generator(format!(
@@ -730,22 +731,28 @@ impl FunnelEvaluator {
                 system.n_states()
             )));
         }
-        let el = self.project(t, xr, states)?;
         match system.error_map {
             ErrorMapKind::Difference => {
+                let el = self.project(t, xr, states)?;
                 let offset = DVector::from_iterator(states.len(), states.iter().map(|&i| xr[i]));
                 Ok(Ellipsoid { center: &el.center + offset, shape: el.shape })
             }
             ErrorMapKind::PlanarVehicle => {
-                if states != [0, 1] {
-                    return Err(CoreError::Generator(
-                        "for planar_vehicle errors the world cross-section is only defined on the position, states [0, 1]".into(),
-                    ));
+                let frame = system.frame().expect("a planar_vehicle system has a frame");
+                let plane = frame.plane();
+                if states != plane {
+                    return Err(CoreError::Generator(format!(
+                        "for planar_vehicle errors the world cross-section is only defined on the position, states {plane:?}"
+                    )));
                 }
-                let (s, c) = xr[2].sin_cos();
-                let m = DMatrix::from_row_slice(2, 2, &[s, c, c, -s]);
-                let center = DVector::from_column_slice(&[xr[0], xr[1]]) + &m * &el.center;
-                let shape = &m * &el.shape * &m;
+                // The position errors are e_along, e_cross: errors 0 and 1.
+                let el = self.project(t, xr, &[0, 1])?;
+                let h = frame.heading.expect("a planar_vehicle frame has a heading");
+                let (t, n) = h.convention.axes(xr[h.state]);
+                // Δp = e_along t + e_cross n: the columns of R are t and n.
+                let m = DMatrix::from_row_slice(2, 2, &[t[0], n[0], t[1], n[1]]);
+                let center = DVector::from_column_slice(&[xr[plane[0]], xr[plane[1]]]) + &m * &el.center;
+                let shape = &m * &el.shape * m.transpose();
                 Ok(Ellipsoid { center, shape })
             }
         }
