@@ -11,8 +11,8 @@
 //!   its own swept margin (see [`crate::validity`]) and tested against the workspace and the
 //!   obstacles present within half a sub-step;
 //! * **switching**: the level rule ([`crate::switching::track_levels`]) at every joint where the
-//!   generator changes, with the car's between-samples margins
-//!   ([`crate::model::CarModel::chord_margins`]) for the shells' boxes;
+//!   generator changes, with the reference model's between-samples margins
+//!   ([`crate::model::ReferenceModel::chord_margins`]) for the shells' boxes;
 //! * **the goal**: the final cross-section inside the goal region; **the start**: the true
 //!   start inside the first funnel.
 //!
@@ -27,7 +27,7 @@
 use crate::check_levels;
 use crate::collision::Ellipse;
 use crate::goal::GoalRegion;
-use crate::model::CarModel;
+use crate::model::ReferenceModel;
 use crate::plan::{Plan, PlanError};
 use crate::scene::Shape;
 use crate::section::FunnelSection;
@@ -119,7 +119,14 @@ struct Derived {
     evaluators: Vec<FunnelEvaluator>,
     /// Per generator, the reference's between-samples margins at its segments' step.
     chords: Vec<Vec<f64>>,
-    car: Option<CarModel>,
+    /// The reference model, for motion bounds between samples (the same the planners use;
+    /// `None` when the system's reference cannot be planned with, and the rates at both ends
+    /// of each sub-step bound the motion instead).
+    model: Option<Box<dyn ReferenceModel>>,
+    /// The position states of the plane.
+    plane: [usize; 2],
+    /// The heading state, if the system has one.
+    heading: Option<usize>,
     validity: ValidityChecker,
     goal: GoalRegion,
 }
@@ -145,23 +152,23 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
         return crate::check_coords::check_coords(plan, &system, coord, opts);
     }
     let (system, sections) = system_and_sections(plan)?;
-    let car = CarModel::detect(&system);
-    let chords = plan
-        .generators
-        .iter()
-        .enumerate()
-        .map(|(gi, g)| {
+    let model = crate::model::for_generators(&system, &plan.generators).ok();
+    let chords = (0..plan.generators.len())
+        .map(|gi| {
             let dt = plan.segments.iter().filter(|s| s.generator == gi).map(|s| s.dt).fold(0.0, f64::max);
-            match car {
-                Some(c) => c.chord_margins(&system, &g.region, dt),
+            match &model {
+                Some(m) => m.chord_margins(gi, dt),
                 None => vec![f64::INFINITY; system.reference.states.len()],
             }
         })
         .collect();
+    let plane = plan_plane(&system);
     let d = Derived {
         evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
         chords,
-        car,
+        model,
+        plane,
+        heading: system.frame().and_then(|f| f.heading).map(|h| h.state),
         validity: ValidityChecker::new(&plan.scene),
         goal: GoalRegion::new(plan.scene.goal.clone()),
         system,
@@ -235,6 +242,12 @@ fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), Plan
         .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     Ok((system, sections))
+}
+
+/// The position states of a system's plane: its frame's, or the first two states when it has
+/// no frame (see [`crate::section::position_plane`]).
+pub(crate) fn plan_plane(system: &System) -> [usize; 2] {
+    system.frame().map_or([0, 1], |f| f.plane())
 }
 
 /// The system of the plan's generators, all checked to be for the same system.
@@ -326,13 +339,17 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                     let hq = seg.dt / SCENE_SUB as f64;
                     let mut yq = y.clone();
                     rk4_step(&mut held, 0.0, &mut yq, hq, &mut ws);
-                    let (speed, turn) = match d.car {
-                        Some(car) => car.motion_bound(&y, u, hq),
+                    let (speed, turn) = match &d.model {
+                        Some(m) => {
+                            let b = m.motion_bound(seg.generator, &y, u, hq);
+                            (b.speed, b.turn)
+                        }
                         None => {
                             d.system.f_ref(&y, u, &mut f0);
                             d.system.f_ref(&yq, u, &mut f1);
-                            let sp = f0[0].hypot(f0[1]).max(f1[0].hypot(f1[1]));
-                            let tr = if n > 2 { f0[2].abs().max(f1[2].abs()) } else { 0.0 };
+                            let [i, j] = d.plane;
+                            let sp = f0[i].hypot(f0[j]).max(f1[i].hypot(f1[j]));
+                            let tr = d.heading.map_or(0.0, |h| f0[h].abs().max(f1[h].abs()));
                             (sp, tr)
                         }
                     };
@@ -436,15 +453,16 @@ fn simulate(
             let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
             out.max_level = out.max_level.max(level / bound);
             out.escaped |= level > bound + 1e-6;
-            out.collided |= !position_free(plan, [x[0], x[1]], t);
+            let [i, j] = d.plane;
+            out.collided |= !position_free(plan, [x[i], x[j]], t);
             if let Some(p) = out.positions.as_mut() {
                 if k % 10 == 0 || k + 1 == traj.len() {
-                    p.push((t, [x[0], x[1]]));
+                    p.push((t, [x[i], x[j]]));
                 }
             }
         }
         let last = traj.state(traj.len() - 1);
-        out.missed_goal = !plan.scene.goal.contains([last[0], last[1]]);
+        out.missed_goal = !plan.scene.goal.contains([last[d.plane[0]], last[d.plane[1]]]);
         Ok(out)
     };
     let all = run_trials(opts, run)?;

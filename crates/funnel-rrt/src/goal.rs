@@ -29,6 +29,14 @@ impl GoalRegion {
         Self { shape, bounds }
     }
 
+    /// True if the point `p` lies in the region's bounding box: a funnel's cross-section holds
+    /// its reference's position (`V̂(0) < β`), so a funnel whose reference is outside the box is
+    /// not in the goal — the cheap test the planners make before [`Self::reached`].
+    #[inline]
+    pub fn may_hold(&self, p: [f64; 2]) -> bool {
+        p[0] >= self.bounds[0] && p[0] <= self.bounds[2] && p[1] >= self.bounds[1] && p[1] <= self.bounds[3]
+    }
+
     /// The region's shape.
     pub fn shape(&self) -> &Shape {
         &self.shape

@@ -8,7 +8,7 @@
 
 use crate::collision::Ellipse;
 use crate::goal::GoalRegion;
-use crate::model::{CarLimits, CarModel};
+use crate::model::{ModelError, ReferenceModel, RegionIndex};
 use crate::scene::{Scene, SceneError};
 use crate::section::FunnelSection;
 use crate::validity::{Validity, ValidityChecker};
@@ -45,6 +45,10 @@ pub enum PlanningError {
     /// The planner has no steering for this system's reference model.
     #[error("{0}")]
     Unsupported(String),
+    /// The system's reference model cannot be planned with (no position, an unbounded
+    /// motion).
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// The search ended without a plan (the waypoint planner's: no chain of legs), with why.
     #[error("no plan: {0}")]
     NotFound(String),
@@ -77,10 +81,10 @@ pub struct Problem {
     pub system: System,
     /// Each generator's position cross-section.
     pub sections: Vec<FunnelSection>,
-    /// The car model of the system's reference.
-    pub car: CarModel,
-    /// Each generator's limits for the car.
-    pub limits: Vec<CarLimits>,
+    /// The reference model of the system, with each generator's limits.
+    pub model: Box<dyn ReferenceModel>,
+    /// Each generator's region, indexed for admissibility tests.
+    pub(crate) regions: Vec<RegionIndex>,
     /// The validity checker of the scene.
     pub validity: ValidityChecker,
     /// The goal.
@@ -160,30 +164,56 @@ impl Problem {
                 ),
             });
         }
-        let car = CarModel::detect(&system).ok_or_else(|| {
-            PlanningError::Unsupported(format!(
-                "the RRT steers the kinematic car reference model (ẋ = v sin θ, ẏ = v cos θ, θ̇ = v u/l, v̇ = a); the system `{}` has another reference model",
-                system.name
-            ))
-        })?;
+        if let (None, Some(why)) = (system.frame(), system.frame_error()) {
+            return Err(ModelError::NoPosition { system: system.name.clone(), why: why.to_string() }.into());
+        }
+        let model = crate::model::for_generators(&system, &generators)?;
         let mut sections = Vec::new();
-        let mut limits = Vec::new();
         for (i, g) in generators.iter().enumerate() {
             let s = FunnelSection::new(g, &system).map_err(|e| gen_err(i, g, e.message))?;
             if !s.is_fixed() {
                 return Err(gen_err(i, g, "V̂ depends on the reference or on time; the planner's swept check between samples needs a cross-section of fixed shape".into()));
             }
+            if g.region.horizon().is_some() {
+                return Err(gen_err(
+                    i,
+                    g,
+                    "the region is time-varying; the RRT plans with time-invariant generators".into(),
+                ));
+            }
+            let m = model.top_motion(i);
+            if !(m.speed.is_finite() && m.turn.is_finite()) {
+                return Err(gen_err(
+                    i,
+                    g,
+                    format!(
+                        "its region does not bound how fast the reference moves (speed ≤ {}, turn rate ≤ {}): bound the states and inputs the position's and heading's reference dynamics use",
+                        m.speed, m.turn
+                    ),
+                ));
+            }
+            if m.speed <= 0.0 {
+                return Err(gen_err(i, g, "its region does not let the reference's position move".into()));
+            }
+            if let Some(why) = model.steering_refusal(i) {
+                return Err(gen_err(i, g, why));
+            }
             sections.push(s);
-            limits.push(CarLimits::from_region(&car, &system, &g.region).map_err(|e| gen_err(i, g, e.0))?);
         }
+        let regions: Vec<RegionIndex> = generators.iter().map(RegionIndex::new).collect();
         let validity = ValidityChecker::new(&scene);
         let goal = GoalRegion::new(scene.goal.clone());
-        // The goal must hold some funnel at some heading.
-        let headings = (0..72).map(|k| -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0);
+        // The goal must hold some funnel (at some heading, for a model with one).
         let mut probe = scene.start.clone();
+        let headings: Vec<Option<f64>> = match model.heading() {
+            Some(_) => (0..72).map(|k| Some(-std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0)).collect(),
+            None => vec![None],
+        };
         let fits = sections.iter().any(|s| {
-            goal.can_hold(headings.clone().filter_map(|th| {
-                probe[2] = th;
+            goal.can_hold(headings.iter().filter_map(|th| {
+                if let (Some(th), Some(h)) = (th, model.heading()) {
+                    probe[h] = *th;
+                }
                 s.at(0.0, &probe)
             }))
         });
@@ -245,8 +275,8 @@ impl Problem {
             generators,
             system,
             sections,
-            car,
-            limits,
+            model,
+            regions,
             validity,
             goal,
             start_reference,

@@ -76,6 +76,7 @@ impl Plan {
                 reference: Vec::new(),
                 tree: Vec::new(),
                 runs: Vec::new(),
+                start: None,
             }
         } else {
             PlanView::of(&self.data).map_err(err)?

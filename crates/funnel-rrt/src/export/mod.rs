@@ -32,6 +32,9 @@ pub struct PlanView<'a> {
     pub tree: Vec<Vec<[f64; 2]>>,
     /// Closed-loop runs of the true system, each `(plan time, [x, y])` in time order; may be empty.
     pub runs: Vec<Vec<(f64, [f64; 2])>>,
+    /// The true start's position, when known (else the pictures take the start's first two
+    /// entries, or the first reference point).
+    pub start: Option<[f64; 2]>,
 }
 
 impl<'a> PlanView<'a> {
@@ -42,14 +45,16 @@ impl<'a> PlanView<'a> {
     /// across, `x_i` up, the funnel's interval of `x_i` at each sample.
     pub fn of(plan: &'a Plan) -> Result<Self, crate::plan::PlanError> {
         if let Some((sections, reference)) = crate::check_coords::coords_picture(plan)? {
-            return Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new() });
+            return Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new(), start: None });
         }
         let sections = crate::check::plan_sections(plan)?;
+        let [i, j] = crate::check::plan_plane(&crate::check::plan_system(plan)?);
         let reference = plan
             .samples()
-            .map(|(t, k, j)| (t, [plan.segments[k].states[j][0], plan.segments[k].states[j][1]]))
+            .map(|(t, k, s)| (t, [plan.segments[k].states[s][i], plan.segments[k].states[s][j]]))
             .collect();
-        Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new() })
+        let start = (plan.start.len() > i.max(j)).then(|| [plan.start[i], plan.start[j]]);
+        Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new(), start })
     }
 }
 
@@ -161,6 +166,7 @@ pub(crate) mod test_support {
             reference: reference.clone(),
             tree: vec![vec![[-3.0, -6.0], [-2.0, -5.0]], vec![[-2.0, -5.0], [-1.0, -5.5]]],
             runs: vec![reference.iter().map(|&(t, p)| (t, [p[0] + 0.05, p[1] - 0.02])).collect()],
+            start: None,
         }
     }
 

@@ -538,7 +538,9 @@ fn shape_bbox(shape: &Shape) -> Option<[f64; 4]> {
 /// The start position: the plan's start, else the scene's, else the first reference point.
 fn start_position(view: &PlanView) -> Option<[f64; 2]> {
     let from = |v: &[f64]| (v.len() >= 2).then(|| [v[0], v[1]]).filter(|&p| finite2(p));
-    from(&view.plan.start)
+    view.start
+        .filter(|&p| finite2(p))
+        .or_else(|| from(&view.plan.start))
         .or_else(|| from(&view.plan.scene.start))
         .or_else(|| view.reference.iter().map(|&(_, p)| p).find(|&p| finite2(p)))
 }
@@ -809,7 +811,7 @@ mod tests {
         p.scene.goal = Shape::Disc { center: [f64::NAN, 0.0], radius: 1.0 };
         p.start.clear();
         p.scene.start.clear();
-        let v = PlanView { plan: &p, sections: vec![], reference: vec![], tree: vec![], runs: vec![] };
+        let v = PlanView { plan: &p, sections: vec![], reference: vec![], tree: vec![], runs: vec![], start: None };
         well_formed(&plan_svg(&v));
     }
 

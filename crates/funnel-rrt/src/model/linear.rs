@@ -10,11 +10,23 @@
 //! Discretisation with the input held over a step `h`: `x_{k+1} = Φ x_k + Γ u_k` with
 //! `Φ = e^{Ah}` and `Γ = ∫₀ʰ e^{As} ds B`, both read off the augmented exponential
 //! `exp(h [[A, B], [0, 0]]) = [[Φ, Γ], [0, I]]`.
+//!
+//! **Steering** ([`LinearReference`]) is exact: over `N` steps of `h` the end state is
+//! `x_N = Φᴺ x_0 + G u`, `G = [Φᴺ⁻¹Γ … ΦΓ Γ]`, so the held inputs of least energy that reach a
+//! state `x*` are `u = Gᵀ(GGᵀ)⁻¹(x* − Φᴺ x_0)` (`G` has full row rank when the pair is
+//! controllable and `N m ≥ n`). The steering tries horizons from the shortest the region's speed
+//! allows upwards and keeps the first whose inputs lie in the region's input box. Towards a
+//! workspace target the wanted state is the start with the position at the target and the
+//! other states moved least (in norm) so that the position's rate `(Ax)_p` is the wanted
+//! velocity.
 
-use funnel_core::System;
-use nalgebra::DMatrix;
+use super::{Motion, Phase, ReferenceModel, SteerOptions, Target};
+use crate::reference_box::ReferenceBox;
+use funnel_core::{FunnelGenerator, System};
+use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::sync::{Arc, Mutex};
 
 /// Relative tolerance of the linearity check.
 pub const LINEARITY_TOL: f64 = 1e-9;
@@ -146,6 +158,218 @@ impl Discretisation {
                     + (0..u.len()).map(|j| self.gamma[(i, j)] * u[j]).sum::<f64>()
             })
             .collect()
+    }
+}
+
+/// A linear reference model with each generator's box: the [`ReferenceModel`] of the point
+/// robot, the pendulum's double integrator and every other linear reference.
+#[derive(Debug)]
+pub struct LinearReference {
+    model: LinearModel,
+    plane: [usize; 2],
+    boxes: Vec<ReferenceBox>,
+    motion: Vec<Motion>,
+    /// Discretisations by step, the last few used.
+    cache: Mutex<Vec<(u64, Arc<Discretisation>)>>,
+}
+
+impl LinearReference {
+    /// The model with the boxes of `generators`' regions (at `t = 0`; their hull over a
+    /// horizon for the motion bounds). `Ok(None)` never happens today; the option leaves room
+    /// for models this kind declines.
+    pub fn new(
+        model: LinearModel,
+        system: &System,
+        generators: &[FunnelGenerator],
+    ) -> Result<Option<Self>, super::ModelError> {
+        let plane = system.frame().map_or([0, 1], |f| f.plane());
+        let mut boxes = Vec::new();
+        let mut motion = Vec::new();
+        for g in generators {
+            let hull = funnel_core::Region::constant(&g.region.hull());
+            let b = ReferenceBox::of(g, &hull);
+            // |ṗ_i| ≤ Σ_j |A_ij| max|x_j| + Σ_j |B_ij| max|u_j| over the region's hull.
+            let rate = |i: usize| -> f64 {
+                let mag = |lo: f64, hi: f64| lo.abs().max(hi.abs());
+                let xs = (0..model.n()).map(|j| (model.a[(i, j)], mag(b.state_lo[j], b.state_hi[j])));
+                let us = (0..model.m()).map(|j| (model.b[(i, j)], mag(b.input_lo[j], b.input_hi[j])));
+                xs.chain(us).map(|(c, m)| if c == 0.0 { 0.0 } else { c.abs() * m }).sum()
+            };
+            motion.push(Motion { speed: rate(plane[0]).hypot(rate(plane[1])), turn: 0.0 });
+            boxes.push(ReferenceBox::of(g, &g.region));
+        }
+        Ok(Some(Self { model, plane, boxes, motion, cache: Mutex::new(Vec::new()) }))
+    }
+
+    /// The exact discretisation at step `h`, cached.
+    fn disc(&self, h: f64) -> Arc<Discretisation> {
+        let key = h.to_bits();
+        let mut cache = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, d)) = cache.iter().find(|(k, _)| *k == key) {
+            return d.clone();
+        }
+        let d = Arc::new(self.model.discretise(h));
+        if cache.len() >= 8 {
+            cache.remove(0);
+        }
+        cache.push((key, d.clone()));
+        d
+    }
+
+    /// The held inputs of least energy over `n` steps of `h` from `x0` to `x1`, if they lie in
+    /// generator `g`'s input box.
+    fn least_energy(&self, g: usize, x0: &[f64], x1: &[f64], h: f64, n: usize) -> Option<Vec<Vec<f64>>> {
+        let d = self.disc(h);
+        let (nx, m) = (self.model.n(), self.model.m());
+        if n == 0 || n * m < nx {
+            return None;
+        }
+        // Columns of G, from the last step back: Γ, ΦΓ, Φ²Γ, …
+        let mut g_mat = DMatrix::zeros(nx, n * m);
+        let mut block = d.gamma.clone();
+        let mut phi_n = DMatrix::identity(nx, nx);
+        for k in (0..n).rev() {
+            g_mat.view_mut((0, k * m), (nx, m)).copy_from(&block);
+            block = &d.phi * &block;
+            phi_n = &d.phi * &phi_n;
+        }
+        let r = DVector::from_column_slice(x1) - &phi_n * DVector::from_column_slice(x0);
+        let ggt = &g_mat * g_mat.transpose();
+        let y = ggt.cholesky()?.solve(&r);
+        let u = g_mat.transpose() * y;
+        let b = &self.boxes[g];
+        let tol = 1e-9;
+        let steps: Vec<Vec<f64>> = (0..n).map(|k| (0..m).map(|j| u[k * m + j]).collect()).collect();
+        let fits = steps.iter().all(|uk| {
+            uk.iter().enumerate().all(|(j, v)| v.is_finite() && *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol)
+        });
+        fits.then_some(steps)
+    }
+
+    /// The state a target asks for: `from` with the position at the target and the other
+    /// states changed least so that the position's rate is `velocity`.
+    fn target_state(&self, from: &[f64], position: [f64; 2], velocity: [f64; 2]) -> Vec<f64> {
+        let nx = self.model.n();
+        let mut x = from.to_vec();
+        x[self.plane[0]] = position[0];
+        x[self.plane[1]] = position[1];
+        let free: Vec<usize> = (0..nx).filter(|i| !self.plane.contains(i)).collect();
+        if free.is_empty() {
+            return x;
+        }
+        // (A x)_p = v over the free states: A_pf x_f = v − A_pp x_p, least-norm change.
+        let rows = DMatrix::from_fn(2, free.len(), |r, c| self.model.a[(self.plane[r], free[c])]);
+        let now = DVector::from_fn(2, |r, _| (0..nx).map(|j| self.model.a[(self.plane[r], j)] * x[j]).sum::<f64>());
+        let want = DVector::from_column_slice(&velocity) - now;
+        if let Ok(dx) = rows.clone().svd(true, true).solve(&want, 1e-12) {
+            for (c, &i) in free.iter().enumerate() {
+                x[i] += dx[c];
+            }
+        }
+        x
+    }
+
+    fn phases_of(inputs: Vec<Vec<f64>>, h: f64) -> Vec<Phase> {
+        let mut out: Vec<Phase> = Vec::new();
+        for u in inputs {
+            match out.last_mut() {
+                Some(p) if p.input == u => p.steps += 1,
+                _ => out.push(Phase { input: u, dt: h, steps: 1 }),
+            }
+        }
+        out
+    }
+}
+
+impl ReferenceModel for LinearReference {
+    fn kind(&self) -> &'static str {
+        "linear"
+    }
+
+    fn plane(&self) -> [usize; 2] {
+        self.plane
+    }
+
+    fn heading(&self) -> Option<usize> {
+        None
+    }
+
+    fn direction(&self, x: &[f64]) -> [f64; 2] {
+        let rate = |i: usize| (0..self.model.n()).map(|j| self.model.a[(i, j)] * x[j]).sum::<f64>();
+        let v = [rate(self.plane[0]), rate(self.plane[1])];
+        let s = v[0].hypot(v[1]);
+        if s > 1e-9 {
+            [v[0] / s, v[1] / s]
+        } else {
+            [0.0, 0.0]
+        }
+    }
+
+    fn propagate(&self, x: &mut [f64], u: &[f64], h: f64) {
+        let d = self.disc(h);
+        let y = d.step(x, u);
+        x.copy_from_slice(&y);
+    }
+
+    fn top_motion(&self, g: usize) -> Motion {
+        self.motion[g]
+    }
+
+    fn chord_margins(&self, g: usize, h: f64) -> Vec<f64> {
+        let (lo, hi) = self.boxes[g].stacked();
+        self.model.chord_margins(&lo, &hi, h)
+    }
+
+    fn steer(
+        &self,
+        g: usize,
+        from: &[f64],
+        target: &Target,
+        opts: &SteerOptions,
+        _rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Phase>> {
+        let p0 = self.position(from);
+        let (dx, dy) = (target.position[0] - p0[0], target.position[1] - p0[1]);
+        let dist = dx.hypot(dy);
+        if !(dist > 1e-9) {
+            return None;
+        }
+        // Cut the target at the edge's length, and travel at the cruise speed (or a share of the
+        // region's top speed) towards it.
+        let reach = dist.min(opts.max_len);
+        let goal = [p0[0] + dx * reach / dist, p0[1] + dy * reach / dist];
+        let top = self.motion[g].speed;
+        let speed = opts.cruise_speed.unwrap_or(0.5 * top).min(0.9 * top);
+        let dir = if target.direction != [0.0, 0.0] { target.direction } else { [dx / dist, dy / dist] };
+        let x1 = self.target_state(from, goal, [speed * dir[0], speed * dir[1]]);
+        let h = opts.max_dt;
+        let shortest = (reach / top.max(1e-9) / h).ceil().max(2.0) as usize;
+        for k in [1.0, 1.5, 2.25, 3.4, 5.0] {
+            let n = ((shortest as f64) * k).ceil() as usize;
+            if let Some(u) = self.least_energy(g, from, &x1, h, n) {
+                return Some(Self::phases_of(u, h));
+            }
+        }
+        None
+    }
+
+    fn connect(&self, g: usize, from: &[f64], to: &[f64], max_dt: f64, within: f64) -> Option<Vec<Phase>> {
+        let n_max = (within / max_dt).floor() as usize;
+        if n_max < 2 {
+            return None;
+        }
+        // The fastest of a few horizons whose inputs fit, faster than `within`.
+        for frac in [0.4, 0.55, 0.7, 0.85] {
+            let n = ((n_max as f64) * frac).floor().max(1.0) as usize;
+            if let Some(u) = self.least_energy(g, from, to, max_dt, n) {
+                return Some(Self::phases_of(u, max_dt));
+            }
+        }
+        None
+    }
+
+    fn linear(&self) -> Option<&LinearModel> {
+        Some(&self.model)
     }
 }
 

@@ -2,10 +2,12 @@
 //! of a path into a plan file.
 //!
 //! Every planner works on reference *edges*: from a reference state, phases of held inputs
-//! under one generator ([`crate::model::Phase`]). [`walk`] propagates an edge exactly and checks
-//! the funnel of every sample against the scene, conservatively in between (see
-//! [`crate::validity`]); it is the one place where "this reference is safe" is decided while
-//! planning. [`crate::check`] re-decides it from the plan file alone.
+//! under one generator ([`crate::model::Phase`]). [`walk`] propagates an edge with the problem's
+//! reference model ([`crate::model::ReferenceModel`]), checks that every sample is admissible
+//! for the generator, and checks the funnel of every sample against the scene, conservatively in
+//! between (see [`crate::validity`]); it is the one place where "this reference is safe" is
+//! decided while planning. [`crate::check`] re-decides it from the plan file alone. No planner
+//! names a robot: each asks the reference model to propagate, bound and steer.
 
 pub mod assemble;
 pub mod rrt;
@@ -35,11 +37,10 @@ pub struct SampleRule {
 impl SampleRule {
     /// The rule of generator `g` for samples `spacing` metres apart at the top speed.
     pub fn new(problem: &Problem, g: usize, spacing: f64) -> Result<Self, PlanningError> {
-        let lim = &problem.limits[g];
-        let vmax = lim.speed[0].abs().max(lim.speed[1].abs());
-        let max_dt = spacing / vmax;
+        let m = problem.model.top_motion(g);
+        let max_dt = spacing / m.speed;
         let reach = problem.sections[g].reach().unwrap_or(0.0);
-        let delta = swept_margin(max_dt, vmax, reach, vmax * lim.kappa_max);
+        let delta = swept_margin(max_dt, m.speed, reach, m.turn);
         let swept = problem.sections[g].grown(delta).ok_or_else(|| PlanningError::Generator {
             index: g,
             name: problem.generators[g].name.clone(),
@@ -55,13 +56,22 @@ pub struct WalkResult {
     /// Steps whose end sample is valid, from the start (a prefix of the edge).
     pub valid_steps: usize,
     /// The state after the valid steps.
-    pub end: [f64; 4],
+    pub end: Vec<f64>,
     /// Plan time after the valid steps.
     pub end_time: f64,
     /// True if the walk stopped because the funnel at its end lies in the goal.
     pub reached_goal: bool,
     /// Why it stopped early, if it hit something.
-    pub blocked: Option<Validity>,
+    pub blocked: Option<Blocked>,
+}
+
+/// Why a walk stopped before the edge's end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blocked {
+    /// A sample's funnel is not free in the scene.
+    Scene(Validity),
+    /// A sample left the generator's region.
+    Inadmissible,
 }
 
 /// What [`walk`] needs besides the edge.
@@ -72,7 +82,7 @@ pub struct WalkSpec<'a> {
     /// Its sample rule.
     pub rule: &'a SampleRule,
     /// The start state and plan time.
-    pub start: ([f64; 4], f64),
+    pub start: (&'a [f64], f64),
     /// The edge's phases.
     pub phases: &'a [Phase],
     /// Check the start sample too (a change of generator happens there).
@@ -81,42 +91,59 @@ pub struct WalkSpec<'a> {
     pub stop_at_goal: bool,
 }
 
-/// Propagates an edge exactly and checks every sample: each sample's cross-section grown by
-/// the rule's margin must be free of the workspace boundary and of every obstacle present
-/// within half a step of it. Stops at the first invalid sample (the valid prefix is returned)
-/// or, if asked, at the first sample whose funnel lies in the goal. No heap allocation.
+/// Relative slack of the admissibility test, for the rounding of propagation.
+const ADMISSIBLE_TOL: f64 = 1e-9;
+
+/// Propagates an edge and checks every sample: the reference state with its held input must be
+/// in the generator's region, and the sample's cross-section grown by the rule's margin must be
+/// free of the workspace boundary and of every obstacle present within half a step of it. Stops
+/// at the first invalid sample (the valid prefix is returned) or, if asked, at the first sample
+/// whose funnel lies in the goal. One allocation (the state) per walk.
 pub fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> WalkResult {
     let g = spec.generator;
     let section = &problem.sections[g];
+    let region = &problem.regions[g];
     let hw = 0.5 * spec.rule.max_dt;
-    let (mut x, mut t) = spec.start;
-    let sample = |x: &[f64; 4], t: f64, checks: &mut u64| -> Validity {
+    let (x0, mut t) = spec.start;
+    let mut x = x0.to_vec();
+    let sample = |x: &[f64], t: f64, checks: &mut u64| -> Validity {
         match spec.rule.swept.at(0.0, x) {
             Some(e) => problem.validity.check(&e, [t - hw, t + hw], checks),
             None => Validity::OutsideWorkspace,
         }
     };
-    let mut out = WalkResult { valid_steps: 0, end: x, end_time: t, reached_goal: false, blocked: None };
+    let mut out = WalkResult { valid_steps: 0, end: x.clone(), end_time: t, reached_goal: false, blocked: None };
     if spec.check_start {
-        let v = sample(&x, t, checks);
-        if v != Validity::Free {
-            out.blocked = Some(v);
+        let first = spec.phases.first().map(|p| p.input.as_slice());
+        let v = match first {
+            Some(u) if !region.contains(&x, u, 0.0, ADMISSIBLE_TOL) => Some(Blocked::Inadmissible),
+            _ => Some(Blocked::Scene(sample(&x, t, checks))).filter(|b| *b != Blocked::Scene(Validity::Free)),
+        };
+        if v.is_some() {
+            out.blocked = v;
             return out;
         }
     }
     for p in spec.phases {
         for _ in 0..p.steps {
-            problem.car.step(&mut x, &p.input, p.dt);
+            problem.model.propagate(&mut x, &p.input, p.dt);
             t += p.dt;
-            let v = sample(&x, t, checks);
-            if v != Validity::Free {
-                out.blocked = Some(v);
+            let v = if region.contains(&x, &p.input, 0.0, ADMISSIBLE_TOL) {
+                Some(Blocked::Scene(sample(&x, t, checks))).filter(|b| *b != Blocked::Scene(Validity::Free))
+            } else {
+                Some(Blocked::Inadmissible)
+            };
+            if v.is_some() {
+                out.blocked = v;
                 return out;
             }
             out.valid_steps += 1;
-            out.end = x;
+            out.end.copy_from_slice(&x);
             out.end_time = t;
-            if spec.stop_at_goal && section.at(0.0, &x).is_some_and(|e| problem.goal.reached(&e)) {
+            if spec.stop_at_goal
+                && problem.goal.may_hold(problem.model.position(&x))
+                && section.at(0.0, &x).is_some_and(|e| problem.goal.reached(&e))
+            {
                 out.reached_goal = true;
                 return out;
             }
@@ -133,7 +160,7 @@ pub fn truncate(phases: &[Phase], mut steps: usize) -> Vec<Phase> {
             break;
         }
         let k = p.steps.min(steps);
-        out.push(Phase { input: p.input, dt: p.dt, steps: k });
+        out.push(Phase { input: p.input.clone(), dt: p.dt, steps: k });
         steps -= k;
     }
     out

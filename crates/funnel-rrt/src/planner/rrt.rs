@@ -1,24 +1,28 @@
 //! The funnel-tree RRT.
 //!
 //! Nodes are reference states with their plan time and generator; an edge is a reference
-//! segment generated inside the generator's region — the exact curvature-bounded path towards
-//! a sampled pose, cut at a maximum length, with a speed ramp to the cruise speed — and is kept
-//! (its valid prefix) only when the funnel of every sample is free ([`super::walk`]). Under one
+//! segment generated inside the generator's region by the reference model's steering towards a
+//! sampled target ([`crate::model::ReferenceModel::steer`]: for the kinematic car the exact
+//! curvature-bounded path towards a sampled pose with a speed ramp to the cruise speed, for a
+//! linear model the least-energy inputs to a state at the target, for the general model the
+//! best of several sampled held inputs), cut at a maximum length, and is kept (its valid
+//! prefix) only when every sample is admissible and its funnel is free ([`super::walk`]). Under one
 //! time-invariant generator, edges concatenate with no further check: the funnel is an
 //! invariant tube while the reference stays in the region. A child edge may change generator
 //! at its node only where the switching test holds ([`crate::switching::can_switch`]) and the
 //! node's reference is admissible for the new generator.
 //!
-//! Samples are poses drawn uniformly in the workspace or, with probability `goal_bias`, a
-//! point of the goal region approached from the nearest node. Nearest neighbours come from a
-//! k-d tree over `(x, y, w cos θ, w sin θ)`, a cheap proxy for the curvature-bounded path
-//! length (`w` is `heading_weight` turning radii). The search stops at the first node whose
+//! Targets are positions with a direction of travel drawn uniformly in the workspace or, with
+//! probability `goal_bias`, a point of the goal region approached from the nearest node.
+//! Nearest neighbours come from a k-d tree over `(x, y, w d_x, w d_y)`, `d` the direction of
+//! travel the model gives a state (the heading's, for a vehicle) — for the car a cheap proxy for
+//! the curvature-bounded path length (`w` is `heading_weight` turning radii, or `heading_weight`
+//! edge lengths for a model without turns). The search stops at the first node whose
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
 use super::{positive, truncate, walk, SampleRule, WalkSpec};
-use crate::model::car::{dubins_pieces, phases_along};
-use crate::model::Phase;
+use crate::model::{Phase, SteerOptions, Target};
 use crate::plan::{Plan, PlanStats};
 use crate::problem::{PlanningError, Problem};
 use crate::switching::can_switch;
@@ -101,7 +105,7 @@ impl PlannerOptions {
 /// A node of the funnel tree.
 #[derive(Clone, Debug)]
 pub(crate) struct Node {
-    pub state: [f64; 4],
+    pub state: Vec<f64>,
     pub time: f64,
     pub parent: Option<usize>,
     pub generator: usize,
@@ -136,22 +140,19 @@ impl Neighbours {
         Self { kd: MutableKdTree::default(), keys: Vec::new(), kd_ok: true, w }
     }
 
-    fn key(&self, x: &[f64; 4]) -> [f64; 4] {
-        let (s, c) = x[2].sin_cos();
-        // Heading from +y: the direction is (sin θ, cos θ).
-        [x[0], x[1], self.w * s, self.w * c]
+    /// `(x, y, w d_x, w d_y)` of a position and a direction of travel.
+    fn key(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 4] {
+        [p[0], p[1], self.w * d[0], self.w * d[1]]
     }
 
-    fn add(&mut self, x: &[f64; 4]) {
-        let k = self.key(x);
+    fn add(&mut self, k: [f64; 4]) {
         if self.kd_ok && self.kd.add(&k, self.keys.len() as u32).is_err() {
             self.kd_ok = false;
         }
         self.keys.push(k);
     }
 
-    fn nearest(&self, x: &[f64; 4]) -> usize {
-        let q = self.key(x);
+    fn nearest(&self, q: [f64; 4]) -> usize {
         if self.kd_ok {
             return self.kd.query(&q).nearest_one::<SquaredEuclidean<f64>>().execute().item as usize;
         }
@@ -159,7 +160,7 @@ impl Neighbours {
         (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
     }
 
-    /// The node nearest in position alone (heading ignored).
+    /// The node nearest in position alone (direction ignored).
     fn nearest_position(&self, p: [f64; 2]) -> usize {
         let d = |k: &[f64; 4]| (k[0] - p[0]).powi(2) + (k[1] - p[1]).powi(2);
         (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
@@ -173,17 +174,24 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let ng = problem.generators.len();
     let rules = (0..ng).map(|g| SampleRule::new(problem, g, opts.sample_spacing)).collect::<Result<Vec<_>, _>>()?;
-    let cruise = |g: usize| {
-        let s = problem.limits[g].speed;
-        opts.cruise_speed.unwrap_or(s[1]).clamp(s[0], s[1])
-    };
-    let sr = &problem.start_reference;
-    let root = [sr[0], sr[1], sr[2], sr[3]];
-    let turning_radius = problem.limits.iter().map(|l| 1.0 / l.kappa_max).fold(0.0, f64::max);
-    let mut nn = Neighbours::new(opts.heading_weight * turning_radius);
+    let model = problem.model.as_ref();
+    let root = problem.start_reference.clone();
+    // The metric's direction weight: turning radii for a model that turns, else edge lengths.
+    let radius = (0..ng)
+        .map(|g| {
+            let m = model.top_motion(g);
+            if m.turn > 0.0 {
+                m.speed / m.turn
+            } else {
+                opts.max_edge_length
+            }
+        })
+        .fold(0.0, f64::max);
+    let mut nn = Neighbours::new(opts.heading_weight * radius);
+    let key_of = |x: &[f64]| [model.position(x), model.direction(x)];
+    nn.add(nn.key(key_of(&root)[0], key_of(&root)[1]));
     let mut nodes =
         vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
-    nn.add(&root);
     let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
     let ws = problem.scene.workspace;
     let mut goal_node = None;
@@ -209,17 +217,15 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         let (from, target) = if rng.gen_bool(opts.goal_bias) {
             let p = problem.goal.sample(&mut rng);
             let i = nn.nearest_position(p);
-            let s = nodes[i].state;
-            let bearing = (p[0] - s[0]).atan2(p[1] - s[1]);
-            (i, [p[0], p[1], bearing + 0.3 * (rng.gen::<f64>() - 0.5)])
+            let s = model.position(&nodes[i].state);
+            // Approach the goal point from the node, give or take a little.
+            let bearing = model.angle_of([p[0] - s[0], p[1] - s[1]]) + 0.3 * (rng.gen::<f64>() - 0.5);
+            (i, Target { position: p, direction: model.direction_at(bearing) })
         } else {
-            let q = [
-                rng.gen_range(ws[0]..=ws[2]),
-                rng.gen_range(ws[1]..=ws[3]),
-                rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
-                0.0,
-            ];
-            (nn.nearest(&q), [q[0], q[1], q[2]])
+            let p = [rng.gen_range(ws[0]..=ws[2]), rng.gen_range(ws[1]..=ws[3])];
+            let a = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let d = model.direction_at(a);
+            (nn.nearest(nn.key(p, d)), Target { position: p, direction: d })
         };
         let node = &nodes[from];
         // A change of generator, where the switching test allows it.
@@ -227,8 +233,7 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         let mut check_start = false;
         if ng > 1 && rng.gen_bool(opts.switch_bias) {
             let h = (g + 1 + rng.gen_range(0..ng - 1)) % ng;
-            let lim = &problem.limits[h];
-            let admissible = node.state[3] >= lim.speed[0] && node.state[3] <= lim.speed[1];
+            let admissible = problem.regions[h].contains_state(&node.state, 0.0, 1e-9);
             let ok = admissible
                 && can_switch(problem.sections[g].evaluator(), 0.0, problem.sections[h].evaluator(), 0.0, &node.state)
                     .unwrap_or(false);
@@ -237,14 +242,13 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
                 check_start = true;
             }
         }
-        let lim = &problem.limits[g];
-        let s = node.state;
-        let Some(pieces) = dubins_pieces([s[0], s[1], s[2]], target, lim.kappa_max) else { continue };
-        let phases = phases_along(&problem.car, lim, &pieces, s[3], cruise(g), opts.max_edge_length, rules[g].max_dt);
+        let steer =
+            SteerOptions { max_len: opts.max_edge_length, max_dt: rules[g].max_dt, cruise_speed: opts.cruise_speed };
+        let Some(phases) = model.steer(g, &node.state, &target, &steer, &mut rng) else { continue };
         let spec = WalkSpec {
             generator: g,
             rule: &rules[g],
-            start: (s, node.time),
+            start: (&node.state, node.time),
             phases: &phases,
             check_start,
             stop_at_goal: true,
@@ -255,8 +259,9 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
             continue;
         }
         let kept = truncate(&phases, w.valid_steps);
+        let [p, d] = key_of(&w.end);
+        nn.add(nn.key(p, d));
         nodes.push(Node { state: w.end, time: w.end_time, parent: Some(from), generator: g, phases: kept });
-        nn.add(&w.end);
         if w.reached_goal {
             goal_node = Some(nodes.len() - 1);
         }
@@ -286,16 +291,17 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
 
 /// Every tree edge as a polyline of reference positions.
 fn tree_polylines(problem: &Problem, nodes: &[Node]) -> Vec<Vec<[f64; 2]>> {
+    let model = problem.model.as_ref();
     nodes
         .iter()
         .filter_map(|n| {
             let p = n.parent?;
-            let mut x = nodes[p].state;
-            let mut line = vec![[x[0], x[1]]];
+            let mut x = nodes[p].state.clone();
+            let mut line = vec![model.position(&x)];
             for ph in &n.phases {
                 for _ in 0..ph.steps {
-                    problem.car.step(&mut x, &ph.input, ph.dt);
-                    line.push([x[0], x[1]]);
+                    model.propagate(&mut x, &ph.input, ph.dt);
+                    line.push(model.position(&x));
                 }
             }
             Some(line)

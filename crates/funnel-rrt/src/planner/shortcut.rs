@@ -1,9 +1,11 @@
-//! Shortcutting: replace a stretch of the path between two of its nodes by the direct
-//! curvature-bounded path, when that is faster and every constraint still holds.
+//! Shortcutting: replace a stretch of the path between two of its nodes by the reference
+//! model's exact connection between them ([`crate::model::ReferenceModel::connect`]: the
+//! curvature-bounded path with a speed ramp for the car, least-energy inputs for a linear
+//! model), when that is faster and every constraint still holds. A model without exact
+//! steering keeps the path as the tree found it.
 //!
-//! A shortcut from node `i` to node `j` drives the exact path between their poses with a speed
-//! ramp that ends at node `j`'s speed, under the generator the path already uses there, so the
-//! rest of the path is unchanged — except in time: it now starts earlier, so where obstacles
+//! A shortcut from node `i` to node `j` lands exactly on node `j`'s state, under the generator
+//! the path already uses there, so the rest of the path is unchanged — except in time: it now starts earlier, so where obstacles
 //! have time windows the rest is walked again at its new times before the shortcut is kept.
 //! The path's edges are first split every [`SPLIT_STEPS`] steps, so that corners can be cut
 //! anywhere, not only at tree nodes. Then one greedy pass from the start, trying the farthest
@@ -11,7 +13,6 @@
 
 use super::rrt::Node;
 use super::{walk, SampleRule, WalkSpec};
-use crate::model::car::{dubins_pieces, phases_along};
 use crate::model::Phase;
 use crate::problem::Problem;
 
@@ -26,21 +27,21 @@ fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
     out.push(first);
     for node in it {
         let prev = out.last().expect("non-empty");
-        let (mut x, mut t) = (prev.state, prev.time);
+        let (mut x, mut t) = (prev.state.clone(), prev.time);
         let mut piece: Vec<Phase> = Vec::new();
         let mut count = 0;
         for p in &node.phases {
             for _ in 0..p.steps {
-                problem.car.step(&mut x, &p.input, p.dt);
+                problem.model.propagate(&mut x, &p.input, p.dt);
                 t += p.dt;
                 match piece.last_mut() {
                     Some(last) if last.input == p.input && last.dt == p.dt => last.steps += 1,
-                    _ => piece.push(Phase { input: p.input, dt: p.dt, steps: 1 }),
+                    _ => piece.push(Phase { input: p.input.clone(), dt: p.dt, steps: 1 }),
                 }
                 count += 1;
                 if count == every {
                     out.push(Node {
-                        state: x,
+                        state: x.clone(),
                         time: t,
                         parent: None,
                         generator: node.generator,
@@ -55,7 +56,7 @@ fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
         }
         // The split end is the node itself up to rounding; keep the node's own state.
         if let Some(last) = out.last_mut() {
-            last.state = node.state;
+            last.state = node.state.clone();
             last.time = node.time;
         }
     }
@@ -97,20 +98,13 @@ fn try_join(
     if path[i + 1..=j].iter().any(|n| n.generator != g) {
         return None;
     }
-    let lim = &problem.limits[g];
-    let pieces =
-        dubins_pieces([a.state[0], a.state[1], a.state[2]], [b.state[0], b.state[1], b.state[2]], lim.kappa_max)?;
-    let phases = phases_along(&problem.car, lim, &pieces, a.state[3], b.state[3], f64::INFINITY, rules[g].max_dt);
-    let duration: f64 = phases.iter().map(|p| p.duration()).sum();
-    if duration >= b.time - a.time - 1e-9 {
-        return None;
-    }
+    let phases = problem.model.connect(g, &a.state, &b.state, rules[g].max_dt, b.time - a.time - 1e-9)?;
     let check_start = a.generator != g;
     let last = j + 1 == path.len();
     let spec = WalkSpec {
         generator: g,
         rule: &rules[g],
-        start: (a.state, a.time),
+        start: (&a.state, a.time),
         phases: &phases,
         check_start,
         stop_at_goal: last,
@@ -125,13 +119,9 @@ fn try_join(
             return None;
         }
     } else {
-        // The join must land on node j exactly (pose and speed) for the rest to stay as it is;
-        // headings are equal modulo a full turn (a loop removed is a turn of 2π less).
-        let dth = funnel_core::system::wrap_angle(w.end[2] - b.state[2]).abs();
-        let d = [w.end[0] - b.state[0], w.end[1] - b.state[1], w.end[3] - b.state[3]]
-            .iter()
-            .fold(dth, |m, v| m.max(v.abs()));
-        if d > 1e-6 {
+        // The join must land on node j exactly for the rest to stay as it is; headings are
+        // equal modulo a full turn (a loop removed is a turn of 2π less).
+        if problem.model.state_distance(&w.end, &b.state) > 1e-6 {
             return None;
         }
     }
@@ -143,7 +133,7 @@ fn try_join(
         for n in &path[j + 1..] {
             let prev = out.last().expect("non-empty");
             let node = Node {
-                state: n.state,
+                state: n.state.clone(),
                 time: n.time + shift,
                 parent: None,
                 generator: n.generator,
@@ -153,7 +143,7 @@ fn try_join(
                 let spec = WalkSpec {
                     generator: node.generator,
                     rule: &rules[node.generator],
-                    start: (prev.state, prev.time),
+                    start: (&prev.state, prev.time),
                     phases: &node.phases,
                     check_start: prev.generator != node.generator,
                     stop_at_goal: false,

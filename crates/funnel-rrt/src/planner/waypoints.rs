@@ -1,10 +1,12 @@
 //! Waypoint planning with backward chaining (the paper's "motion planning with waypoints").
 //!
 //! The plan passes through the scene's waypoints ([`crate::scene::Scene::waypoints`]) in order,
-//! from the start. Between two waypoints a **local step** (a *leg*) under one generator drives
-//! the car along a curvature-bounded path — every Dubins word, with the generator's sharpest
-//! turn and with wider ones, the alternatives when the shortest path's funnel meets an obstacle
-//! — at a constant acceleration from one waypoint's speed to the next's. A time-varying
+//! from the start. Between two waypoints a **local step** (a *leg*) under one generator is one
+//! of the reference model's exact connections between the two poses
+//! ([`crate::model::ReferenceModel::pose_connections`]; for the kinematic car every Dubins
+//! word, with the generator's sharpest turn and with wider ones, the alternatives when the
+//! shortest path's funnel meets an obstacle, at a constant acceleration from one waypoint's
+//! speed to the next's). A model without exact pose-to-pose steering is refused. A time-varying
 //! generator (accelerating from rest, stopping) is placed at the clocks where the whole leg lies
 //! in its region. A leg is **valid** when every sub-step is admissible for its generator and its
 //! funnel is free over every sub-step ([`crate::validity::substep_validity`], the checker's own
@@ -26,8 +28,7 @@
 use crate::check::{admissible, check_plan, plan_system, CheckOptions};
 use crate::check_levels;
 use crate::goal::GoalRegion;
-use crate::model::car::{dubins_words, Phase};
-use crate::model::CarModel;
+use crate::model::{Phase, PoseConnection, ReferenceModel};
 use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
 use crate::problem::PlanningError;
 use crate::scene::Scene;
@@ -118,8 +119,8 @@ struct Leg {
     /// One segment per phase from the leg's start, at plan time 0 and clock 0: the leg's clock
     /// `clock0` is added to theirs.
     segments: Vec<Segment>,
-    /// The Dubins pieces `(κ, length)` it drives.
-    pieces: [(f64, f64); 3],
+    /// What path it drives (e.g. a Dubins word with its pieces' lengths).
+    label: String,
     duration: f64,
     entry_level: f64,
 }
@@ -128,28 +129,6 @@ impl Leg {
     fn start(&self) -> &[f64] {
         &self.segments[0].states[0]
     }
-
-    /// The path as `L`, `S`, `R` pieces with their lengths, e.g. `R0.70 S0.11 R0.70`; pieces
-    /// that would print as 0.00 m are left out (the leg still drives them).
-    fn path(&self) -> String {
-        self.pieces
-            .iter()
-            .filter(|p| p.1 >= 5e-3)
-            .map(|&(k, l)| {
-                format!(
-                    "{}{l:.2}",
-                    if k < 0.0 {
-                        'L'
-                    } else if k > 0.0 {
-                        'R'
-                    } else {
-                        'S'
-                    }
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(" ")
-    }
 }
 
 /// The fixed part of the search.
@@ -157,17 +136,16 @@ struct Search<'a> {
     scene: &'a Scene,
     generators: &'a [FunnelGenerator],
     system: System,
-    car: CarModel,
+    model: Box<dyn ReferenceModel>,
     sections: Vec<FunnelSection>,
     evaluators: Vec<FunnelEvaluator>,
     /// Per generator, the between-samples margins at `max_dt`.
     chords: Vec<Vec<f64>>,
-    /// Per generator, the sharpest curvature its region allows at some clock.
-    kappa: Vec<f64>,
     /// The scene's checker with every obstacle present at all times (see [`Search::free`]).
     validity: ValidityChecker,
     goal: GoalRegion,
-    /// The start, then the waypoints: `[x, y, θ?, v?]`.
+    /// The start, then the waypoints: `[x, y, θ?, v?]` (position, heading and speed of the
+    /// model's poses).
     points: Vec<[Option<f64>; 4]>,
     opts: &'a WaypointOptions,
     expansions: usize,
@@ -218,20 +196,26 @@ pub fn plan_waypoints(
         stats: PlanStats::default(),
     };
     let system = plan_system(&probe).map_err(|e| PlanningError::Unsupported(e.0))?;
-    let car = CarModel::detect(&system).ok_or_else(|| {
-        PlanningError::Unsupported(format!(
-            "the waypoint planner steers the kinematic car reference model; the system `{}` has another",
-            system.name
-        ))
-    })?;
-    if scene.start.len() != 4 {
+    if scene.start.len() != system.n_states() {
         return Err(PlanningError::Start {
             start: scene.start.clone(),
-            message: "the car's start needs [x, y, θ, v]".into(),
+            message: format!(
+                "has {} entries; the system `{}` has {} states",
+                scene.start.len(),
+                system.name,
+                system.n_states()
+            ),
         });
     }
+    let model = crate::model::for_generators(&system, generators)?;
+    let Some((start_pose, start_speed)) = model.pose_of(&scene.start) else {
+        return Err(PlanningError::Unsupported(format!(
+            "waypoint chaining joins poses exactly; the {} reference model of `{}` has no exact pose-to-pose steering (plan the scene without waypoints, with the funnel-tree RRT)",
+            model.kind(),
+            system.name
+        )));
+    };
     let mut sections = Vec::new();
-    let mut kappa = Vec::new();
     let mut chords = Vec::new();
     for (i, g) in generators.iter().enumerate() {
         let section = FunnelSection::new(g, &system).map_err(|e| gen_err(i, e.message))?;
@@ -242,25 +226,21 @@ pub fn plan_waypoints(
             ));
         }
         sections.push(section);
-        let hull = g.region.hull();
-        let steer = &system.reference.inputs[car.input[1]];
-        let k = hull.get(steer).map_or(f64::INFINITY, |iv| (-iv.lo).min(iv.hi)) / car.length;
-        kappa.push(if k.is_finite() { k } else { 1.0 / car.length });
-        chords.push(car.chord_margins(&system, &g.region, opts.max_dt));
+        chords.push(model.chord_margins(i, opts.max_dt));
     }
-    let mut points = vec![[Some(scene.start[0]), Some(scene.start[1]), Some(scene.start[2]), Some(scene.start[3])]];
+    let mut points = vec![[Some(start_pose[0]), Some(start_pose[1]), Some(start_pose[2]), Some(start_speed)]];
     for w in &scene.waypoints {
         points.push([Some(w[0]), Some(w[1]), w.get(2).copied(), w.get(3).copied()]);
     }
     for (i, p) in points.iter_mut().enumerate().skip(1) {
         if p[3].is_none() {
-            if scene.start[3] == 0.0 {
+            if start_speed == 0.0 {
                 return Err(PlanningError::Unsupported(format!(
                     "waypoint {} has no speed and the start is at rest: give its speed ([x, y, θ, v])",
                     i - 1
                 )));
             }
-            p[3] = Some(scene.start[3]);
+            p[3] = Some(start_speed);
         }
     }
     let mut search = Search {
@@ -269,9 +249,8 @@ pub fn plan_waypoints(
         evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
         sections,
         system,
-        car,
+        model,
         chords,
-        kappa,
         validity: ValidityChecker::new(&always_present(scene)),
         goal: GoalRegion::new(scene.goal.clone()),
         points,
@@ -302,7 +281,7 @@ pub fn plan_waypoints(
             clock0: l.clock0,
             duration: l.duration,
             entry_level: l.entry_level,
-            path: l.path(),
+            path: l.label.clone(),
         })
         .collect();
     Ok(WaypointOutcome {
@@ -338,7 +317,7 @@ impl Search<'_> {
         let (a, b) = (self.points[i], self.points[i + 1]);
         let starts = self.headings_at(i);
         let ends: Vec<f64> = match next {
-            Some(n) => vec![n.start()[2]],
+            Some(n) => vec![self.model.pose_of(n.start()).expect("a model with poses").0[2]],
             None => self.headings_at(i + 1),
         };
         let (v0, v1) = (a[3].expect("speeds are filled"), b[3].expect("speeds are filled"));
@@ -347,23 +326,16 @@ impl Search<'_> {
             for &th1 in &ends {
                 let from = [a[0].unwrap(), a[1].unwrap(), th0];
                 let to = [b[0].unwrap(), b[1].unwrap(), th1];
+                let Some(start) = self.model.pose_state(from, v0) else { continue };
                 for g in 0..self.generators.len() {
-                    // Words that are the same path (a straight line is LSL, RSR, … with empty
-                    // turns) are tried once.
-                    let mut tried: Vec<[(f64, f64); 3]> = Vec::new();
-                    for &w in &self.opts.turn_widths {
-                        for pieces in dubins_words(from, to, self.kappa[g] / w) {
-                            if self.expansions >= self.opts.max_expansions {
-                                return sorted(out);
-                            }
-                            let path = drop_empty(&pieces);
-                            if tried.iter().any(|t| same_path(&drop_empty(t), &path)) {
-                                continue;
-                            }
-                            tried.push(pieces);
-                            if let Some(leg) = self.leg(g, [from[0], from[1], th0, v0], &pieces, v1, next) {
-                                out.push(leg);
-                            }
+                    for c in
+                        self.model.pose_connections(g, from, to, [v0, v1], &self.opts.turn_widths, self.opts.max_dt)
+                    {
+                        if self.expansions >= self.opts.max_expansions {
+                            return sorted(out);
+                        }
+                        if let Some(leg) = self.leg(g, &start, c, next) {
+                            out.push(leg);
                         }
                     }
                 }
@@ -380,8 +352,8 @@ impl Search<'_> {
         }
         let dir = |a: usize, b: usize| -> f64 {
             let (p, q) = (self.points[a], self.points[b]);
-            // Our heading is from +y, clockwise: the direction (dx, dy) has θ = atan2(dx, dy).
-            (q[0].unwrap() - p[0].unwrap()).atan2(q[1].unwrap() - p[1].unwrap())
+            // The heading, in the model's convention, of the direction from p to q.
+            self.model.angle_of([q[0].unwrap() - p[0].unwrap(), q[1].unwrap() - p[1].unwrap()])
         };
         let mut hs = Vec::new();
         if i + 1 < self.points.len() {
@@ -394,35 +366,14 @@ impl Search<'_> {
         hs
     }
 
-    /// The leg of generator `g` from `start` along `pieces` to speed `v1`, at its best clock,
-    /// if one is valid and has an entry level.
-    fn leg(&mut self, g: usize, start: [f64; 4], pieces: &[(f64, f64); 3], v1: f64, next: Option<&Leg>) -> Option<Leg> {
-        let length: f64 = pieces.iter().map(|p| p.1).sum();
-        let v0 = start[3];
-        if length.is_nan() || length <= 1e-9 || v0 < 0.0 || v1 < 0.0 || (v0 == 0.0 && v1 == 0.0) {
-            return None;
-        }
-        let a = (v1 * v1 - v0 * v0) / (2.0 * length);
-        // Time at arc length s under the constant acceleration a.
-        let time_at = |s: f64| if a == 0.0 { s / v0 } else { ((v0 * v0 + 2.0 * a * s).max(0.0).sqrt() - v0) / a };
-        let mut phases = Vec::new();
-        let mut s0 = 0.0;
-        for &(k, len) in pieces {
-            if len <= 1e-12 {
-                continue;
-            }
-            let dur = time_at(s0 + len) - time_at(s0);
-            s0 += len;
-            if !(dur > 0.0 && dur.is_finite()) {
-                return None;
-            }
-            let steps = (dur / self.opts.max_dt).ceil().max(1.0) as usize;
-            phases.push(Phase { input: self.car.inputs(a, k), dt: dur / steps as f64, steps });
-        }
-        let (mut x, mut t, mut segments) = (start, 0.0, Vec::new());
-        super::assemble::push_phases(&self.car, g, Some(0.0), &phases, &mut x, &mut t, &mut segments);
+    /// The leg of generator `g` from `start` along the connection `c`, at its best clock, if
+    /// one is valid and has an entry level.
+    fn leg(&mut self, g: usize, start: &[f64], c: PoseConnection, next: Option<&Leg>) -> Option<Leg> {
+        let phases = c.phases;
+        let (mut x, mut t, mut segments) = (start.to_vec(), 0.0, Vec::new());
+        super::assemble::push_phases(self.model.as_ref(), g, Some(0.0), &phases, &mut x, &mut t, &mut segments);
         let duration = t;
-        let mut leg = Leg { generator: g, clock0: 0.0, phases, segments, pieces: *pieces, duration, entry_level: 0.0 };
+        let mut leg = Leg { generator: g, clock0: 0.0, phases, segments, label: c.label, duration, entry_level: 0.0 };
         let clocks: Vec<f64> = match self.generators[g].horizon {
             None => vec![0.0],
             Some(t) if duration <= t => {
@@ -459,18 +410,18 @@ impl Search<'_> {
     fn admissible(&self, leg: &Leg) -> bool {
         let g = &self.generators[leg.generator];
         let mut pt = Vec::new();
+        let mut y = Vec::new();
         for seg in &leg.segments {
             let h = seg.dt / ADMISSIBLE_SUB as f64;
             for (j, u) in seg.inputs.iter().enumerate() {
                 let clock = leg.clock0 + seg.clock0 + seg.dt * j as f64;
-                let x0 = &seg.states[j];
-                let mut y = [x0[0], x0[1], x0[2], x0[3]];
+                y.clone_from(&seg.states[j]);
                 for s in 0..=ADMISSIBLE_SUB {
                     if !admissible(g, &y, u, clock + h * s as f64, &mut pt) {
                         return false;
                     }
                     if s < ADMISSIBLE_SUB {
-                        self.car.step(&mut y, u, h);
+                        self.model.propagate(&mut y, u, h);
                     }
                 }
             }
@@ -483,23 +434,23 @@ impl Search<'_> {
     /// count as always present.
     fn free(&mut self, leg: &Leg, last: bool) -> bool {
         let section = &self.sections[leg.generator];
+        let (mut y, mut yq) = (Vec::new(), Vec::new());
         for seg in &leg.segments {
             let hq = seg.dt / SCENE_SUB as f64;
             for (j, u) in seg.inputs.iter().enumerate() {
                 let clock = leg.clock0 + seg.clock0 + seg.dt * j as f64;
-                let x0 = &seg.states[j];
-                let mut y = [x0[0], x0[1], x0[2], x0[3]];
+                y.clone_from(&seg.states[j]);
                 for q in 0..SCENE_SUB {
-                    let mut yq = y;
-                    self.car.step(&mut yq, u, hq);
-                    let (speed, turn) = self.car.motion_bound(&y, u, hq);
+                    yq.clone_from(&y);
+                    self.model.propagate(&mut yq, u, hq);
+                    let m = self.model.motion_bound(leg.generator, &y, u, hq);
                     let c = clock + hq * q as f64;
                     let ends = [(c, y.as_slice()), (c + hq, yq.as_slice())];
-                    let v = substep_validity(section, &self.validity, 0.0, hq, ends, speed, turn, &mut self.checks);
+                    let v = substep_validity(section, &self.validity, 0.0, hq, ends, m.speed, m.turn, &mut self.checks);
                     if v != Validity::Free {
                         return false;
                     }
-                    y = yq;
+                    std::mem::swap(&mut y, &mut yq);
                 }
             }
         }
@@ -558,11 +509,12 @@ impl Search<'_> {
     /// The plan of the chosen legs (in plan order), propagated exactly from the start.
     fn assemble(&self, legs: &[Leg], started: Instant) -> Plan {
         let mut segments = Vec::new();
-        let mut x = [self.scene.start[0], self.scene.start[1], self.scene.start[2], self.scene.start[3]];
+        let mut x = self.scene.start.clone();
         let mut t = 0.0;
         for leg in legs {
             let clock = self.generators[leg.generator].time_varying.then_some(leg.clock0);
-            super::assemble::push_phases(&self.car, leg.generator, clock, &leg.phases, &mut x, &mut t, &mut segments);
+            let model = self.model.as_ref();
+            super::assemble::push_phases(model, leg.generator, clock, &leg.phases, &mut x, &mut t, &mut segments);
         }
         Plan {
             format: PLAN_FORMAT.into(),
@@ -581,16 +533,6 @@ impl Search<'_> {
             },
         }
     }
-}
-
-/// The pieces of positive length.
-fn drop_empty(pieces: &[(f64, f64); 3]) -> Vec<(f64, f64)> {
-    pieces.iter().copied().filter(|p| p.1 > 1e-12).collect()
-}
-
-/// The same pieces to rounding.
-fn same_path(a: &[(f64, f64)], b: &[(f64, f64)]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (p.0 - q.0).abs() <= 1e-12 && (p.1 - q.1).abs() <= 1e-9)
 }
 
 /// The scene with every obstacle present at all times.
