@@ -5,8 +5,6 @@ pub mod demo;
 pub mod dwell;
 pub mod model;
 pub mod plan;
-pub mod plan_trajopt;
-pub mod plan_waypoints;
 pub mod reproduce;
 pub mod reproduce_library;
 pub mod reproduce_planning;

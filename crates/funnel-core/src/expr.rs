@@ -34,8 +34,8 @@
 //! above [`crate::polynomial::MAX_DEGREE`] are refused by the parser, and polynomials and Taylor
 //! models of an expression refuse degrees above that limit ([`CoreError::DegreeLimit`]).
 
-use crate::interval::Interval;
 use crate::error::{CoreError, Result};
+use crate::interval::Interval;
 use crate::polynomial::{powu, Polynomial, MAX_DEGREE};
 use crate::taylor::{TaylorContext, TaylorModel};
 use std::collections::BTreeSet;

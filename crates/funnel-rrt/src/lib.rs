@@ -38,6 +38,8 @@ pub use planner::trajopt::{
     search_sequences, search_switch_times, Schedule, SearchOutcome, SwitchRule, TrajoptOptions, TrajoptOutcome,
     TrajoptProblem, TrajoptStatus,
 };
-pub use planner::{plan, PlanOutcome, PlannerOptions};
+pub use planner::{
+    plan, plan_scene, PlanOutcome, PlannerKind, PlannerOptions, SceneOptions, SceneOutcome, ScenePlanner,
+};
 pub use problem::{PlanningError, Problem, ProblemOptions};
 pub use scene::{Coord, Obstacle, Scene, SceneError, Shape};

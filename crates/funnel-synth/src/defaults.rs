@@ -2,6 +2,10 @@
 //! system, each with the reason (synthesis prints them). A key the table gives is never
 //! changed.
 //!
+//! * `degree_k`: the plain default 3, or 2 where at 3 the SDPs pass the spec's size limits at
+//!   every Taylor order the rule below may choose (a vehicle whose turn rate is speed times an
+//!   input: `v·K̂` makes the closed loop one degree higher than `K̂`) and at 2 they do not —
+//!   a quadratic `K̂` then certifies in minutes where the cubic one would be refused.
 //! * `degree_input_multiplier`: 0 when `degree_k ≤ 2` (with a quadratic `K̂` the input-limit
 //!   conditions with constant multipliers are of degree 2, the same as the dynamics' ones),
 //!   else the plain default 2.
@@ -34,17 +38,47 @@ use funnel_core::System;
 pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, Vec<String>)> {
     let mut out = spec.clone();
     let mut why = Vec::new();
-    if spec.unset.degree_input_multiplier && spec.degree_k <= 2 {
+    if spec.unset.degree_k && spec.degree_k > 2 {
+        let at = |degree_k: u32| -> Result<Option<crate::error::SynthError>> {
+            let mut s = spec.clone();
+            s.degree_k = degree_k;
+            if s.unset.degree_input_multiplier && degree_k <= 2 {
+                s.degree_input_multiplier = 0;
+            }
+            let first = size_refusal(system, &s)?;
+            if first.is_none() || !s.unset.taylor_degree {
+                return Ok(first);
+            }
+            for d in (1..s.taylor_degree).rev() {
+                s.taylor_degree = d;
+                if size_refusal(system, &s)?.is_none() {
+                    return Ok(None);
+                }
+            }
+            Ok(first)
+        };
+        if let Some(e) = at(spec.degree_k)? {
+            if at(2)?.is_none() {
+                why.push(format!(
+                    "degree_k = 2: at {} the SDPs are too large at every taylor_degree ({})",
+                    spec.degree_k,
+                    size_reason(&e)
+                ));
+                out.degree_k = 2;
+            }
+        }
+    }
+    if spec.unset.degree_input_multiplier && out.degree_k <= 2 {
         out.degree_input_multiplier = 0;
         why.push(if spec.degree_v_ref == 0 && spec.degree_v == 2 {
             format!(
                 "degree_input_multiplier = 0: K̂ has degree {} ≤ 2, so constant multipliers keep the input-limit conditions at degree 2",
-                spec.degree_k
+                out.degree_k
             )
         } else {
             format!(
                 "degree_input_multiplier = 0: K̂ has degree {} ≤ 2, so σ± are constants (the box multipliers still rise to the degree V̂ gives the conditions)",
-                spec.degree_k
+                out.degree_k
             )
         });
     }

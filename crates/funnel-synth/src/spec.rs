@@ -15,7 +15,9 @@
 //!                             # that occur in the error dynamics: V̂ = eᵀP(x_r)e (0: P constant)
 //! v_ref_states = ["theta_r", "omega_r"]  # with degree_v_ref > 0: the reference states P
 //!                             # depends on instead (each bounded by region_max)
-//! degree_k = 3                # degree of K̂ in (e, reference variables that matter)
+//! degree_k = 3                # degree of K̂ in (e, reference variables that matter);
+//!                             # chosen: 3, or 2 where at 3 no taylor_degree keeps the SDPs
+//!                             # within the size limits
 //! # optional, with their defaults (keys marked "chosen" are chosen from the system when
 //! # absent — synthesis prints what it chose and why, see `super::defaults`):
 //! taylor_degree = 3           # Taylor order of sin/cos models; chosen: 3, or lower where
@@ -86,6 +88,8 @@ use funnel_core::{Interval, NamedBox, System, TimePolynomial};
 /// Which of the tuning keys a `[synthesis]` table left out (see [`super::defaults`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct UnsetKeys {
+    /// `degree_k` absent.
+    pub degree_k: bool,
     /// `taylor_degree` absent.
     pub taylor_degree: bool,
     /// `degree_input_multiplier` absent.
@@ -744,6 +748,7 @@ impl SynthesisSpec {
             lump_ball: boolean(t, "lump_ball", true)?,
             simpler_first: boolean(t, "simpler_first", true)?,
             unset: UnsetKeys {
+                degree_k: !t.contains_key("degree_k"),
                 taylor_degree: !t.contains_key("taylor_degree"),
                 degree_input_multiplier: !t.contains_key("degree_input_multiplier"),
                 degree_lambda: !t.contains_key("degree_lambda"),

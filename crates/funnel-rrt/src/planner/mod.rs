@@ -10,6 +10,7 @@
 //! names a robot: each asks the reference model to propagate, bound and steer.
 
 pub mod assemble;
+pub mod entry;
 pub mod rrt;
 pub mod shortcut;
 pub mod trajopt;
@@ -20,6 +21,7 @@ use crate::problem::{PlanningError, Problem};
 use crate::section::FunnelSection;
 use crate::validity::{swept_margin, Validity};
 
+pub use entry::{plan_scene, PlannerKind, SceneOptions, SceneOutcome, ScenePlanner};
 pub use rrt::{plan, PlanOutcome, PlannerOptions};
 
 /// How one generator's samples are checked: the largest step, the margin that covers the

@@ -328,9 +328,19 @@ impl TrajoptProblem {
                 )))
             }
         };
-        let model = LinearModel::detect(&system).map_err(|e| {
-            PlanningError::Unsupported(format!("trajectory optimisation needs a linear reference model: {e}"))
-        })?;
+        // The reference model the planners share; trajectory optimisation needs it linear.
+        let reference = crate::model::for_generators(&system, &generators)?;
+        let model = match reference.linear() {
+            Some(m) => m.clone(),
+            None => {
+                let why = LinearModel::detect(&system).err().unwrap_or_default();
+                return Err(PlanningError::Unsupported(format!(
+                    "trajectory optimisation needs a linear reference model; `{}` has a {} one: {why}",
+                    system.name,
+                    reference.kind()
+                )));
+            }
+        };
         let (n, m) = (model.n(), model.m());
         // The goal: a box whose time range holds some N h.
         let Shape::Box(gb) = scene.goal else {

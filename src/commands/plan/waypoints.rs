@@ -1,35 +1,36 @@
-//! `funnel plan` on a scene with `waypoints`: the waypoint planner with backward chaining
-//! (`funnel_rrt::planner::waypoints`), one leg per pair of consecutive waypoints, each under the
-//! generator, clock and path whose funnel fits best into the next leg's.
+//! `funnel plan`'s report of waypoint chaining (a scene with `waypoints`): one leg per pair of
+//! consecutive waypoints, each under the generator, clock and path whose funnel fits best into
+//! the next leg's (`funnel_rrt::planner::waypoints`).
 
-use super::plan::{PlanArgs, EXIT_NO_PLAN};
-use super::plan_trajopt::EXIT_NOT_CERTIFIED;
-use anyhow::{bail, Context, Result};
-use funnel_core::FunnelGenerator;
-use funnel_rrt::planner::waypoints::{plan_waypoints, WaypointOptions};
-use funnel_rrt::{PlanningError, Scene};
+use super::args::PlanArgs;
+use super::output::{write_outputs, EXIT_NOT_CERTIFIED, EXIT_NO_PLAN};
+use anyhow::{bail, Result};
+use funnel_rrt::SceneOutcome;
 use std::process::ExitCode;
 
-/// Runs the waypoint planner for `funnel plan`.
-pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
+/// Refuses the other planners' flags for a scene with waypoints.
+pub(crate) fn refuse_rrt_flags(a: &PlanArgs) -> Result<()> {
     if a.runs.is_some() || a.check_trials > 0 || a.sequence.is_some() {
         bail!(
             "--runs, --check-trials and --sequence are for the RRT and trajectory optimisation; for a scene with waypoints, plan with -o and then run `funnel check-plan PLAN --trials N`"
         );
     }
-    let gens = a.generators.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
-    let opts = WaypointOptions { max_dt: a.dt, allow_uncertified: a.allow_uncertified, ..WaypointOptions::default() };
-    let out = match plan_waypoints(&scene, &gens, &opts) {
-        Ok(o) => o,
-        Err(PlanningError::NotFound(why)) => {
-            if a.json {
-                outln!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
-            } else {
-                outln!("waypoints `{}`: NO PLAN: {why}", a.scene.display());
-            }
-            return Ok(ExitCode::from(EXIT_NO_PLAN));
+    Ok(())
+}
+
+/// Reports waypoint chaining's outcome and writes the plan's files.
+pub(crate) fn report(a: &PlanArgs, outcome: &SceneOutcome) -> Result<ExitCode> {
+    let SceneOutcome::Waypoints { outcome, failure } = outcome else {
+        bail!("waypoint chaining reported another planner's outcome")
+    };
+    let Some(out) = outcome else {
+        let why = failure.clone().unwrap_or_default();
+        if a.json {
+            outln!("{}", serde_json::json!({"success": false, "certified": false, "reason": why}));
+        } else {
+            outln!("waypoints `{}`: NO PLAN: {why}", a.scene.display());
         }
-        Err(e) => return Err(e).context("the waypoint problem"),
+        return Ok(ExitCode::from(EXIT_NO_PLAN));
     };
     let name =
         |g: usize| a.generators[g].file_stem().map_or_else(|| g.to_string(), |s| s.to_string_lossy().into_owned());
@@ -75,6 +76,6 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
             if out.certified { "yes" } else { "NO (see the problems above, or a generator is not certified)" }
         );
     }
-    super::plan::write_outputs(a, &out.plan, Vec::new(), Vec::new())?;
+    write_outputs(a, &out.plan, Vec::new(), Vec::new())?;
     Ok(if out.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
 }

@@ -1,34 +1,27 @@
-//! `funnel plan` on a scene in state coordinates (`coords`, e.g. `["t", "theta"]`): trajectory
-//! optimisation for a linear reference model (`funnel_rrt::planner::trajopt`), one QP per
-//! schedule, with a search over switch steps and, without `--sequence`, over sequences.
+//! `funnel plan`'s report of trajectory optimisation (a scene in state coordinates, `coords`,
+//! e.g. `["t", "theta"]`): one QP per schedule, with a search over switch steps and, without
+//! `--sequence`, over sequences (`funnel_rrt::planner::trajopt`).
 
-use super::plan::{PlanArgs, EXIT_NO_PLAN};
-use anyhow::{bail, Context, Result};
-use funnel_core::FunnelGenerator;
-use funnel_rrt::{search_sequences, search_switch_times, Scene, TrajoptOptions, TrajoptProblem};
+use super::args::PlanArgs;
+use super::output::{write_outputs, EXIT_NOT_CERTIFIED, EXIT_NO_PLAN};
+use anyhow::{bail, Result};
+use funnel_rrt::{SceneOutcome, TrajoptProblem};
 use std::process::ExitCode;
 
-/// Exit code when the plan was found but a joint fails the switching rule (not certified).
-pub const EXIT_NOT_CERTIFIED: u8 = 4;
-
-/// Runs trajectory optimisation for `funnel plan`.
-pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
+/// Refuses the RRT's flags for a scene in state coordinates.
+pub(crate) fn refuse_rrt_flags(a: &PlanArgs) -> Result<()> {
     if a.runs.is_some() || a.check_trials > 0 {
         bail!(
             "--runs and --check-trials are for the RRT; for a scene with `coords`, plan with -o and then run `funnel check-plan PLAN --trials N`"
         );
     }
-    let gens = a.generators.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
-    let opts = TrajoptOptions { dt: a.dt, steps: a.steps, ..TrajoptOptions::default() };
-    let problem = TrajoptProblem::new(scene, gens, &opts).context("the trajectory-optimisation problem")?;
-    let search = match &a.sequence {
-        Some(seq) => {
-            if let Some(g) = seq.iter().find(|&&g| g >= a.generators.len()) {
-                bail!("--sequence names generator {g}; there are {} (-g, counted from 0)", a.generators.len());
-            }
-            search_switch_times(&problem, seq, &opts)
-        }
-        None => search_sequences(&problem, 3, &opts)?,
+    Ok(())
+}
+
+/// Reports trajectory optimisation's outcome and writes the plan's files.
+pub(crate) fn report(a: &PlanArgs, problem: &TrajoptProblem, outcome: &SceneOutcome) -> Result<ExitCode> {
+    let SceneOutcome::Trajopt(search) = outcome else {
+        bail!("trajectory optimisation reported another planner's outcome")
     };
     let json = serde_json::json!({
         "success": search.best.is_some(),
@@ -94,7 +87,7 @@ pub fn run(a: &PlanArgs, scene: Scene) -> Result<ExitCode> {
     }
     let Some(best) = &search.best else { return Ok(ExitCode::from(EXIT_NO_PLAN)) };
     if let Some(p) = &best.plan {
-        super::plan::write_outputs(a, p, Vec::new(), Vec::new())?;
+        write_outputs(a, p, Vec::new(), Vec::new())?;
     }
     Ok(if best.certified { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
 }
