@@ -99,6 +99,77 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     Ok(Lqr { p, k, residual })
 }
 
+/// A mode of `ė = Ae + Bu` that no input moves and that does not decay by itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UncontrollableMode {
+    /// Its eigenvalue's real part (≥ 0: not stabilisable).
+    pub growth: f64,
+    /// Its eigenvalue's imaginary part.
+    pub frequency: f64,
+    /// A unit direction `w` of the uncontrollable subspace (a left vector: `wᵀe` is the
+    /// combination of the states that no input reaches), for naming the states it involves.
+    pub direction: Vec<f64>,
+}
+
+/// The modes of `(A, B)` that make it not stabilisable: the eigenvalues with real part
+/// `≥ −tol` of `A` restricted to the uncontrollable subspace. That subspace is the left null
+/// space `W` of the controllability matrix `[B, AB, …, Aⁿ⁻¹B]` (numerical rank by SVD,
+/// relative `1e-9`); it is `A`-invariant from the left, `W A = F W`, `F = W A Wᵀ` for
+/// orthonormal rows `W`, and the eigenvalues of `F` are the uncontrollable modes. Empty when
+/// `(A, B)` is stabilisable (then [`lqr`] has a solution).
+pub fn unstabilisable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> Vec<UncontrollableMode> {
+    let n = a.nrows();
+    let m = b.ncols();
+    if n == 0 || a.ncols() != n || b.nrows() != n {
+        return Vec::new();
+    }
+    let mut c = DMatrix::<f64>::zeros(n, n * m.max(1));
+    let mut block = b.clone();
+    for k in 0..n {
+        if m > 0 {
+            c.view_mut((0, k * m), (n, m)).copy_from(&block);
+        }
+        block = a * &block;
+    }
+    let svd = (&c * c.transpose()).symmetric_eigen();
+    let top = svd.eigenvalues.iter().fold(0.0f64, |x, &v| x.max(v.abs()));
+    let null: Vec<usize> = (0..n).filter(|&i| svd.eigenvalues[i].abs() <= 1e-18 * top.max(1e-300) || m == 0).collect();
+    if null.is_empty() {
+        return Vec::new();
+    }
+    let w = DMatrix::from_fn(null.len(), n, |r, j| svd.eigenvectors[(j, null[r])]);
+    let f = &w * a * w.transpose();
+    let mut out = Vec::new();
+    let eig = f.clone().complex_eigenvalues();
+    for l in eig.iter() {
+        if l.re >= -tol {
+            // A direction of the subspace for this mode: the row of W, rotated by the real
+            // eigenvector of F where the mode is real; else the subspace's first row.
+            let dir = if l.im.abs() <= tol {
+                let shifted = &f - DMatrix::<f64>::identity(null.len(), null.len()) * l.re;
+                let sv = shifted.transpose().svd(false, true);
+                match sv.v_t {
+                    Some(vt) => {
+                        let k = sv.singular_values.imin();
+                        let y = vt.row(k).transpose();
+                        (w.transpose() * y).iter().copied().collect::<Vec<_>>()
+                    }
+                    None => w.row(0).iter().copied().collect(),
+                }
+            } else {
+                w.row(0).iter().copied().collect()
+            };
+            let norm = dir.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
+            out.push(UncontrollableMode {
+                growth: l.re,
+                frequency: l.im,
+                direction: dir.iter().map(|x| x / norm).collect(),
+            });
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,6 +195,31 @@ mod tests {
         let closed = &a - &b * &s.k;
         assert!(closed.complex_eigenvalues().iter().all(|l| l.re < 0.0));
         assert!(s.p.clone().cholesky().is_some(), "P is positive definite");
+    }
+
+    #[test]
+    fn the_unstabilisable_modes_are_named_by_their_directions() {
+        // ẋ₁ = x₁ not actuated, ẋ₂ = −x₂ + u: the mode +1 along x₁.
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        let modes = unstabilisable_modes(&a, &b, 1e-9);
+        assert_eq!(modes.len(), 1);
+        assert!((modes[0].growth - 1.0).abs() < 1e-9 && modes[0].direction[0].abs() > 0.999, "{modes:?}");
+        // A stable uncontrollable mode is no obstacle: ẋ₁ = −x₁.
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -1.0]);
+        assert!(unstabilisable_modes(&a, &b, 1e-9).is_empty());
+        // A car at zero speed: e_cross' = v e_θ with v = 0, e_θ' = v u = 0: both marginal
+        // modes unreachable by the steering; the speed is actuated.
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let b = DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]);
+        let modes = unstabilisable_modes(&a, &b, 1e-9);
+        assert_eq!(modes.len(), 2);
+        for m in &modes {
+            assert!(m.direction[2].abs() < 1e-9, "{m:?}");
+        }
+        // Controllable pairs have none.
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+        assert!(unstabilisable_modes(&a, &b, 1e-9).is_empty());
     }
 
     #[test]

@@ -457,6 +457,10 @@ impl Formulation {
                 0.0
             }
         });
+        let modes = funnel_core::lqr::unstabilisable_modes(&a, &b, 1e-9);
+        if !modes.is_empty() {
+            return Err(SynthError::Spec(self.unstabilisable_message(spec, &modes)));
+        }
         let l = funnel_core::lqr::lqr(&a, &b, &q, &r)?;
         let pinv = l.p.clone().try_inverse().ok_or_else(|| SynthError::Spec("LQR P is singular".into()))?;
         let mut s: f64 = 0.0;
@@ -467,6 +471,46 @@ impl Formulation {
             }
         }
         Ok(self.quadratic(&(l.p * s)))
+    }
+
+    /// Why the LQR start does not exist, in the spec's terms: which errors the inputs cannot
+    /// steer at the nominal reference, and what to change.
+    fn unstabilisable_message(&self, spec: &SynthesisSpec, modes: &[funnel_core::lqr::UncontrollableMode]) -> String {
+        let t_mid = 0.5 * self.horizon.unwrap_or(0.0);
+        let nominal: Vec<String> = spec
+            .ref_vars
+            .iter()
+            .zip(&spec.nominal_t)
+            .map(|(n, v)| format!("{n} = {}", super::spec::show(v.eval(t_mid))))
+            .collect();
+        let mut named: Vec<String> = Vec::new();
+        for m in modes {
+            let mut parts: Vec<(f64, &str)> = m
+                .direction
+                .iter()
+                .zip(&self.evars)
+                .filter(|(w, _)| w.abs() >= 0.3)
+                .map(|(w, e)| (w.abs(), e.as_str()))
+                .collect();
+            parts.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let what = parts.iter().map(|(_, e)| format!("`{e}`")).collect::<Vec<_>>().join(" with ");
+            let growth = if m.growth.abs() <= 1e-9 {
+                "does not decay".to_string()
+            } else {
+                format!("grows at rate {:.3}", m.growth)
+            };
+            let line = format!("{what} ({growth})");
+            if !named.contains(&line) {
+                named.push(line);
+            }
+        }
+        format!(
+            "the linearisation of the error dynamics at the nominal reference ({}) is not stabilisable: no input moves {}, so no feedback starts the synthesis. \
+             Check that the nominal reference can be tracked there (a vehicle whose reference stands still cannot steer: give [synthesis].nominal a speed inside region_max), \
+             that every state's dynamics reach an input, and, for a vehicle, the frame the synthesis prints (position, heading and its convention decide e_along and e_cross; declare them in [reference.frame] if they were recognised wrongly)",
+            nominal.join(", "),
+            named.join("; ")
+        )
     }
 
     /// A quadratic `V̂ = eᵀPe` made a candidate of the shape search for a quartic `V̂`

@@ -149,6 +149,24 @@ impl LinearModel {
 }
 
 impl Discretisation {
+    /// One step in place, `x ← Φ x + Γ u`, without allocating for up to 16 states.
+    pub fn step_in_place(&self, x: &mut [f64], u: &[f64]) {
+        let n = self.phi.nrows();
+        let mut stack = [0.0; 16];
+        let mut heap = Vec::new();
+        let old: &mut [f64] = if n <= 16 {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        old.copy_from_slice(&x[..n]);
+        for i in 0..n {
+            x[i] = (0..n).map(|j| self.phi[(i, j)] * old[j]).sum::<f64>()
+                + (0..u.len()).map(|j| self.gamma[(i, j)] * u[j]).sum::<f64>();
+        }
+    }
+
     /// One step: `Φ x + Γ u`.
     pub fn step(&self, x: &[f64], u: &[f64]) -> Vec<f64> {
         let n = self.phi.nrows();
@@ -217,8 +235,13 @@ impl LinearReference {
     }
 
     /// The held inputs of least energy over `n` steps of `h` from `x0` to `x1`, if they lie in
-    /// generator `g`'s input box.
+    /// generator `g`'s input box; with `clip`, clipped into the box instead (they then no
+    /// longer reach `x1` exactly, but head for it).
     fn least_energy(&self, g: usize, x0: &[f64], x1: &[f64], h: f64, n: usize) -> Option<Vec<Vec<f64>>> {
+        self.least_energy_in(g, x0, x1, h, n, false)
+    }
+
+    fn least_energy_in(&self, g: usize, x0: &[f64], x1: &[f64], h: f64, n: usize, clip: bool) -> Option<Vec<Vec<f64>>> {
         let d = self.disc(h);
         let (nx, m) = (self.model.n(), self.model.m());
         if n == 0 || n * m < nx {
@@ -239,7 +262,18 @@ impl LinearReference {
         let u = g_mat.transpose() * y;
         let b = &self.boxes[g];
         let tol = 1e-9;
-        let steps: Vec<Vec<f64>> = (0..n).map(|k| (0..m).map(|j| u[k * m + j]).collect()).collect();
+        let mut steps: Vec<Vec<f64>> = (0..n).map(|k| (0..m).map(|j| u[k * m + j]).collect()).collect();
+        if clip {
+            for uk in &mut steps {
+                for (j, v) in uk.iter_mut().enumerate() {
+                    if !v.is_finite() {
+                        return None;
+                    }
+                    *v = v.clamp(b.input_lo[j] + tol, b.input_hi[j] - tol);
+                }
+            }
+            return Some(steps);
+        }
         let fits = steps.iter().all(|uk| {
             uk.iter().enumerate().all(|(j, v)| v.is_finite() && *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol)
         });
@@ -307,8 +341,7 @@ impl ReferenceModel for LinearReference {
 
     fn propagate(&self, x: &mut [f64], u: &[f64], h: f64) {
         let d = self.disc(h);
-        let y = d.step(x, u);
-        x.copy_from_slice(&y);
+        d.step_in_place(x, u);
     }
 
     fn top_motion(&self, g: usize) -> Motion {
@@ -340,7 +373,9 @@ impl ReferenceModel for LinearReference {
         let goal = [p0[0] + dx * reach / dist, p0[1] + dy * reach / dist];
         let top = self.motion[g].speed;
         let speed = opts.cruise_speed.unwrap_or(0.5 * top).min(0.9 * top);
-        let dir = if target.direction != [0.0, 0.0] { target.direction } else { [dx / dist, dy / dist] };
+        // Arrive moving along the line from the start: a sampled direction of arrival would
+        // make the least-energy path loop for a model that has no heading to reach.
+        let dir = [dx / dist, dy / dist];
         let x1 = self.target_state(from, goal, [speed * dir[0], speed * dir[1]]);
         let h = opts.max_dt;
         let shortest = (reach / top.max(1e-9) / h).ceil().max(2.0) as usize;
@@ -350,7 +385,9 @@ impl ReferenceModel for LinearReference {
                 return Some(Self::phases_of(u, h));
             }
         }
-        None
+        // No horizon fits the input box: the inputs clipped into it still head for the target.
+        let n = ((shortest as f64) * 2.25).ceil() as usize;
+        self.least_energy_in(g, from, &x1, h, n, true).map(|u| Self::phases_of(u, h))
     }
 
     fn connect(&self, g: usize, from: &[f64], to: &[f64], max_dt: f64, within: f64) -> Option<Vec<Phase>> {

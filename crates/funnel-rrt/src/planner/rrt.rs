@@ -16,8 +16,8 @@
 //! probability `goal_bias`, a point of the goal region approached from the nearest node.
 //! Nearest neighbours come from a k-d tree over `(x, y, w d_x, w d_y)`, `d` the direction of
 //! travel the model gives a state (the heading's, for a vehicle) — for the car a cheap proxy for
-//! the curvature-bounded path length (`w` is `heading_weight` turning radii, or `heading_weight`
-//! edge lengths for a model without turns). The search stops at the first node whose
+//! the curvature-bounded path length (`w` is `heading_weight` turning radii; 0 for a model that
+//! does not turn, which is nearest in position alone). The search stops at the first node whose
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
@@ -131,13 +131,32 @@ pub struct PlanOutcome {
 struct Neighbours {
     kd: MutableKdTree<f64, 4>,
     keys: Vec<[f64; 4]>,
+    /// Nodes taken out of the index (see [`RETIRE_AFTER`]).
+    retired: Vec<bool>,
     kd_ok: bool,
     w: f64,
 }
 
+/// A node from which this many extensions in a row made no progress (fewer than three valid
+/// samples) is taken out of the nearest-neighbour index: it sits where every edge from it is
+/// blocked at once (a reference with momentum towards a wall), and, being nearest to many
+/// samples, it would keep drawing the search. The root is never retired.
+const RETIRE_AFTER: u8 = 3;
+
 impl Neighbours {
     fn new(w: f64) -> Self {
-        Self { kd: MutableKdTree::default(), keys: Vec::new(), kd_ok: true, w }
+        Self { kd: MutableKdTree::default(), keys: Vec::new(), retired: Vec::new(), kd_ok: true, w }
+    }
+
+    /// Takes node `i` out of the index (never the root).
+    fn retire(&mut self, i: usize) {
+        if i == 0 || self.retired[i] {
+            return;
+        }
+        self.retired[i] = true;
+        if self.kd_ok {
+            self.kd.remove(&self.keys[i], i as u32);
+        }
     }
 
     /// `(x, y, w d_x, w d_y)` of a position and a direction of travel.
@@ -150,6 +169,7 @@ impl Neighbours {
             self.kd_ok = false;
         }
         self.keys.push(k);
+        self.retired.push(false);
     }
 
     fn nearest(&self, q: [f64; 4]) -> usize {
@@ -157,13 +177,19 @@ impl Neighbours {
             return self.kd.query(&q).nearest_one::<SquaredEuclidean<f64>>().execute().item as usize;
         }
         let d = |k: &[f64; 4]| k.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
-        (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
+        (0..self.keys.len())
+            .filter(|&i| !self.retired[i])
+            .min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b])))
+            .unwrap_or(0)
     }
 
     /// The node nearest in position alone (direction ignored).
     fn nearest_position(&self, p: [f64; 2]) -> usize {
         let d = |k: &[f64; 4]| (k[0] - p[0]).powi(2) + (k[1] - p[1]).powi(2);
-        (0..self.keys.len()).min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b]))).unwrap_or(0)
+        (0..self.keys.len())
+            .filter(|&i| !self.retired[i])
+            .min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b])))
+            .unwrap_or(0)
     }
 }
 
@@ -176,14 +202,15 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
     let rules = (0..ng).map(|g| SampleRule::new(problem, g, opts.sample_spacing)).collect::<Result<Vec<_>, _>>()?;
     let model = problem.model.as_ref();
     let root = problem.start_reference.clone();
-    // The metric's direction weight: turning radii for a model that turns, else edge lengths.
+    // The metric's direction weight, in turning radii; a model that does not turn (a point
+    // robot) is nearest in position alone.
     let radius = (0..ng)
         .map(|g| {
             let m = model.top_motion(g);
             if m.turn > 0.0 {
                 m.speed / m.turn
             } else {
-                opts.max_edge_length
+                0.0
             }
         })
         .fold(0.0, f64::max);
@@ -192,6 +219,7 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
     nn.add(nn.key(key_of(&root)[0], key_of(&root)[1]));
     let mut nodes =
         vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
+    let mut fails: Vec<u8> = vec![0];
     let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
     let ws = problem.scene.workspace;
     let mut goal_node = None;
@@ -256,12 +284,18 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         let w = walk(problem, &spec, &mut stats.collision_checks);
         // Keep edges that make some progress: at least a few samples.
         if w.valid_steps < 3 && !w.reached_goal {
+            fails[from] += 1;
+            if fails[from] >= RETIRE_AFTER {
+                nn.retire(from);
+            }
             continue;
         }
+        fails[from] = 0;
         let kept = truncate(&phases, w.valid_steps);
         let [p, d] = key_of(&w.end);
         nn.add(nn.key(p, d));
         nodes.push(Node { state: w.end, time: w.end_time, parent: Some(from), generator: g, phases: kept });
+        fails.push(0);
         if w.reached_goal {
             goal_node = Some(nodes.len() - 1);
         }
