@@ -368,3 +368,6 @@ class Planner:
     def plan_many(self, seeds: Iterable[int]) -> list[PlanOutcome]: ...
     @property
     def certified(self) -> bool: ...
+    @property
+    def planner(self) -> str:
+        """The planner the scene calls for: ``"rrt"``, ``"waypoints"`` or ``"trajopt"``."""

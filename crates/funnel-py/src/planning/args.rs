@@ -6,7 +6,7 @@ use crate::args::{boolean, float, size, type_name, uint};
 use crate::error::fail;
 use crate::generator::FunnelGenerator;
 use funnel_core::FunnelGenerator as CoreGenerator;
-use funnel_rrt::PlannerOptions;
+use funnel_rrt::SceneOptions;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
@@ -76,20 +76,20 @@ pub(super) const PLANNER_OPTIONS: [&str; 7] = [
     "switch_bias",
 ];
 
-/// What the keyword arguments of `plan` or `plan_many` set.
+/// What the keyword arguments of `plan`, `Planner` or `plan_many` set: the options of the
+/// library's planning entry point (every planner's; each uses its own).
 pub(super) struct Settings {
     /// Everything but the cancel flag.
-    pub(super) planner: PlannerOptions,
-    /// `ProblemOptions::allow_uncertified`.
-    pub(super) allow_uncertified: bool,
+    pub(super) scene: SceneOptions,
 }
 
 /// Reads the keyword arguments of `function`: its own `named` ones (among `seed`,
-/// `time_limit`, `shortcut`, `allow_uncertified`, `record_tree`) and the planner options. A
-/// value of `None` leaves an option at its default; an unknown name is refused with the known
-/// ones listed. Ranges are the planner's to check.
+/// `time_limit`, `shortcut`, `allow_uncertified`, `record_tree`, and for scenes other
+/// planners take, `dt`, `steps`, `sequence`) and the RRT's options. A value of `None` leaves an
+/// option at its default; an unknown name is refused with the known ones listed. Ranges are
+/// the planners' to check.
 pub(super) fn settings(function: &str, named: &[&str], kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Settings> {
-    let mut s = Settings { planner: PlannerOptions::default(), allow_uncertified: false };
+    let mut s = Settings { scene: SceneOptions::default() };
     let Some(kwargs) = kwargs else { return Ok(s) };
     for (k, v) in kwargs.iter() {
         let key: String = k.extract()?;
@@ -109,13 +109,21 @@ pub(super) fn settings(function: &str, named: &[&str], kwargs: Option<&Bound<'_,
             continue;
         }
         let what = format!("{function}: option `{key}`");
-        let p = &mut s.planner;
+        let o = &mut s.scene;
+        let p = &mut o.rrt;
         match key.as_str() {
             "seed" => p.seed = uint(&what, &v)?,
             "time_limit" => p.time_limit = float(&what, &v)?,
             "shortcut" => p.shortcut = boolean(&what, &v)?,
             "record_tree" => p.record_tree = boolean(&what, &v)?,
-            "allow_uncertified" => s.allow_uncertified = boolean(&what, &v)?,
+            "allow_uncertified" => o.allow_uncertified = boolean(&what, &v)?,
+            "dt" => {
+                let dt = float(&what, &v)?;
+                o.trajopt.dt = dt;
+                o.waypoints.max_dt = dt;
+            }
+            "steps" => o.trajopt.steps = Some(size(&what, &v)?),
+            "sequence" => o.sequence = Some(indices(&what, &v)?),
             "max_iterations" => p.max_iterations = size(&what, &v)?,
             "goal_bias" => p.goal_bias = float(&what, &v)?,
             "max_edge_length" => p.max_edge_length = float(&what, &v)?,
@@ -127,4 +135,19 @@ pub(super) fn settings(function: &str, named: &[&str], kwargs: Option<&Bound<'_,
         }
     }
     Ok(s)
+}
+
+/// A sequence of generator indices (`sequence=[0, 1, 0]`).
+pub(super) fn indices(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyDict>() {
+        return Err(fail(format!("{what} must be a list of generator indices, got {}", type_name(obj))));
+    }
+    let items = obj
+        .try_iter()
+        .map_err(|_| fail(format!("{what} must be a list of generator indices, got {}", type_name(obj))))?;
+    let out = items.enumerate().map(|(i, g)| size(&format!("{what}[{i}]"), &g?)).collect::<PyResult<Vec<_>>>()?;
+    if out.is_empty() {
+        return Err(fail(format!("{what} is empty; it needs at least one generator index")));
+    }
+    Ok(out)
 }

@@ -1,21 +1,25 @@
-//! `funnelgen.plan` and `funnelgen.plan_many`: the funnel-tree RRT (as `funnel plan`) without
-//! the GIL, stopped by Ctrl-C, and `funnelgen.PlanOutcome`.
+//! `funnelgen.plan`, `funnelgen.plan_many` and `funnelgen.Planner`: the library's planning
+//! entry point (`funnel_rrt::ScenePlanner`, as `funnel plan`), which plans a scene with the
+//! planner it calls for — the funnel-tree RRT, waypoint chaining or trajectory optimisation —
+//! without the GIL, stopped by Ctrl-C; and `funnelgen.PlanOutcome`.
 
 use super::args::{self, Settings};
 use super::plan::Plan;
 use crate::error::{err, fail, NoPlanFound};
 use crate::interrupt::interruptible;
 use funnel_core::{CancelFlag, FunnelGenerator};
-use funnel_rrt::{PlanStats, PlannerOptions, PlanningError, Problem, ProblemOptions, Scene};
+use funnel_rrt::{PlanStats, PlanningError, Scene, SceneOptions, SceneOutcome, ScenePlanner};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// The keyword arguments of `plan` besides the planner options.
-const PLAN_NAMED: [&str; 5] = ["seed", "time_limit", "shortcut", "allow_uncertified", "record_tree"];
-/// The keyword arguments of `Planner` besides the planner options (the seed is `plan`'s).
-const PLANNER_NAMED: [&str; 5] = ["seed", "time_limit", "shortcut", "allow_uncertified", "record_tree"];
-/// The keyword arguments of `plan_many` besides the planner options.
-const PLAN_MANY_NAMED: [&str; 3] = ["time_limit", "shortcut", "allow_uncertified"];
+/// The keyword arguments of `plan` besides the RRT's options.
+const PLAN_NAMED: [&str; 8] =
+    ["seed", "time_limit", "shortcut", "allow_uncertified", "record_tree", "dt", "steps", "sequence"];
+/// The keyword arguments of `Planner` besides the RRT's options (the seed is `plan`'s).
+const PLANNER_NAMED: [&str; 8] =
+    ["seed", "time_limit", "shortcut", "allow_uncertified", "record_tree", "dt", "steps", "sequence"];
+/// The keyword arguments of `plan_many` besides the RRT's options.
+const PLAN_MANY_NAMED: [&str; 6] = ["time_limit", "shortcut", "allow_uncertified", "dt", "steps", "sequence"];
 
 /// A refusal of the problem or of an option, worded for Python.
 fn planning_err(e: PlanningError) -> PyErr {
@@ -23,13 +27,32 @@ fn planning_err(e: PlanningError) -> PyErr {
 }
 
 /// The checked problem (built without the GIL: the cross-sections take a moment).
-fn problem(scene: Scene, generators: Vec<FunnelGenerator>, s: &Settings) -> Result<Problem, PlanningError> {
-    Problem::new(scene, generators, ProblemOptions { allow_uncertified: s.allow_uncertified })
+fn problem(scene: Scene, generators: Vec<FunnelGenerator>, s: &Settings) -> Result<ScenePlanner, PlanningError> {
+    ScenePlanner::new(scene, generators, &s.scene)
 }
 
-/// The planner's options with the cancel flag that Ctrl-C raises.
-fn with_cancel(s: &Settings, cancel: &CancelFlag) -> PlannerOptions {
-    PlannerOptions { cancel: Some(cancel.clone()), ..s.planner.clone() }
+/// The options with the cancel flag that Ctrl-C raises.
+fn with_cancel(s: &Settings, cancel: &CancelFlag) -> SceneOptions {
+    let mut o = s.scene.clone();
+    o.rrt.cancel = Some(cancel.clone());
+    o
+}
+
+/// A planner's outcome as the RRT's: the plan, the stats, why there is none (the stats of
+/// another planner are its plan's).
+fn as_plan_outcome(o: SceneOutcome) -> funnel_rrt::PlanOutcome {
+    let failure = o.failure();
+    match o {
+        SceneOutcome::Rrt { outcome, .. } => outcome,
+        other => {
+            let plan = other.plan().cloned();
+            let stats = plan
+                .as_ref()
+                .map(|p| p.stats.clone())
+                .unwrap_or_else(|| PlanStats { planner: other.kind().as_str().into(), ..PlanStats::default() });
+            funnel_rrt::PlanOutcome { plan, stats, tree: Vec::new(), failure }
+        }
+    }
 }
 
 /// Why no plan was found, with the seed and the search's counts.
@@ -45,11 +68,13 @@ fn no_plan_message(stats: &PlanStats, failure: Option<&str>) -> String {
     )
 }
 
-/// Plans in `scene` with the funnel-tree RRT (as `funnel plan`, docs/GUIDE.md §5), using one
-/// `FunnelGenerator` or a sequence of them (of one system; the planner switches between them
-/// where the switching test allows). Returns the `Plan`; raises `NoPlanFound` (a
-/// `FunnelError`) with the reason, the seed and the samples drawn when none is found within
-/// `time_limit` seconds or `max_iterations` samples.
+/// Plans in `scene` (as `funnel plan`, docs/GUIDE.md §5) with the planner the scene calls for:
+/// the funnel-tree RRT for a scene in the position plane, waypoint chaining for one with
+/// `waypoints`, trajectory optimisation for one with `coords` (the plan's `stats["planner"]`
+/// says which). Uses one `FunnelGenerator` or a sequence of them (of one system; the planners
+/// switch between them where the switching test allows). Returns the `Plan`; raises
+/// `NoPlanFound` (a `FunnelError`) with the reason, the seed and the samples drawn when none
+/// is found within `time_limit` seconds or `max_iterations` samples.
 ///
 /// Keyword arguments: `seed` (every random choice: the same inputs and seed give the same
 /// plan), `time_limit` (seconds), `shortcut` (straighten the path found), `allow_uncertified`
@@ -57,7 +82,9 @@ fn no_plan_message(stats: &PlanStats, failure: Option<&str>) -> String {
 /// `record_tree` (keep the tree in `Plan.tree`, drawn by `to_svg`), and the planner's options
 /// `max_iterations` (200000), `goal_bias` (0.1), `max_edge_length` (2.5 m of path),
 /// `sample_spacing` (0.05 m), `heading_weight` (4 turning radii), `cruise_speed` (None: the
-/// region's top speed) and `switch_bias` (0.3). `None` leaves an option at its default; an
+/// region's top speed) and `switch_bias` (0.3); for the other planners `dt` (the step, seconds),
+/// and for trajectory optimisation `steps` and `sequence` (generator indices, e.g. `[0, 1, 0]`;
+/// default: every sequence of up to three stretches). `None` leaves an option at its default; an
 /// unknown name, a value of the wrong type or out of range, a malformed scene and a problem
 /// the planner refuses (generators of different systems, a start outside the first funnel, a
 /// goal smaller than every funnel, …) are `FunnelError`s saying what is wrong.
@@ -81,11 +108,11 @@ pub(crate) fn plan(
     let cancel = CancelFlag::new();
     let opts = with_cancel(&settings, &cancel);
     let outcome = interruptible(py, &cancel, || {
-        let problem = problem(scene, generators, &settings)?;
-        funnel_rrt::plan(&problem, &opts)
+        let planner = problem(scene, generators, &settings)?;
+        planner.plan(&opts)
     })?
     .map_err(planning_err)?;
-    plan_or_raise(outcome)
+    plan_or_raise(as_plan_outcome(outcome))
 }
 
 /// The plan of an outcome, or `NoPlanFound` with the reason, the seed and the search's counts.
@@ -99,8 +126,8 @@ fn plan_or_raise(outcome: funnel_rrt::PlanOutcome) -> PyResult<Plan> {
 /// One search per seed on `problem`, in order, until `cancel` is raised (the work of
 /// `plan_many` and `Planner.plan_many`, run without the GIL).
 fn plan_seeds(
-    problem: &Problem,
-    opts: &PlannerOptions,
+    problem: &ScenePlanner,
+    opts: &SceneOptions,
     seeds: &[u64],
     cancel: &CancelFlag,
 ) -> Result<Vec<funnel_rrt::PlanOutcome>, PlanningError> {
@@ -109,7 +136,11 @@ fn plan_seeds(
         if cancel.is_cancelled() {
             break;
         }
-        out.push(funnel_rrt::plan(problem, &PlannerOptions { seed, ..opts.clone() })?);
+        let mut o = opts.clone();
+        o.rrt.seed = seed;
+        let mut outcome = as_plan_outcome(problem.plan(&o)?);
+        outcome.stats.seed = seed;
+        out.push(outcome);
     }
     Ok(out)
 }
@@ -230,8 +261,12 @@ impl PlanOutcome {
 /// construction, so that each `plan(seed)` pays for the search alone.
 #[pyclass(module = "funnelgen", name = "Planner", frozen)]
 pub(crate) struct Planner {
-    problem: Problem,
+    problem: ScenePlanner,
     settings: Settings,
+    certified: bool,
+    system: String,
+    generators: usize,
+    obstacles: usize,
 }
 
 #[pymethods]
@@ -251,19 +286,28 @@ impl Planner {
         let scene = args::scene(scene)?;
         let generators = args::generators(generators)?;
         let settings = args::settings("Planner", &PLANNER_NAMED, options)?;
+        let certified = generators.iter().all(|g| g.certificate.is_certified());
+        let (system, n, obstacles) = (generators[0].system.name.clone(), generators.len(), scene.obstacles.len());
         let problem = py.allow_threads(|| problem(scene, generators, &settings)).map_err(planning_err)?;
-        Ok(Self { problem, settings })
+        Ok(Self { problem, settings, certified, system, generators: n, obstacles })
+    }
+
+    /// The planner the scene calls for: `"rrt"`, `"waypoints"` or `"trajopt"`.
+    #[getter]
+    fn planner(&self) -> &'static str {
+        self.problem.kind().as_str()
     }
 
     /// Plans with `seed` (as `funnelgen.plan`): the `Plan`, or `NoPlanFound` with the reason.
     /// Runs without holding the GIL; Ctrl-C stops it within 32 samples.
     #[pyo3(signature = (seed = None))]
     fn plan(&self, py: Python<'_>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<Plan> {
-        let seed = crate::args::or_default("seed", seed, self.settings.planner.seed, crate::args::uint)?;
+        let seed = crate::args::or_default("seed", seed, self.settings.scene.rrt.seed, crate::args::uint)?;
         let cancel = CancelFlag::new();
-        let opts = PlannerOptions { seed, ..with_cancel(&self.settings, &cancel) };
-        let outcome = interruptible(py, &cancel, || funnel_rrt::plan(&self.problem, &opts))?.map_err(planning_err)?;
-        plan_or_raise(outcome)
+        let mut opts = with_cancel(&self.settings, &cancel);
+        opts.rrt.seed = seed;
+        let outcome = interruptible(py, &cancel, || self.problem.plan(&opts))?.map_err(planning_err)?;
+        plan_or_raise(as_plan_outcome(outcome))
     }
 
     /// Plans once per seed of `seeds` (as `funnelgen.plan_many`), in one call without the GIL.
@@ -279,16 +323,17 @@ impl Planner {
     /// True if every generator is certified (a plan made with an uncertified one never is).
     #[getter]
     fn certified(&self) -> bool {
-        self.problem.certified
+        self.certified
     }
 
     fn __repr__(&self) -> String {
         format!(
-            "Planner(system={:?}, generators={}, obstacles={}, certified={})",
-            self.problem.system.name,
-            self.problem.generators.len(),
-            self.problem.scene.obstacles.len(),
-            self.problem.certified
+            "Planner(system={:?}, planner={:?}, generators={}, obstacles={}, certified={})",
+            self.system,
+            self.planner(),
+            self.generators,
+            self.obstacles,
+            self.certified
         )
     }
 }
