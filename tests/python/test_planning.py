@@ -499,11 +499,23 @@ def test_a_planner_checks_the_problem_once_and_plans_like_plan(gen):
         planner.plan("one")
 
 
-def test_a_scene_in_state_coordinates_reads_and_is_refused_by_the_rrt():
+def test_a_scene_in_state_coordinates_is_planned_by_trajectory_optimisation():
+    # `plan` takes the planner the scene calls for (the library's entry point): a scene in
+    # state coordinates goes to trajectory optimisation.
     evasive = fg.Scene.load(str(ROOT / "examples" / "scenes" / "pendulum_evasive.json"))
     assert evasive.coords == ("t", "theta")
     assert fg.Scene.load(str(SCENE)).coords is None
     assert fg.Scene.from_json(evasive.to_json()).to_dict() == evasive.to_dict()
-    pendulum = fg.FunnelGenerator.load(str(ROOT / "tests" / "fixtures" / "pendulum_theta05.json"))
-    with pytest.raises(fg.FunnelError, match="trajectory optimisation"):
+    fixture = lambda name: fg.FunnelGenerator.load(str(ROOT / "tests" / "fixtures" / name))
+    pendulum = fixture("pendulum_theta05.json")
+    # One generator alone cannot climb past the obstacle: no schedule is feasible.
+    with pytest.raises(fg.NoPlanFound, match="no schedule"):
         fg.plan(evasive, pendulum)
+    gens = [fixture("pendulum_theta05_dwell.json"), fixture("pendulum_theta09_dwell.json")]
+    planner = fg.Planner(evasive, gens, sequence=[0, 1, 0])
+    assert planner.planner == "trajopt"
+    p = planner.plan()
+    assert p.stats["planner"] == "trajopt" and p.certified
+    assert p.check(trials=20).passed
+    with pytest.raises(fg.FunnelError, match="sequence"):
+        fg.plan(evasive, gens, sequence=[0, 2])

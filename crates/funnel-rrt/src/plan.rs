@@ -235,6 +235,14 @@ impl Plan {
 
     /// Every reference sample in time order as `(plan time, segment index, step index)`; the
     /// joint between two segments appears once, as the first sample of the later one.
+    /// The reference states that are the workspace position `(x, y)`: the plane of its system's
+    /// frame (the first two states for a system without one).
+    pub fn position_states(&self) -> Result<[usize; 2], PlanError> {
+        Ok(crate::check::plan_plane(&crate::check::plan_system(self)?))
+    }
+
+    /// Every reference sample `(plan time, segment, index in the segment)` in time order, a joint
+    /// between two segments once (as the first sample of the later one).
     pub fn samples(&self) -> impl Iterator<Item = (f64, usize, usize)> + '_ {
         let last = self.segments.len() - 1;
         self.segments.iter().enumerate().flat_map(move |(k, s)| {

@@ -254,6 +254,9 @@ class Plan:
     @property
     def times(self) -> FloatArray: ...
     @property
+    def positions(self) -> FloatArray:
+        """The reference position at every sample, ``(N, 2)``: the system's position states."""
+    @property
     def states(self) -> FloatArray: ...
     @property
     def inputs(self) -> FloatArray: ...

@@ -176,6 +176,22 @@ impl Plan {
         mat2(py, s.len(), n, v)
     }
 
+    /// The reference position at every sample, `(N, 2)`: the states of the system's frame that
+    /// are the workspace position (`px, py` of a robot whose states come in any order).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let [i, j] = if self.data.generators.is_empty() { [0, 1] } else { self.data.position_states().map_err(err)? };
+        let s = samples(&self.data);
+        let v = s
+            .iter()
+            .flat_map(|&(_, k, q)| match self.data.segments[k].states.get(q) {
+                Some(x) if x.len() > i.max(j) => vec![x[i], x[j]],
+                _ => vec![f64::NAN; 2],
+            })
+            .collect();
+        Ok(mat2(py, s.len(), 2, v))
+    }
+
     /// The reference input held from every sample to the next, `(N, m)`; the plan's last
     /// sample, which no step follows, repeats the last input.
     #[getter]
