@@ -14,8 +14,7 @@
 //! * **Steering**: a control sampler. From a state, [`CANDIDATES`] held inputs — the centre
 //!   of the region's input box, its corners in turn, and uniform samples — are each propagated
 //!   coarsely for the time the edge's length takes at the top speed (stopping where the
-//!   reference leaves the region), and the one that ends nearest the target (position, and
-//!   direction where the target has one) is kept. There is no exact steering between states
+//!   reference leaves the region), and the one that ends nearest the target position is kept. There is no exact steering between states
 //!   ([`ReferenceModel::connect`] is `None`): shortcutting and waypoint chaining, which need
 //!   it, leave such a model's paths as the tree found them or refuse it.
 
@@ -235,7 +234,6 @@ impl ReferenceModel for GeneralModel {
         let mut best: Option<(f64, Vec<f64>)> = None;
         let mut x = from.to_vec();
         let hc = duration / COARSE_STEPS as f64;
-        let scale = top * duration;
         for k in 0..CANDIDATES {
             self.candidate(g, k, rng, &mut u);
             x.copy_from_slice(from);
@@ -252,13 +250,11 @@ impl ReferenceModel for GeneralModel {
             if !moved {
                 continue;
             }
+            // Nearest to the target position: asked to arrive in a sampled direction as well,
+            // a model without exact steering loops (measured on the steering car's slalom:
+            // 20/20 seeds either way, median 28.7 ms against 40.7 ms with a direction term).
             let p = self.position(&x);
-            let mut cost = (p[0] - target.position[0]).powi(2) + (p[1] - target.position[1]).powi(2);
-            if target.direction != [0.0, 0.0] {
-                let d = self.direction(&x);
-                cost += (0.5 * scale).powi(2)
-                    * ((d[0] - target.direction[0]).powi(2) + (d[1] - target.direction[1]).powi(2));
-            }
+            let cost = (p[0] - target.position[0]).powi(2) + (p[1] - target.position[1]).powi(2);
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 best = Some((cost, u.clone()));
             }
