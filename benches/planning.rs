@@ -1,8 +1,11 @@
 //! Planning with the funnel-tree RRT on the example scenes, with the vehicle generator of
-//! tests/fixtures/bicycle.json (the output of `funnel synth examples/bicycle.toml`).
+//! tests/fixtures/bicycle.json (the output of `funnel synth examples/bicycle.toml`), and the
+//! example robots (examples/robots/, their generators in tests/fixtures/robots/) in their
+//! slalom and forest (examples/scenes/robots/).
 //!
 //! `reach_avoid/100_seeds`: one iteration plans the reach-avoid scene for the seeds 1..=100
 //! (time per plan = the figure / 100). `forest/10_seeds`: the 1200-obstacle scene, seeds 1..=10.
+//! `ROBOT_SCENE/20_seeds`: seeds 1..=20 (time per plan = the figure / 20).
 //! Run: `cargo bench --bench planning`. Numbers: docs/BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -11,8 +14,12 @@ use funnel_rrt::{plan, PlannerOptions, Problem, ProblemOptions, Scene};
 use std::path::Path;
 
 fn problem(scene: &str) -> Problem {
+    problem_with(scene, "tests/fixtures/bicycle.json")
+}
+
+fn problem_with(scene: &str, generator: &str) -> Problem {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let g = FunnelGenerator::load(&root.join("tests/fixtures/bicycle.json")).expect("the vehicle fixture");
+    let g = FunnelGenerator::load(&root.join(generator)).expect("the generator fixture");
     let text = std::fs::read_to_string(root.join(scene)).expect("the scene");
     Problem::new(Scene::from_json(&text).expect("a valid scene"), vec![g], ProblemOptions::default())
         .expect("a valid problem")
@@ -33,6 +40,15 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("reach_avoid/100_seeds", |b| b.iter(|| assert_eq!(plan_seeds(&reach, 1..=100), 100)));
     g.bench_function("forest/10_seeds", |b| b.iter(|| plan_seeds(&forest, 1..=10)));
+    for robot in ["unicycle", "unicycle_y", "point_robot", "steering_car"] {
+        for kind in ["slalom", "forest"] {
+            let p = problem_with(
+                &format!("examples/scenes/robots/{robot}_{kind}.json"),
+                &format!("tests/fixtures/robots/{robot}.json"),
+            );
+            g.bench_function(format!("{robot}_{kind}/20_seeds"), |b| b.iter(|| assert_eq!(plan_seeds(&p, 1..=20), 20)));
+        }
+    }
     g.finish();
 }
 

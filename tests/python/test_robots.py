@@ -51,3 +51,18 @@ def test_positions_follow_the_frame_not_the_state_order():
 def test_a_robot_of_another_system_is_refused_with_the_reason():
     with pytest.raises(fg.FunnelError, match="start"):
         fg.plan(scene("steering_car", "slalom"), generator("unicycle"))
+
+
+def test_the_frame_is_recognised_and_the_tutorial_runs(tmp_path):
+    # docs/ROBOTS.md §5, as written there.
+    system = fg.System.load(str(ROOT / "examples" / "robots" / "unicycle.toml"))
+    assert system.frame.startswith("position (px, py); heading psi: zero heading points along +x")
+    assert system.position_states == [0, 1]
+    assert fg.System.load("pendulum").frame is None
+    result = fg.synthesize(system)
+    assert result.certified
+    plan = fg.plan(scene("unicycle", "slalom"), result.generator, seed=1)
+    assert plan.stats["planner"] == "rrt"
+    assert plan.check(trials=50).passed
+    plan.to_mcap(str(tmp_path / "unicycle.mcap"))
+    assert (tmp_path / "unicycle.mcap").stat().st_size > 1000

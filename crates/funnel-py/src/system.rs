@@ -73,6 +73,19 @@ impl System {
         self.0.error_vars()
     }
 
+    /// The frame in words — the position states, the heading and its convention, declared or
+    /// recognised (docs/ROBOTS.md §2) — or `None` for a system without a workspace position.
+    #[getter]
+    fn frame(&self) -> Option<String> {
+        self.0.frame().map(|f| f.describe(&self.0.states))
+    }
+
+    /// The indices of the position states (the plane's two, or three with a height), or `None`.
+    #[getter]
+    fn position_states(&self) -> Option<Vec<usize>> {
+        self.0.frame().map(|f| f.position.clone())
+    }
+
     /// The input box `U`: one `[lo, hi]` row per input.
     #[getter]
     fn input_bounds<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {

@@ -65,6 +65,12 @@ class System:
     @property
     def error_vars(self) -> list[str]: ...
     @property
+    def frame(self) -> Optional[str]:
+        """The frame in words (position, heading, convention), or None without a position."""
+    @property
+    def position_states(self) -> Optional[list[int]]:
+        """The indices of the position states, or None."""
+    @property
     def input_bounds(self) -> FloatArray: ...
     @property
     def disturbance_bounds(self) -> FloatArray: ...
