@@ -31,7 +31,6 @@
 //! An ambiguous or unrecognisable spec gets an error that says what was recognised and which
 //! key of `[reference.frame]` to add.
 
-use crate::spec::ErrorMapKind;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -253,7 +252,8 @@ impl Frame {
 /// What recognition needs to know of a system: names, which variables each dynamics uses, and
 /// the reference dynamics to probe. Built by [`crate::System`].
 pub(crate) struct Dynamics<'a> {
-    pub error_map: ErrorMapKind,
+    /// The error map rotates the position by a heading (`planar_vehicle`): one must be found.
+    pub needs_heading: bool,
     pub states: &'a [String],
     pub ref_states: &'a [String],
     pub ref_inputs: &'a [String],
@@ -418,7 +418,7 @@ impl Frame {
         };
         let origin = if any_declared { FrameOrigin::Declared } else { FrameOrigin::Recognised };
         let Some(h) = heading else {
-            if d.error_map == ErrorMapKind::PlanarVehicle {
+            if d.needs_heading {
                 // A state that moves the position but also enters outside sin/cos.
                 if let Some((j, k)) = (0..d.states.len())
                     .filter(|&j| {

@@ -229,7 +229,7 @@ impl System {
                 }
             };
             let d = FrameDynamics {
-                error_map: s.error,
+                needs_heading: s.error == ErrorMapKind::PlanarVehicle,
                 states: &s.states,
                 ref_states: &r.states,
                 ref_inputs: &r.inputs,
@@ -343,6 +343,12 @@ impl System {
     /// convention; `None` for a system without a workspace position (see [`Self::frame_error`]).
     pub fn frame(&self) -> Option<&Frame> {
         self.frame.as_ref().ok()
+    }
+
+    /// The position states of the plane the system is planned and drawn in: its frame's plane,
+    /// or the first two states when it has no frame.
+    pub fn position_plane(&self) -> [usize; 2] {
+        self.frame().map_or([0, 1], |f| f.plane())
     }
 
     /// Why the system has no frame, if it has none (what was recognised, which key to add).

@@ -138,7 +138,7 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
         return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
     }
-    let system = plan_system(plan)?;
+    let system = plan.system()?;
     if plan.start.len() != system.n_states() {
         return Err(PlanError(format!(
             "start has {} entries, the system `{}` {} states",
@@ -162,7 +162,7 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
             }
         })
         .collect();
-    let plane = plan_plane(&system);
+    let plane = system.position_plane();
     let d = Derived {
         evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
         chords,
@@ -235,34 +235,13 @@ fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), Plan
             c[0], c[1]
         )));
     }
-    let system = plan_system(plan)?;
+    let system = plan.system()?;
     let sections = plan
         .generators
         .iter()
         .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     Ok((system, sections))
-}
-
-/// The position states of a system's plane: its frame's, or the first two states when it has
-/// no frame (see [`crate::section::position_plane`]).
-pub(crate) fn plan_plane(system: &System) -> [usize; 2] {
-    system.frame().map_or([0, 1], |f| f.plane())
-}
-
-/// The system of the plan's generators, all checked to be for the same system.
-pub(crate) fn plan_system(plan: &Plan) -> Result<System, PlanError> {
-    let system = plan.generators[0].system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
-    for (i, g) in plan.generators.iter().enumerate() {
-        let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
-        if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
-            return Err(PlanError(format!(
-                "generator {i} is for the system `{}`, generator 0 for `{}`",
-                s.name, system.name
-            )));
-        }
-    }
-    Ok(system)
 }
 
 /// Values of the region's variables, aligned with its bounds, from a reference state and input.

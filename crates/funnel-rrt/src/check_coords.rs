@@ -253,7 +253,7 @@ fn simulate(
 #[allow(clippy::type_complexity)]
 pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>, Vec<(f64, [f64; 2])>)>, PlanError> {
     plan.validate()?;
-    let system = crate::check::plan_system(plan)?;
+    let system = plan.system()?;
     let Some(coord) = time_and_state(plan, &system)? else { return Ok(None) };
     // Drawn as checked: by the funnel's geometry (`crate::section::geometry_evaluator`).
     let evaluators: Vec<FunnelEvaluator> = plan

@@ -32,7 +32,7 @@
 //! differ only in their timing field (`stats.planning_ms`).
 
 use crate::scene::Scene;
-use funnel_core::FunnelGenerator;
+use funnel_core::{FunnelGenerator, System};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -235,10 +235,26 @@ impl Plan {
 
     /// Every reference sample in time order as `(plan time, segment index, step index)`; the
     /// joint between two segments appears once, as the first sample of the later one.
+    /// The system of the plan's generators, all checked to be for the same system.
+    pub fn system(&self) -> Result<System, PlanError> {
+        let g0 = self.generators.first().ok_or_else(|| PlanError("the plan names no generator".into()))?;
+        let system = g0.system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
+        for (i, g) in self.generators.iter().enumerate() {
+            let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+            if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
+                return Err(PlanError(format!(
+                    "generator {i} is for the system `{}`, generator 0 for `{}`",
+                    s.name, system.name
+                )));
+            }
+        }
+        Ok(system)
+    }
+
     /// The reference states that are the workspace position `(x, y)`: the plane of its system's
     /// frame (the first two states for a system without one).
     pub fn position_states(&self) -> Result<[usize; 2], PlanError> {
-        Ok(crate::check::plan_plane(&crate::check::plan_system(self)?))
+        Ok(self.system()?.position_plane())
     }
 
     /// Every reference sample `(plan time, segment, index in the segment)` in time order, a joint

@@ -185,11 +185,11 @@ pub fn position_plane(system: &System) -> Result<([usize; 2], [usize; 2], Option
     if system.n_states() < 2 {
         return Err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name));
     }
+    let plane = system.position_plane();
     let Some(frame) = system.frame() else {
-        // No recognised position: the first two states, as before frames were recognised.
-        return Ok(([0, 1], [0, 1], None));
+        // No recognised position: the first two states.
+        return Ok((plane, plane, None));
     };
-    let plane = frame.plane();
     match (system.error_map, frame.heading) {
         (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => Ok((plane, [0, 1], Some((h.state, h.convention)))),
         _ => {

@@ -48,7 +48,7 @@ impl<'a> PlanView<'a> {
             return Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new(), start: None });
         }
         let sections = crate::check::plan_sections(plan)?;
-        let [i, j] = crate::check::plan_plane(&crate::check::plan_system(plan)?);
+        let [i, j] = plan.position_states()?;
         let reference = plan
             .samples()
             .map(|(t, k, s)| (t, [plan.segments[k].states[s][i], plan.segments[k].states[s][j]]))

@@ -372,6 +372,17 @@ impl ReferenceModel for CarReference {
         out
     }
 
+    fn sample_input(&self, g: usize, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        // The acceleration and the curvature the car steers with, in the region's box.
+        let (accel, kappa) = match self.limits(g) {
+            Some(l) => (l.accel, self.kappa[g]),
+            None => ([0.0, 0.0], self.kappa[g]),
+        };
+        let mut ak = [0.0; 2];
+        super::uniform_in(&[accel[0], -kappa], &[accel[1], kappa], rng, &mut ak);
+        out.copy_from_slice(&self.car.inputs(ak[0], ak[1]));
+    }
+
     fn steering_refusal(&self, g: usize) -> Option<String> {
         self.limits[g].as_ref().err().map(|e| e.0.clone())
     }

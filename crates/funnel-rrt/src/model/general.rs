@@ -53,7 +53,7 @@ impl GeneralModel {
     /// reference input unbounded (a control sampler needs a box).
     pub fn new(system: &System, generators: &[FunnelGenerator]) -> Result<Self, ModelError> {
         let frame = system.frame();
-        let plane = frame.map_or([0, 1], |f| f.plane());
+        let plane = system.position_plane();
         let heading = frame.and_then(|f| f.heading.map(|h| (h.state, h.convention)));
         let equivariant = frame.is_some_and(|f| f.origin == FrameOrigin::Recognised) && heading.is_some();
         let r = &system.reference;
@@ -67,7 +67,7 @@ impl GeneralModel {
             let mut lo = Vec::new();
             let mut hi = Vec::new();
             for name in &r.inputs {
-                let iv = hull.get(name).ok_or_else(|| {
+                let iv = hull.get(name).filter(|iv| iv.lo.is_finite() && iv.hi.is_finite()).ok_or_else(|| {
                     err(format!("the region does not bound the reference input `{name}`, which the planner samples"))
                 })?;
                 lo.push(iv.lo);
@@ -144,26 +144,22 @@ impl GeneralModel {
         }
     }
 
-    /// The `k`-th candidate input of generator `g`: the box's centre, then its corners, then
-    /// uniform samples.
+    /// The `k`-th candidate input of generator `g`: the box's centre, then (for the first
+    /// `2^m` candidates) a corner or a uniform sample by turns, then uniform samples.
     fn candidate(&self, g: usize, k: usize, rng: &mut ChaCha8Rng, out: &mut [f64]) {
         let (lo, hi) = &self.inputs[g];
         let m = lo.len();
-        let corners = 1usize << m.min(16);
-        for j in 0..m {
-            out[j] = if k == 0 {
-                0.5 * (lo[j] + hi[j])
-            } else if k <= corners && rng.gen_bool(0.5) {
-                if (k - 1) >> j & 1 == 1 {
-                    hi[j]
-                } else {
-                    lo[j]
-                }
-            } else if lo[j] < hi[j] {
-                rng.gen_range(lo[j]..=hi[j])
-            } else {
-                lo[j]
-            };
+        if k == 0 {
+            for j in 0..m {
+                out[j] = 0.5 * (lo[j] + hi[j]);
+            }
+            return;
+        }
+        self.sample_input(g, rng, out);
+        if k <= 1usize << m.min(16) && rng.gen_bool(0.5) {
+            for j in 0..m {
+                out[j] = if (k - 1) >> j & 1 == 1 { hi[j] } else { lo[j] };
+            }
         }
     }
 }
@@ -209,6 +205,11 @@ impl ReferenceModel for GeneralModel {
 
     fn top_motion(&self, g: usize) -> Motion {
         self.motion[g]
+    }
+
+    fn sample_input(&self, g: usize, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        let (lo, hi) = &self.inputs[g];
+        super::uniform_in(lo, hi, rng, out);
     }
 
     fn chord_margins(&self, _g: usize, _h: f64) -> Vec<f64> {

@@ -179,6 +179,9 @@ impl Discretisation {
     }
 }
 
+/// The longest horizon, in steps, that steering solves for (a bound on its work).
+pub const MAX_STEER_STEPS: usize = 4000;
+
 /// A linear reference model with each generator's box: the [`ReferenceModel`] of the point
 /// robot, the pendulum's double integrator and every other linear reference.
 #[derive(Debug)]
@@ -200,7 +203,7 @@ impl LinearReference {
         system: &System,
         generators: &[FunnelGenerator],
     ) -> Result<Option<Self>, super::ModelError> {
-        let plane = system.frame().map_or([0, 1], |f| f.plane());
+        let plane = system.position_plane();
         let mut boxes = Vec::new();
         let mut motion = Vec::new();
         for g in generators {
@@ -234,50 +237,96 @@ impl LinearReference {
         d
     }
 
-    /// The held inputs of least energy over `n` steps of `h` from `x0` to `x1`, if they lie in
-    /// generator `g`'s input box; with `clip`, clipped into the box instead (they then no
-    /// longer reach `x1` exactly, but head for it).
-    fn least_energy(&self, g: usize, x0: &[f64], x1: &[f64], h: f64, n: usize) -> Option<Vec<Vec<f64>>> {
-        self.least_energy_in(g, x0, x1, h, n, false)
-    }
-
-    fn least_energy_in(&self, g: usize, x0: &[f64], x1: &[f64], h: f64, n: usize, clip: bool) -> Option<Vec<Vec<f64>>> {
-        let d = self.disc(h);
+    /// The held inputs of least energy from `x0` to `x1` in steps of `h`, for the first of the
+    /// `horizons` (numbers of steps, increasing) whose inputs lie in generator `g`'s input box;
+    /// with `clip`, the last horizon's inputs clipped into the box instead (they then no longer
+    /// reach `x1` exactly, but head for it).
+    ///
+    /// One pass builds the blocks `B_k = Φᵏ Γ` and the Gramians `W_N = Σ_{k<N} B_k B_kᵀ` of every
+    /// horizon: the inputs of least energy over `N` steps are `u_k = B_{N−1−k}ᵀ W_N⁻¹ (x1 − Φᴺ x0)`.
+    fn least_energy(
+        &self,
+        g: usize,
+        x0: &[f64],
+        x1: &[f64],
+        h: f64,
+        horizons: &[usize],
+        clip: bool,
+    ) -> Option<Vec<Vec<f64>>> {
         let (nx, m) = (self.model.n(), self.model.m());
-        if n == 0 || n * m < nx {
+        let n_max = horizons.iter().copied().max().unwrap_or(0);
+        if n_max == 0 || n_max > MAX_STEER_STEPS || !(h > 0.0 && h.is_finite()) {
             return None;
         }
-        // Columns of G, from the last step back: Γ, ΦΓ, Φ²Γ, …
-        let mut g_mat = DMatrix::zeros(nx, n * m);
-        let mut block = d.gamma.clone();
-        let mut phi_n = DMatrix::identity(nx, nx);
-        for k in (0..n).rev() {
-            g_mat.view_mut((0, k * m), (nx, m)).copy_from(&block);
-            block = &d.phi * &block;
-            phi_n = &d.phi * &phi_n;
+        let d = self.disc(h);
+        let (phi, gamma) = (&d.phi, &d.gamma);
+        // B_k, row-major n × m each, k = 0 … n_max − 1.
+        let mut blocks = vec![0.0; n_max * nx * m];
+        for i in 0..nx {
+            for j in 0..m {
+                blocks[i * m + j] = gamma[(i, j)];
+            }
         }
-        let r = DVector::from_column_slice(x1) - &phi_n * DVector::from_column_slice(x0);
-        let ggt = &g_mat * g_mat.transpose();
-        let y = ggt.cholesky()?.solve(&r);
-        let u = g_mat.transpose() * y;
+        let mut gram = vec![0.0; nx * nx];
+        // Φᴺ x0, advanced one step at a time.
+        let mut free = x0.to_vec();
+        let mut next = vec![0.0; nx];
         let b = &self.boxes[g];
         let tol = 1e-9;
-        let mut steps: Vec<Vec<f64>> = (0..n).map(|k| (0..m).map(|j| u[k * m + j]).collect()).collect();
-        if clip {
-            for uk in &mut steps {
-                for (j, v) in uk.iter_mut().enumerate() {
-                    if !v.is_finite() {
-                        return None;
+        let last = horizons.len() - 1;
+        for k in 0..n_max {
+            if k > 0 {
+                let (done, rest) = blocks.split_at_mut(k * nx * m);
+                let prev = &done[(k - 1) * nx * m..];
+                for i in 0..nx {
+                    for j in 0..m {
+                        rest[i * m + j] = (0..nx).map(|l| phi[(i, l)] * prev[l * m + j]).sum();
                     }
-                    *v = v.clamp(b.input_lo[j] + tol, b.input_hi[j] - tol);
                 }
             }
-            return Some(steps);
+            let bk = &blocks[k * nx * m..(k + 1) * nx * m];
+            for i in 0..nx {
+                for l in 0..nx {
+                    gram[i * nx + l] += (0..m).map(|j| bk[i * m + j] * bk[l * m + j]).sum::<f64>();
+                }
+            }
+            for i in 0..nx {
+                next[i] = (0..nx).map(|l| phi[(i, l)] * free[l]).sum();
+            }
+            std::mem::swap(&mut free, &mut next);
+            let n = k + 1;
+            let Some(which) = horizons.iter().position(|&hz| hz == n) else { continue };
+            if n * m < nx {
+                continue;
+            }
+            let r = DVector::from_iterator(nx, x1.iter().zip(&free).map(|(a, b)| a - b));
+            let Some(chol) = DMatrix::from_row_slice(nx, nx, &gram).cholesky() else { continue };
+            let y = chol.solve(&r);
+            let mut steps: Vec<Vec<f64>> = (0..n)
+                .map(|s| {
+                    let bk = &blocks[(n - 1 - s) * nx * m..(n - s) * nx * m];
+                    (0..m).map(|j| (0..nx).map(|i| bk[i * m + j] * y[i]).sum()).collect()
+                })
+                .collect();
+            if steps.iter().flatten().any(|v: &f64| !v.is_finite()) {
+                return None;
+            }
+            let fits = steps
+                .iter()
+                .all(|uk| uk.iter().enumerate().all(|(j, v)| *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol));
+            if fits {
+                return Some(steps);
+            }
+            if clip && which == last {
+                for uk in &mut steps {
+                    for (j, v) in uk.iter_mut().enumerate() {
+                        *v = v.clamp(b.input_lo[j] + tol, b.input_hi[j] - tol);
+                    }
+                }
+                return Some(steps);
+            }
         }
-        let fits = steps.iter().all(|uk| {
-            uk.iter().enumerate().all(|(j, v)| v.is_finite() && *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol)
-        });
-        fits.then_some(steps)
+        None
     }
 
     /// The state a target asks for: `from` with the position at the target and the other
@@ -378,35 +427,37 @@ impl ReferenceModel for LinearReference {
         let dir = [dx / dist, dy / dist];
         let x1 = self.target_state(from, goal, [speed * dir[0], speed * dir[1]]);
         let h = opts.max_dt;
-        let shortest = (reach / top.max(1e-9) / h).ceil().max(2.0) as usize;
-        for k in [1.0, 1.5, 2.25, 3.4, 5.0] {
-            let n = ((shortest as f64) * k).ceil() as usize;
-            if let Some(u) = self.least_energy(g, from, &x1, h, n) {
-                return Some(Self::phases_of(u, h));
-            }
+        if !(top.is_finite() && top > 0.0) {
+            return None;
+        }
+        let shortest = (reach / top / h).ceil().clamp(2.0, (MAX_STEER_STEPS / 5) as f64);
+        let horizons: Vec<usize> = [1.0, 1.5, 2.25, 3.4, 5.0].iter().map(|k| (shortest * k).ceil() as usize).collect();
+        if let Some(u) = self.least_energy(g, from, &x1, h, &horizons, false) {
+            return Some(Self::phases_of(u, h));
         }
         // No horizon fits the input box: the inputs clipped into it still head for the target.
-        let n = ((shortest as f64) * 2.25).ceil() as usize;
-        self.least_energy_in(g, from, &x1, h, n, true).map(|u| Self::phases_of(u, h))
+        let n = (shortest * 2.25).ceil() as usize;
+        self.least_energy(g, from, &x1, h, &[n], true).map(|u| Self::phases_of(u, h))
     }
 
     fn connect(&self, g: usize, from: &[f64], to: &[f64], max_dt: f64, within: f64) -> Option<Vec<Phase>> {
-        let n_max = (within / max_dt).floor() as usize;
+        let n_max = (within / max_dt).floor().min(MAX_STEER_STEPS as f64) as usize;
         if n_max < 2 {
             return None;
         }
         // The fastest of a few horizons whose inputs fit, faster than `within`.
-        for frac in [0.4, 0.55, 0.7, 0.85] {
-            let n = ((n_max as f64) * frac).floor().max(1.0) as usize;
-            if let Some(u) = self.least_energy(g, from, to, max_dt, n) {
-                return Some(Self::phases_of(u, max_dt));
-            }
-        }
-        None
+        let horizons: Vec<usize> =
+            [0.4, 0.55, 0.7, 0.85].iter().map(|f| ((n_max as f64) * f).floor().max(1.0) as usize).collect();
+        self.least_energy(g, from, to, max_dt, &horizons, false).map(|u| Self::phases_of(u, max_dt))
     }
 
     fn linear(&self) -> Option<&LinearModel> {
         Some(&self.model)
+    }
+
+    fn sample_input(&self, g: usize, rng: &mut ChaCha8Rng, out: &mut [f64]) {
+        let b = &self.boxes[g];
+        super::uniform_in(&b.input_lo, &b.input_hi, rng, out);
     }
 }
 

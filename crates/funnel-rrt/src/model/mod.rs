@@ -24,7 +24,7 @@ pub mod general;
 pub mod linear;
 mod region_index;
 
-pub use car::{CarLimits, CarModel};
+pub use car::{CarLimits, CarModel, CarReference};
 pub use general::GeneralModel;
 pub use linear::{Discretisation, LinearModel, LinearReference};
 pub(crate) use region_index::RegionIndex;
@@ -148,6 +148,10 @@ pub trait ReferenceModel: std::fmt::Debug + Send + Sync {
     /// held input in `g`'s region: `M_i h²/8`, `M_i ≥ |ẍ_{r,i}|` (`∞` where unknown).
     fn chord_margins(&self, g: usize, h: f64) -> Vec<f64>;
 
+    /// A reference input drawn from generator `g`'s region (the control sampler): uniform in
+    /// the box of its reference inputs, written into `out`.
+    fn sample_input(&self, g: usize, rng: &mut ChaCha8Rng, out: &mut [f64]);
+
     /// Phases of held inputs in `g`'s region that drive the reference from `from` towards
     /// `target`, cut at `opts.max_len` of path, with steps of at most `opts.max_dt`; `None` if
     /// the model finds none. Randomness (a control sampler) comes from `rng`.
@@ -255,4 +259,12 @@ pub fn for_generators(system: &System, generators: &[FunnelGenerator]) -> Result
         }
     }
     Ok(Box::new(GeneralModel::new(system, generators)?))
+}
+
+/// A uniform draw from the box `[lo, hi]` (a point where it is one), into `out`.
+pub(crate) fn uniform_in(lo: &[f64], hi: &[f64], rng: &mut ChaCha8Rng, out: &mut [f64]) {
+    use rand::Rng;
+    for ((o, &a), &b) in out.iter_mut().zip(lo).zip(hi) {
+        *o = if a < b { rng.gen_range(a..=b) } else { a };
+    }
 }

@@ -2,7 +2,7 @@
 //! inputs are held over equal steps), with the states propagated exactly from the start
 //! ([`push_phases`], which the waypoint planner's legs go through too).
 
-use super::rrt::Node;
+use super::node::Node;
 use crate::model::{Phase, ReferenceModel};
 use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
 use crate::problem::Problem;

@@ -21,8 +21,9 @@
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
+use super::node::Node;
 use super::{positive, truncate, walk, SampleRule, WalkSpec};
-use crate::model::{Phase, SteerOptions, Target};
+use crate::model::{SteerOptions, Target};
 use crate::plan::{Plan, PlanStats};
 use crate::problem::{PlanningError, Problem};
 use crate::switching::can_switch;
@@ -100,17 +101,6 @@ impl PlannerOptions {
         }
         Ok(())
     }
-}
-
-/// A node of the funnel tree.
-#[derive(Clone, Debug)]
-pub(crate) struct Node {
-    pub state: Vec<f64>,
-    pub time: f64,
-    pub parent: Option<usize>,
-    pub generator: usize,
-    /// The edge from the parent.
-    pub phases: Vec<Phase>,
 }
 
 /// What a planning run produced.

@@ -11,7 +11,7 @@
 //! anywhere, not only at tree nodes. Then one greedy pass from the start, trying the farthest
 //! nodes first: deterministic, and bounded by `n²/2` walks for a path of `n` nodes.
 
-use super::rrt::Node;
+use super::node::Node;
 use super::{walk, SampleRule, WalkSpec};
 use crate::model::Phase;
 use crate::problem::Problem;

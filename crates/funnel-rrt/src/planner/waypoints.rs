@@ -25,7 +25,7 @@
 //! level (0: the reference starts at the true start) is at most `r_0`: by induction every joint
 //! is then sound, which [`crate::check::check_plan`] re-checks from the file.
 
-use crate::check::{admissible, check_plan, plan_system, CheckOptions};
+use crate::check::{admissible, check_plan, CheckOptions};
 use crate::check_levels;
 use crate::goal::GoalRegion;
 use crate::model::{Phase, PoseConnection, ReferenceModel};
@@ -195,7 +195,7 @@ pub fn plan_waypoints(
         duration: 0.0,
         stats: PlanStats::default(),
     };
-    let system = plan_system(&probe).map_err(|e| PlanningError::Unsupported(e.0))?;
+    let system = probe.system().map_err(|e| PlanningError::Unsupported(e.0))?;
     if scene.start.len() != system.n_states() {
         return Err(PlanningError::Start {
             start: scene.start.clone(),
