@@ -21,7 +21,7 @@ pub struct ModelArgs {
     /// Order of the Taylor models of sin and cos.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=12))]
     pub taylor_degree: u32,
-    /// Print JSON: {"error_vars", "dynamics", "remainders"}.
+    /// Print JSON: {"error_vars", "dynamics", "remainders", "frame", …}.
     #[arg(long)]
     pub json: bool,
 }
@@ -39,10 +39,13 @@ pub fn build(a: &ModelArgs) -> Result<(System, ErrorDynamics)> {
 
 /// Runs `funnel model`.
 pub fn run(a: &ModelArgs) -> Result<()> {
-    let (_, dynamics) = build(a)?;
+    let (system, dynamics) = build(a)?;
     if a.json {
-        outln!("{}", serde_json::to_string_pretty(&dynamics.to_json())?);
+        let mut json = dynamics.to_json();
+        json["frame"] = super::frame_text(&system).into();
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
+        outln!("frame: {}", super::frame_text(&system));
         out!("{dynamics}");
     }
     Ok(())
