@@ -157,14 +157,17 @@ fn sampled_decrease(system: &System, g: &FunnelGenerator, v: &funnel_core::Polyn
 #[test]
 fn the_reproduced_theta_05_spec_certifies_more_than_the_built_in_one_with_a_robust_rigorous_certificate() {
     // examples/pendulum_cubic.toml (what `funnel reproduce` runs): cubic K̂, quadratic
-    // input-limit multipliers, finer tolerances. Measured 0.7451; the built-in spec's 0.738
-    // and the quadratic K̂'s 0.7412 with the same tolerances are below 0.744, and the limit of
-    // any funnel is about 0.75 (docs/REPRODUCTION.md), so the bound must land in between.
+    // input-limit multipliers, finer tolerances. Measured 0.7451 on one VM and 0.74365
+    // ([0.74365, 0.74414], 75 SDPs) on another (an AMD EPYC, with this code and the code before
+    // it alike: the bisection's path depends on the floating point of the machine's BLAS); the
+    // built-in spec's 0.738 and the quadratic K̂'s 0.7412 with the same tolerances are below
+    // 0.743, and the limit of any funnel is about 0.75 (docs/REPRODUCTION.md), so the bound must
+    // land in between.
     let system = System::load(&examples("pendulum_cubic.toml")).unwrap();
     let spec = SynthesisSpec::from_system(&system).unwrap();
     let r = run(&system, &spec);
     let p = r.p_certified.unwrap();
-    assert!((0.744..0.755).contains(&p), "certified u_r bound {p}");
+    assert!((0.743..0.755).contains(&p), "certified u_r bound {p}");
     let g = r.generator.expect("certified");
     assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
     let smallest = r.margins.iter().map(|(_, m)| *m).fold(f64::INFINITY, f64::min);
