@@ -6,6 +6,7 @@ pub mod dwell;
 pub mod model;
 pub mod plan;
 pub mod reproduce;
+pub mod reproduce_args;
 pub mod reproduce_library;
 pub mod reproduce_planning;
 pub mod show;

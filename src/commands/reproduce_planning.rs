@@ -13,7 +13,7 @@
 //!   (the accelerating generator's growth bound certified here when its file has none), and the
 //!   reach-avoid scene with waypoints, each re-checked with closed-loop runs;
 
-use super::reproduce::ReproduceArgs;
+use super::reproduce_args::ReproduceArgs;
 use super::synth::synthesize_with_progress;
 use anyhow::{bail, Context, Result};
 use funnel_core::{FunnelGenerator, NamedBox, System};

@@ -18,7 +18,7 @@
 //!
 //! # Recognition
 //! A spec may state its frame (`[reference.frame]`); otherwise it is recognised from the
-//! dynamics ([`Frame::recognise`]):
+//! dynamics:
 //! * **position**: the states that no dynamics (true or reference) depend on — translation
 //!   invariance — ordered `x`, `y`, `z` by their names' last letter when the names say so,
 //!   else in state order;
@@ -249,6 +249,9 @@ impl Frame {
     }
 }
 
+/// `out = f_r(x_r, u_r)`, the reference dynamics recognition probes.
+pub(crate) type ReferenceRate<'a> = dyn Fn(&[f64], &[f64], &mut [f64]) + 'a;
+
 /// What recognition needs to know of a system: names, which variables each dynamics uses, and
 /// the reference dynamics to probe. Built by [`crate::System`].
 pub(crate) struct Dynamics<'a> {
@@ -266,7 +269,7 @@ pub(crate) struct Dynamics<'a> {
     /// `uses[i][j]`: the reference dynamics of state `i` use reference state `j`.
     pub ref_uses: Vec<Vec<bool>>,
     /// `f_r(x_r, u_r)`.
-    pub f_ref: &'a dyn Fn(&[f64], &[f64], &mut [f64]),
+    pub f_ref: &'a ReferenceRate<'a>,
 }
 
 /// Why a frame was not found; the message says what was recognised and what to add.

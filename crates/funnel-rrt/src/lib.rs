@@ -14,9 +14,6 @@
 extern crate funnel_blas;
 
 pub mod check;
-mod check_coords;
-mod check_levels;
-mod check_runs;
 pub mod collision;
 pub mod export;
 pub mod goal;

@@ -69,7 +69,7 @@ impl FunnelSection {
     /// The cross-section of `g`'s funnel for `system` (the system it was computed for).
     pub fn new(g: &FunnelGenerator, system: &System) -> Result<Self, SectionError> {
         let err = |m: String| SectionError { name: g.name.clone(), message: m };
-        let (plane, coords, heading) = position_plane(system).map_err(err)?;
+        let PositionPlane { plane, coords, heading } = position_plane(system).map_err(err)?;
         let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
         let outer = g.reference_free_outer().map_err(|e| err(e.to_string()))?;
         let geometry = outer.evaluator().map_err(|e| err(e.to_string()))?;
@@ -179,22 +179,35 @@ impl FunnelSection {
     }
 }
 
-/// The plane a system's funnels are drawn and checked in: the position states, the error
-/// coordinates of the position, and a vehicle's heading (see the module doc).
-pub fn position_plane(system: &System) -> Result<([usize; 2], [usize; 2], Option<(usize, HeadingConvention)>), String> {
+/// The plane a system's funnels are drawn and checked in (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionPlane {
+    /// The position states.
+    pub plane: [usize; 2],
+    /// The error coordinates of the position: `e_along, e_cross` for a vehicle, the plane's
+    /// states' errors for a difference map.
+    pub coords: [usize; 2],
+    /// A vehicle's heading state and its convention.
+    pub heading: Option<(usize, HeadingConvention)>,
+}
+
+/// The plane of `system`'s funnels, or why it has none.
+pub fn position_plane(system: &System) -> Result<PositionPlane, String> {
     if system.n_states() < 2 {
         return Err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name));
     }
     let plane = system.position_plane();
     let Some(frame) = system.frame() else {
         // No recognised position: the first two states.
-        return Ok((plane, plane, None));
+        return Ok(PositionPlane { plane, coords: plane, heading: None });
     };
     match (system.error_map, frame.heading) {
-        (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => Ok((plane, [0, 1], Some((h.state, h.convention)))),
+        (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => {
+            Ok(PositionPlane { plane, coords: [0, 1], heading: Some((h.state, h.convention)) })
+        }
         _ => {
             let e = |i: usize| system.state_error(i).expect("a difference map's states are all additive");
-            Ok((plane, [e(plane[0]), e(plane[1])], None))
+            Ok(PositionPlane { plane, coords: [e(plane[0]), e(plane[1])], heading: None })
         }
     }
 }

@@ -4,7 +4,7 @@
 //! generators of `tests/fixtures/robots/` give the systems and regions.
 
 use funnel_core::{FunnelGenerator, System};
-use funnel_rrt::model::{for_generators, ReferenceModel, SteerOptions, Target};
+use funnel_rrt::model::{for_generators, SteerOptions, Target};
 use funnel_rrt::section::FunnelSection;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -13,7 +13,7 @@
 //! (`γ < shape_search_gap`), the **shape search** ([`super::shape`]) looks for a better `V̂`.
 
 pub use super::containment::{quadratic_margins, quadratic_proved};
-use super::problem::{Formulation, KStep, KStepResult, VStep};
+use super::problem::{Formulation, KStep, KStepResult, VStep, MARGIN_CAP};
 use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::error::Result;
@@ -22,10 +22,6 @@ use funnel_core::{Polynomial, TimePolynomial};
 use funnel_sos::settings::SosSettings;
 use funnel_sos::solution::{SolveInfo, SosSolution};
 use std::time::Duration;
-
-/// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
-/// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
-pub(super) const MARGIN_CAP: f64 = 1.0;
 
 /// A certified solution at one `p`.
 #[derive(Clone, Debug)]

@@ -113,7 +113,7 @@ pub fn bisect(
         // here: it nearly certified a larger region, so it often certifies this one at once.
         let mut starts = vec![best.as_ref().map_or_else(|| f.lqr_v.clone(), |(_, c)| c.v.clone())];
         // (Not twice the same V̂: its K̂ step would be solved twice.)
-        if let Some(v) = failed_best.as_ref().filter(|v| !super::problem::same_poly(v, &starts[0])) {
+        if let Some(v) = failed_best.as_ref().filter(|v| !v.approx_eq_relative(&starts[0], 1e-12)) {
             starts.push(v.clone());
         }
         let outs = run_round(steps, f, spec, &ps, &starts, records, progress)?;

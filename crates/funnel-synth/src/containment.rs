@@ -250,7 +250,7 @@ pub fn quartic_checked(
     // Maximise the smallest Gram eigenvalue (capped: the program is otherwise unbounded only
     // through it), so that the check sees a strictly feasible certificate.
     let margin = prog.new_variable("gram_margin");
-    let cap = prog.new_parameter("gram_margin_cap", super::alternation::MARGIN_CAP)?;
+    let cap = prog.new_parameter("gram_margin_cap", super::problem::MARGIN_CAP)?;
     prog.add_nonneg(margin)?;
     prog.add_le(margin, cap)?;
     prog.set_gram_margin(margin, MarginScope::All)?;

@@ -119,12 +119,9 @@ pub struct Formulation {
 /// The time variable of time-varying generators.
 pub const TIME: &str = "t";
 
-/// `a = b` up to `10⁻¹²` of their largest coefficient.
-pub(super) fn same_poly(a: &Polynomial, b: &Polynomial) -> bool {
-    let d = a - b;
-    let scale = a.max_abs_coefficient().max(b.max_abs_coefficient()).max(1.0);
-    d.max_abs_coefficient() <= 1e-12 * scale
-}
+/// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
+/// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
+pub(super) const MARGIN_CAP: f64 = 1.0;
 
 fn zero_aware_vars(polys: &[Polynomial], candidates: &[String]) -> Vec<String> {
     candidates.iter().filter(|v| polys.iter().any(|p| p.depends_on(v))).cloned().collect()

@@ -29,7 +29,7 @@
 //! converge to 0 but to an offset that grows with the reference, so only levels above the
 //! offset's can shrink — hence the level `c` and the box `B` of references where it holds.
 
-use super::alternation::MARGIN_CAP;
+use super::problem::MARGIN_CAP;
 use super::problem::{Formulation, Objective, OnBoxes, RegionParams};
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SynthError};

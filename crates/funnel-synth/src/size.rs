@@ -19,16 +19,7 @@ use crate::error::{Result, SynthError};
 use funnel_core::Polynomial;
 use std::fmt;
 
-/// Default of `[synthesis].max_gram_order`: the largest Gram block order allowed (a block of
-/// order 150 is a dense 11 325 × 11 325 KKT block, about 2 GB with its factor).
-pub const DEFAULT_MAX_GRAM_ORDER: u32 = 150;
-
-/// Default of `[synthesis].max_sdp_columns`: the most decision variables one SDP may have.
-pub const DEFAULT_MAX_SDP_COLUMNS: u32 = 100_000;
-
-/// Default of `[synthesis].max_sdp_memory_mb`: the most memory the dense KKT blocks of one SDP
-/// may take, in MiB ([`SizeEstimate::memory_mib`]).
-pub const DEFAULT_MAX_SDP_MEMORY_MB: u32 = 4096;
+pub use crate::spec::{DEFAULT_MAX_GRAM_ORDER, DEFAULT_MAX_SDP_COLUMNS, DEFAULT_MAX_SDP_MEMORY_MB};
 
 /// Upper estimate of the larger of the two SDPs of a synthesis (the K̂ step and the V̂ step).
 #[derive(Clone, Debug, PartialEq)]

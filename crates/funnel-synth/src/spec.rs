@@ -100,6 +100,17 @@ pub struct UnsetKeys {
     pub lump_scale: bool,
 }
 
+/// Default of `[synthesis].max_gram_order`: the largest Gram block order allowed (a block of
+/// order 150 is a dense 11 325 × 11 325 KKT block, about 2 GB with its factor).
+pub const DEFAULT_MAX_GRAM_ORDER: u32 = 150;
+
+/// Default of `[synthesis].max_sdp_columns`: the most decision variables one SDP may have.
+pub const DEFAULT_MAX_SDP_COLUMNS: u32 = 100_000;
+
+/// Default of `[synthesis].max_sdp_memory_mb`: the most memory the dense KKT blocks of one SDP
+/// may take, in MiB ([`crate::size::SizeEstimate::memory_mib`]).
+pub const DEFAULT_MAX_SDP_MEMORY_MB: u32 = 4096;
+
 /// A typed, validated `[synthesis]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthesisSpec {
@@ -754,9 +765,9 @@ impl SynthesisSpec {
                 degree_lambda: !t.contains_key("degree_lambda"),
                 lump_scale: !t.contains_key("lump_scale"),
             },
-            max_gram_order: uint(t, "max_gram_order", super::size::DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,
-            max_sdp_columns: uint(t, "max_sdp_columns", super::size::DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
-            max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", super::size::DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
+            max_gram_order: uint(t, "max_gram_order", DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,
+            max_sdp_columns: uint(t, "max_sdp_columns", DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
+            max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
         };
         if let Some(v) = t.get("v_ref_states") {
             spec.v_ref_states = Some(v_ref_states(system, &spec, v)?);

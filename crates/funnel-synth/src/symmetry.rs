@@ -1,7 +1,6 @@
 //! A sign symmetry of the error dynamics, found by enumeration; the SOS programs of an
 //! invariant problem lose nothing by being block-diagonalised over its parity classes.
 
-use super::problem::same_poly;
 use super::spec::SynthesisSpec;
 use funnel_core::{Interval, Polynomial};
 
@@ -71,10 +70,10 @@ pub(super) fn detect_symmetry(
         let flip = |v: &str| flipped.iter().any(|f| f == v);
         let ok = (0..evars.len()).all(|i| {
             let s = if flip(&evars[i]) { -1.0 } else { 1.0 };
-            same_poly(&flip_poly(&f0[i], &flip), &(&f0[i] * s))
+            flip_poly(&f0[i], &flip).approx_eq_relative(&(&f0[i] * s), 1e-12)
                 && (0..input_bounds.len()).all(|j| {
                     let su = if input_odd[j] { -1.0 } else { 1.0 };
-                    same_poly(&(&flip_poly(&fu[i][j], &flip) * su), &(&fu[i][j] * s))
+                    (&flip_poly(&fu[i][j], &flip) * su).approx_eq_relative(&(&fu[i][j] * s), 1e-12)
                 })
         });
         if ok {
@@ -112,7 +111,7 @@ pub(super) fn extend_to_rates(
         let flip = |v: &str| flipped.iter().any(|f| f == v);
         let ok = vref_vars.iter().zip(rates).all(|(x, r)| {
             let s = if flip(x) { -1.0 } else { 1.0 };
-            same_poly(&flip_poly(r, &flip), &(r * s))
+            flip_poly(r, &flip).approx_eq_relative(&(r * s), 1e-12)
         });
         if ok {
             return Some(Symmetry { flipped, input_odd: sym.input_odd });

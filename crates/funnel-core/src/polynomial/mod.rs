@@ -264,6 +264,13 @@ impl Polynomial {
         self.terms.values().fold(0.0, |a, c| a.max(c.abs()))
     }
 
+    /// [`Polynomial::approx_eq`] relative to the larger of their largest coefficients (and 1):
+    /// `max |coefficient of self − other| ≤ rel · max(‖self‖∞, ‖other‖∞, 1)`.
+    pub fn approx_eq_relative(&self, other: &Polynomial, rel: f64) -> bool {
+        let scale = self.max_abs_coefficient().max(other.max_abs_coefficient()).max(1.0);
+        self.approx_eq(other, rel * scale)
+    }
+
     /// Drops terms with `|c| ≤ tol`.
     pub fn prune(&self, tol: f64) -> Self {
         let mut p = self.clone();

@@ -44,7 +44,7 @@ impl<'a> PlanView<'a> {
     /// A scene in state coordinates (`coords = ["t", x_i]`) is drawn in its own plane: time
     /// across, `x_i` up, the funnel's interval of `x_i` at each sample.
     pub fn of(plan: &'a Plan) -> Result<Self, crate::plan::PlanError> {
-        if let Some((sections, reference)) = crate::check_coords::coords_picture(plan)? {
+        if let Some((sections, reference)) = crate::check::coords_picture(plan)? {
             return Ok(PlanView { plan, sections, reference, tree: Vec::new(), runs: Vec::new(), start: None });
         }
         let sections = crate::check::plan_sections(plan)?;

@@ -161,8 +161,8 @@ impl Discretisation {
             &mut heap
         };
         old.copy_from_slice(&x[..n]);
-        for i in 0..n {
-            x[i] = (0..n).map(|j| self.phi[(i, j)] * old[j]).sum::<f64>()
+        for (i, xi) in x.iter_mut().enumerate().take(n) {
+            *xi = (0..n).map(|j| self.phi[(i, j)] * old[j]).sum::<f64>()
                 + (0..u.len()).map(|j| self.gamma[(i, j)] * u[j]).sum::<f64>();
         }
     }
@@ -413,7 +413,7 @@ impl ReferenceModel for LinearReference {
         let p0 = self.position(from);
         let (dx, dy) = (target.position[0] - p0[0], target.position[1] - p0[1]);
         let dist = dx.hypot(dy);
-        if !(dist > 1e-9) {
+        if dist.is_nan() || dist <= 1e-9 {
             return None;
         }
         // Cut the target at the edge's length, and travel at the cruise speed (or a share of the

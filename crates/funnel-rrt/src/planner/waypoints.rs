@@ -25,8 +25,8 @@
 //! level (0: the reference starts at the true start) is at most `r_0`: by induction every joint
 //! is then sound, which [`crate::check::check_plan`] re-checks from the file.
 
+use crate::check::levels as check_levels;
 use crate::check::{admissible, check_plan, CheckOptions};
-use crate::check_levels;
 use crate::goal::GoalRegion;
 use crate::model::{Phase, PoseConnection, ReferenceModel};
 use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};

@@ -1,7 +1,7 @@
-//! The closed-loop runs of both plan checkers ([`crate::check`], [`crate::check_coords`]): the
+//! The closed-loop runs of both plan checkers ([`super::plane`], [`super::coords`]): the
 //! true system along a plan, each segment's `K̂` at its clock, from the start of each trial.
 
-use crate::check::CheckOptions;
+use super::report::CheckOptions;
 use crate::plan::{Plan, PlanError};
 use funnel_core::{
     boundary_point, gaussian, simulate_closed_loop, DisturbanceSchedule, FunnelEvaluator, Integrator, ReferenceInputs,

@@ -1,5 +1,5 @@
-//! The level rule along a plan file, for both checkers ([`crate::check`],
-//! [`crate::check_coords`]): the stretches of its segments, the true start's level, the problems
+//! The level rule along a plan file, for both checkers ([`super::plane`],
+//! [`super::coords`]): the stretches of its segments, the true start's level, the problems
 //! at the joints, the largest start level `ℓ₀` the rule accepts (where the closed-loop runs
 //! start) and the level bound at any plan time (what a run is held to).
 

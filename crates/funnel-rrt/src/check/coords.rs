@@ -24,8 +24,9 @@
 //! funnel), as a collision when its true `(t, x_i)` meets an obstacle or leaves the workspace,
 //! and as a goal miss when its final `(t, x_i)` is outside the goal box.
 
-use crate::check::{admissible, reference_mismatch, CheckOptions, CheckReport};
-use crate::check_levels;
+use super::levels as check_levels;
+use super::reference::{admissible, reference_mismatch};
+use super::report::{CheckOptions, CheckReport};
 use crate::collision::Ellipse;
 use crate::model::LinearModel;
 use crate::plan::{Plan, PlanError};
@@ -197,7 +198,7 @@ fn simulate(
     opts: &CheckOptions,
     report: &mut CheckReport,
 ) -> Result<(), PlanError> {
-    let runs = crate::check_runs::Runs::new(plan, sys, evaluators)?;
+    let runs = super::runs::Runs::new(plan, sys, evaluators)?;
     let ws = plan.scene.workspace;
     let run = |trial: u64| -> Result<RunOutcome, PlanError> {
         let n = sys.n_states();
@@ -233,7 +234,7 @@ fn simulate(
             !(goal[0] - tol <= t_end && t_end <= goal[2] + tol && goal[1] <= last[coord] && last[coord] <= goal[3]);
         Ok((escaped, collided, missed, worst, points))
     };
-    let outcomes = crate::check::run_trials(opts, run)?;
+    let outcomes = super::trials::run_trials(opts, run)?;
     report.trials = opts.trials;
     for (escaped, collided, missed, worst, points) in outcomes {
         if let Some(p) = points {

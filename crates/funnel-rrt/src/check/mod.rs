@@ -1,0 +1,80 @@
+//! Re-checking a plan from its file alone, and simulating the true system along it.
+//!
+//! [`check_plan`] trusts nothing the planner computed. From the plan file it re-derives:
+//!
+//! * **the reference**: every step re-integrated from `states[k]` under `inputs[k]` with fine
+//!   RK4 of the reference model (16 sub-steps), within [`REFERENCE_TOLERANCE`] of
+//!   `states[k+1]`;
+//! * **admissibility**: every state and input, at every sub-step, inside its generator's region
+//!   at its clock (and the clock inside a time-varying generator's horizon);
+//! * **the funnel against the scene** at four sub-samples per step, each cross-section grown by
+//!   its own swept margin (see [`crate::validity`]) and tested against the workspace and the
+//!   obstacles present within half a sub-step;
+//! * **switching**: the level rule ([`crate::switching::track_levels`]) at every joint where the
+//!   generator changes, with the reference model's between-samples margins
+//!   ([`crate::model::ReferenceModel::chord_margins`]) for the shells' boxes;
+//! * **the goal**: the final cross-section inside the goal region; **the start**: the true
+//!   start inside the first funnel.
+//!
+//! Then it simulates the **true** system (exact dynamics, inputs clipped to their limits) in
+//! closed loop with each segment's `K̂`, from the true start and from states on and inside the
+//! boundary of `{V̂ ≤ ℓ₀β}` of the first funnel (`ℓ₀` the largest start level the level rule
+//! accepts: 1, the whole funnel, unless a joint needs less), under random disturbance
+//! schedules, and counts runs whose level `V̂/β` exceeds the rule's level bound (1 where no
+//! shell applies: leaving the funnel), whose true position meets an obstacle present at the
+//! time or leaves the workspace, or that end outside the goal.
+
+mod coords;
+pub(crate) mod levels;
+mod plane;
+pub(crate) mod reference;
+mod report;
+mod runs;
+mod trials;
+
+pub(crate) use coords::coords_picture;
+pub(crate) use reference::admissible;
+pub use report::{CheckOptions, CheckReport, MAX_RUN_STEPS, MAX_TOTAL_STEPS, REFERENCE_TOLERANCE};
+
+use crate::collision::Ellipse;
+use crate::plan::{Plan, PlanError};
+
+/// Re-checks `plan` and simulates the true system along it.
+pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+    let start = std::time::Instant::now();
+    plan.validate()?;
+    if !(opts.dt > 0.0 && opts.dt.is_finite()) {
+        return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
+    }
+    let system = plan.system()?;
+    if plan.start.len() != system.n_states() {
+        return Err(PlanError(format!(
+            "start has {} entries, the system `{}` {} states",
+            plan.start.len(),
+            system.name,
+            system.n_states()
+        )));
+    }
+    if let Some(coord) = coords::time_and_state(plan, &system)? {
+        report::check_limits(plan, opts)?;
+        return coords::check_coords(plan, &system, coord, opts);
+    }
+    plane::check(plan, opts, start)
+}
+
+/// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`: in
+/// the position plane, or for a scene in state coordinates `(t, x_i)` the funnel's interval of
+/// `x_i` at each sample as an ellipse of semi-axes `(h/2, w)` centred at `(t, x_{r,i} + c)`.
+pub fn plan_sections(plan: &Plan) -> Result<Vec<(f64, Ellipse)>, PlanError> {
+    if let Some((sections, _)) = coords::coords_picture(plan)? {
+        return Ok(sections);
+    }
+    let (_, sections) = plane::system_and_sections(plan)?;
+    Ok(plan
+        .samples()
+        .filter_map(|(t, k, j)| {
+            let s = &plan.segments[k];
+            sections[s.generator].at(s.clock0 + s.dt * j as f64, &s.states[j]).map(|e| (t, e))
+        })
+        .collect())
+}
