@@ -123,6 +123,7 @@ pub(crate) mod rigorous;
 pub use cholesky::PdFailure;
 
 use crate::program::{display_mono, GramOrigin, ScalarKind, SosProgram};
+pub use crate::report::FailureCause;
 use funnel_core::Monomial;
 use nalgebra::DMatrix;
 use std::collections::HashMap;
@@ -405,93 +406,6 @@ pub struct CheckFailure {
     pub margin: f64,
     /// Why it failed, which decides the advice.
     pub cause: FailureCause,
-}
-
-/// Why a certificate check failed; [`fmt::Display`] gives the advice that fits.
-#[derive(Clone, Debug, PartialEq)]
-pub enum FailureCause {
-    /// The floating-point check passed and the rigorous one did not: the margin is of the
-    /// order of rounding.
-    BelowRounding,
-    /// A monomial that no product of basis monomials produces has a nonzero coefficient.
-    UnmatchedMonomial,
-    /// `λ_min(Q)` is zero to the solver's accuracy.
-    SingularGram {
-        /// `λ_min(Q)`.
-        lambda_min: f64,
-        /// `Q`'s largest diagonal entry.
-        scale: f64,
-        /// Why facial reduction stopped ([`crate::facial`]); `None`: not tried.
-        facial: Option<crate::facial::FacialStop>,
-    },
-    /// `λ_min(Q)` is clearly negative: the solver's Gram matrix is not positive semidefinite.
-    IndefiniteGram {
-        /// `λ_min(Q)`.
-        lambda_min: f64,
-    },
-    /// `λ_min(Q) > 0` but below the residual bound `N·max|r|`.
-    ResidualTooLarge {
-        /// `λ_min(Q)`.
-        lambda_min: f64,
-        /// `N·max|r|`.
-        residual: f64,
-    },
-    /// An equality or scalar constraint is violated beyond `check_tol`.
-    ConstraintViolated {
-        /// The violation.
-        violation: f64,
-    },
-}
-
-impl fmt::Display for FailureCause {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            FailureCause::BelowRounding => write!(
-                f,
-                "the floating-point check passed but the rigorous one did not: the margin is of the order of \
-                 rounding; re-solve with a margin (a less ambitious objective bound) so that the Gram matrices are \
-                 clearly positive definite"
-            ),
-            FailureCause::UnmatchedMonomial => write!(
-                f,
-                "a monomial that no product of the basis monomials produces has a nonzero coefficient, so no Gram \
-                 matrix can represent the polynomial; enlarge the basis (higher multiplier degrees) or check that the \
-                 polynomial's terms are the intended ones"
-            ),
-            FailureCause::SingularGram { lambda_min, scale, facial } => {
-                write!(
-                    f,
-                    "its Gram matrix is singular to the solver's accuracy (λ_min = {lambda_min:.2e} against a largest \
-                     diagonal entry of {scale:.2e}); if a less ambitious objective bound does not lift λ_min, no \
-                     positive definite Gram matrix exists over this basis — some basis polynomials must vanish on \
-                     every decomposition, as when the polynomial's top-degree part has real zeros (Rosenbrock's and \
-                     Goldstein–Price's lower bounds)"
-                )?;
-                match facial {
-                    None => write!(
-                        f,
-                        ": such programs need a reduced polynomial basis (facial reduction) — solve with \
-                         SosSolver::solve_with_facial_reduction"
-                    ),
-                    Some(stop) => write!(f, "; facial reduction was tried and stopped: {stop}"),
-                }
-            }
-            FailureCause::IndefiniteGram { lambda_min } => write!(
-                f,
-                "the solver's Gram matrix is indefinite (λ_min = {lambda_min:.2e}): the solve did not reach a \
-                 positive semidefinite answer; re-solve at a less ambitious objective bound, or with tighter solver \
-                 tolerances"
-            ),
-            FailureCause::ResidualTooLarge { lambda_min, residual } => write!(
-                f,
-                "the coefficient residual bound N·max|r| = {residual:.2e} exceeds λ_min = {lambda_min:.2e}; tighten the \
-                 solver tolerances, or re-solve with a margin so that λ_min grows"
-            ),
-            FailureCause::ConstraintViolated { violation } => {
-                write!(f, "the constraint is violated by {violation:.2e}, beyond check_tol")
-            }
-        }
-    }
 }
 
 impl fmt::Display for Certificate {

@@ -4,7 +4,7 @@
 //! solution (infeasible, unbounded, iteration limit, …) carry the [`SolveInfo`] of the attempt
 //! so that a caller (a bisection, the synthesis log) can still report sizes and times.
 
-use crate::solution::SolveInfo;
+use crate::report::{FailureCause, SolveInfo};
 use thiserror::Error;
 
 /// Everything that can go wrong while building or solving an SOS program.
@@ -72,7 +72,7 @@ pub enum SosError {
         /// Its margin (negative).
         margin: f64,
         /// Why, with the advice that fits.
-        cause: crate::certificate::FailureCause,
+        cause: FailureCause,
     },
     /// An error from the modelling core (e.g. duplicate variable names).
     #[error(transparent)]

@@ -50,18 +50,19 @@
 //! certification on purpose (bisection probes), and its results must not change; facial
 //! reduction is for programs whose failure is structural.
 
-use crate::certificate::face::{to_f64, Rat};
 use crate::error::{Result, SosError};
-use crate::program::{display_mono, FaceBasis, Gram, SosProgram};
+use crate::program::{basis_strings, FaceBasis, Gram, SosProgram};
+use crate::rational::{to_f64, Rat};
+use crate::report::SolveStatus;
+pub use crate::report::{FacialReport, FacialRound, FacialStop};
 use crate::sdp::SosSolver;
-use crate::solution::{SolveStatus, SosSolution};
+use crate::solution::SosSolution;
 use crate::CheckKind;
 use nalgebra::DMatrix;
 use num_bigint::BigInt;
 use num_integer::Integer;
 use num_traits::{One, Signed, Zero};
 use std::collections::BTreeMap;
-use std::fmt;
 use std::sync::Arc;
 
 /// Settings of facial reduction.
@@ -89,85 +90,6 @@ impl Default for FacialSettings {
     fn default() -> Self {
         FacialSettings { max_rounds: 4, kernel_tol: 1e-6, max_denominator: 100, rational_tol: 0.05 }
     }
-}
-
-/// One reduction of one Gram block.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FacialRound {
-    /// The Gram block's name.
-    pub gram: String,
-    /// Its basis size before.
-    pub from: usize,
-    /// Its basis size after.
-    pub to: usize,
-    /// The reduced basis polynomials, as text (`x^2 - y`).
-    pub basis: Vec<String>,
-}
-
-/// Why facial reduction stopped.
-#[derive(Clone, Debug, PartialEq)]
-pub enum FacialStop {
-    /// The certificate passed.
-    Certified,
-    /// The certificate failed, but not with a singular SOS-constraint Gram block (nothing
-    /// facial reduction addresses; the certificate says what failed).
-    NotSingular,
-    /// The kernel of this Gram block is not rational to the settings' accuracy.
-    KernelNotRational {
-        /// The Gram block.
-        gram: String,
-    },
-    /// The kernel would be the whole basis: the polynomial would have to vanish.
-    WholeBasis {
-        /// The Gram block.
-        gram: String,
-    },
-    /// The re-solve over the reduced basis failed with this status (infeasible: the face was
-    /// wrong, or there is no certificate at this objective value).
-    ResolveFailed {
-        /// The solver's status.
-        status: SolveStatus,
-    },
-    /// [`FacialSettings::max_rounds`] re-solves did not certify.
-    RoundLimit,
-}
-
-impl fmt::Display for FacialStop {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            FacialStop::Certified => f.write_str("certified"),
-            FacialStop::NotSingular => f.write_str("the remaining failure is not a singular Gram matrix"),
-            FacialStop::KernelNotRational { gram } => write!(
-                f,
-                "the kernel of `{gram}` is not rational to the settings' accuracy (raise max_denominator or \
-                 rational_tol, or identify the face at an objective value further from the optimum, where the \
-                 kernel is computed more accurately)"
-            ),
-            FacialStop::WholeBasis { gram } => {
-                write!(f, "the whole Gram matrix of `{gram}` vanishes: the polynomial would have to be zero")
-            }
-            FacialStop::ResolveFailed { status } => write!(
-                f,
-                "the re-solve over the reduced basis failed ({status}): the face was wrong, or no certificate \
-                 exists at this objective value — back off the objective"
-            ),
-            FacialStop::RoundLimit => f.write_str(
-                "the Gram stayed singular after every allowed reduction: the polynomial has a real zero at this \
-                 objective value (its minimiser) — certify a less ambitious objective bound",
-            ),
-        }
-    }
-}
-
-/// What facial reduction did ([`SosSolution::facial_reduction`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct FacialReport {
-    /// Every reduction that was re-solved, in order.
-    pub rounds: Vec<FacialRound>,
-    /// Why it stopped.
-    pub stop: FacialStop,
-    /// The number of solves, the first one included.
-    pub solves: usize,
 }
 
 impl SosSolver {
@@ -486,37 +408,6 @@ fn compose(gram: &Gram, w2: Vec<Vec<Rat>>) -> FaceBasis {
         .map(|p: &Vec<(Vec<u32>, Rat)>| p.iter().map(|(e, c)| (e.clone(), to_f64(c))).collect())
         .collect();
     FaceBasis { w, products, products_f64, slots }
-}
-
-/// The basis polynomials `b_k = Σ_a W_ak m_a` as text.
-pub(crate) fn basis_strings(gram: &Gram, face: &FaceBasis) -> Vec<String> {
-    (0..face.order())
-        .map(|k| {
-            let mut s = String::new();
-            for (a, row) in face.w.iter().enumerate() {
-                let c = &row[k];
-                if c.is_zero() {
-                    continue;
-                }
-                let mono = display_mono(&gram.basis[a], &gram.vars);
-                let mag = c.abs();
-                let sign = if c.is_negative() { "-" } else { "+" };
-                if s.is_empty() {
-                    s.push_str(if c.is_negative() { "-" } else { "" });
-                } else {
-                    s.push_str(&format!(" {sign} "));
-                }
-                if mag.is_one() {
-                    s.push_str(&mono);
-                } else if mono == "1" {
-                    s.push_str(&mag.to_string());
-                } else {
-                    s.push_str(&format!("{mag}*{mono}"));
-                }
-            }
-            s
-        })
-        .collect()
 }
 
 #[cfg(test)]

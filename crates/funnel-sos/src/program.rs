@@ -13,17 +13,15 @@
 //! changed between solves), `z` the polynomials' named indeterminates. Every SOS constraint
 //! `p = mᵀQm, Q ⪰ 0` gets its own Gram matrix `Q` over a Newton-polytope basis `m`
 //! ([`crate::basis`]), computed when the constraint is added: the structure of the program is
-//! fixed at build time, so [`SosSolver`] can re-solve it for new parameter
+//! fixed at build time, so [`SosSolver`](crate::SosSolver) can re-solve it for new parameter
 //! values by recomputing numbers only.
 
 use crate::basis::{full_basis, newton_basis_with_stats, BasisStats};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param, Var};
 use crate::poly::AffinePolynomial;
-use crate::sdp::SosSolver;
-use crate::settings::SosSettings;
-use crate::solution::SosSolution;
 use funnel_core::{Monomial, NamedBox, Polynomial};
+use num_traits::{One, Signed, Zero};
 
 /// What a decision variable is.
 #[derive(Clone, Debug, PartialEq)]
@@ -109,10 +107,10 @@ pub(crate) struct Gram {
 #[derive(Clone, Debug)]
 pub(crate) struct FaceBasis {
     /// `W` row-major, `W[a][k]` (row `a`: monomial `m_a`; column `k`: polynomial `b_k`).
-    pub w: Vec<Vec<crate::certificate::face::Rat>>,
+    pub w: Vec<Vec<crate::rational::Rat>>,
     /// Per upper-triangle entry `t = j(j+1)/2 + i` of `Q′`, the polynomial `w_ij·b_i b_j`
     /// (`w = 1` on the diagonal, `2` off it), exactly.
-    pub products: Vec<Vec<(Vec<u32>, crate::certificate::face::Rat)>>,
+    pub products: Vec<Vec<(Vec<u32>, crate::rational::Rat)>>,
     /// The same, each coefficient rounded to the nearest `f64` (what the solver sees).
     pub products_f64: Vec<Vec<(Vec<u32>, f64)>>,
     /// The number of variable slots of the Gram (those of its original monomial Gram).
@@ -313,7 +311,7 @@ impl ParameterPolynomial {
 
 /// An SOS program under construction (the problem data). Solve it with
 /// [`SosProgram::solve`] or, to re-solve with changed parameters, through a
-/// [`SosSolver`].
+/// [`SosSolver`](crate::SosSolver).
 #[derive(Clone, Debug, Default)]
 pub struct SosProgram {
     vars: Vec<VarInfo>,
@@ -450,7 +448,7 @@ impl SosProgram {
         Ok(Param((self.params.len() - 1) as u32))
     }
 
-    /// Sets a parameter's value (the value a new [`SosSolver`] starts with).
+    /// Sets a parameter's value (the value a new [`SosSolver`](crate::SosSolver) starts with).
     pub fn set_parameter(&mut self, p: Param, value: f64) -> Result<()> {
         check_finite("parameter", value)?;
         match self.params.get_mut(p.index()) {
@@ -896,11 +894,6 @@ impl SosProgram {
     pub fn basis_stats(&self, c: SosConstraint) -> Option<&BasisStats> {
         self.sos.get(c.0).map(|s| &s.stats)
     }
-
-    /// Compiles and solves once (see [`SosSolver`] to re-solve).
-    pub fn solve(&self, settings: &SosSettings) -> Result<SosSolution> {
-        SosSolver::new(self, settings.clone())?.solve()
-    }
 }
 
 /// `(z − lo)(hi − z)` with bounds that are numbers or parameters — the box constraint of the
@@ -948,4 +941,35 @@ pub(crate) fn display_mono(m: &Monomial, vars: &[String]) -> String {
     } else {
         s
     }
+}
+
+/// The basis polynomials `b_k = Σ_a W_ak m_a` as text.
+pub(crate) fn basis_strings(gram: &Gram, face: &FaceBasis) -> Vec<String> {
+    (0..face.order())
+        .map(|k| {
+            let mut s = String::new();
+            for (a, row) in face.w.iter().enumerate() {
+                let c = &row[k];
+                if c.is_zero() {
+                    continue;
+                }
+                let mono = display_mono(&gram.basis[a], &gram.vars);
+                let mag = c.abs();
+                let sign = if c.is_negative() { "-" } else { "+" };
+                if s.is_empty() {
+                    s.push_str(if c.is_negative() { "-" } else { "" });
+                } else {
+                    s.push_str(&format!(" {sign} "));
+                }
+                if mag.is_one() {
+                    s.push_str(&mono);
+                } else if mono == "1" {
+                    s.push_str(&mag.to_string());
+                } else {
+                    s.push_str(&format!("{mag}*{mono}"));
+                }
+            }
+            s
+        })
+        .collect()
 }

@@ -23,6 +23,7 @@
 //! is compiled once in [`SosSolver::new`]; each solve only evaluates the numbers.
 
 use crate::certificate::{check, Certificate};
+use crate::compiled::{Compiled, Layout, Origin};
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Param};
 use crate::program::{display_mono, ParameterPolynomial, ScalarKind, Sense, SosProgram};
@@ -35,44 +36,6 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Where a Gram block lives among the cone rows.
-#[derive(Clone, Copy, Debug)]
-enum Layout {
-    Empty,
-    Nonneg(usize),
-    Soc(usize),
-    Psd(usize),
-}
-
-/// Where a zero-cone row comes from (for diagnostics).
-#[derive(Clone, Debug)]
-struct Origin {
-    what: String,
-}
-
-/// The compiled conic structure of a program.
-#[derive(Debug)]
-pub(crate) struct Compiled {
-    pub program: SosProgram,
-    ncols: usize,
-    nrows: usize,
-    nzero: usize,
-    nnonneg: usize,
-    nsoc: usize,
-    psd: Vec<usize>,
-    /// Parameter monomials; index 0 is the empty monomial `1`.
-    pmonos: Vec<Vec<u32>>,
-    colptr: Vec<usize>,
-    rowval: Vec<usize>,
-    slot_ptr: Vec<usize>,
-    slot_terms: Vec<(u32, f64)>,
-    b_terms: Vec<(usize, u32, f64)>,
-    q_terms: Vec<(usize, u32, f64)>,
-    origins: Vec<Origin>,
-    layout: Vec<Layout>,
-    compile_time: Duration,
-}
 
 /// The solver state: a compiled program, the current parameter values and the settings.
 /// Change parameters with [`SosSolver::set_parameter`] and call [`SosSolver::solve`] again;
@@ -652,5 +615,12 @@ impl SosSolver {
             check_tol: self.settings.check_tol,
             facial: None,
         })
+    }
+}
+
+impl SosProgram {
+    /// Compiles and solves once (see [`SosSolver`] to re-solve).
+    pub fn solve(&self, settings: &SosSettings) -> Result<SosSolution> {
+        SosSolver::new(self, settings.clone())?.solve()
     }
 }

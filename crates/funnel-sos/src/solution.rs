@@ -1,167 +1,16 @@
 //! Solve results: typed status, sizes, times, decision-variable values, Gram matrices, and the
 //! certificate check.
 
-use crate::certificate::{Certificate, FailureCause};
+use crate::certificate::Certificate;
 use crate::error::{Result, SosError};
 use crate::expr::{AffineExpr, Var};
 use crate::poly::AffinePolynomial;
 use crate::program::{SosConstraint, SosPolynomial, SosProgram};
-use clarabel::solver::SolverStatus;
+use crate::report::FailureCause;
+pub use crate::report::{ProblemSize, SolveInfo, SolveStatus};
 use funnel_core::{Monomial, Polynomial};
 use nalgebra::DMatrix;
-use std::fmt;
 use std::sync::Arc;
-use std::time::Duration;
-
-/// The solver's status, mirroring Clarabel's `SolverStatus`, plus
-/// [`SolveStatus::StructurallyInfeasible`] for programs rejected before the SDP is solved.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SolveStatus {
-    /// Solved to the requested accuracy.
-    Solved,
-    /// Solved to reduced accuracy (never a certificate by itself; the check decides).
-    AlmostSolved,
-    /// Primal infeasible.
-    PrimalInfeasible,
-    /// Primal infeasible, reduced accuracy.
-    AlmostPrimalInfeasible,
-    /// Dual infeasible (unbounded objective).
-    DualInfeasible,
-    /// Dual infeasible, reduced accuracy.
-    AlmostDualInfeasible,
-    /// Iteration limit reached.
-    MaxIterations,
-    /// Time limit reached.
-    MaxTime,
-    /// Numerical error.
-    NumericalError,
-    /// Insufficient progress.
-    InsufficientProgress,
-    /// A coefficient can never be matched (a fixed non-zero coefficient of a monomial no
-    /// Gram product produces): infeasible without solving.
-    StructurallyInfeasible,
-    /// Any other solver state (unsolved, callback terminated).
-    Other,
-}
-
-impl From<SolverStatus> for SolveStatus {
-    fn from(s: SolverStatus) -> Self {
-        match s {
-            SolverStatus::Solved => SolveStatus::Solved,
-            SolverStatus::AlmostSolved => SolveStatus::AlmostSolved,
-            SolverStatus::PrimalInfeasible => SolveStatus::PrimalInfeasible,
-            SolverStatus::AlmostPrimalInfeasible => SolveStatus::AlmostPrimalInfeasible,
-            SolverStatus::DualInfeasible => SolveStatus::DualInfeasible,
-            SolverStatus::AlmostDualInfeasible => SolveStatus::AlmostDualInfeasible,
-            SolverStatus::MaxIterations => SolveStatus::MaxIterations,
-            SolverStatus::MaxTime => SolveStatus::MaxTime,
-            SolverStatus::NumericalError => SolveStatus::NumericalError,
-            SolverStatus::InsufficientProgress => SolveStatus::InsufficientProgress,
-            _ => SolveStatus::Other,
-        }
-    }
-}
-
-impl fmt::Display for SolveStatus {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self, f)
-    }
-}
-
-/// Sizes of the assembled conic problem `min qᵀx s.t. Ax + s = b, s ∈ K`.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct ProblemSize {
-    /// Columns of `A` (decision variables).
-    pub columns: usize,
-    /// Rows of `A`.
-    pub rows: usize,
-    /// Stored non-zeros of `A` (no explicit zeros are stored).
-    pub nnz: usize,
-    /// Zero-cone rows (coefficient matching, equalities).
-    pub zero_rows: usize,
-    /// Nonnegative-cone rows (scalar inequalities and 1×1 Gram blocks).
-    pub nonneg_rows: usize,
-    /// Second-order cones of dimension 3 (2×2 Gram blocks).
-    pub soc_cones: usize,
-    /// Orders of the PSD triangle cones (Gram blocks of order ≥ 3).
-    pub psd_orders: Vec<usize>,
-    /// Orders of every Gram block, including the 1×1 and 2×2 ones, in program order.
-    pub gram_orders: Vec<usize>,
-}
-
-impl fmt::Display for ProblemSize {
-    /// `681 cols, 1200 rows (266 zero, 3 nonneg, 2 soc3, 5 psd [21, 15, 15, 6, 6]), nnz 4321`.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} cols, {} rows ({} zero, {} nonneg, {} soc3, {} psd {:?}), nnz {}",
-            self.columns,
-            self.rows,
-            self.zero_rows,
-            self.nonneg_rows,
-            self.soc_cones,
-            self.psd_orders.len(),
-            self.psd_orders,
-            self.nnz
-        )
-    }
-}
-
-/// What one solve did: status, objective, iterations, times and sizes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SolveInfo {
-    /// The solver's status.
-    pub status: SolveStatus,
-    /// The objective `cᵀx + c₀` at the returned point (0 without an objective; NaN when
-    /// there is no solution).
-    pub objective: f64,
-    /// Interior-point iterations.
-    pub iterations: u32,
-    /// One-off compilation of the program into the conic structure (in `SosSolver::new`).
-    pub compile_time: Duration,
-    /// Numeric assembly of `A`, `b`, `q` for this solve (parameter evaluation, CSC build).
-    pub assembly_time: Duration,
-    /// Clarabel's setup (equilibration, KKT symbolic factorisation).
-    pub setup_time: Duration,
-    /// Clarabel's interior-point iterations.
-    pub solve_time: Duration,
-    /// The certificate check.
-    pub check_time: Duration,
-    /// Primal residual reported by Clarabel.
-    pub primal_residual: f64,
-    /// Dual residual reported by Clarabel.
-    pub dual_residual: f64,
-    /// Problem sizes.
-    pub sizes: ProblemSize,
-}
-
-impl SolveInfo {
-    /// Formulation time of this solve: compilation plus assembly.
-    pub fn formulation_time(&self) -> Duration {
-        self.compile_time + self.assembly_time
-    }
-
-    /// Clarabel's time: setup plus iterations.
-    pub fn solver_time(&self) -> Duration {
-        self.setup_time + self.solve_time
-    }
-}
-
-impl fmt::Display for SolveInfo {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{} in {} it, objective {:.6e}, solver {:.1} ms (setup {:.1} ms), formulation {:.2} ms; {}",
-            self.status,
-            self.iterations,
-            self.objective,
-            self.solver_time().as_secs_f64() * 1e3,
-            self.setup_time.as_secs_f64() * 1e3,
-            self.formulation_time().as_secs_f64() * 1e3,
-            self.sizes
-        )
-    }
-}
 
 /// A Gram matrix with its basis: the polynomial `m(z)ᵀ Q m(z)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -205,7 +54,7 @@ impl GramMatrix {
 }
 
 /// The compiled program shared by a solver and its solutions.
-pub(crate) type Shared = Arc<crate::sdp::Compiled>;
+pub(crate) type Shared = Arc<crate::compiled::Compiled>;
 
 /// A solution: the point the solver returned (Gram entries taken from the cone slacks, which
 /// are strictly inside their cones), its [`SolveInfo`], and its [`Certificate`].
@@ -225,7 +74,7 @@ pub struct SosSolution {
     /// What facial reduction did (`None`: not tried, [`SosSolver::solve`]).
     ///
     /// [`SosSolver::solve`]: crate::SosSolver::solve
-    pub(crate) facial: Option<crate::facial::FacialReport>,
+    pub(crate) facial: Option<crate::report::FacialReport>,
 }
 
 impl SosSolution {
@@ -272,7 +121,7 @@ impl SosSolution {
     /// [`SosSolver::solve_with_facial_reduction`] and the first solve did not certify.
     ///
     /// [`SosSolver::solve_with_facial_reduction`]: crate::SosSolver::solve_with_facial_reduction
-    pub fn facial_reduction(&self) -> Option<&crate::facial::FacialReport> {
+    pub fn facial_reduction(&self) -> Option<&crate::report::FacialReport> {
         self.facial.as_ref()
     }
 
@@ -284,7 +133,7 @@ impl SosSolution {
         let face = gram.face.as_ref()?;
         let n = face.order();
         let q = DMatrix::from_fn(n, n, |i, j| self.x.get(gram.var(i, j) as usize).copied().unwrap_or(f64::NAN));
-        Some((crate::facial::basis_strings(gram, face), q))
+        Some((crate::program::basis_strings(gram, face), q))
     }
 
     /// The value of a decision variable (NaN if it is not one of this program's).
@@ -320,7 +169,7 @@ impl SosSolution {
         let matrix = match &gram.face {
             None => q,
             Some(face) => {
-                let w = DMatrix::from_fn(gram.basis.len(), n, |a, k| crate::certificate::face::to_f64(&face.w[a][k]));
+                let w = DMatrix::from_fn(gram.basis.len(), n, |a, k| crate::rational::to_f64(&face.w[a][k]));
                 &w * q * w.transpose()
             }
         };

@@ -33,26 +33,9 @@
 use super::{ProofMethod, RigorousCheck, RigorousStatus};
 use crate::expr::AffineExpr;
 use crate::program::{SosData, SosProgram};
-use num_rational::BigRational;
-use num_traits::{Signed, ToPrimitive, Zero};
+pub(crate) use crate::rational::{rat, to_f64, Rat};
+use num_traits::{Signed, Zero};
 use std::collections::HashMap;
-
-/// An exact rational.
-pub(crate) type Rat = BigRational;
-
-/// The exact value of a finite `f64` (`None` for NaN and infinities).
-pub(crate) fn rat(f: f64) -> Option<Rat> {
-    if f.is_finite() {
-        Rat::from_float(f)
-    } else {
-        None
-    }
-}
-
-/// The nearest `f64` of a rational (for reports and for the solver's copy of exact data).
-pub(crate) fn to_f64(r: &Rat) -> f64 {
-    r.to_f64().unwrap_or(f64::NAN)
-}
 
 /// The exact value of `e(x, θ) = Σ_k c_k·θ_{i₁}⋯θ_{i_j}·x_{v_k}` (`None`: a value is missing or
 /// not finite).
