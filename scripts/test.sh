@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting (cargo fmt --check, rustfmt.toml), Rust (unit, integration,
-# doc tests), clippy, the Python package built by maturin, and pytest.
+# The whole test suite: no file-import cycles (scripts/import_cycles.py), formatting (cargo fmt
+# --check, rustfmt.toml), Rust (unit, integration, doc tests), clippy, the API documentation
+# built with warnings as errors, the Python package built by maturin, and pytest.
 #
 # Rust builds in the `ci` profile (Cargo.toml), tests and clippy alike: the release build with
 # overflow checks and debug assertions in the workspace's own crates. The heavy numerical tests
@@ -16,6 +17,9 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"
 cd "$root"
 
+echo "== file-import cycles (scripts/import_cycles.py)"
+python3 scripts/import_cycles.py
+
 echo "== cargo fmt --check"
 cargo fmt --all --check
 
@@ -25,6 +29,9 @@ FUNNELGEN_EXPECT_OVERFLOW_CHECKS=1 cargo test --profile ci --workspace --exclude
 
 echo "== cargo clippy"
 cargo clippy --profile ci --workspace --all-targets -- -D warnings
+
+echo "== cargo doc (warnings are errors: broken or private links, missing docs)"
+RUSTDOCFLAGS="-D warnings" cargo doc --profile ci --no-deps --workspace
 
 echo "== Python: the release wheel, installed into a fresh venv, and pytest against that install"
 # The package is tested the way a user gets it: `maturin build --release` makes the abi3 wheel

@@ -42,7 +42,7 @@ struct Cli {
 enum Command {
     /// Print a system's polynomial error dynamics and the bound of every Taylor remainder.
     Model(commands::model::ModelArgs),
-    /// Synthesise a certified funnel generator from a spec's [synthesis] table.
+    /// Synthesise a certified funnel generator from the synthesis table of a spec.
     Synth(commands::synth::SynthArgs),
     /// Monte Carlo check of a generator on the true system; writes the result into the file.
     Verify(commands::verify::VerifyArgs),

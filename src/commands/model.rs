@@ -11,11 +11,11 @@ pub struct ModelArgs {
     /// A built-in system (pendulum, bicycle, double_integrator) or the path of a TOML spec.
     pub system: String,
     /// Bounds of a reference variable, VAR=LO:HI (repeatable). Defaults come from the spec's
-    /// [synthesis] region_max.
+    /// synthesis.region_max.
     #[arg(long = "region", value_name = "VAR=LO:HI")]
     pub region: Vec<String>,
     /// Bounds of an error, named by the error (e_theta) or, for `difference`, the state (theta).
-    /// Defaults come from the spec's [synthesis] tracking.
+    /// Defaults come from synthesis.tracking in the spec.
     #[arg(long = "tracking", value_name = "VAR=LO:HI")]
     pub tracking: Vec<String>,
     /// Order of the Taylor models of sin and cos.

@@ -96,7 +96,7 @@ pub const NO_CERTIFICATE: u8 = 3;
 /// Arguments of `funnel synth`.
 #[derive(Args)]
 pub struct SynthArgs {
-    /// A TOML spec with a [synthesis] table (or a built-in system name).
+    /// A TOML spec with a synthesis table (or a built-in system name).
     pub spec: String,
     /// Where to write the generator JSON (funnelgen.generator/1).
     #[arg(short, long, value_name = "GEN.json")]
@@ -317,7 +317,7 @@ pub fn synthesize_with_progress(
 /// Runs `funnel synth`.
 pub fn run(a: &SynthArgs) -> Result<ExitCode> {
     let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
-    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading [synthesis] of `{}`", a.spec))?;
+    let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading `[synthesis]` of `{}`", a.spec))?;
     // A built-in name is no file; a spec file must not be overwritten by its own generator.
     let spec_path = Path::new(&a.spec);
     let inputs: Vec<&Path> = if spec_path.is_file() { vec![spec_path] } else { vec![] };

@@ -1,7 +1,7 @@
 //! `funnel verify`: the Monte Carlo check of a generator file, written into its certificate.
 //!
 //! Before any run: `--trials`/`--duration` are checked against the limits of
-//! [`funnel_core::verify`] (at least one run, a duration of at least one step and at most
+//! [`funnel_core::verify()`] (at least one run, a duration of at least one step and at most
 //! [`funnel_core::verify::MAX_RUN_STEPS`] steps, at most [`funnel_core::verify::MAX_TOTAL_STEPS`]
 //! steps in all), the file is read through [`FunnelGenerator::load`] (the one validation path
 //! the Python package uses too), and its folder is checked to take the write-back. The

@@ -4,7 +4,7 @@
 //! and planning (scenes, plans, the planner). Every fallible call maps the core's, the solver
 //! layer's and the planner's errors to `funnelgen.FunnelError` (a `ValueError`) with the same
 //! message; nothing panics across the boundary. Long work runs without the GIL and stops on
-//! Ctrl-C ([`interrupt`]).
+//! Ctrl-C (the `interrupt` module).
 
 mod args;
 mod arrays;

@@ -20,7 +20,7 @@
 //! independent of the reference), which [`crate::section::FunnelSection::is_fixed`] reports —
 //! or, for a time-varying `V̂ = eᵀP(t)e` with `P` affine in `t`, a short enough step: between
 //! two clocks `P(t)` is a convex combination of the ends', so `{V̂(t) ≤ β}` lies in the union of
-//! the two ends' funnels, and the reach is the larger of the ends' ([`substep_validity`]).
+//! the two ends' funnels, and the reach is the larger of the ends' (`substep_validity`).
 
 use crate::collision::{inside_box, Ellipse, ObstacleIndex};
 use crate::scene::Scene;

@@ -163,7 +163,7 @@ pub enum RigorousStatus {
         /// Why.
         reason: PdFailure,
     },
-    /// Exact check on a reduced basis ([`face`]): the polynomial is not exactly a combination
+    /// Exact check on a reduced basis (the `face` module): the polynomial is not exactly a combination
     /// of the products `b_i b_j` of the basis polynomials — no Gram matrix over this basis
     /// reproduces it (a wrong face, or coefficients off the face).
     NotOnFace,
@@ -190,7 +190,7 @@ pub enum ProofMethod {
     IntervalCholesky,
     /// Over a reduced polynomial basis (facial reduction): the solver's Gram projected exactly
     /// onto the polynomial's affine space and proved positive definite by an exact `LDLᵀ`, in
-    /// rational arithmetic ([`face`]).
+    /// rational arithmetic (the `face` module).
     ExactOnFace {
         /// The reduced basis size (over all blocks).
         basis: usize,
@@ -556,7 +556,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
     }
     // The rigorous check of every block that passed the pre-filter (program-wide: the repair of
     // unmatched coefficients may perturb a multiplier shared by several constraints).
-    // A constraint with a reduced basis gets the exact check instead ([`face`]).
+    // A constraint with a reduced basis gets the exact check instead (the `face` module).
     let nc = program.sos_records().len();
     let faced: Vec<bool> =
         program.sos_records().iter().map(|s| s.grams.iter().any(|&g| program.gram(g).face.is_some())).collect();

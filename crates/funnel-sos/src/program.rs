@@ -327,7 +327,7 @@ pub struct SosProgram {
 /// The program's representation as the compiler ([`crate::sdp`]), the solution and the
 /// certificate check read it: the records of the decision variables, parameters, Gram blocks
 /// and constraints, in index order. Only the builder methods above write them (and
-/// [`SosProgram::set_face`], facial reduction's re-basing of one Gram).
+/// `SosProgram::set_face`, facial reduction's re-basing of one Gram).
 impl SosProgram {
     /// The name and order of every Gram block, in index order: what a caller bounds before it
     /// compiles the program (the compiled SDP's dense blocks grow with the order's fourth power).
@@ -471,7 +471,7 @@ impl SosProgram {
 
     /// A parameter polynomial `Σ_{|α| ≤ degree} θ_α z^α` over `vars`, all parameters 0; set its
     /// coefficients with [`Self::set_parameter_polynomial`] or
-    /// [`SosSolver::set_parameter_polynomial`].
+    /// [`SosSolver::set_parameter_polynomial`](crate::SosSolver::set_parameter_polynomial).
     pub fn new_parameter_polynomial(
         &mut self,
         prefix: &str,

@@ -312,7 +312,7 @@ impl fmt::Display for FacialStop {
     }
 }
 
-/// What facial reduction did ([`SosSolution::facial_reduction`]).
+/// What facial reduction did ([`SosSolution::facial_reduction`](crate::SosSolution::facial_reduction)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FacialReport {
     /// Every reduction that was re-solved, in order.

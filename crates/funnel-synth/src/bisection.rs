@@ -9,7 +9,7 @@
 //! the best certified `V̂` so far (the LQR quadratic before the first certificate). A bracket
 //! does not close on a failure far from a certificate tried from a smaller scale's
 //! certificate: that scale is tried once more from the certificate at the bracket's lower end,
-//! and the bisection goes on above it if that certifies ([`owes_retry`]). Both SOS programs
+//! and the bisection goes on above it if that certifies (`owes_retry`). Both SOS programs
 //! are compiled once; an attempt only changes parameter values.
 
 use super::alternation::{attempt, AttemptOutcome, CertifiedSolution, Steps};

@@ -298,7 +298,7 @@ impl SynthesisResult {
 /// quadratic's certificate instead was measured and kept nothing of the quartic's gain where
 /// it has one (`quadratic_drift`: 0.643 against 0.691 from the LQR start). A `V̂` that
 /// depends on the reference (`degree_v_ref > 0`) runs against the reference-free one the same
-/// way ([`SimplerStage`]): its larger programs stall lower on the pendulum (θ_r ≤ 0.5 with
+/// way (`SimplerStage`): its larger programs stall lower on the pendulum (θ_r ≤ 0.5 with
 /// `v_ref_states = ["theta_r", "omega_r"]`: 0.715 against 0.738). `simpler_first = false`
 /// runs only the `V̂` the spec asks for. [`SynthesisResult::choices`] says which `V̂` the
 /// generator has.
@@ -438,7 +438,7 @@ pub fn synthesize(
     })
 }
 
-/// The simpler or the richer `V̂`'s bisection ([`SimplerStage`]), whichever certified the larger
+/// The simpler or the richer `V̂`'s bisection (`SimplerStage`), whichever certified the larger
 /// `p` (the simpler on a tie), and a line saying which and both `p`s, by the two names.
 fn better_of(
     simple: bisection::BisectionResult,

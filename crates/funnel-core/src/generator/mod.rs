@@ -45,7 +45,7 @@ pub struct SystemRef {
     pub spec: String,
 }
 
-/// The result of the Monte Carlo check ([`crate::verify`]): closed-loop runs of the true system
+/// The result of the Monte Carlo check ([`crate::verify()`]): closed-loop runs of the true system
 /// that start on the funnel boundary.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MonteCarloResult {

@@ -30,7 +30,7 @@ use nalgebra::DMatrix;
 
 /// `P_lo` of the module doc for `g`, or `None` when `V̂` depends on no reference state; for a
 /// `V̂` with terms of degree 3 or 4 in the errors, the outer ellipse of
-/// [`super::outer_quartic`].
+/// `outer_quartic`.
 ///
 /// Errors when `V̂` is not a quadratic form in `e`, depends on `t` as well, depends on a
 /// reference state the region leaves unbounded, or when `P_lo` is not positive definite (the

@@ -17,7 +17,7 @@ pub use funnel_core::verify::MAX_RUN_STEPS;
 /// scene.
 pub const MAX_TOTAL_STEPS: f64 = 2e9;
 
-/// Options of [`check_plan`].
+/// Options of [`check_plan`](crate::check_plan).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckOptions {
     /// Closed-loop runs of the true system (0: none).
@@ -41,7 +41,7 @@ impl Default for CheckOptions {
     }
 }
 
-/// What [`check_plan`] found.
+/// What [`check_plan`](crate::check_plan) found.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CheckReport {
     /// Largest difference between a stored and a re-integrated reference state.

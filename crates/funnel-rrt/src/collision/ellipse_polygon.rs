@@ -6,7 +6,7 @@
 //! `E ∩ P ≠ ∅  ⇔  dist(0, P') ≤ 1  ⇔  0 ∈ P'  or  some edge [zᵢ, zᵢ₊₁] has dist(0, [zᵢ, zᵢ₊₁]) ≤ 1`.
 //!
 //! The segment distance is decided without square roots or divisions (see
-//! [`unit_disc_meets_segment`]).
+//! `unit_disc_meets_segment`).
 
 use super::{at_most, Ellipse, CONTACT_SLACK};
 

@@ -1,6 +1,6 @@
 //! A path of tree nodes as a plan file: every phase of every edge becomes a segment (its
 //! inputs are held over equal steps), with the states propagated exactly from the start
-//! ([`push_phases`], which the waypoint planner's legs go through too).
+//! (`push_phases`, which the waypoint planner's legs go through too).
 
 use super::node::Node;
 use crate::model::{Phase, ReferenceModel};

@@ -9,7 +9,7 @@
 //! speed to the next's). A model without exact pose-to-pose steering is refused. A time-varying
 //! generator (accelerating from rest, stopping) is placed at the clocks where the whole leg lies
 //! in its region. A leg is **valid** when every sub-step is admissible for its generator and its
-//! funnel is free over every sub-step ([`crate::validity::substep_validity`], the checker's own
+//! funnel is free over every sub-step (`validity::substep_validity`, the checker's own
 //! test).
 //!
 //! **Backward chaining.** Legs are chosen from the last to the first, so that each funnel fits

@@ -40,7 +40,7 @@
 //! Every inequality is tightened by [`CONSTRAINT_MARGIN`] so that the solver's residuals
 //! (Clarabel stops at `1e-8` relative) cannot make an accepted plan violate one; the returned
 //! plan's states are re-propagated with `Φ, Γ` from `x_0` and every constraint is re-checked
-//! with no tolerance before it is reported as solved ([`TrajoptProblem::violations`]).
+//! with no tolerance before it is reported as solved (`TrajoptProblem::violations`).
 //!
 //! The objective is the effort `h Σ_k |u_k|²` (the integral of `|u_r|²` along the plan): it
 //! is strictly convex in the inputs, so the QP has one solution, smooth and with the least
