@@ -5,7 +5,7 @@ use funnel_core::{FunnelGenerator, Interval, NamedBox};
 use std::path::{Path, PathBuf};
 
 /// Parses `VAR=LO:HI` into a name and a checked interval.
-pub fn parse_bound(text: &str) -> Result<(String, Interval)> {
+pub(crate) fn parse_bound(text: &str) -> Result<(String, Interval)> {
     let (name, range) =
         text.split_once('=').ok_or_else(|| anyhow!("`{text}`: expected VAR=LO:HI, e.g. theta_r=-0.5:0.5"))?;
     let (lo, hi) =
@@ -22,7 +22,7 @@ pub fn parse_bound(text: &str) -> Result<(String, Interval)> {
 }
 
 /// Adds every `VAR=LO:HI` of `bounds` to `into`, replacing what was there.
-pub fn apply_bounds(into: &mut NamedBox, bounds: &[String]) -> Result<()> {
+pub(crate) fn apply_bounds(into: &mut NamedBox, bounds: &[String]) -> Result<()> {
     for b in bounds {
         let (n, iv) = parse_bound(b)?;
         into.set(&n, iv);
@@ -39,7 +39,7 @@ pub fn apply_bounds(into: &mut NamedBox, bounds: &[String]) -> Result<()> {
 /// Every command that writes a file calls it first (`funnel synth -o`, `funnel verify`, …).
 /// It cannot promise the later write succeeds (the disk may fill meanwhile); the atomic writer
 /// keeps the old file intact if it does not.
-pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
+pub(crate) fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
     let shown = path.display();
     if path.as_os_str().is_empty() {
         bail!("the output path is empty: give a file name, e.g. -o generator.json");
@@ -96,7 +96,7 @@ fn same_file_key(dir: &Path, name: &std::ffi::OsStr) -> Option<PathBuf> {
 /// Writes `g` to `path` atomically. When that fails (a full disk, a folder removed meanwhile),
 /// the work is not thrown away: the generator goes to a rescue file in the system's temporary
 /// folder, and the error names both. An existing file at `path` is left as it was either way.
-pub fn save_generator(g: &FunnelGenerator, path: &Path) -> Result<()> {
+pub(crate) fn save_generator(g: &FunnelGenerator, path: &Path) -> Result<()> {
     let Err(e) = g.save(path) else { return Ok(()) };
     let stem = path.file_stem().map_or_else(|| "generator".into(), |s| s.to_string_lossy().into_owned());
     let rescue = std::env::temp_dir().join(format!("{stem}.rescued-{}.json", std::process::id()));

@@ -25,7 +25,7 @@ const SECTIONS: usize = 5;
 const SIZE_PX: f64 = 640.0;
 
 /// One drawn cross-section.
-pub struct Section {
+pub(crate) struct Section {
     /// What it is drawn at (`v_r = 1.50`, `t = 0.25 s`).
     pub label: String,
     /// Centre in the drawn plane.
@@ -35,7 +35,7 @@ pub struct Section {
 }
 
 /// What `funnel show` prints and draws of a generator's funnel.
-pub struct Sections {
+pub(crate) struct Sections {
     /// The drawn plane's axis names.
     pub axes: [String; 2],
     /// The sections, in the order of the varied quantity.
@@ -49,7 +49,7 @@ pub struct Sections {
 }
 
 /// The cross-sections of `g` (see the module documentation).
-pub fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> {
+pub(crate) fn cross_sections(g: &FunnelGenerator, system: &System) -> Result<Sections> {
     if g.error_vars.len() < 2 {
         bail!("the picture needs two error coordinates; `{}` has {}", g.name, g.error_vars.len());
     }
@@ -197,7 +197,7 @@ fn num(x: f64) -> String {
 }
 
 /// The figure as SVG text, in pixel coordinates (fonts stay legible whatever the data's scale).
-pub fn funnel_svg(g: &FunnelGenerator, s: &Sections) -> String {
+pub(crate) fn funnel_svg(g: &FunnelGenerator, s: &Sections) -> String {
     // Data bounds: every ellipse's bounding box and the tracking box.
     let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
     let mut grow = |x0: f64, y0: f64, x1: f64, y1: f64| {
@@ -377,7 +377,7 @@ fn tick(v: f64) -> String {
 }
 
 /// Writes the figure atomically.
-pub fn write_funnel_svg(g: &FunnelGenerator, s: &Sections, path: &Path) -> Result<()> {
+pub(crate) fn write_funnel_svg(g: &FunnelGenerator, s: &Sections, path: &Path) -> Result<()> {
     funnel_core::atomic::write_atomic(path, funnel_svg(g, s).as_bytes())?;
     Ok(())
 }

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 /// Arguments of `funnel check-plan`.
 #[derive(Args)]
-pub struct CheckPlanArgs {
+pub(crate) struct CheckPlanArgs {
     /// The plan file (funnelgen.plan/1).
     pub plan: PathBuf,
     /// Closed-loop runs of the true system.
@@ -31,7 +31,7 @@ pub struct CheckPlanArgs {
 }
 
 /// The report as JSON.
-pub fn report_json(r: &CheckReport) -> serde_json::Value {
+pub(crate) fn report_json(r: &CheckReport) -> serde_json::Value {
     serde_json::json!({
         "passed": r.passed(), "problems": r.problems, "reference_error": r.reference_error,
         "scene_samples": r.scene_samples, "trials": r.trials, "funnel_escapes": r.funnel_escapes,
@@ -40,7 +40,7 @@ pub fn report_json(r: &CheckReport) -> serde_json::Value {
 }
 
 /// Prints the report for a person.
-pub fn print_check(r: &CheckReport) {
+pub(crate) fn print_check(r: &CheckReport) {
     outln!(
         "check-plan: the plan re-checked from its file, then {} closed-loop runs of the true system ({:.1} s)",
         r.trials,
@@ -75,7 +75,7 @@ pub fn print_check(r: &CheckReport) {
 }
 
 /// Runs `funnel check-plan`; `Ok(false)` when a check failed.
-pub fn run(a: &CheckPlanArgs) -> Result<bool> {
+pub(crate) fn run(a: &CheckPlanArgs) -> Result<bool> {
     for out in [&a.svg, &a.mcap].into_iter().flatten() {
         crate::args::check_output(out, &[a.plan.as_path()])?;
     }

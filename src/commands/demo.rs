@@ -24,7 +24,7 @@ const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json")
 
 /// Arguments of `funnel demo`.
 #[derive(Args)]
-pub struct DemoArgs {
+pub(crate) struct DemoArgs {
     /// Where to write the pendulum generator; the vehicle generator, the plan and its pictures
     /// go to the same folder.
     #[arg(short, long, default_value = "out/pendulum.json")]
@@ -67,7 +67,7 @@ fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
 }
 
 /// Runs the demo.
-pub fn run(a: &DemoArgs) -> Result<()> {
+pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     let dir =
         a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     // Every file the demo writes lives in that folder: check them before minutes of work.

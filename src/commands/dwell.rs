@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 /// Arguments of `funnel dwell`.
 #[derive(Args)]
-pub struct DwellArgs {
+pub(crate) struct DwellArgs {
     /// The generator file (funnelgen.generator/1); the shells are added to its certificate in
     /// place unless `-o` is given.
     pub generator: PathBuf,
@@ -50,7 +50,7 @@ pub struct DwellArgs {
 }
 
 /// Runs `funnel dwell`; true if every level was certified.
-pub fn run(a: &DwellArgs) -> Result<bool> {
+pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
     let out = a.output.clone().unwrap_or_else(|| a.generator.clone());
     if a.output.is_some() {
         crate::args::check_output(&out, &[a.generator.as_path()])?;

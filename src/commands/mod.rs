@@ -1,17 +1,17 @@
 //! One module per subcommand.
 
-pub mod check_plan;
-pub mod demo;
-pub mod dwell;
-pub mod model;
-pub mod plan;
-pub mod reproduce;
-pub mod reproduce_args;
-pub mod reproduce_library;
-pub mod reproduce_planning;
-pub mod show;
-pub mod synth;
-pub mod verify;
+pub(crate) mod check_plan;
+pub(crate) mod demo;
+pub(crate) mod dwell;
+pub(crate) mod model;
+pub(crate) mod plan;
+pub(crate) mod reproduce;
+pub(crate) mod reproduce_args;
+pub(crate) mod reproduce_library;
+pub(crate) mod reproduce_planning;
+pub(crate) mod show;
+pub(crate) mod synth;
+pub(crate) mod verify;
 
 /// The system's frame in words (position, heading, convention, declared or recognised), or
 /// why it has none, for `funnel synth` and `funnel show`.

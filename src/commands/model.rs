@@ -7,7 +7,7 @@ use funnel_core::{ErrorDynamics, NamedBox, System};
 
 /// Arguments of `funnel model`.
 #[derive(Args)]
-pub struct ModelArgs {
+pub(crate) struct ModelArgs {
     /// A built-in system (pendulum, bicycle, double_integrator) or the path of a TOML spec.
     pub system: String,
     /// Bounds of a reference variable, VAR=LO:HI (repeatable). Defaults come from the spec's
@@ -27,7 +27,7 @@ pub struct ModelArgs {
 }
 
 /// Loads the system and builds its error dynamics over the domain the flags and spec give.
-pub fn build(a: &ModelArgs) -> Result<(System, ErrorDynamics)> {
+pub(crate) fn build(a: &ModelArgs) -> Result<(System, ErrorDynamics)> {
     let system = System::load(&a.system).with_context(|| format!("loading `{}`", a.system))?;
     let mut domain = system.spec.synthesis_domain()?.unwrap_or_else(NamedBox::new);
     apply_bounds(&mut domain, &a.region)?;
@@ -38,7 +38,7 @@ pub fn build(a: &ModelArgs) -> Result<(System, ErrorDynamics)> {
 }
 
 /// Runs `funnel model`.
-pub fn run(a: &ModelArgs) -> Result<()> {
+pub(crate) fn run(a: &ModelArgs) -> Result<()> {
     let (system, dynamics) = build(a)?;
     if a.json {
         let mut json = dynamics.to_json();

@@ -9,7 +9,7 @@ use funnel_core::{verify_and_record, System, VerifyOptions};
 use funnel_synth::SynthesisSpec;
 use std::path::PathBuf;
 
-pub use super::reproduce_args::ReproduceArgs;
+pub(crate) use super::reproduce_args::ReproduceArgs;
 
 /// One experiment of the paper.
 struct Task {
@@ -67,7 +67,7 @@ const TASKS: &[Task] = &[
 ];
 
 /// Runs every task; returns false if a certified generator failed its check.
-pub fn run(a: &ReproduceArgs) -> Result<bool> {
+pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
     if a.planning {
         return super::reproduce_planning::run(a);
     }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 /// Arguments of `funnel reproduce`.
 #[derive(Args)]
-pub struct ReproduceArgs {
+pub(crate) struct ReproduceArgs {
     /// Monte Carlo runs per certified generator.
     #[arg(long, default_value_t = 10_000)]
     pub trials: u64,

@@ -43,7 +43,7 @@ struct Case {
 
 /// The grid of cases: target centres × initial speeds.
 #[derive(Clone, Debug)]
-pub struct Grid {
+pub(crate) struct Grid {
     /// Centres' x.
     pub xs: Vec<f64>,
     /// Centres' y.
@@ -55,7 +55,7 @@ pub struct Grid {
 impl Grid {
     /// The comparison's grid: centres every 0.5 m over `[−5, 5] × [1, 6]`, speeds every
     /// 0.25 m/s over `[0.5, 2.5]`: 21 · 11 · 9 = 2079 cases.
-    pub fn paper() -> Self {
+    pub(crate) fn paper() -> Self {
         Grid {
             xs: (0..=20).map(|i| -5.0 + 0.5 * i as f64).collect(),
             ys: (0..=10).map(|j| 1.0 + 0.5 * j as f64).collect(),
@@ -64,7 +64,7 @@ impl Grid {
     }
 
     /// A coarse grid for a quick look (and the test suite): 3 · 2 centres, 2 speeds.
-    pub fn coarse() -> Self {
+    pub(crate) fn coarse() -> Self {
         Grid { xs: vec![-2.0, 0.0, 2.0], ys: vec![3.0, 5.0], speeds: vec![1.0, 1.5] }
     }
 
@@ -99,7 +99,7 @@ fn scene(c: Case) -> Option<Scene> {
 }
 
 /// What the comparison found.
-pub struct LibraryReport {
+pub(crate) struct LibraryReport {
     /// Cases on the grid.
     pub cases: usize,
     /// Cases impossible for both (the start's funnel meets a wall).
@@ -129,7 +129,7 @@ fn smallest_level(g: &FunnelGenerator, bx: &NamedBox) -> Result<f64> {
 }
 
 /// Runs the comparison with the vehicle manoeuvring generator on `grid`.
-pub fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryReport> {
+pub(crate) fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryReport> {
     let started = Instant::now();
     let all = grid.cases();
     // (a) One generator with the planner, on both cores.

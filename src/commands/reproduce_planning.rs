@@ -63,7 +63,7 @@ fn generator(a: &ReproduceArgs, stem: &str, spec_text: &str) -> Result<FunnelGen
 }
 
 /// The planning rows; returns false if a plan that should pass its check did not.
-pub fn run(a: &ReproduceArgs) -> Result<bool> {
+pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
     let mut rows: Vec<[String; 3]> = Vec::new();
     let mut all = true;
     let trials = a.trials;

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 /// Arguments of `funnel show`.
 #[derive(Args)]
-pub struct ShowArgs {
+pub(crate) struct ShowArgs {
     /// The generator file (funnelgen.generator/1).
     pub generator: PathBuf,
     /// Draw the funnel's cross-sections over the region into this SVG file.
@@ -44,7 +44,7 @@ fn interval_text(lo: f64, hi: f64) -> String {
 }
 
 /// Runs `funnel show`.
-pub fn run(a: &ShowArgs) -> Result<()> {
+pub(crate) fn run(a: &ShowArgs) -> Result<()> {
     if let Some(svg) = &a.svg {
         crate::args::check_output(svg, &[a.generator.as_path()])?;
     }

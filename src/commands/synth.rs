@@ -20,12 +20,12 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 /// Longest silence on a stderr that is not a terminal while work goes on (a log file, CI).
-pub const HEARTBEAT: Duration = Duration::from_secs(5);
+pub(crate) const HEARTBEAT: Duration = Duration::from_secs(5);
 
 /// Plain progress lines for a stderr that is not a terminal: [`Heartbeat::line`] prints at
 /// once; a thread repeats the latest status when nothing was printed for [`HEARTBEAT`] (one SDP
 /// or one batch of runs may take longer than that).
-pub struct Heartbeat {
+pub(crate) struct Heartbeat {
     shared: Arc<(Mutex<HeartbeatState>, Condvar)>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -39,7 +39,7 @@ struct HeartbeatState {
 impl Heartbeat {
     /// Starts the heartbeat thread; `status` is what it prints until [`Heartbeat::status`]
     /// changes it.
-    pub fn start(status: &str) -> Heartbeat {
+    pub(crate) fn start(status: &str) -> Heartbeat {
         let start = Instant::now();
         let state = HeartbeatState { status: status.to_string(), last_line: start, done: false };
         let shared = Arc::new((Mutex::new(state), Condvar::new()));
@@ -63,7 +63,7 @@ impl Heartbeat {
     }
 
     /// Prints `text` as a line now.
-    pub fn line(&self, text: &str) {
+    pub(crate) fn line(&self, text: &str) {
         eprintln!("{text}");
         if let Ok(mut st) = self.shared.0.lock() {
             st.last_line = Instant::now();
@@ -71,7 +71,7 @@ impl Heartbeat {
     }
 
     /// Replaces the status the heartbeat repeats.
-    pub fn status(&self, text: String) {
+    pub(crate) fn status(&self, text: String) {
         if let Ok(mut st) = self.shared.0.lock() {
             st.status = text;
         }
@@ -91,11 +91,11 @@ impl Drop for Heartbeat {
 }
 
 /// Exit code when no certificate exists at any `p`.
-pub const NO_CERTIFICATE: u8 = 3;
+pub(crate) const NO_CERTIFICATE: u8 = 3;
 
 /// Arguments of `funnel synth`.
 #[derive(Args)]
-pub struct SynthArgs {
+pub(crate) struct SynthArgs {
     /// A TOML spec with a synthesis table (or a built-in system name).
     pub spec: String,
     /// Where to write the generator JSON (funnelgen.generator/1).
@@ -159,7 +159,7 @@ fn num(x: f64) -> String {
 }
 
 /// Prints the summary table of a synthesis.
-pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
+pub(crate) fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
     let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
     outln!("synthesis summary");
     outln!(
@@ -235,7 +235,7 @@ pub fn print_summary(r: &SynthesisResult, spec: &SynthesisSpec) {
 }
 
 /// What a certificate's check level means, in a line.
-pub fn check_level_text(level: funnel_core::generator::SosCheckLevel) -> &'static str {
+pub(crate) fn check_level_text(level: funnel_core::generator::SosCheckLevel) -> &'static str {
     match level {
         funnel_core::generator::SosCheckLevel::Rigorous => {
             "rigorous (residuals enclosed with directed rounding, every Gram matrix proved positive definite)"
@@ -246,7 +246,7 @@ pub fn check_level_text(level: funnel_core::generator::SosCheckLevel) -> &'stati
 
 /// Synthesises with progress on stderr: an indicatif spinner on a terminal, a line per SDP
 /// with `verbose`, and otherwise (a log, a pipe) a line per region scale and a [`Heartbeat`].
-pub fn synthesize_with_progress(
+pub(crate) fn synthesize_with_progress(
     system: &System,
     spec: &SynthesisSpec,
     verbose: bool,
@@ -315,7 +315,7 @@ pub fn synthesize_with_progress(
 }
 
 /// Runs `funnel synth`.
-pub fn run(a: &SynthArgs) -> Result<ExitCode> {
+pub(crate) fn run(a: &SynthArgs) -> Result<ExitCode> {
     let system = System::load(&a.spec).with_context(|| format!("loading `{}`", a.spec))?;
     let spec = SynthesisSpec::from_system(&system).with_context(|| format!("reading `[synthesis]` of `{}`", a.spec))?;
     // A built-in name is no file; a spec file must not be overwritten by its own generator.

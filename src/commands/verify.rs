@@ -17,11 +17,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 /// Exit code when some run escaped the funnel or the tracking box.
-pub const EXIT_ESCAPES: u8 = 4;
+pub(crate) const EXIT_ESCAPES: u8 = 4;
 
 /// Arguments of `funnel verify`.
 #[derive(Args)]
-pub struct VerifyArgs {
+pub(crate) struct VerifyArgs {
     /// The generator file (funnelgen.generator/1); its certificate is updated in place.
     pub generator: PathBuf,
     /// Number of closed-loop runs.
@@ -43,7 +43,7 @@ pub struct VerifyArgs {
 }
 
 /// The system a generator was computed for.
-pub fn system_of(g: &FunnelGenerator) -> Result<System> {
+pub(crate) fn system_of(g: &FunnelGenerator) -> Result<System> {
     g.system().context("the generator's system")
 }
 
@@ -51,7 +51,7 @@ pub fn system_of(g: &FunnelGenerator) -> Result<System> {
 ///
 /// Progress goes to stderr as a line at least every [`super::synth::HEARTBEAT`] when stderr is
 /// not a terminal (runs done of the total), and as a spinner with the count on a terminal.
-pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Result<VerifyReport> {
+pub(crate) fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Result<VerifyReport> {
     let system = system_of(g)?;
     opts.check(opts.run_duration(g)).context("the Monte Carlo check")?;
     let done = Arc::new(AtomicU64::new(0));
@@ -131,7 +131,7 @@ pub fn check(g: &mut FunnelGenerator, opts: &VerifyOptions, json: bool) -> Resul
 }
 
 /// Runs `funnel verify`; `Ok(false)` when some run escaped.
-pub fn run(a: &VerifyArgs) -> Result<bool> {
+pub(crate) fn run(a: &VerifyArgs) -> Result<bool> {
     let opts = VerifyOptions { trials: a.trials, seed: a.seed, duration: a.duration, ..VerifyOptions::default() };
     // The flags themselves, whatever the generator: a time-varying one runs its horizon
     // instead of --duration, but a nonsense --duration is still refused.

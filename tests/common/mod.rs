@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 /// Runs `funnel ARGS` from the repository root: its exit code (−1 if killed), stdout, stderr.
-pub fn funnel(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn funnel(args: &[&str]) -> (i32, String, String) {
     let out =
         Command::new(env!("CARGO_BIN_EXE_funnel")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
     (
@@ -17,7 +17,7 @@ pub fn funnel(args: &[&str]) -> (i32, String, String) {
 }
 
 /// `name` in the scratch folder `funnel-TAG-PID` of the temporary directory (created).
-pub fn tmp_in(tag: &str, name: &str) -> PathBuf {
+pub(crate) fn tmp_in(tag: &str, name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("funnel-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)

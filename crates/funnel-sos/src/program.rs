@@ -119,13 +119,13 @@ pub(crate) struct FaceBasis {
 
 impl FaceBasis {
     /// `n′`, the number of basis polynomials.
-    pub fn order(&self) -> usize {
+    pub(crate) fn order(&self) -> usize {
         self.w.first().map_or(0, Vec::len)
     }
 }
 
 impl Gram {
-    pub fn order(&self) -> usize {
+    pub(crate) fn order(&self) -> usize {
         match &self.face {
             None => self.basis.len(),
             Some(f) => f.order(),
@@ -133,7 +133,7 @@ impl Gram {
     }
     /// The variables of the monomial Gram's slots that a reduced Gram does not use (empty
     /// without a face).
-    pub fn unused_slots(&self) -> std::ops::Range<u32> {
+    pub(crate) fn unused_slots(&self) -> std::ops::Range<u32> {
         match &self.face {
             None => self.first..self.first,
             Some(f) => {
@@ -143,12 +143,12 @@ impl Gram {
         }
     }
     /// Decision variable of `Q_ij` (either triangle).
-    pub fn var(&self, i: usize, j: usize) -> u32 {
+    pub(crate) fn var(&self, i: usize, j: usize) -> u32 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         self.first + upper_index(i, j) as u32
     }
     /// `mᵀQm` as an affine polynomial: `Σ_i Q_ii m_i² + Σ_{i<j} 2 Q_ij m_i m_j`.
-    pub fn quadratic_form(&self) -> AffinePolynomial {
+    pub(crate) fn quadratic_form(&self) -> AffinePolynomial {
         let n = self.order();
         let mut terms = Vec::with_capacity(n * (n + 1) / 2);
         for j in 0..n {

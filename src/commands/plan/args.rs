@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 /// Arguments of `funnel plan`.
 #[derive(Args)]
-pub struct PlanArgs {
+pub(crate) struct PlanArgs {
     /// The scene (JSON: workspace, obstacles, start, goal).
     pub scene: PathBuf,
     /// A generator file (funnelgen.generator/1); repeat for several.

@@ -13,7 +13,7 @@ mod rrt;
 mod trajopt;
 mod waypoints;
 
-pub use args::PlanArgs;
+pub(crate) use args::PlanArgs;
 pub(crate) use output::quantile;
 
 use anyhow::{Context, Result};
@@ -40,7 +40,7 @@ fn scene_options(a: &PlanArgs) -> SceneOptions {
 }
 
 /// Runs `funnel plan`.
-pub fn run(a: &PlanArgs) -> Result<ExitCode> {
+pub(crate) fn run(a: &PlanArgs) -> Result<ExitCode> {
     // Every output is checked before planning and checking: a folder that cannot be written
     // or an output that is one of the inputs is refused before any work.
     let mut inputs: Vec<&std::path::Path> = vec![a.scene.as_path()];

@@ -6,11 +6,11 @@ use anyhow::{Context, Result};
 use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
 
 /// Exit code when no plan was found within the limits.
-pub const EXIT_NO_PLAN: u8 = 5;
+pub(super) const EXIT_NO_PLAN: u8 = 5;
 
 /// Exit code when a plan was found but is not certified (a joint fails the switching rule, a
 /// generator is not certified) or `--check-trials` found a failing plan.
-pub const EXIT_NOT_CERTIFIED: u8 = 4;
+pub(super) const EXIT_NOT_CERTIFIED: u8 = 4;
 
 /// Writes what `a` asks for of plan `p` — the plan file (`-o`), the SVG and the MCAP, with the
 /// planner's `tree` and closed-loop `runs` drawn — and says so unless `--json`. Every planner

@@ -24,7 +24,7 @@ use crate::polynomial::{CompiledPolynomial, Polynomial};
 use nalgebra::{DMatrix, DVector};
 
 /// The most cells one proof attempt cuts the tracking box into.
-pub const MAX_CELLS: usize = 200_000;
+pub(super) const MAX_CELLS: usize = 200_000;
 
 /// The back-offs `δ` tried, smallest first.
 const BACK_OFFS: [f64; 5] = [1e-3, 4e-3, 1.6e-2, 6.4e-2, 0.25];

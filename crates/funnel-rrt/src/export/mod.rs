@@ -99,7 +99,7 @@ pub(crate) mod test_support {
 
     /// A plan with a box, a polygon, a time-windowed disc and a goal box; one segment of five
     /// states. No generators: the exporters never read them beyond their names.
-    pub fn plan() -> Plan {
+    pub(crate) fn plan() -> Plan {
         let scene = Scene {
             workspace: [-5.0, -8.0, 5.0, 8.0],
             obstacles: vec![
@@ -143,7 +143,7 @@ pub(crate) mod test_support {
 
     /// A view of [`plan`]: four cross-sections (one a disc, the others rotated), the reference
     /// at every state, a two-edge tree and one run.
-    pub fn view(plan: &Plan) -> PlanView<'_> {
+    pub(crate) fn view(plan: &Plan) -> PlanView<'_> {
         let seg = &plan.segments[0];
         let reference: Vec<(f64, [f64; 2])> =
             seg.states.iter().enumerate().map(|(k, x)| (seg.t0 + seg.dt * k as f64, [x[0], x[1]])).collect();
@@ -171,7 +171,7 @@ pub(crate) mod test_support {
     }
 
     /// A fresh empty folder under the system's temporary folder, unique per test and process.
-    pub fn scratch_dir(tag: &str) -> PathBuf {
+    pub(crate) fn scratch_dir(tag: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("funnelgen-export-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).expect("create a scratch folder");
@@ -179,7 +179,7 @@ pub(crate) mod test_support {
     }
 
     /// Names of the entries of a folder, sorted.
-    pub fn entries(dir: &Path) -> Vec<String> {
+    pub(crate) fn entries(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = std::fs::read_dir(dir)
             .expect("read the folder")
             .map(|e| e.expect("an entry").file_name().to_string_lossy().into_owned())
@@ -192,7 +192,7 @@ pub(crate) mod test_support {
     /// run `f`) when the folder stays writable anyway, e.g. for root, so such a test has
     /// nothing to check.
     #[cfg(unix)]
-    pub fn with_read_only_dir<R>(dir: &Path, f: impl FnOnce() -> R) -> Option<R> {
+    pub(crate) fn with_read_only_dir<R>(dir: &Path, f: impl FnOnce() -> R) -> Option<R> {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o555)).expect("chmod");
         let probe = dir.join(".probe");
