@@ -127,7 +127,7 @@ fn quote_around(text: &str, position: usize) -> String {
 pub type Result<T> = std::result::Result<T, CoreError>;
 
 /// Checks that `value` is finite, naming it in the error otherwise.
-pub fn ensure_finite(what: impl Into<String>, value: f64) -> Result<f64> {
+pub(crate) fn ensure_finite(what: impl Into<String>, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -136,7 +136,7 @@ pub fn ensure_finite(what: impl Into<String>, value: f64) -> Result<f64> {
 }
 
 /// Reads a text file, naming the path in the error.
-pub fn read_text(path: &std::path::Path) -> Result<String> {
+pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path)
         .map_err(|e| CoreError::Io { path: path.display().to_string(), message: e.to_string() })
 }

@@ -26,7 +26,7 @@
 //! tables (e.g. `[synthesis]`) are kept raw in [`Spec::extra`] for later stages.
 //!
 //! Variable names must not look like the names the error dynamics give their own variables
-//! ([`reserved_name`]): `w_0, w_1, …` for the Taylor remainders, `dw_e_…` for the lumped
+//! (`reserved_name`): `w_0, w_1, …` for the Taylor remainders, `dw_e_…` for the lumped
 //! remainders of one equation, and names starting with `__` (internal temporaries). A
 //! reference state called `w_0` would otherwise be confused with the first remainder.
 
@@ -119,7 +119,7 @@ pub struct Spec {
 /// variable the error dynamics introduce (`w_<digits>`: a Taylor remainder; `dw_e_<…>`: the
 /// lumped remainders of the equation of an error `e_<…>`), or with an internal temporary
 /// (`__<…>`).
-pub fn reserved_name(name: &str) -> Option<&'static str> {
+pub(crate) fn reserved_name(name: &str) -> Option<&'static str> {
     if name.strip_prefix("w_").is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())) {
         return Some("w_0, w_1, … name the Taylor remainders of the error dynamics");
     }

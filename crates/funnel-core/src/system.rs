@@ -12,7 +12,7 @@ pub use crate::spec::{ErrorMapKind, Spec};
 use std::f64::consts::PI;
 
 /// The spec texts of the built-in systems, by name.
-pub const BUILTIN_SPECS: [(&str, &str); 3] = [
+pub(crate) const BUILTIN_SPECS: [(&str, &str); 3] = [
     ("pendulum", include_str!("../../../examples/pendulum.toml")),
     ("bicycle", include_str!("../../../examples/bicycle.toml")),
     ("double_integrator", include_str!("../../../examples/double_integrator.toml")),

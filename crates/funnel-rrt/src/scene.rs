@@ -149,7 +149,7 @@ pub enum Coord {
 }
 
 /// The name of the time coordinate in [`Scene::coords`].
-pub const TIME_COORD: &str = "t";
+pub(crate) const TIME_COORD: &str = "t";
 
 impl Scene {
     /// Reads and validates a scene from JSON.

@@ -26,7 +26,7 @@ use funnel_core::{FunnelEvaluator, FunnelGenerator, HeadingConvention, System};
 /// The evaluator of `g`'s funnel geometry: `g`'s own, or its reference-free outer funnel's when
 /// `V̂` depends on the reference (see the module doc). Every check of a funnel against a scene
 /// goes through it; levels and feedback use `g.evaluator()`.
-pub fn geometry_evaluator(g: &FunnelGenerator) -> funnel_core::Result<FunnelEvaluator> {
+pub(crate) fn geometry_evaluator(g: &FunnelGenerator) -> funnel_core::Result<FunnelEvaluator> {
     g.reference_free_outer()?.evaluator()
 }
 

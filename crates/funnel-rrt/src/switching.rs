@@ -21,7 +21,7 @@
 //!
 //! For two fixed funnels the inclusion cannot hold both ways, so a plan A → B → A needs more
 //! than the whole funnels. The rule tracks a **level bound** `ℓ(t) ≥ V̂(e(t))/β` of the
-//! current generator along the plan ([`track_levels`]):
+//! current generator along the plan (`track_levels`):
 //!
 //! * it starts at the start's level (0 when the plan starts at the true start);
 //! * over a step whose reference stays in the box of a certified shell decrease
@@ -107,7 +107,7 @@ pub fn switch_level(
 
 /// [`switch_level`] from the inclusion ratio `ρ` already computed, and whether both `V̂` are
 /// quadratic forms.
-pub fn switch_level_of_ratio(rho: f64, quadratic_forms: bool) -> f64 {
+pub(crate) fn switch_level_of_ratio(rho: f64, quadratic_forms: bool) -> f64 {
     if rho <= 1.0 - SWITCH_MARGIN {
         1.0
     } else if quadratic_forms {
@@ -132,7 +132,7 @@ pub struct BestSwitch {
 /// `clocks` evenly spaced samples of each time-varying generator's horizon `[0, T]` (both ends
 /// included; 0 alone for a time-invariant one). A planner that enters B at another clock, or
 /// leaves A at another, sees another level; this is for choosing which shells to certify, and
-/// the plan's own check ([`track_levels`]) decides soundness.
+/// the plan's own check (`track_levels`) decides soundness.
 pub fn best_switch(
     a: &FunnelGenerator,
     ea: &FunnelEvaluator,
@@ -234,7 +234,7 @@ impl LevelReport {
 }
 
 /// Whether the reference of step `k` of a stretch stays in `shell`'s box (see the module doc).
-pub fn shell_holds(s: &LevelStretch, shell: &ShellRate, k: usize) -> bool {
+pub(crate) fn shell_holds(s: &LevelStretch, shell: &ShellRate, k: usize) -> bool {
     let g = s.generator;
     shell.region.bounds().iter().enumerate().all(|(bi, b)| {
         let (lo, hi) = shell.region.bounds_at(bi, 0.0);
@@ -251,13 +251,13 @@ pub fn shell_holds(s: &LevelStretch, shell: &ShellRate, k: usize) -> bool {
 
 /// The level bound after a step of `h` seconds from `level` with the reference in the boxes of
 /// `shells` (all of them apply): the best of `max(c, ℓ − r·h)`, or 1 when none applies.
-pub fn best_level_after<'a>(shells: impl IntoIterator<Item = &'a ShellRate>, level: f64, h: f64) -> f64 {
+pub(crate) fn best_level_after<'a>(shells: impl IntoIterator<Item = &'a ShellRate>, level: f64, h: f64) -> f64 {
     shells.into_iter().map(|sh| sh.level_after(level, h)).fold(1.0, f64::min)
 }
 
 /// The level bound after step `k` of a stretch from `level`: the best certified shell whose
 /// box holds the step's reference, or 1 when none does.
-pub fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
+pub(crate) fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
     best_level_after(
         s.generator.certificate.shells.iter().filter(|sh| sh.is_certified() && shell_holds(s, sh, k)),
         level,
@@ -271,7 +271,7 @@ pub fn level_after_step(s: &LevelStretch, level: f64, k: usize) -> f64 {
 /// next). Where the same generator goes on (the same `&FunnelGenerator`, at the clock it
 /// reached if it is time-varying) there is no joint: the level carries over. Shells of generators whose `V̂` is not a quadratic form are still used along a
 /// stretch; at their joints only the whole-funnel test applies ([`entry_level`]).
-pub fn track_levels(stretches: &[LevelStretch], start_level: f64) -> Result<LevelReport, CoreError> {
+pub(crate) fn track_levels(stretches: &[LevelStretch], start_level: f64) -> Result<LevelReport, CoreError> {
     let mut report = LevelReport { joints: vec![], levels: vec![] };
     let mut level = start_level;
     if !(0.0..=1.0).contains(&level) {

@@ -38,7 +38,7 @@ pub enum Validity {
 
 /// The grown-ellipse margin `δ = (h/2)(v̄ + r ω̄)` of a step (see the module doc).
 #[inline]
-pub fn swept_margin(h: f64, speed: f64, reach: f64, turn_rate: f64) -> f64 {
+pub(crate) fn swept_margin(h: f64, speed: f64, reach: f64, turn_rate: f64) -> f64 {
     0.5 * h * (speed + reach * turn_rate)
 }
 

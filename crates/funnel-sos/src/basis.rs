@@ -83,7 +83,7 @@ fn enumerate(lo: &[u32], hi: &[u32], dlo: u32, dhi: u32, out: &mut Vec<Monomial>
 /// `C(n + max_deg, n) − C(n + min_deg − 1, n)`: the length of [`full_basis`]`(n, min_deg,
 /// max_deg)`, computed without enumerating it and saturating at `usize::MAX` (a support of
 /// huge degree must not make a statistic allocate the whole basis).
-pub fn basis_len(nvars: usize, min_deg: u32, max_deg: u32) -> usize {
+pub(crate) fn basis_len(nvars: usize, min_deg: u32, max_deg: u32) -> usize {
     if min_deg > max_deg {
         return 0;
     }

@@ -395,7 +395,7 @@ impl Certificate {
 
 /// `|λ_min(Q)|` at most this fraction of `Q`'s largest diagonal entry: the Gram matrix is
 /// singular to the solver's accuracy (interior-point solvers stop at about `1e-8` relative).
-pub const SINGULAR_GRAM: f64 = 1e-7;
+pub(crate) const SINGULAR_GRAM: f64 = 1e-7;
 
 /// The first failed check of a certificate ([`Certificate::failure`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -596,7 +596,7 @@ pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) ->
 }
 
 /// Human-readable basis, `[1, x, x*y]`.
-pub fn basis_to_string(basis: &[Monomial], vars: &[String]) -> String {
+pub(crate) fn basis_to_string(basis: &[Monomial], vars: &[String]) -> String {
     let v: Vec<String> = basis.iter().map(|m| display_mono(m, vars)).collect();
     format!("[{}]", v.join(", "))
 }

@@ -57,7 +57,7 @@ pub enum KktSolver {
 /// [`KktSolver::Auto`] picks faer. Measured per SDP: the vehicle (blocks 25 and 20, about
 /// 150 000 entries) 213 ms with faer against 349 ms with QDLDL; the pendulum (one block of 16,
 /// about 19 000) 35 ms against 24 ms.
-pub const FAER_ABOVE_HESSIAN_ENTRIES: usize = 60_000;
+pub(crate) const FAER_ABOVE_HESSIAN_ENTRIES: usize = 60_000;
 
 impl KktSolver {
     /// The solver for PSD cones of these orders (`Auto` resolved).

@@ -117,7 +117,7 @@ pub struct Formulation {
 }
 
 /// The time variable of time-varying generators.
-pub const TIME: &str = "t";
+pub(crate) const TIME: &str = "t";
 
 /// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
 /// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.

@@ -99,7 +99,7 @@ impl ShapeSpace {
 /// has).
 /// Returns the best point and value. (Hand-written: a dozen lines with the early exit and the evaluation budget the
 /// SDP-priced cost needs; `+∞` marks an infeasible point.)
-pub fn nelder_mead(
+pub(crate) fn nelder_mead(
     x0: &[f64],
     step: f64,
     budget: u32,

@@ -202,7 +202,7 @@ pub const MAX_MAGNITUDE: f64 = 1e6;
 pub const MIN_WIDTH: f64 = 1e-6;
 
 /// Largest `max_condition`.
-pub const MAX_CONDITION_CAP: f64 = 1e12;
+pub(crate) const MAX_CONDITION_CAP: f64 = 1e12;
 
 /// The edit distance (insertions, deletions, substitutions) between `a` and `b`.
 fn edit_distance(a: &str, b: &str) -> usize {

@@ -33,7 +33,7 @@ pub const GENERATOR_FORMAT: &str = "funnelgen.generator/1";
 pub const TIME_VAR: &str = "t";
 
 /// Largest number of variables of `V̂`/`K̂` the allocation-free evaluator supports.
-pub const MAX_EVAL_VARS: usize = 64;
+pub(crate) const MAX_EVAL_VARS: usize = 64;
 
 /// The system a generator was computed for: its name and its spec (TOML text), so that a
 /// generator file is self-contained.

@@ -10,7 +10,7 @@
 //! * **the funnel against the scene** at four sub-samples per step, each cross-section grown by
 //!   its own swept margin (see [`crate::validity`]) and tested against the workspace and the
 //!   obstacles present within half a sub-step;
-//! * **switching**: the level rule ([`crate::switching::track_levels`]) at every joint where the
+//! * **switching**: the level rule (`track_levels`) at every joint where the
 //!   generator changes, with the reference model's between-samples margins
 //!   ([`crate::model::ReferenceModel::chord_margins`]) for the shells' boxes;
 //! * **the goal**: the final cross-section inside the goal region; **the start**: the true

@@ -59,7 +59,7 @@ pub struct CheckReport {
     /// Runs that did not end in the goal.
     pub goal_misses: u64,
     /// Largest ratio over all runs and samples of `V̂/β` to the level rule's bound
-    /// ([`crate::switching::track_levels`]; the bound is 1 where no shell applies, so this is
+    /// (`track_levels`; the bound is 1 where no shell applies, so this is
     /// `V̂/β` itself for a plan without shells).
     pub max_level: f64,
     /// The level `ℓ₀` of the first funnel the runs start on and inside (the largest the level

@@ -417,7 +417,7 @@ fn turn_curvature(car: &CarModel, t: SegmentType, kappa_max: f64) -> f64 {
 
 /// The curvature-bounded path from pose `from` to pose `to` (`[x, y, θ]`), as `(κ, length)`
 /// pieces (`κ` in the car's convention).
-pub fn dubins_pieces(car: &CarModel, from: [f64; 3], to: [f64; 3], kappa_max: f64) -> Option<[(f64, f64); 3]> {
+pub(crate) fn dubins_pieces(car: &CarModel, from: [f64; 3], to: [f64; 3], kappa_max: f64) -> Option<[(f64, f64); 3]> {
     let path = DubinsPath::shortest_from(to_dubins(car, from), to_dubins(car, to), 1.0 / kappa_max).ok()?;
     pieces_of(car, &path, kappa_max)
 }
@@ -425,7 +425,7 @@ pub fn dubins_pieces(car: &CarModel, from: [f64; 3], to: [f64; 3], kappa_max: f6
 /// Every Dubins path (the six words LSL … LRL that exist) from `from` to `to` with turns of
 /// curvature `kappa`, as `(κ, length)` pieces, shortest first: the alternatives a
 /// collision-aware local step tries when the shortest meets an obstacle.
-pub fn dubins_words(car: &CarModel, from: [f64; 3], to: [f64; 3], kappa: f64) -> Vec<[(f64, f64); 3]> {
+pub(crate) fn dubins_words(car: &CarModel, from: [f64; 3], to: [f64; 3], kappa: f64) -> Vec<[(f64, f64); 3]> {
     let (q0, q1) = (to_dubins(car, from), to_dubins(car, to));
     let mut out: Vec<(f64, [(f64, f64); 3])> = PathType::ALL
         .iter()
@@ -516,7 +516,7 @@ fn constant_acceleration(
 /// The phases that drive the car from speed `v0` along the pieces `(κ, length)` (cut at arc
 /// length `max_len`), ramping the speed towards `v_target` at the acceleration bound and then
 /// holding it. Each phase's duration is split into equal steps of at most `max_dt`.
-pub fn phases_along(
+pub(crate) fn phases_along(
     car: &CarModel,
     limits: &CarLimits,
     pieces: &[(f64, f64)],

@@ -29,7 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::{Arc, Mutex};
 
 /// Relative tolerance of the linearity check.
-pub const LINEARITY_TOL: f64 = 1e-9;
+pub(crate) const LINEARITY_TOL: f64 = 1e-9;
 
 /// A linear time-invariant reference model `ẋ_r = A x_r + B u_r`.
 #[derive(Clone, Debug, PartialEq)]

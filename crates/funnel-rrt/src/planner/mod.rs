@@ -2,7 +2,7 @@
 //! of a path into a plan file.
 //!
 //! Every planner works on reference *edges*: from a reference state, phases of held inputs
-//! under one generator ([`crate::model::Phase`]). [`walk`] propagates an edge with the problem's
+//! under one generator ([`crate::model::Phase`]). `walk` propagates an edge with the problem's
 //! reference model ([`crate::model::ReferenceModel`]), checks that every sample is admissible
 //! for the generator, and checks the funnel of every sample against the scene, conservatively in
 //! between (see [`crate::validity`]); it is the one place where "this reference is safe" is
@@ -28,18 +28,17 @@ pub use rrt::{plan, PlanOutcome, PlannerOptions};
 /// How one generator's samples are checked: the largest step, the margin that covers the
 /// motion within half a step of a sample, and the cross-section grown by it.
 #[derive(Clone, Debug)]
-pub struct SampleRule {
+pub(crate) struct SampleRule {
     /// Largest step of an edge, seconds: the sample spacing over the top speed.
     pub max_dt: f64,
+    /// The generator's cross-section grown to contain `E ⊕ B(δ)`, with the swept margin
     /// `δ = (h/2)(v̄ + r ω̄)` at `h = max_dt`, the top speed and the top turn rate.
-    pub delta: f64,
-    /// The generator's cross-section grown to contain `E ⊕ B(δ)`.
     pub swept: FunnelSection,
 }
 
 impl SampleRule {
     /// The rule of generator `g` for samples `spacing` metres apart at the top speed.
-    pub fn new(problem: &Problem, g: usize, spacing: f64) -> Result<Self, PlanningError> {
+    pub(crate) fn new(problem: &Problem, g: usize, spacing: f64) -> Result<Self, PlanningError> {
         let m = problem.model.top_motion(g);
         let max_dt = spacing / m.speed;
         let reach = problem.sections[g].reach().unwrap_or(0.0);
@@ -49,13 +48,13 @@ impl SampleRule {
             name: problem.generators[g].name.clone(),
             message: format!("its cross-section cannot be grown by the swept margin {delta}"),
         })?;
-        Ok(Self { max_dt, delta, swept })
+        Ok(Self { max_dt, swept })
     }
 }
 
 /// The result of walking an edge.
 #[derive(Clone, Debug, PartialEq)]
-pub struct WalkResult {
+pub(crate) struct WalkResult {
     /// Steps whose end sample is valid, from the start (a prefix of the edge).
     pub valid_steps: usize,
     /// The state after the valid steps.
@@ -70,7 +69,7 @@ pub struct WalkResult {
 
 /// Why a walk stopped before the edge's end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Blocked {
+pub(crate) enum Blocked {
     /// A sample's funnel is not free in the scene.
     Scene(Validity),
     /// A sample left the generator's region.
@@ -79,7 +78,7 @@ pub enum Blocked {
 
 /// What [`walk`] needs besides the edge.
 #[derive(Clone, Copy, Debug)]
-pub struct WalkSpec<'a> {
+pub(crate) struct WalkSpec<'a> {
     /// The generator of the edge.
     pub generator: usize,
     /// Its sample rule.
@@ -102,7 +101,7 @@ const ADMISSIBLE_TOL: f64 = 1e-9;
 /// free of the workspace boundary and of every obstacle present within half a step of it. Stops
 /// at the first invalid sample (the valid prefix is returned) or, if asked, at the first sample
 /// whose funnel lies in the goal. One allocation (the state) per walk.
-pub fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> WalkResult {
+pub(crate) fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> WalkResult {
     let g = spec.generator;
     let section = &problem.sections[g];
     let region = &problem.regions[g];

@@ -6,7 +6,7 @@
 //! curvature-bounded path towards a sampled pose with a speed ramp to the cruise speed, for a
 //! linear model the least-energy inputs to a state at the target, for the general model the
 //! best of several sampled held inputs), cut at a maximum length, and is kept (its valid
-//! prefix) only when every sample is admissible and its funnel is free ([`super::walk`]). Under one
+//! prefix) only when every sample is admissible and its funnel is free (`walk`). Under one
 //! time-invariant generator, edges concatenate with no further check: the funnel is an
 //! invariant tube while the reference stays in the region. A child edge may change generator
 //! at its node only where the switching test holds ([`crate::switching::can_switch`]) and the

@@ -14,7 +14,7 @@
 //!
 //! **Backward chaining.** Legs are chosen from the last to the first, so that each funnel fits
 //! into the next. A chosen leg `i` has an **entry level** `r_i`: the largest level `ℓ` of its
-//! funnel at its start from which the level rule ([`crate::switching::track_levels`]) carries
+//! funnel at its start from which the level rule (`track_levels`) carries
 //! the state through every later joint — along the leg from `ℓ`, the level at the joint into
 //! leg `i + 1` needs at most `r_{i+1}` of that funnel. The last leg's is 1 (its whole funnel ends
 //! in the goal). For leg `i` every valid candidate (generator, clock, path, heading at a free

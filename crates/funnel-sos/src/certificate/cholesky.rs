@@ -79,7 +79,7 @@ impl fmt::Display for PdFailure {
 
 /// An upper bound on Rump's constant `c` for a matrix of order `n` with diagonal `diag`
 /// (`diag` finite, positive): `(n+1)u/(1 − 2(n+1)u)·tr + 4ηn(2(n+1) + max diag)`, rounded up.
-pub fn rump_constant(diag: &[f64]) -> f64 {
+pub(crate) fn rump_constant(diag: &[f64]) -> f64 {
     let n = diag.len();
     let u = f64::EPSILON / 2.0; // 2⁻⁵³
     let eta = f64::from_bits(1); // 2⁻¹⁰⁷⁴
@@ -99,7 +99,7 @@ pub fn rump_constant(diag: &[f64]) -> f64 {
 
 /// The diagonal shift `c + n·r` (rounded up) the test subtracts from a matrix with diagonal
 /// `diag` for radius `r`.
-pub fn shift_for(diag: &[f64], r: f64) -> f64 {
+pub(crate) fn shift_for(diag: &[f64], r: f64) -> f64 {
     add_up(rump_constant(diag), mul_up(diag.len() as f64, r))
 }
 

@@ -184,7 +184,7 @@ pub struct JointReport {
     pub to: usize,
     /// [`switching::inclusion_ratio`] of the whole funnels.
     pub inclusion_ratio: f64,
-    /// The level bound of the old generator at the joint ([`switching::track_levels`]).
+    /// The level bound of the old generator at the joint (`track_levels`).
     pub level_before: f64,
     /// The new generator's level that holds it ([`switching::entry_level`]).
     pub level_after: f64,
@@ -212,7 +212,7 @@ pub struct TrajoptOutcome {
     /// The switching test at every joint, when solved.
     pub joints: Vec<JointReport>,
     /// Solved, every generator certified and every joint passing the level rule
-    /// ([`switching::track_levels`]).
+    /// (`track_levels`).
     pub certified: bool,
 }
 
