@@ -1,4 +1,4 @@
-//! Formulation vs solve of a mid-size SOS program (issue 3): a degree-4 SOS constraint in 7
+//! Formulation vs solve of a mid-size SOS program: a degree-4 SOS constraint in 7
 //! variables with box multipliers.
 //!
 //! maximise γ  s.t.  f(z) − γ − Σ_{i<4} μ_i(z) (1 − z_i²)  SOS,  μ_i SOS of degree 2,

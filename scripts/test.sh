@@ -6,12 +6,9 @@
 # Rust builds in the `ci` profile (Cargo.toml), tests and clippy alike: the release build with
 # overflow checks and debug assertions in the workspace's own crates. The heavy numerical tests
 # run optimised, they test the code as it ships (plus the checks), and clippy reuses the test
-# build's build scripts and proc macros. On the 2-core VM, in a clean clone, the test profile
-# (dependencies at opt-level 3 with full debug info, the workspace at 2, incremental) took 14 min
-# to build the tests and 29 min for the suite; the release profile, with crates/funnel-blas,
-# takes 6 and 16. The checks cost no build time and about 13 % of the tests' run time: on one
-# (slow) day, clean clones built the tests in 7 min 52 s (ci) against 7 min 58 s (release), ran
-# them in 165 s against 146 s, and took 20.4 min against 18.7 min for the whole suite.
+# build's build scripts and proc macros. The test profile would take about twice as long on the
+# 2-core machine; the checks cost no build time and a little of the tests' run time
+# (docs/BENCHMARKS.md, "Choices made by measurement", has the numbers).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/scripts/setup.sh"

@@ -1,4 +1,4 @@
-//! `funnel model` end to end: the JSON contract and every bad-input case of issue 2, through
+//! `funnel model` end to end: the JSON contract and every bad-input case we know of, through
 //! the real binary (exit code, message, no panic).
 
 mod common;

@@ -1,4 +1,4 @@
-//! System specs in TOML (issue 2, item 5).
+//! System specs in TOML: the file format of a system (docs/GUIDE.md).
 //!
 //! ```toml
 //! [system]

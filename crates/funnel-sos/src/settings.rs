@@ -54,9 +54,9 @@ pub enum KktSolver {
 }
 
 /// Above this many entries in the dense Hessian blocks of the PSD cones, `Σ (n(n+1)/2)²`,
-/// [`KktSolver::Auto`] picks faer. Measured per SDP: the vehicle (blocks 25 and 20, about
-/// 150 000 entries) 213 ms with faer against 349 ms with QDLDL; the pendulum (one block of 16,
-/// about 19 000) 35 ms against 24 ms.
+/// [`KktSolver::Auto`] picks faer: its blocked kernels win on the vehicle's blocks (25 and 20,
+/// about 150 000 entries) and lose on the pendulum's (one block of 16, about 19 000); the
+/// per-SDP times are in docs/BENCHMARKS.md ("Choices made by measurement").
 pub(crate) const FAER_ABOVE_HESSIAN_ENTRIES: usize = 60_000;
 
 impl KktSolver {
@@ -122,7 +122,7 @@ impl SosSettings {
             chordal_decomposition_enable: self.chordal_decomposition_enable,
             direct_solve_method: self.kkt_solver.clarabel_name().into(),
             // One thread: faer's parallel factorisation was slower on these problems (the
-            // vehicle: 328 ms per SDP on 2 threads against 213 ms on one), and parallel
+            // vehicle's SDPs, docs/BENCHMARKS.md "Choices made by measurement"), and parallel
             // syntheses (bisection probes, batches) use the cores already.
             max_threads: 1,
             ..DefaultSettings::default()

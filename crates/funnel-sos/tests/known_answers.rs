@@ -1,4 +1,4 @@
-//! Known-answer tests of the SOS engine (issue 3, "Must show").
+//! Known-answer tests of the SOS engine: the answers the engine must reproduce.
 
 use funnel_core::{Monomial, NamedBox, Polynomial};
 use funnel_sos::basis::full_basis;

@@ -1,4 +1,4 @@
-//! Funnel-generator synthesis (issue 4): a known answer, failure paths, the pendulum with a
+//! Funnel-generator synthesis: a known answer, failure paths, the pendulum with a
 //! sampled decrease check along the true dynamics.
 //!
 //! Run: `cargo test -p funnel-synth --test synthesis --release -- --nocapture`

@@ -252,8 +252,8 @@ impl ReferenceModel for GeneralModel {
                 continue;
             }
             // Nearest to the target position: asked to arrive in a sampled direction as well,
-            // a model without exact steering loops (measured on the steering car's slalom:
-            // 20/20 seeds either way, median 28.7 ms against 40.7 ms with a direction term).
+            // a model without exact steering loops, and its plans get longer (the steering
+            // car's slalom, docs/BENCHMARKS.md "Choices made by measurement").
             let p = self.position(&x);
             let cost = (p[0] - target.position[0]).powi(2) + (p[1] - target.position[1]).powi(2);
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
