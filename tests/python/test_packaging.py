@@ -52,12 +52,16 @@ def test_the_stubs_declare_exactly_what_the_compiled_module_has():
             declared[node.name] = members
         elif isinstance(node, ast.FunctionDef):
             declared[node.name] = None
-    runtime = public(dir(core)) - {"FunnelError", "NoPlanFound"}
-    assert public(declared) - {"FunnelError", "NoPlanFound"} == runtime
+    assert public(declared) == public(dir(core))
     for name, members in declared.items():
-        if members is None or name in ("FunnelError", "NoPlanFound"):
+        if members is None:
             continue
         cls = getattr(core, name)
+        if issubclass(cls, BaseException):
+            # Exceptions: every one is a FunnelError; the attributes their stubs declare are
+            # set on each raised instance (test_planning.py checks them), not on the class.
+            assert issubclass(cls, core.FunnelError), name
+            continue
         have = public(dir(cls)) - public(dir(object))
         assert public(members) == have, f"{name}: stub {sorted(public(members) ^ have)} differ"
     assert aliases  # the aliases are typing helpers only

@@ -125,6 +125,70 @@ def test_malformed_scenes_are_refused_with_the_reason(scene, edit, why):
         fg.Scene.from_dict(d)
 
 
+def test_scene_errors_are_typed_with_the_parts_they_name(scene, tmp_path):
+    d = scene.to_dict()
+    d["start"] = [-3.0, -3.0, 0, 1]
+    with pytest.raises(fg.InvalidScene, match="inside obstacle 0") as e:
+        fg.Scene.from_dict(d)
+    assert isinstance(e.value, fg.FunnelError)
+    assert (e.value.kind, e.value.obstacle, e.value.waypoint) == ("start_blocked", 0, None)
+    assert e.value.position == [-3.0, -3.0]
+    d = scene.to_dict()
+    d["start"] = [9.0, 0, 0, 1]
+    with pytest.raises(fg.InvalidScene) as e:
+        fg.Scene.from_dict(d)
+    assert (e.value.kind, e.value.obstacle) == ("start_blocked", None)
+    d = scene.to_dict()
+    d["obstacles"].append({"box": [1, 0, -1, 2]})
+    with pytest.raises(fg.InvalidScene, match="obstacle 6: box") as e:
+        fg.Scene.from_dict(d)
+    assert (e.value.kind, e.value.obstacle) == ("shape", 6)
+    with pytest.raises(fg.InvalidScene) as e:
+        fg.Scene.from_json("{")
+    assert e.value.kind == "parse"
+    # A scene file: the message names the file, the kind is the scene's.
+    bad = tmp_path / "bad.json"
+    d = scene.to_dict()
+    d["obstacles"][0]["time_window"] = [2.0, 1.0]
+    bad.write_text(json.dumps(d))
+    with pytest.raises(fg.InvalidScene, match="bad.json: invalid scene: obstacle 0: time window") as e:
+        fg.Scene.load(bad)
+    assert (e.value.kind, e.value.obstacle) == ("time_window", 0)
+
+
+def test_plan_errors_are_typed_with_the_parts_they_name(plan1, tmp_path):
+    d = json.loads(plan1.to_json())
+    d["format"] = "funnelgen.plan/0"
+    with pytest.raises(fg.InvalidPlan, match="file has format `funnelgen.plan/0`") as e:
+        fg.Plan.from_json(json.dumps(d))
+    assert isinstance(e.value, fg.FunnelError)
+    assert (e.value.kind, e.value.segment, e.value.generator, e.value.path) == ("format", None, None, None)
+    d = json.loads(plan1.to_json())
+    d["segments"][-1]["dt"] = -1.0
+    with pytest.raises(fg.InvalidPlan, match="must be positive") as e:
+        fg.Plan.from_json(json.dumps(d))
+    assert (e.value.kind, e.value.segment) == ("inconsistent", len(d["segments"]) - 1)
+    # In a file: the path is named, the kind is the text's.
+    f = tmp_path / "plan.json"
+    f.write_text("not json")
+    with pytest.raises(fg.InvalidPlan, match="plan.json: not valid JSON") as e:
+        fg.Plan.load(f)
+    assert e.value.kind == "parse" and e.value.path == str(f)
+    with pytest.raises(fg.InvalidPlan) as e:
+        fg.Plan.load(tmp_path / "missing.json")
+    assert e.value.kind == "io" and e.value.path.endswith("missing.json")
+    # A plan whose scene is broken raises the scene's error.
+    d = json.loads(plan1.to_json())
+    d["scene"]["start"] = [float(v) for v in d["scene"]["start"]]
+    d["scene"]["obstacles"].append({"disc": {"center": [0, 0], "radius": -1}})
+    with pytest.raises(fg.InvalidScene, match="radius") as e:
+        fg.Plan.from_json(json.dumps(d))
+    assert e.value.kind == "shape"
+    with pytest.raises(fg.InvalidPlan, match="MAX_TOTAL_STEPS") as e:
+        plan1.check(trials=10**12)
+    assert e.value.kind == "too_much_work"
+
+
 # --- planning and the plan's data ---------------------------------------------------------------
 
 

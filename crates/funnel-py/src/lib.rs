@@ -26,6 +26,8 @@ fn _funnelgen(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("FunnelError", py.get_type::<error::FunnelError>())?;
     m.add("NoPlanFound", py.get_type::<error::NoPlanFound>())?;
+    m.add("InvalidScene", py.get_type::<error::InvalidScene>())?;
+    m.add("InvalidPlan", py.get_type::<error::InvalidPlan>())?;
     m.add_class::<polynomial::Polynomial>()?;
     m.add_class::<system::System>()?;
     m.add_class::<generator::FunnelGenerator>()?;

@@ -31,18 +31,107 @@
 //! deterministic: the same plan gives the same bytes, so plans from the same inputs and seed
 //! differ only in their timing field (`stats.planning_ms`).
 
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneError};
 use funnel_core::{FunnelGenerator, System};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 use thiserror::Error;
 
 /// The format tag of plan files this version reads and writes.
 pub const PLAN_FORMAT: &str = "funnelgen.plan/1";
 
-/// A plan file that cannot be read, with what is wrong.
+/// Why a plan cannot be read, written, checked or drawn: one variant per cause, with the part
+/// of the plan it names.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("invalid plan: {0}")]
-pub struct PlanError(pub String);
+pub enum PlanError {
+    /// The file could not be read or written.
+    #[error("invalid plan: {}: {message}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system's message.
+        message: String,
+    },
+    /// The file at `path` holds no valid plan; `error` says why.
+    #[error("invalid plan: {}: {}", .path.display(), .error.reason())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with its text.
+        error: Box<PlanError>,
+    },
+    /// Not JSON, or JSON that is not a plan (a missing, unknown or mistyped field).
+    #[error("invalid plan: {0}")]
+    Parse(String),
+    /// The `format` field is absent (`found: None`) or names another format.
+    #[error("invalid plan: {}", match .found { Some(f) => format!("file has format `{f}`, this version reads `{PLAN_FORMAT}`"), None => format!("no `format` field; expected `{PLAN_FORMAT}`") })]
+    Format {
+        /// The format the file names.
+        found: Option<String>,
+    },
+    /// The plan's parts do not fit together (lengths, steps, times, joints, horizons);
+    /// `segment` is the first segment at fault, if one is.
+    #[error("invalid plan: {problem}")]
+    Inconsistent {
+        /// The segment at fault.
+        segment: Option<usize>,
+        /// What does not fit, naming the segment, state or input.
+        problem: String,
+    },
+    /// The plan's scene is not valid.
+    #[error("invalid plan: {0}")]
+    Scene(#[from] SceneError),
+    /// The plan embeds no generator.
+    #[error("invalid plan: the plan embeds no generator")]
+    NoGenerator,
+    /// A generator the plan embeds is not valid, or its system cannot be built.
+    #[error("invalid plan: generator {index}: {problem}")]
+    Generator {
+        /// The generator's index in the plan.
+        index: usize,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The generators are not all for the same system.
+    #[error("invalid plan: generator {index} is for the system `{system}`, generator 0 for `{first}`")]
+    MixedSystems {
+        /// The first generator whose system differs from generator 0's.
+        index: usize,
+        /// Its system.
+        system: String,
+        /// Generator 0's system.
+        first: String,
+    },
+    /// Evaluating the plan's funnels or integrating its system failed (a value outside what
+    /// the generator's polynomials accept, a reference that cannot be replayed).
+    #[error("invalid plan: {0}")]
+    Evaluation(String),
+    /// A valid plan this checker or picture does not read (e.g. a scene in state coordinates
+    /// with other obstacles than boxes).
+    #[error("unsupported plan: {0}")]
+    Unsupported(String),
+    /// A check option out of its range.
+    #[error("invalid check options: {0}")]
+    Options(String),
+    /// The check's closed-loop runs would take more steps than its limits.
+    #[error("check too large: {0}")]
+    TooMuchWork(String),
+    /// The check was cancelled (Ctrl-C).
+    #[error("the check was interrupted")]
+    Interrupted,
+    /// A simulation worker of the check panicked (a bug: please report it).
+    #[error("a simulation worker panicked")]
+    WorkerPanicked,
+}
+
+impl PlanError {
+    /// The message without the `invalid plan: ` its display starts with, to be set in a
+    /// context that says which plan.
+    pub(crate) fn reason(&self) -> String {
+        let text = self.to_string();
+        text.strip_prefix("invalid plan: ").map(str::to_string).unwrap_or(text)
+    }
+}
 
 /// One stretch of the plan under one generator, sampled at a fixed step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -120,15 +209,13 @@ impl Plan {
     /// [`crate::check::check_plan`]'s question.
     pub fn from_json(text: &str) -> Result<Self, PlanError> {
         let raw: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| PlanError(format!("not valid JSON: {e}")))?;
+            serde_json::from_str(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
         match raw.get("format").and_then(|f| f.as_str()) {
             Some(PLAN_FORMAT) => {}
-            Some(other) => {
-                return Err(PlanError(format!("file has format `{other}`, this version reads `{PLAN_FORMAT}`")))
-            }
-            None => return Err(PlanError(format!("no `format` field; expected `{PLAN_FORMAT}`"))),
+            Some(other) => return Err(PlanError::Format { found: Some(other.to_string()) }),
+            None => return Err(PlanError::Format { found: None }),
         }
-        let p: Plan = serde_json::from_value(raw).map_err(|e| PlanError(e.to_string()))?;
+        let p: Plan = serde_json::from_value(raw).map_err(|e| PlanError::Parse(e.to_string()))?;
         p.validate()?;
         Ok(p)
     }
@@ -140,38 +227,41 @@ impl Plan {
 
     /// Writes the plan file atomically (an existing file survives any failure).
     pub fn save(&self, path: &std::path::Path) -> Result<(), PlanError> {
-        funnel_core::atomic::write_atomic(path, self.to_json().as_bytes()).map_err(|e| PlanError(e.to_string()))
+        funnel_core::atomic::write_atomic(path, self.to_json().as_bytes())
+            .map_err(|e| PlanError::Io { path: path.to_path_buf(), message: e.to_string() })
     }
 
     /// Reads a plan file.
     pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
-        let text = std::fs::read_to_string(path).map_err(|e| PlanError(format!("{}: {e}", path.display())))?;
-        Self::from_json(&text).map_err(|e| PlanError(format!("{}: {}", path.display(), e.0)))
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| PlanError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        Self::from_json(&text).map_err(|e| PlanError::InFile { path: path.to_path_buf(), error: Box::new(e) })
     }
 
     /// Structural consistency: format, generator indices, state and input lengths, finite
     /// numbers, positive steps, segments that join in time and state.
     pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |m: String| Err(PlanError(m));
+        let whole = |problem: String| Err(PlanError::Inconsistent { segment: None, problem });
         if self.format != PLAN_FORMAT {
-            return bad(format!("format `{}` is not `{PLAN_FORMAT}`", self.format));
+            return Err(PlanError::Format { found: Some(self.format.clone()) });
         }
-        self.scene.validate().map_err(|e| PlanError(e.to_string()))?;
+        self.scene.validate()?;
         if self.generators.is_empty() {
-            return bad("the plan embeds no generator".into());
+            return Err(PlanError::NoGenerator);
         }
         for (i, g) in self.generators.iter().enumerate() {
-            g.validate().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+            g.validate().map_err(|e| PlanError::Generator { index: i, problem: e.to_string() })?;
         }
         if self.segments.is_empty() {
-            return bad("the plan has no segment".into());
+            return whole("the plan has no segment".into());
         }
         if self.start.iter().any(|x| !x.is_finite()) {
-            return bad(format!("start {:?} is not finite", self.start));
+            return whole(format!("start {:?} is not finite", self.start));
         }
         let mut t = 0.0;
         let mut last: Option<&Vec<f64>> = None;
         for (k, s) in self.segments.iter().enumerate() {
+            let bad = |problem: String| Err(PlanError::Inconsistent { segment: Some(k), problem });
             let Some(g) = self.generators.get(s.generator) else {
                 return bad(format!(
                     "segment {k} names generator {}, the plan has {}",
@@ -228,24 +318,19 @@ impl Plan {
             last = s.states.last();
         }
         if (self.duration - t).abs() > 1e-9 * (1.0 + t.abs()) {
-            return bad(format!("duration {} differs from the end of the last segment, {t}", self.duration));
+            return whole(format!("duration {} differs from the end of the last segment, {t}", self.duration));
         }
         Ok(())
     }
 
-    /// Every reference sample in time order as `(plan time, segment index, step index)`; the
-    /// joint between two segments appears once, as the first sample of the later one.
     /// The system of the plan's generators, all checked to be for the same system.
     pub fn system(&self) -> Result<System, PlanError> {
-        let g0 = self.generators.first().ok_or_else(|| PlanError("the plan names no generator".into()))?;
-        let system = g0.system().map_err(|e| PlanError(format!("generator 0: {e}")))?;
+        let g0 = self.generators.first().ok_or(PlanError::NoGenerator)?;
+        let system = g0.system().map_err(|e| PlanError::Generator { index: 0, problem: e.to_string() })?;
         for (i, g) in self.generators.iter().enumerate() {
-            let s = g.system().map_err(|e| PlanError(format!("generator {i}: {e}")))?;
+            let s = g.system().map_err(|e| PlanError::Generator { index: i, problem: e.to_string() })?;
             if s.name != system.name || s.states != system.states || s.reference.states != system.reference.states {
-                return Err(PlanError(format!(
-                    "generator {i} is for the system `{}`, generator 0 for `{}`",
-                    s.name, system.name
-                )));
+                return Err(PlanError::MixedSystems { index: i, system: s.name, first: system.name });
             }
         }
         Ok(system)

@@ -13,10 +13,89 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// A scene that failed validation, with what is wrong.
+/// A scene that failed validation: one variant per cause, with the parts of the scene it names.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("invalid scene: {0}")]
-pub struct SceneError(pub String);
+pub enum SceneError {
+    /// Not JSON, or JSON that is not a scene (a missing, unknown or mistyped field).
+    #[error("invalid scene: {0}")]
+    Parse(String),
+    /// A shape that is not valid; `what` names it (`workspace`, `obstacle 3`, `goal`).
+    #[error("invalid scene: {what}: {problem}")]
+    Shape {
+        /// The shape: `workspace`, `obstacle <i>` or `goal`.
+        what: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// An obstacle's time window is not `[t_start, t_end]` with finite `t_start ≤ t_end`.
+    #[error("invalid scene: obstacle {obstacle}: time window {window:?} is not valid")]
+    TimeWindow {
+        /// The obstacle's index.
+        obstacle: usize,
+        /// The window as written.
+        window: [f64; 2],
+    },
+    /// A waypoint that is not `[x, y]`, `[x, y, heading]` or `[x, y, heading, speed]` of
+    /// finite numbers.
+    #[error("invalid scene: waypoint {index} {waypoint:?}: give [x, y], [x, y, heading] or [x, y, heading, speed], all finite")]
+    WaypointForm {
+        /// The waypoint's index.
+        index: usize,
+        /// The waypoint as written.
+        waypoint: Vec<f64>,
+    },
+    /// A waypoint outside the workspace (`obstacle: None`) or inside a permanent obstacle.
+    #[error("invalid scene: waypoint {index} at {position:?} is {}", place(*.obstacle))]
+    WaypointBlocked {
+        /// The waypoint's index.
+        index: usize,
+        /// Its position.
+        position: Vec<f64>,
+        /// The obstacle it lies in; `None`: it lies outside the workspace.
+        obstacle: Option<usize>,
+    },
+    /// Waypoints in a scene whose plane is not the position plane.
+    #[error("invalid scene: waypoints live in the position plane; a scene with coords cannot have them")]
+    WaypointsWithCoords,
+    /// `coords` that name no state of the system, time as the second axis, or one axis twice.
+    #[error("invalid scene: coords {coords:?}: {problem}")]
+    Coords {
+        /// The scene's `coords`.
+        coords: [String; 2],
+        /// What is wrong with them.
+        problem: String,
+    },
+    /// A start that is not a finite state of the right length.
+    #[error("invalid scene: start {start:?} {problem}")]
+    Start {
+        /// The start as written.
+        start: Vec<f64>,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A start outside the workspace (`obstacle: None`) or inside an obstacle present at `t = 0`,
+    /// at `position` in the scene's plane.
+    #[error("invalid scene: start position {position:?}{} is {}", in_coords(.coords), place(*.obstacle))]
+    StartBlocked {
+        /// The start in the scene's plane.
+        position: Vec<f64>,
+        /// The scene's `coords`, if it has them.
+        coords: Option<[String; 2]>,
+        /// The obstacle it lies in; `None`: it lies outside the workspace.
+        obstacle: Option<usize>,
+    },
+}
+
+fn place(obstacle: Option<usize>) -> String {
+    match obstacle {
+        None => "outside the workspace".into(),
+        Some(i) => format!("inside obstacle {i}"),
+    }
+}
+
+fn in_coords(coords: &Option<[String; 2]>) -> String {
+    coords.as_ref().map(|c| format!(" in coords {c:?}")).unwrap_or_default()
+}
 
 /// A planar convex shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,7 +116,7 @@ pub enum Shape {
 
 impl Shape {
     fn validate(&self, what: &str) -> Result<(), SceneError> {
-        let bad = |m: String| Err(SceneError(format!("{what}: {m}")));
+        let bad = |problem: String| Err(SceneError::Shape { what: what.to_string(), problem });
         match self {
             Shape::Box(b) => {
                 if b.iter().any(|x| !x.is_finite()) {
@@ -154,7 +233,7 @@ pub(crate) const TIME_COORD: &str = "t";
 impl Scene {
     /// Reads and validates a scene from JSON.
     pub fn from_json(text: &str) -> Result<Self, SceneError> {
-        let s: Scene = serde_json::from_str(text).map_err(|e| SceneError(e.to_string()))?;
+        let s: Scene = serde_json::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
         s.validate()?;
         Ok(s)
     }
@@ -167,55 +246,58 @@ impl Scene {
             o.shape.validate(&format!("obstacle {i}"))?;
             if let Some(w) = o.time_window {
                 if !(w[0].is_finite() && w[1].is_finite() && w[0] <= w[1]) {
-                    return Err(SceneError(format!("obstacle {i}: time window {w:?} is not valid")));
+                    return Err(SceneError::TimeWindow { obstacle: i, window: w });
                 }
             }
         }
         self.goal.validate("goal")?;
         if !self.waypoints.is_empty() && self.coords.is_some() {
-            return Err(SceneError(
-                "waypoints live in the position plane; a scene with coords cannot have them".into(),
-            ));
+            return Err(SceneError::WaypointsWithCoords);
         }
         for (i, w) in self.waypoints.iter().enumerate() {
             if !(2..=4).contains(&w.len()) || w.iter().any(|x| !x.is_finite()) {
-                return Err(SceneError(format!(
-                    "waypoint {i} {w:?}: give [x, y], [x, y, heading] or [x, y, heading, speed], all finite"
-                )));
+                return Err(SceneError::WaypointForm { index: i, waypoint: w.clone() });
             }
             let p = [w[0], w[1]];
             if !Shape::Box(self.workspace).contains(p) {
-                return Err(SceneError(format!("waypoint {i} at {p:?} is outside the workspace")));
+                return Err(SceneError::WaypointBlocked { index: i, position: p.to_vec(), obstacle: None });
             }
             if let Some(j) = self.obstacles.iter().position(|o| o.time_window.is_none() && o.shape.contains(p)) {
-                return Err(SceneError(format!("waypoint {i} at {p:?} is inside obstacle {j}")));
+                return Err(SceneError::WaypointBlocked { index: i, position: p.to_vec(), obstacle: Some(j) });
             }
         }
         if let Some([a, b]) = &self.coords {
             if b == TIME_COORD {
-                return Err(SceneError(format!(
-                    "coords [{a:?}, {b:?}]: time can only be the first coordinate (the horizontal axis)"
-                )));
+                return Err(SceneError::Coords {
+                    coords: [a.clone(), b.clone()],
+                    problem: "time can only be the first coordinate (the horizontal axis)".into(),
+                });
             }
             if a == b {
-                return Err(SceneError(format!("coords [{a:?}, {b:?}] names the same coordinate twice")));
+                return Err(SceneError::Coords {
+                    coords: [a.clone(), b.clone()],
+                    problem: "both axes name the same coordinate".into(),
+                });
             }
             // Where the start lies in the scene's plane depends on the system's state order,
             // which only [`Scene::resolve_coords`] knows: it checks the start there.
             if self.start.is_empty() || self.start.iter().any(|x| !x.is_finite()) {
-                return Err(SceneError(format!("start {:?} is not a finite state", self.start)));
+                return Err(SceneError::Start { start: self.start.clone(), problem: "is not a finite state".into() });
             }
             return Ok(());
         }
         if self.start.len() < 2 || self.start.iter().any(|x| !x.is_finite()) {
-            return Err(SceneError(format!("start {:?} needs at least a finite position", self.start)));
+            return Err(SceneError::Start {
+                start: self.start.clone(),
+                problem: "needs at least a finite position".into(),
+            });
         }
         let p = [self.start[0], self.start[1]];
         if !Shape::Box(self.workspace).contains(p) {
-            return Err(SceneError(format!("start position {p:?} is outside the workspace")));
+            return Err(SceneError::StartBlocked { position: p.to_vec(), coords: None, obstacle: None });
         }
         if let Some(i) = self.obstacles.iter().position(|o| o.active_at(0.0) && o.shape.contains(p)) {
-            return Err(SceneError(format!("start position {p:?} is inside obstacle {i}")));
+            return Err(SceneError::StartBlocked { position: p.to_vec(), coords: None, obstacle: Some(i) });
         }
         Ok(())
     }
@@ -230,28 +312,35 @@ impl Scene {
             if time_ok && name == TIME_COORD {
                 return Ok(Coord::Time);
             }
-            states.iter().position(|s| s == name).map(Coord::State).ok_or_else(|| {
-                SceneError(format!(
-                    "coords: `{name}` is not {}one of the system's states {states:?}",
+            states.iter().position(|s| s == name).map(Coord::State).ok_or_else(|| SceneError::Coords {
+                coords: names.clone(),
+                problem: format!(
+                    "`{name}` is not {}one of the system's states {states:?}",
                     if time_ok { "`t` or " } else { "" }
-                ))
+                ),
             })
         };
         let coords = [resolve(&names[0], true)?, resolve(&names[1], false)?];
         if self.start.len() != states.len() {
-            return Err(SceneError(format!(
-                "start {:?} has {} entries; the system has the {} states {states:?}",
-                self.start,
-                self.start.len(),
-                states.len()
-            )));
+            return Err(SceneError::Start {
+                start: self.start.clone(),
+                problem: format!(
+                    "has {} entries; the system has the {} states {states:?}",
+                    self.start.len(),
+                    states.len()
+                ),
+            });
         }
         let p = self.point(coords, 0.0, &self.start);
         if !Shape::Box(self.workspace).contains(p) {
-            return Err(SceneError(format!("start {p:?} in coords {names:?} is outside the workspace")));
+            return Err(SceneError::StartBlocked { position: p.to_vec(), coords: Some(names.clone()), obstacle: None });
         }
         if let Some(i) = self.obstacles.iter().position(|o| o.active_at(0.0) && o.shape.contains(p)) {
-            return Err(SceneError(format!("start {p:?} in coords {names:?} is inside obstacle {i}")));
+            return Err(SceneError::StartBlocked {
+                position: p.to_vec(),
+                coords: Some(names.clone()),
+                obstacle: Some(i),
+            });
         }
         Ok(Some(coords))
     }
@@ -302,6 +391,43 @@ mod tests {
             let e = Scene::from_json(&text).unwrap_err().to_string();
             assert!(e.contains(why), "{why}: {e}");
         }
+    }
+
+    #[test]
+    fn bad_scenes_are_typed_with_the_parts_they_name() {
+        let err = |text: String| Scene::from_json(&text).unwrap_err();
+        assert_eq!(
+            err(SCENE.replace("[0, -6, 0, 1]", "[0, 0, 0, 1]")),
+            SceneError::StartBlocked { position: vec![0.0, 0.0], coords: None, obstacle: Some(0) }
+        );
+        assert_eq!(
+            err(SCENE.replace("[0, -6, 0, 1]", "[9, 0, 0, 1]")),
+            SceneError::StartBlocked { position: vec![9.0, 0.0], coords: None, obstacle: None }
+        );
+        assert!(matches!(
+            err(SCENE.replace("\"radius\": 0.5", "\"radius\": -1")),
+            SceneError::Shape { what, .. } if what == "obstacle 2"
+        ));
+        assert_eq!(
+            err(SCENE.replace("[1.0, 3.0]", "[3.0, 1.0]")),
+            SceneError::TimeWindow { obstacle: 2, window: [3.0, 1.0] }
+        );
+        assert!(matches!(err(SCENE.replace("\"start\"", "\"begin\"")), SceneError::Parse(_)));
+        let with_waypoint = |w: &str| SCENE.replace("\"goal\"", &format!("\"waypoints\": [{w}], \"goal\""));
+        assert_eq!(
+            err(with_waypoint("[0, 0]")),
+            SceneError::WaypointBlocked { index: 0, position: vec![0.0, 0.0], obstacle: Some(0) }
+        );
+        assert_eq!(err(with_waypoint("[0]")), SceneError::WaypointForm { index: 0, waypoint: vec![0.0] });
+        // The messages read as before the variants.
+        assert_eq!(
+            err(SCENE.replace("[0, -6, 0, 1]", "[0, 0, 0, 1]")).to_string(),
+            "invalid scene: start position [0.0, 0.0] is inside obstacle 0"
+        );
+        assert_eq!(
+            err(with_waypoint("[9, 0]")).to_string(),
+            "invalid scene: waypoint 0 at [9.0, 0.0] is outside the workspace"
+        );
     }
 
     const STATE_SCENE: &str = r#"{"workspace": [0, -1.5, 6, 1.5], "coords": ["t", "theta"],

@@ -282,3 +282,47 @@ fn a_start_already_in_the_goal_still_gets_a_plan_of_at_least_one_step() {
     let r = check_plan(&back, &CheckOptions { trials: 10, ..CheckOptions::default() }).unwrap();
     assert!(r.passed(), "{r:?}");
 }
+
+#[test]
+fn plan_file_errors_are_typed_with_the_parts_they_name() {
+    use funnel_rrt::{PlanError, SceneError};
+    let (p, _) = solve(reach_avoid(), vec![vehicle()], 1);
+    let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
+    v["format"] = "funnelgen.plan/0".into();
+    assert_eq!(Plan::from_json(&v.to_string()), Err(PlanError::Format { found: Some("funnelgen.plan/0".into()) }));
+    let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
+    let last = v["segments"].as_array().unwrap().len() - 1;
+    v["segments"][last]["dt"] = (-1.0).into();
+    let e = Plan::from_json(&v.to_string()).unwrap_err();
+    assert!(matches!(e, PlanError::Inconsistent { segment: Some(k), .. } if k == last), "{e:?}");
+    let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
+    v["generators"] = serde_json::json!([]);
+    assert_eq!(Plan::from_json(&v.to_string()), Err(PlanError::NoGenerator));
+    let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
+    v["scene"]["obstacles"][0]["time_window"] = serde_json::json!([2.0, 1.0]);
+    assert_eq!(
+        Plan::from_json(&v.to_string()),
+        Err(PlanError::Scene(SceneError::TimeWindow { obstacle: 0, window: [2.0, 1.0] }))
+    );
+    // From a file: the path, and inside it the cause; the message names both once.
+    let dir = std::env::temp_dir().join(format!("funnel-plan-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("plan.json");
+    std::fs::write(&f, "not json").unwrap();
+    let e = Plan::load(&f).unwrap_err();
+    match &e {
+        PlanError::InFile { path, error } => {
+            assert_eq!(path, &f);
+            assert!(matches!(**error, PlanError::Parse(_)), "{error:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = e.to_string();
+    assert!(text.starts_with("invalid plan: ") && text.contains("plan.json: not valid JSON"), "{text}");
+    assert_eq!(text.matches("invalid plan").count(), 1, "{text}");
+    assert!(matches!(Plan::load(&dir.join("missing.json")), Err(PlanError::Io { .. })));
+    std::fs::remove_dir_all(&dir).unwrap();
+    // Check options and work limits.
+    let e = check_plan(&p, &CheckOptions { dt: 0.0, ..CheckOptions::default() }).unwrap_err();
+    assert!(matches!(e, PlanError::Options(_)), "{e:?}");
+}

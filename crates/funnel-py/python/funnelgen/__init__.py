@@ -11,13 +11,18 @@ cluster's included; :mod:`funnelgen.plot` draws plans, funnels and regions with 
 ``funnelgen[plot]`` extra).
 
 Arrays are numpy ``float64`` arrays in and out. Every error is a :class:`FunnelError`, a
-subclass of ``ValueError``, with the core's message.
+subclass of ``ValueError``, with the core's message; a bad scene raises its subclass
+:class:`InvalidScene`, a plan that cannot be read or checked :class:`InvalidPlan`, and a search
+that finds no plan :class:`NoPlanFound`, each with ``kind`` and the indices at fault as
+attributes.
 """
 
 from ._funnelgen import (
     CheckReport,
     FunnelError,
     FunnelGenerator,
+    InvalidPlan,
+    InvalidScene,
     NoPlanFound,
     Plan,
     PlanOutcome,
@@ -43,6 +48,8 @@ __all__ = [
     "CheckReport",
     "FunnelError",
     "FunnelGenerator",
+    "InvalidPlan",
+    "InvalidScene",
     "NoPlanFound",
     "Plan",
     "PlanOutcome",

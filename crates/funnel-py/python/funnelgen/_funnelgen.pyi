@@ -26,6 +26,33 @@ class FunnelError(ValueError):
 class NoPlanFound(FunnelError):
     """``plan`` found no plan within its limits; the message says why."""
 
+class InvalidScene(FunnelError):
+    """A scene that is not valid.
+
+    ``kind`` names the cause: ``parse``, ``shape``, ``time_window``, ``waypoint_form``,
+    ``waypoint_blocked``, ``waypoints_with_coords``, ``coords``, ``start`` or ``start_blocked``;
+    the other attributes name the parts of the scene at fault (``None`` where there is none).
+    """
+
+    kind: str
+    obstacle: Optional[int]
+    waypoint: Optional[int]
+    position: Optional[list[float]]
+
+class InvalidPlan(FunnelError):
+    """A plan that cannot be read, checked or drawn (a bad scene in it is an :class:`InvalidScene`).
+
+    ``kind`` names the cause: ``io``, ``parse``, ``format``, ``inconsistent``, ``no_generator``,
+    ``generator``, ``mixed_systems``, ``evaluation``, ``unsupported``, ``options``,
+    ``too_much_work`` or ``worker_panicked``; ``segment`` and ``generator`` the indices at fault
+    and ``path`` the file (``None`` where there is none).
+    """
+
+    kind: str
+    segment: Optional[int]
+    generator: Optional[int]
+    path: Optional[str]
+
 class Polynomial:
     """A sparse multivariate polynomial with named variables."""
 

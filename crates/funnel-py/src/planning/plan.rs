@@ -5,7 +5,7 @@ use super::check::CheckReport;
 use super::scene::Scene;
 use crate::args;
 use crate::arrays::{arr3, mat2, vec1};
-use crate::error::{err, fail};
+use crate::error::{err, fail, plan_error};
 use crate::generator::FunnelGenerator;
 use crate::interrupt::interruptible;
 use funnel_core::CancelFlag;
@@ -79,7 +79,7 @@ impl Plan {
                 start: None,
             }
         } else {
-            PlanView::of(&self.data).map_err(err)?
+            PlanView::of(&self.data).map_err(plan_error)?
         };
         view.tree = self.tree.clone();
         view.runs = runs;
@@ -90,7 +90,7 @@ impl Plan {
         if self.data.segments.is_empty() {
             return Ok(Vec::new());
         }
-        funnel_rrt::check::plan_sections(&self.data).map_err(err)
+        funnel_rrt::check::plan_sections(&self.data).map_err(plan_error)
     }
 }
 
@@ -101,7 +101,7 @@ impl Plan {
     #[staticmethod]
     fn load(path: &Bound<'_, PyAny>) -> PyResult<Self> {
         let path = args::path("path", path)?;
-        Ok(Self::new(funnel_rrt::Plan::load(&path).map_err(err)?, Vec::new()))
+        Ok(Self::new(funnel_rrt::Plan::load(&path).map_err(plan_error)?, Vec::new()))
     }
 
     /// A plan from its JSON text, checked as by `load`.
@@ -110,7 +110,7 @@ impl Plan {
         let text: String = text
             .extract()
             .map_err(|_| fail(format!("Plan.from_json needs the JSON text (a str), got {}", args::type_name(text))))?;
-        Ok(Self::new(funnel_rrt::Plan::from_json(&text).map_err(err)?, Vec::new()))
+        Ok(Self::new(funnel_rrt::Plan::from_json(&text).map_err(plan_error)?, Vec::new()))
     }
 
     /// The JSON text of the plan file (deterministic: the same plan gives the same text).
@@ -121,7 +121,7 @@ impl Plan {
     /// Writes the plan file, atomically: on any failure an existing file is left intact.
     fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
         let path = args::path("path", path)?;
-        self.data.save(&path).map_err(err)
+        self.data.save(&path).map_err(plan_error)
     }
 
     /// The system's name.
@@ -180,7 +180,8 @@ impl Plan {
     /// are the workspace position (`px, py` of a robot whose states come in any order).
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let [i, j] = if self.data.generators.is_empty() { [0, 1] } else { self.data.position_states().map_err(err)? };
+        let [i, j] =
+            if self.data.generators.is_empty() { [0, 1] } else { self.data.position_states().map_err(plan_error)? };
         let s = samples(&self.data);
         let v = s
             .iter()
@@ -282,7 +283,7 @@ impl Plan {
             cancel: Some(cancel.clone()),
             ..CheckOptions::default()
         };
-        let r = interruptible(py, &cancel, || check_plan(&self.data, &opts))?.map_err(err)?;
+        let r = interruptible(py, &cancel, || check_plan(&self.data, &opts))?.map_err(plan_error)?;
         Ok(CheckReport::new(r))
     }
 
@@ -320,7 +321,7 @@ impl Plan {
     /// The inverse of `__reduce__`.
     #[staticmethod]
     fn _from_parts(text: &str, tree: Tree) -> PyResult<Self> {
-        Ok(Self::new(funnel_rrt::Plan::from_json(text).map_err(err)?, tree))
+        Ok(Self::new(funnel_rrt::Plan::from_json(text).map_err(plan_error)?, tree))
     }
 
     fn __repr__(&self) -> String {

@@ -5,7 +5,7 @@
 
 use super::args::{self, Settings};
 use super::plan::Plan;
-use crate::error::{err, fail, NoPlanFound};
+use crate::error::{err, planning_error, NoPlanFound};
 use crate::interrupt::interruptible;
 use funnel_core::{CancelFlag, FunnelGenerator};
 use funnel_rrt::{PlanStats, PlanningError, Scene, SceneOptions, SceneOutcome, ScenePlanner};
@@ -20,11 +20,6 @@ const PLANNER_NAMED: [&str; 8] =
     ["seed", "time_limit", "shortcut", "allow_uncertified", "record_tree", "dt", "steps", "sequence"];
 /// The keyword arguments of `plan_many` besides the RRT's options.
 const PLAN_MANY_NAMED: [&str; 6] = ["time_limit", "shortcut", "allow_uncertified", "dt", "steps", "sequence"];
-
-/// A refusal of the problem or of an option, worded for Python.
-fn planning_err(e: PlanningError) -> PyErr {
-    fail(e.to_string().replace("pass --allow-uncertified", "pass allow_uncertified=True"))
-}
 
 /// The checked problem (built without the GIL: the cross-sections take a moment).
 fn problem(scene: Scene, generators: Vec<FunnelGenerator>, s: &Settings) -> Result<ScenePlanner, PlanningError> {
@@ -111,7 +106,7 @@ pub(crate) fn plan(
         let planner = problem(scene, generators, &settings)?;
         planner.plan(&opts)
     })?
-    .map_err(planning_err)?;
+    .map_err(planning_error)?;
     plan_or_raise(as_plan_outcome(outcome))
 }
 
@@ -186,7 +181,7 @@ pub(crate) fn plan_many(
         let problem = problem(scene, generators, &settings)?;
         plan_seeds(&problem, &opts, &seeds, &cancel)
     })?
-    .map_err(planning_err)?;
+    .map_err(planning_error)?;
     to_outcomes(py, outcomes)
 }
 
@@ -288,7 +283,7 @@ impl Planner {
         let settings = args::settings("Planner", &PLANNER_NAMED, options)?;
         let certified = generators.iter().all(|g| g.certificate.is_certified());
         let (system, n, obstacles) = (generators[0].system.name.clone(), generators.len(), scene.obstacles.len());
-        let problem = py.allow_threads(|| problem(scene, generators, &settings)).map_err(planning_err)?;
+        let problem = py.allow_threads(|| problem(scene, generators, &settings)).map_err(planning_error)?;
         Ok(Self { problem, settings, certified, system, generators: n, obstacles })
     }
 
@@ -306,7 +301,7 @@ impl Planner {
         let cancel = CancelFlag::new();
         let mut opts = with_cancel(&self.settings, &cancel);
         opts.rrt.seed = seed;
-        let outcome = interruptible(py, &cancel, || self.problem.plan(&opts))?.map_err(planning_err)?;
+        let outcome = interruptible(py, &cancel, || self.problem.plan(&opts))?.map_err(planning_error)?;
         plan_or_raise(as_plan_outcome(outcome))
     }
 
@@ -315,8 +310,8 @@ impl Planner {
         let seeds = args::seeds(seeds)?;
         let cancel = CancelFlag::new();
         let opts = with_cancel(&self.settings, &cancel);
-        let outcomes =
-            interruptible(py, &cancel, || plan_seeds(&self.problem, &opts, &seeds, &cancel))?.map_err(planning_err)?;
+        let outcomes = interruptible(py, &cancel, || plan_seeds(&self.problem, &opts, &seeds, &cancel))?
+            .map_err(planning_error)?;
         to_outcomes(py, outcomes)
     }
 

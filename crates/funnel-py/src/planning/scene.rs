@@ -3,7 +3,8 @@
 
 use crate::args;
 use crate::arrays::vec1;
-use crate::error::{err, fail};
+use crate::error::{err, fail, scene_error, scene_error_with};
+use funnel_rrt::SceneError;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping};
@@ -19,7 +20,7 @@ pub(crate) struct Scene(pub(crate) funnel_rrt::Scene);
 
 impl Scene {
     fn checked(s: funnel_rrt::Scene) -> PyResult<Self> {
-        s.validate().map_err(err)?;
+        s.validate().map_err(scene_error)?;
         Ok(Self(s))
     }
 
@@ -36,7 +37,9 @@ impl Scene {
         let path = args::path("path", path)?;
         let text = std::fs::read_to_string(&path)
             .map_err(|e| fail(format!("cannot read the scene file {}: {e}", path.display())))?;
-        funnel_rrt::Scene::from_json(&text).map(Self).map_err(|e| fail(format!("{}: {e}", path.display())))
+        funnel_rrt::Scene::from_json(&text)
+            .map(Self)
+            .map_err(|e| scene_error_with(&e, format!("{}: {e}", path.display())))
     }
 
     /// A scene from its JSON text.
@@ -45,7 +48,7 @@ impl Scene {
         let text: String = text
             .extract()
             .map_err(|_| fail(format!("Scene.from_json needs the JSON text (a str), got {}", args::type_name(text))))?;
-        funnel_rrt::Scene::from_json(&text).map(Self).map_err(err)
+        funnel_rrt::Scene::from_json(&text).map(Self).map_err(scene_error)
     }
 
     /// A scene from a dict shaped like the JSON file (numbers may be numpy arrays and
@@ -67,7 +70,7 @@ impl Scene {
         }
         let value = crate::json::from_python("Scene.from_dict", plain.as_any())?;
         let scene: funnel_rrt::Scene =
-            serde_json::from_value(value).map_err(|e| fail(format!("invalid scene: {e}")))?;
+            serde_json::from_value(value).map_err(|e| scene_error(SceneError::Parse(e.to_string())))?;
         Self::checked(scene)
     }
 

@@ -5,7 +5,7 @@
 use super::args;
 use super::plan::Plan;
 use crate::args::{boolean, float, or_default, show, size, type_name};
-use crate::error::{err, fail, NoPlanFound};
+use crate::error::{fail, planning_error};
 use funnel_rrt::planner::waypoints::{plan_waypoints as plan_through, LegReport, WaypointOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -149,11 +149,8 @@ pub(crate) fn plan_waypoints(
         max_expansions: or_default("max_expansions", max_expansions, d.max_expansions, size)?,
         allow_uncertified: or_default("allow_uncertified", allow_uncertified, d.allow_uncertified, boolean)?,
     };
-    let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(|e| match e {
-        // No chain of legs is `plan`'s "no plan found", not bad input.
-        funnel_rrt::PlanningError::NotFound(why) => NoPlanFound::new_err(format!("no plan: {why}")),
-        e => err(e),
-    })?;
+    // No chain of legs is `plan`'s "no plan found", not bad input.
+    let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(planning_error)?;
     let seconds = out.plan.stats.planning_ms * 1e-3;
     Ok(WaypointResult {
         plan: Py::new(py, Plan::new(out.plan, Vec::new()))?,

@@ -59,29 +59,28 @@ pub(crate) fn check_coords(
     let evaluators: Vec<FunnelEvaluator> = plan
         .generators
         .iter()
-        .map(|g| g.evaluator().map_err(|e| PlanError(e.to_string())))
+        .map(|g| g.evaluator().map_err(|e| PlanError::Evaluation(e.to_string())))
         .collect::<Result<_, _>>()?;
     let mut boxes = Vec::new();
     for (j, o) in plan.scene.obstacles.iter().enumerate() {
-        boxes.push(
-            active_box(o)
-                .ok_or_else(|| PlanError(format!("obstacle {j}: a scene in state coordinates has boxes only")))?,
-        );
+        boxes.push(active_box(o).ok_or_else(|| {
+            PlanError::Unsupported(format!("obstacle {j}: a scene in state coordinates has boxes only"))
+        })?);
     }
     let Shape::Box(goal) = plan.scene.goal else {
-        return Err(PlanError("a scene in state coordinates needs a box goal".into()));
+        return Err(PlanError::Unsupported("a scene in state coordinates needs a box goal".into()));
     };
-    let model = LinearModel::detect(system).map_err(|e| PlanError(format!("the reference model: {e}")))?;
+    let model = LinearModel::detect(system).map_err(|e| PlanError::Unsupported(format!("the reference model: {e}")))?;
     let ws = plan.scene.workspace;
     // The funnel against the scene: by its geometry (the outer funnel of a V̂ that depends on
     // the reference, as the planner padded it).
     let shapes: Vec<FunnelEvaluator> = plan
         .generators
         .iter()
-        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError(e.to_string())))
+        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError::Evaluation(e.to_string())))
         .collect::<Result<_, _>>()?;
     let interval = |ev: &FunnelEvaluator, clock: f64, xr: &[f64]| -> Result<(f64, f64), PlanError> {
-        let e = ev.project(clock, xr, &[coord]).map_err(|e| PlanError(e.to_string()))?;
+        let e = ev.project(clock, xr, &[coord]).map_err(|e| PlanError::Evaluation(e.to_string()))?;
         let w = e.shape[(0, 0)].max(0.0).sqrt();
         Ok((xr[coord] + e.center[0] - w, xr[coord] + e.center[0] + w))
     };
@@ -174,7 +173,7 @@ pub(crate) fn check_coords(
         // ℓ₀: the largest start level the rule accepts.
         let l0 = check_levels::largest_start_level(&stretches, start_level);
         report.start_level = Some(l0);
-        let bound = track_levels(&stretches, l0).map_err(|e| PlanError(e.to_string()))?;
+        let bound = track_levels(&stretches, l0).map_err(|e| PlanError::Evaluation(e.to_string()))?;
         simulate(plan, system, coord, &evaluators, &bound, l0, &boxes, goal, opts, &mut report)?;
     }
     report.seconds = started.elapsed().as_secs_f64();
@@ -213,7 +212,7 @@ fn simulate(
             let (seg, clock) = runs.segment_at(t);
             let ev = &evaluators[plan.segments[seg].generator];
             sys.error(x, xr, &mut e);
-            let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            let level = ev.value(clock, &e, xr).map_err(|er| PlanError::Evaluation(er.to_string()))? / ev.beta();
             let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
             worst = worst.max(level / bound);
             escaped |= level > bound + 1e-6;
@@ -260,7 +259,7 @@ pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>,
     let evaluators: Vec<FunnelEvaluator> = plan
         .generators
         .iter()
-        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError(e.to_string())))
+        .map(|g| crate::section::geometry_evaluator(g).map_err(|e| PlanError::Evaluation(e.to_string())))
         .collect::<Result<_, _>>()?;
     let mut sections = Vec::new();
     let mut reference = Vec::new();
@@ -270,7 +269,7 @@ pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>,
         reference.push((t, [t, xr[coord]]));
         let e = evaluators[s.generator]
             .project(s.clock0 + s.dt * j as f64, xr, &[coord])
-            .map_err(|e| PlanError(e.to_string()))?;
+            .map_err(|e| PlanError::Evaluation(e.to_string()))?;
         let half = 0.5 * s.dt;
         if let Some(el) =
             Ellipse::new([t, xr[coord] + e.center[0]], [[half * half, 0.0], [0.0, e.shape[(0, 0)].max(0.0)]])
@@ -283,10 +282,10 @@ pub(crate) fn coords_picture(plan: &Plan) -> Result<Option<(Vec<(f64, Ellipse)>,
 
 /// The coordinate index of a `["t", x_i]` scene, or why the checker cannot read it.
 pub(crate) fn time_and_state(plan: &Plan, system: &System) -> Result<Option<usize>, PlanError> {
-    match plan.scene.resolve_coords(&system.states).map_err(|e| PlanError(e.to_string()))? {
+    match plan.scene.resolve_coords(&system.states)? {
         None => Ok(None),
         Some([Coord::Time, Coord::State(i)]) => Ok(Some(i)),
-        Some(c) => Err(PlanError(format!(
+        Some(c) => Err(PlanError::Unsupported(format!(
             "check-plan reads scenes in coords [\"t\", state] or the position plane; this one has {c:?}"
         ))),
     }

@@ -37,7 +37,7 @@ pub(crate) fn start_level(plan: &Plan, system: &System, evaluators: &[FunnelEval
     let ev = &evaluators[first.generator];
     let mut e0 = vec![0.0; system.n_states()];
     system.error(&plan.start, &first.states[0], &mut e0);
-    Ok(ev.value(first.clock0, &e0, &first.states[0]).map_err(|e| PlanError(e.to_string()))? / ev.beta())
+    Ok(ev.value(first.clock0, &e0, &first.states[0]).map_err(|e| PlanError::Evaluation(e.to_string()))? / ev.beta())
 }
 
 /// The level rule from the true start's level: a problem for every joint that fails, and the
@@ -47,7 +47,7 @@ pub(crate) fn check_joints(
     start_level: f64,
     problems: &mut Vec<String>,
 ) -> Result<LevelReport, PlanError> {
-    let levels = track_levels(stretches, start_level.min(1.0)).map_err(|e| PlanError(e.to_string()))?;
+    let levels = track_levels(stretches, start_level.min(1.0)).map_err(|e| PlanError::Evaluation(e.to_string()))?;
     for j in levels.joints.iter().filter(|j| !j.passes) {
         problems.push(format!(
             "joint {}: the old funnel's level bound {:.4} needs level {:.4} of the new one (inclusion ratio {:.3}): the switch is not sound",

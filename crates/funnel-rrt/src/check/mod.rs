@@ -44,16 +44,19 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
     let start = std::time::Instant::now();
     plan.validate()?;
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
-        return Err(PlanError(format!("simulation step dt = {} must be positive and finite", opts.dt)));
+        return Err(PlanError::Options(format!("simulation step dt = {} must be positive and finite", opts.dt)));
     }
     let system = plan.system()?;
     if plan.start.len() != system.n_states() {
-        return Err(PlanError(format!(
-            "start has {} entries, the system `{}` {} states",
-            plan.start.len(),
-            system.name,
-            system.n_states()
-        )));
+        return Err(PlanError::Inconsistent {
+            segment: None,
+            problem: format!(
+                "start has {} entries, the system `{}` {} states",
+                plan.start.len(),
+                system.name,
+                system.n_states()
+            ),
+        });
     }
     if let Some(coord) = coords::time_and_state(plan, &system)? {
         report::check_limits(plan, opts)?;

@@ -81,7 +81,7 @@ pub(super) fn check(plan: &Plan, opts: &CheckOptions, start: std::time::Instant)
         if l0 < 1.0 {
             report.start_level = Some(l0);
         }
-        let bound = crate::switching::track_levels(&stretches, l0).map_err(|e| PlanError(e.to_string()))?;
+        let bound = crate::switching::track_levels(&stretches, l0).map_err(|e| PlanError::Evaluation(e.to_string()))?;
         simulate(plan, &d, &bound, l0, opts, &mut report)?;
     }
     report.seconds = start.elapsed().as_secs_f64();
@@ -94,7 +94,7 @@ pub(super) fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSect
     // The pictures and this checker read the position plane; a scene in state coordinates is
     // checked by `super::coords` and is refused here rather than read as positions.
     if let Some(c) = &plan.scene.coords {
-        return Err(PlanError(format!(
+        return Err(PlanError::Unsupported(format!(
             "the scene's obstacles live in the coordinates ({}, {}); the plan pictures read the position plane only, \
              so this plan is not drawn (check-plan checks it)",
             c[0], c[1]
@@ -104,7 +104,7 @@ pub(super) fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSect
     let sections = plan
         .generators
         .iter()
-        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError(e.to_string())))
+        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError::Evaluation(e.to_string())))
         .collect::<Result<Vec<_>, _>>()?;
     Ok((system, sections))
 }
@@ -254,7 +254,7 @@ fn simulate(
             let (seg, clock) = runs.segment_at(t);
             let ev = &d.evaluators[plan.segments[seg].generator];
             sys.error(x, xr, &mut e);
-            let level = ev.value(clock, &e, xr).map_err(|er| PlanError(er.to_string()))? / ev.beta();
+            let level = ev.value(clock, &e, xr).map_err(|er| PlanError::Evaluation(er.to_string()))? / ev.beta();
             let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
             out.max_level = out.max_level.max(level / bound);
             out.escaped |= level > bound + 1e-6;

@@ -86,13 +86,13 @@ pub(super) fn check_limits(plan: &Plan, opts: &CheckOptions) -> Result<(), PlanE
         let simulated: f64 = plan.segments.iter().map(|s| s.dt * s.steps() as f64).sum();
         let run_steps = simulated.max(plan.duration) / opts.dt;
         if run_steps.is_nan() || run_steps > MAX_RUN_STEPS {
-            return Err(PlanError(format!(
+            return Err(PlanError::TooMuchWork(format!(
                 "the plan lasts {} s: one closed-loop run at dt = {} s would take {run_steps:.3e} steps, more than the limit MAX_RUN_STEPS = {MAX_RUN_STEPS:e} (use a larger dt or no trials)",
                 plan.duration, opts.dt
             )));
         }
         if run_steps * opts.trials as f64 > MAX_TOTAL_STEPS {
-            return Err(PlanError(format!(
+            return Err(PlanError::TooMuchWork(format!(
                 "{} runs of {run_steps:.3e} steps each are more than the limit MAX_TOTAL_STEPS = {MAX_TOTAL_STEPS:e}; use fewer trials",
                 opts.trials
             )));

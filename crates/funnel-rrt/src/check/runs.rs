@@ -27,7 +27,7 @@ impl<'a> Runs<'a> {
     ) -> Result<Self, PlanError> {
         let pieces: Vec<(f64, Vec<f64>)> =
             plan.segments.iter().flat_map(|s| s.inputs.iter().map(move |u| (s.dt, u.clone()))).collect();
-        let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError(e.to_string()))?;
+        let reference = ReferenceInputs::new(pieces).map_err(|e| PlanError::Evaluation(e.to_string()))?;
         let starts = plan.segments.iter().map(|s| s.t0).collect();
         Ok(Runs { plan, system, evaluators, reference, starts })
     }
@@ -61,7 +61,7 @@ impl<'a> Runs<'a> {
             plan.start.clone()
         } else {
             let dir: Vec<f64> = (0..first.num_errors()).map(|_| gaussian(&mut rng)).collect();
-            let mut e0 = boundary_point(first, xr0, &dir).map_err(|e| PlanError(e.to_string()))?;
+            let mut e0 = boundary_point(first, xr0, &dir).map_err(|e| PlanError::Evaluation(e.to_string()))?;
             let mut s = level.sqrt();
             if trial.is_multiple_of(2) {
                 s *= rng.gen_range(0.0..1.0);
@@ -89,6 +89,6 @@ impl<'a> Runs<'a> {
             &mut disturbance,
             Integrator::Rk4 { dt: opts.dt },
         )
-        .map_err(|e| PlanError(e.to_string()))
+        .map_err(|e| PlanError::Evaluation(e.to_string()))
     }
 }

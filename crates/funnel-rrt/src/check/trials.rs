@@ -24,7 +24,7 @@ pub(crate) fn run_trials<T: Send>(
                         .step_by(threads)
                         .map(|i| {
                             if opts.cancel.as_ref().is_some_and(funnel_core::CancelFlag::is_cancelled) {
-                                return Err(PlanError("the check was interrupted".into()));
+                                return Err(PlanError::Interrupted);
                             }
                             run(i).map(|o| (i, o))
                         })
@@ -32,10 +32,7 @@ pub(crate) fn run_trials<T: Send>(
                 })
             })
             .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err(PlanError("a simulation worker panicked".into()))))
-            .collect()
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(PlanError::WorkerPanicked))).collect()
     });
     let mut all = Vec::new();
     for o in outcomes {

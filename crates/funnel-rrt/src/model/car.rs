@@ -178,10 +178,39 @@ pub struct CarLimits {
     pub accel: [f64; 2],
 }
 
-/// Why the car cannot plan in a generator's region.
+/// Why the car cannot plan in a generator's region, naming the reference variable at fault.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct LimitsError(pub String);
+pub enum LimitsError {
+    /// The region leaves a variable the car's steering needs unbounded.
+    #[error("the region does not bound the {role} `{variable}`{}", if *.role == "speed" { "; the car's funnel needs a bounded speed" } else { "" })]
+    Unbounded {
+        /// What the variable is to the car: `steering input`, `acceleration` or `speed`.
+        role: &'static str,
+        /// The variable's name in the spec.
+        variable: String,
+    },
+    /// The steering input's bounds do not contain zero strictly inside: the car cannot turn
+    /// both ways.
+    #[error("the steering input `{variable}` ∈ [{lo}, {hi}] does not allow turning both ways")]
+    OneWayTurning {
+        /// The steering input's name.
+        variable: String,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+    /// The speed may reach zero or below: the planner drives forwards.
+    #[error("the speed `{variable}` ∈ [{lo}, {hi}] must stay positive: the planner drives forwards")]
+    SpeedNotPositive {
+        /// The speed's name.
+        variable: String,
+        /// Its lower bound.
+        lo: f64,
+        /// Its upper bound.
+        hi: f64,
+    },
+}
 
 impl CarLimits {
     /// The limits of a region (its hull over the horizon).
@@ -197,29 +226,17 @@ impl CarLimits {
         let steer = name(car.input[1], true);
         let accel = name(car.input[0], true);
         let speed = name(car.state[3], false);
-        let s = hull
-            .get(steer)
-            .ok_or_else(|| LimitsError(format!("the region does not bound the steering input `{steer}`")))?;
-        let a = hull
-            .get(accel)
-            .ok_or_else(|| LimitsError(format!("the region does not bound the acceleration `{accel}`")))?;
-        let v = hull.get(speed).ok_or_else(|| {
-            LimitsError(format!(
-                "the region does not bound the speed `{speed}`; the car's funnel needs a bounded speed"
-            ))
-        })?;
+        let s =
+            hull.get(steer).ok_or_else(|| LimitsError::Unbounded { role: "steering input", variable: steer.into() })?;
+        let a =
+            hull.get(accel).ok_or_else(|| LimitsError::Unbounded { role: "acceleration", variable: accel.into() })?;
+        let v = hull.get(speed).ok_or_else(|| LimitsError::Unbounded { role: "speed", variable: speed.into() })?;
         let kappa_max = (-s.lo).min(s.hi) / car.length;
         if kappa_max.is_nan() || kappa_max <= 0.0 {
-            return Err(LimitsError(format!(
-                "the steering input `{steer}` ∈ [{}, {}] does not allow turning both ways",
-                s.lo, s.hi
-            )));
+            return Err(LimitsError::OneWayTurning { variable: steer.into(), lo: s.lo, hi: s.hi });
         }
         if v.lo.is_nan() || v.lo <= 0.0 {
-            return Err(LimitsError(format!(
-                "the speed `{speed}` ∈ [{}, {}] must stay positive: the planner drives forwards",
-                v.lo, v.hi
-            )));
+            return Err(LimitsError::SpeedNotPositive { variable: speed.into(), lo: v.lo, hi: v.hi });
         }
         Ok(Self { kappa_max, speed: [v.lo, v.hi], accel: [a.lo, a.hi] })
     }
@@ -384,7 +401,7 @@ impl ReferenceModel for CarReference {
     }
 
     fn steering_refusal(&self, g: usize) -> Option<String> {
-        self.limits[g].as_ref().err().map(|e| e.0.clone())
+        self.limits[g].as_ref().err().map(|e| e.to_string())
     }
 
     fn pose_state(&self, pose: [f64; 3], speed: f64) -> Option<Vec<f64>> {

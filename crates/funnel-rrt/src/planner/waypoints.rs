@@ -195,7 +195,7 @@ pub fn plan_waypoints(
         duration: 0.0,
         stats: PlanStats::default(),
     };
-    let system = probe.system().map_err(|e| PlanningError::Unsupported(e.0))?;
+    let system = probe.system().map_err(|e| PlanningError::Unsupported(e.reason()))?;
     if scene.start.len() != system.n_states() {
         return Err(PlanningError::Start {
             start: scene.start.clone(),
