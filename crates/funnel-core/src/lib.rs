@@ -3,6 +3,20 @@
 //! The modelling core of funnelgen: sparse polynomials with named variables, Taylor models,
 //! dynamics expressions, systems and their error dynamics, admissible regions, funnel
 //! generators, and simulation. It contains no solver; `funnel-sos` builds on it.
+//!
+//! **What to use.** The crate root re-exports what the other crates and users name:
+//! * systems: [`System`] (from a TOML [`Spec`] or a built-in name) with its [`Frame`]
+//!   (position, [`Heading`], [`HeadingConvention`]) and [`ErrorDynamics`];
+//! * funnels: [`FunnelGenerator`] (the file: `V̂`, `β`, `K̂`, [`Region`], [`Certificate`]) and
+//!   its compiled [`FunnelEvaluator`]; [`verify()`] (Monte Carlo, [`VerifyOptions`],
+//!   [`VerifyReport`]);
+//! * the maths underneath: [`Polynomial`], [`Interval`] and [`NamedBox`], [`TaylorModel`],
+//!   [`Expr`]; simulation ([`simulate_closed_loop`], [`Integrator`]);
+//! * errors: [`CoreError`]; cancellation: [`CancelFlag`].
+//!
+//! The modules hold the rest: [`lqr`] (the linearisation and the Riccati solution that seed
+//! synthesis), [`atomic`] (the one atomic file writer every command uses), [`error_dynamics`]
+//! (how the error map turns the dynamics into the error's), [`taylor`].
 #![warn(missing_docs)]
 
 pub mod atomic;

@@ -7,6 +7,21 @@
 //! references, a propagator integrates the reference model, a validity checker tests funnels
 //! against the scene, a goal tests the final funnel, and the planner and the problem definition
 //! tie them together. See docs/ARCHITECTURE.md.
+//!
+//! **What to use.** The crate root re-exports the API of a planning user:
+//! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in;
+//!   [`plan_scene`] / [`ScenePlanner`] chooses the planner ([`PlannerKind`]) and plans, with
+//!   [`SceneOptions`]; [`Problem`] and [`plan()`] are the RRT itself, [`search_sequences`] and
+//!   [`search_switch_times`] trajectory optimisation;
+//! * a [`Plan`] comes out ([`Segment`], [`PlanStats`], the file format [`PLAN_FORMAT`];
+//!   [`PlanError`]); [`check_plan`] re-checks it ([`CheckOptions`], [`CheckReport`]);
+//! * [`ReferenceModel`] is how a planner sees a system, [`for_generators`] picks the model of
+//!   a system (the car, linear, general: [`model`]).
+//!
+//! The modules hold the rest for those who build on the pieces: [`collision`] (queries of a
+//! funnel's cross-section against shapes, grouped by kind), [`export`] (SVG and MCAP),
+//! [`switching`] and [`shell_ladder`] (when a change of generator is sound), [`validity`],
+//! [`goal`], [`section`] (a generator's cross-section in the position plane).
 #![warn(missing_docs)]
 
 // Clarabel (the trajectory optimiser's QP) is built with its SDP support, which calls LAPACK:
@@ -38,5 +53,6 @@ pub use planner::trajopt::{
 pub use planner::{
     plan, plan_scene, PlanOutcome, PlannerKind, PlannerOptions, SceneOptions, SceneOutcome, ScenePlanner,
 };
+pub use model::{for_generators, ModelError, ReferenceModel};
 pub use problem::{PlanningError, Problem, ProblemOptions};
 pub use scene::{Coord, Obstacle, Scene, SceneError, Shape};
