@@ -57,19 +57,7 @@ def run_funnel(*args):
     return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=600)
 
 
-@pytest.fixture(scope="module")
-def gen():
-    return fg.FunnelGenerator.load(str(GENERATOR))
-
-
-@pytest.fixture(scope="module")
-def scene():
-    return fg.Scene.load(str(SCENE))
-
-
-@pytest.fixture(scope="module")
-def plan1(scene, gen):
-    return fg.plan(scene, gen, seed=1, record_tree=True)
+# `gen`, `scene` and `plan1` come from conftest.py.
 
 
 @pytest.fixture(scope="module")

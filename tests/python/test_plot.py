@@ -66,18 +66,9 @@ def assert_is_section(patch, centre, shape):
 
 
 @pytest.fixture(scope="module")
-def scene():
-    return fg.Scene.load(str(SCENE))
-
-
-@pytest.fixture(scope="module")
-def bicycle():
-    return fg.FunnelGenerator.load(str(BICYCLE))
-
-
-@pytest.fixture(scope="module")
-def plan1(scene, bicycle):
-    return fg.plan(scene, bicycle, seed=1, record_tree=True)
+def bicycle(gen):
+    # `gen`, `scene` and `plan1` come from conftest.py.
+    return gen
 
 
 @pytest.fixture(scope="module")

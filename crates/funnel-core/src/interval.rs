@@ -241,6 +241,12 @@ impl NamedBox {
         }
     }
 
+    /// The box of `(name, lo, hi)` triples, each interval checked; a later name replaces an
+    /// earlier one, as with [`NamedBox::set`].
+    pub fn of(bounds: &[(&str, f64, f64)]) -> Result<Self> {
+        bounds.iter().try_fold(Self::new(), |b, &(name, lo, hi)| b.with(name, lo, hi))
+    }
+
     /// Builder form of [`NamedBox::set`], with the interval checked.
     pub fn with(mut self, name: &str, lo: f64, hi: f64) -> Result<Self> {
         self.set(name, Interval::checked(name, lo, hi)?);
@@ -288,6 +294,13 @@ impl NamedBox {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_box_of_triples_is_the_box_built_one_by_one() {
+        let b = NamedBox::of(&[("x", -1.0, 1.0), ("y", 0.0, 2.0), ("x", -0.5, 0.5)]).unwrap();
+        assert_eq!(b, NamedBox::new().with("x", -0.5, 0.5).unwrap().with("y", 0.0, 2.0).unwrap());
+        assert!(NamedBox::of(&[("x", 1.0, -1.0)]).unwrap_err().to_string().contains('x'));
+    }
 
     #[test]
     fn arithmetic_encloses_every_combination() {

@@ -36,6 +36,9 @@ pub mod system;
 pub mod taylor;
 pub mod verify;
 
+#[cfg(test)]
+mod test_support;
+
 pub use cancel::CancelFlag;
 pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};

@@ -45,6 +45,7 @@ pub mod validity;
 
 pub use check::{check_plan, CheckOptions, CheckReport};
 pub use collision::Ellipse;
+pub use model::{for_generators, ModelError, ReferenceModel};
 pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
 pub use planner::trajopt::{
     search_sequences, search_switch_times, Schedule, SearchOutcome, SwitchRule, TrajoptOptions, TrajoptOutcome,
@@ -53,6 +54,5 @@ pub use planner::trajopt::{
 pub use planner::{
     plan, plan_scene, PlanOutcome, PlannerKind, PlannerOptions, SceneOptions, SceneOutcome, ScenePlanner,
 };
-pub use model::{for_generators, ModelError, ReferenceModel};
 pub use problem::{PlanningError, Problem, ProblemOptions};
 pub use scene::{Coord, Obstacle, Scene, SceneError, Shape};

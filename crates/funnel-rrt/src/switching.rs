@@ -62,7 +62,7 @@ pub fn inclusion_ratio(
     if !b.projection_is_exact() {
         // B's projection would be an outer bound of its funnel: A inside it says nothing.
         return Err(CoreError::Generator(
-            "switching into a generator whose V̂ has terms of degree 3 or 4 in the errors is not supported: only an              outer ellipse of its funnel is known"
+            "switching into a generator whose V̂ has terms of degree 3 or 4 in the errors is not supported: only an outer ellipse of its funnel is known"
                 .into(),
         ));
     }

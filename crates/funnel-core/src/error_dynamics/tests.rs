@@ -4,36 +4,17 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn pendulum_domain() -> NamedBox {
-    NamedBox::new()
-        .with("theta", -0.2, 0.2)
-        .unwrap()
-        .with("e_omega", -0.2, 0.2)
-        .unwrap()
-        .with("theta_r", -0.5, 0.5)
-        .unwrap()
-        .with("omega_r", -1.0, 1.0)
-        .unwrap()
-        .with("u_r", -1.0, 1.0)
-        .unwrap()
+    NamedBox::of(&[
+        ("theta", -0.2, 0.2),
+        ("e_omega", -0.2, 0.2),
+        ("theta_r", -0.5, 0.5),
+        ("omega_r", -1.0, 1.0),
+        ("u_r", -1.0, 1.0),
+    ])
+    .unwrap()
 }
 
-fn bicycle_domain() -> NamedBox {
-    NamedBox::new()
-        .with("e_along", -0.3, 0.3)
-        .unwrap()
-        .with("e_cross", -0.3, 0.3)
-        .unwrap()
-        .with("e_theta", -0.3, 0.3)
-        .unwrap()
-        .with("e_v", -0.3, 0.3)
-        .unwrap()
-        .with("v_r", 0.5, 2.5)
-        .unwrap()
-        .with("u_r1", -1.0, 1.0)
-        .unwrap()
-        .with("u_r2", -0.6, 0.6)
-        .unwrap()
-}
+use crate::test_support::bicycle_domain;
 
 fn sample(rng: &mut ChaCha8Rng, dom: &NamedBox, name: &str, default: (f64, f64)) -> f64 {
     let iv = dom.get(name).unwrap_or(Interval::new(default.0, default.1));

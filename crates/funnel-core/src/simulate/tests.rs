@@ -228,17 +228,14 @@ fn check_along_run<K: Feedback + Clone, D: Disturbance + Clone>(
 #[test]
 fn pendulum_error_dynamics_match_a_simulated_run() {
     let sys = System::builtin("pendulum").unwrap();
-    let dom = NamedBox::new()
-        .with("theta", -0.2, 0.2)
-        .unwrap()
-        .with("omega", -0.2, 0.2)
-        .unwrap()
-        .with("theta_r", -0.5, 0.5)
-        .unwrap()
-        .with("omega_r", -1.0, 1.0)
-        .unwrap()
-        .with("u_r", -1.0, 1.0)
-        .unwrap();
+    let dom = NamedBox::of(&[
+        ("theta", -0.2, 0.2),
+        ("omega", -0.2, 0.2),
+        ("theta_r", -0.5, 0.5),
+        ("omega_r", -1.0, 1.0),
+        ("u_r", -1.0, 1.0),
+    ])
+    .unwrap();
     let ed = ErrorDynamics::build(&sys, &dom, 3).unwrap();
     let refs = ReferenceInputs::new(vec![(1.0, vec![0.5]), (1.5, vec![-0.6]), (1.5, vec![0.3])]).unwrap();
     // Smooth feedback: cancel the reference's sin, then PD on the error.
@@ -251,21 +248,7 @@ fn pendulum_error_dynamics_match_a_simulated_run() {
 #[test]
 fn bicycle_error_dynamics_match_a_simulated_run() {
     let sys = System::builtin("bicycle").unwrap();
-    let dom = NamedBox::new()
-        .with("e_along", -0.3, 0.3)
-        .unwrap()
-        .with("e_cross", -0.3, 0.3)
-        .unwrap()
-        .with("e_theta", -0.3, 0.3)
-        .unwrap()
-        .with("e_v", -0.3, 0.3)
-        .unwrap()
-        .with("v_r", 0.5, 2.5)
-        .unwrap()
-        .with("u_r1", -1.0, 1.0)
-        .unwrap()
-        .with("u_r2", -0.6, 0.6)
-        .unwrap();
+    let dom = crate::test_support::bicycle_domain();
     let ed = ErrorDynamics::build(&sys, &dom, 3).unwrap();
     let refs =
         ReferenceInputs::new(vec![(1.0, vec![0.5, 0.4]), (1.5, vec![-0.5, -0.5]), (1.5, vec![0.0, 0.6])]).unwrap();

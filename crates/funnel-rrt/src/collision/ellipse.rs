@@ -41,6 +41,16 @@ impl Ellipse {
         Some(Self { center, shape: [[s00, s01], [s01, s11]], whiten })
     }
 
+    /// The ellipse with semi-axes `a, b > 0` whose `a` axis makes the angle `angle` (radians,
+    /// counter-clockwise) with +x: `S = R diag(a², b²) Rᵀ`, `R` the rotation by `angle`.
+    pub fn from_axes(center: [f64; 2], a: f64, b: f64, angle: f64) -> Option<Self> {
+        let (s, c) = angle.sin_cos();
+        let s00 = a * a * c * c + b * b * s * s;
+        let s11 = a * a * s * s + b * b * c * c;
+        let s01 = (a * a - b * b) * c * s;
+        Self::new(center, [[s00, s01], [s01, s11]])
+    }
+
     /// A disc of radius `r > 0` as an ellipse.
     pub fn disc(center: [f64; 2], r: f64) -> Option<Self> {
         Self::new(center, [[r * r, 0.0], [0.0, r * r]])
@@ -156,6 +166,19 @@ impl Ellipse {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_ellipse_from_its_axes_has_those_axes() {
+        for (a, b, angle) in [(2.0, 0.5, 0.3), (1.0, 1.0, 1.2), (0.3, 3.0, -2.0)] {
+            let e = Ellipse::from_axes([1.0, -2.0], a, b, angle).unwrap();
+            let (big, small) = e.semi_axes();
+            assert!((big - f64::max(a, b)).abs() < 1e-12 && (small - f64::min(a, b)).abs() < 1e-12);
+            // The point at distance a along the angle lies on the boundary (level 1).
+            let p = [1.0 + a * angle.cos(), -2.0 + a * angle.sin()];
+            assert!((e.level(p) - 1.0).abs() < 1e-12, "{}", e.level(p));
+        }
+        assert!(Ellipse::from_axes([0.0, 0.0], 0.0, 1.0, 0.0).is_none());
+    }
 
     #[test]
     fn whitening_maps_the_ellipse_to_the_unit_disc() {

@@ -106,11 +106,7 @@ mod tests {
     use super::*;
 
     fn rotated(center: [f64; 2], a: f64, b: f64, angle: f64) -> Ellipse {
-        let (s, c) = angle.sin_cos();
-        let s00 = a * a * c * c + b * b * s * s;
-        let s11 = a * a * s * s + b * b * c * c;
-        let s01 = (a * a - b * b) * c * s;
-        Ellipse::new(center, [[s00, s01], [s01, s11]]).unwrap()
+        Ellipse::from_axes(center, a, b, angle).unwrap()
     }
 
     /// The boundary point at parameter `theta` and its outward unit normal.
