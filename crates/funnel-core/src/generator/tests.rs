@@ -1,6 +1,7 @@
 use super::*;
 use crate::interval::NamedBox;
 use crate::spec::ErrorMapKind;
+use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
