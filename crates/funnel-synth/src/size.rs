@@ -107,7 +107,7 @@ impl SizeEstimate {
         let dv = f.degree_v + d;
         let deg_rate = f.vref_rates.iter().map(Polynomial::degree).max().unwrap_or(0);
         let deg_main = (dv - 1 + deg_f).max(spec.degree_lambda + dv).max(dv - 1 + deg_rate);
-        // The box multipliers reach the condition's degree (`problem::multiplier_degree`).
+        // The box multipliers reach the condition's degree (`multiplier_degree` in `problem/boxes.rs`).
         let even = |k: u32| k.div_ceil(2) * 2;
         let mult_main = spec.degree_multiplier.max(even(deg_main.saturating_sub(2)));
         let deg_main = deg_main.max(mult_main + 2);

@@ -225,7 +225,7 @@ impl Formulation {
         let kvars: Vec<String> = evars.iter().chain(&region_vars).cloned().collect();
         let mut vvars = evars.clone();
         // With a horizon only V̂ depends on t: K̂, λ and every multiplier do not, so that every
-        // condition is affine in t (see `add_with_boxes`).
+        // condition is affine in t (see `add_with_boxes` in `boxes.rs`).
         if spec.horizon.is_some() {
             vvars.push(TIME.to_string());
         }

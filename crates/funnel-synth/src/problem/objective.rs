@@ -10,8 +10,8 @@ use funnel_sos::sdp::SosSolver;
 /// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
 pub(crate) const MARGIN_CAP: f64 = 1.0;
 
-/// The objective variables of both steps: `γ` with a floor and a ceiling, and the Gram margin
-/// `m ∈ [0, m̄]` (every Gram `Q ⪰ mI`); minimise `γ − m`.
+/// The objective variables of the K̂ and V̂ steps and the shell certificate: `γ` with a floor
+/// and a ceiling, and the Gram margin `m ∈ [0, m̄]` (every Gram `Q ⪰ mI`); minimise `γ − m`.
 ///
 /// Ordinary solves set `m̄ = 0` (minimise `γ`). The certificate solve fixes `γ` (floor =
 /// ceiling = `γ*/2`) and sets `m̄ > 0`: it maximises the smallest Gram eigenvalue, so the
