@@ -50,6 +50,13 @@ pub(crate) fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
             path.join("generator.json").display()
         );
     }
+    // Only regular files are written: the atomic writer would replace a device node, a FIFO
+    // or a socket at the path with a regular file.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            bail!("output `{shown}` exists and is not a regular file ({}): give the path of a file", kind_of(&meta));
+        }
+    }
     let Some(name) = path.file_name() else {
         bail!("output `{shown}` names no file (it ends in `..` or `/`): give a file name");
     };
@@ -83,6 +90,53 @@ pub(crate) fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
         .with_context(|| format!("output `{shown}`: cannot create files in the folder `{}`", dir.display()))?;
     std::fs::remove_file(&probe).with_context(|| format!("removing the probe file {}", probe.display()))?;
     Ok(())
+}
+
+/// Checks every output of one command with [`check_output`], and that no two name the same
+/// file (`-o X --svg X` would keep only the last written).
+pub(crate) fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<()> {
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
+    for out in outputs {
+        check_output(out, inputs)?;
+        let key = match (out.parent(), out.file_name()) {
+            (Some(d), Some(name)) => same_file_key(if d.as_os_str().is_empty() { Path::new(".") } else { d }, name),
+            _ => None,
+        };
+        if let Some(key) = key {
+            if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+                bail!(
+                    "the outputs `{}` and `{}` are the same file: give each output its own path",
+                    first.display(),
+                    out.display()
+                );
+            }
+            seen.push((key, out));
+        }
+    }
+    Ok(())
+}
+
+/// What a file that is not a regular file is, for the error.
+fn kind_of(meta: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = meta;
+    "not a regular file"
 }
 
 /// The canonical path `path` would have: its folder canonicalised, its file name appended (the

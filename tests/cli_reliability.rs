@@ -8,6 +8,7 @@
 
 mod common;
 use common::funnel;
+use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -115,6 +116,50 @@ fn output_paths_are_checked_before_the_synthesis() {
     assert!(err.contains("SDP sizes (estimated upper bounds)"), "the size estimate is announced: {err}");
     funnel_core::FunnelGenerator::load(&out).unwrap();
     assert!(leftovers(out.parent().unwrap()).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn outputs_are_regular_files_each_its_own_and_never_an_input() {
+    let dir = folder("outputs");
+    let scene = "examples/scenes/reach_avoid.json";
+    let gen = "tests/fixtures/bicycle.json";
+    let plan = |extra: &[&str]| {
+        let mut args = vec!["plan", scene, "-g", gen];
+        args.extend_from_slice(extra);
+        funnel(&args)
+    };
+    // A device node is not replaced by a regular file.
+    let (code, out, err) = plan(&["-o", "/dev/null"]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(err.contains("`/dev/null` exists and is not a regular file (a character device)"), "{err}");
+    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+    // Nor a FIFO, which a write would block on.
+    let fifo = dir.join("fifo");
+    if Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false) {
+        let (code, _, err) = plan(&["--svg", s(&fifo)]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains("is not a regular file (a FIFO)"), "{err}");
+        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+    // Two outputs of one command that are the same file, also through another spelling.
+    let same = dir.join("plan.json");
+    let again = dir.join(".").join("plan.json");
+    let (code, _, err) = plan(&["-o", s(&same), "--svg", s(&again)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("are the same file"), "{err}");
+    assert!(!same.exists(), "nothing is written when the outputs clash");
+    // dwell: a generator named by --into is read, so it cannot be the output.
+    let a = dir.join("a.json");
+    let b = dir.join("b.json");
+    std::fs::copy("tests/fixtures/bicycle.json", &a).unwrap();
+    std::fs::copy("tests/fixtures/bicycle_stopping.json", &b).unwrap();
+    let before = std::fs::read(&b).unwrap();
+    let (code, _, err) = funnel(&["dwell", s(&a), "--into", s(&b), "-o", s(&b)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("is the input file"), "{err}");
+    assert_eq!(std::fs::read(&b).unwrap(), before, "the --into generator is untouched");
+    assert!(leftovers(&dir).is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -76,9 +76,8 @@ pub(crate) fn print_check(r: &CheckReport) {
 
 /// Runs `funnel check-plan`; `Ok(false)` when a check failed.
 pub(crate) fn run(a: &CheckPlanArgs) -> Result<bool> {
-    for out in [&a.svg, &a.mcap].into_iter().flatten() {
-        crate::args::check_output(out, &[a.plan.as_path()])?;
-    }
+    let outputs: Vec<&std::path::Path> = [&a.svg, &a.mcap].into_iter().flatten().map(|p| p.as_path()).collect();
+    crate::args::check_outputs(&outputs, &[a.plan.as_path()])?;
     let p = Plan::load(&a.plan)?;
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
     let r =

@@ -52,11 +52,12 @@ pub(crate) struct DwellArgs {
 /// Runs `funnel dwell`; true if every level was certified.
 pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
     let out = a.output.clone().unwrap_or_else(|| a.generator.clone());
+    // The generators of --into are read, never written: an output onto one would replace it.
+    let mut inputs: Vec<&std::path::Path> = a.into.iter().map(|p| p.as_path()).collect();
     if a.output.is_some() {
-        crate::args::check_output(&out, &[a.generator.as_path()])?;
-    } else {
-        crate::args::check_output(&out, &[])?;
+        inputs.push(a.generator.as_path());
     }
+    crate::args::check_output(&out, &inputs)?;
     let mut g = FunnelGenerator::load(&a.generator)?;
     let system = g.system().context("the generator's system")?;
     let spec = SynthesisSpec::from_system(&system).context("the [synthesis] table of the generator's spec")?;

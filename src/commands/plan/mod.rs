@@ -45,9 +45,9 @@ pub(crate) fn run(a: &PlanArgs) -> Result<ExitCode> {
     // or an output that is one of the inputs is refused before any work.
     let mut inputs: Vec<&std::path::Path> = vec![a.scene.as_path()];
     inputs.extend(a.generators.iter().map(PathBuf::as_path));
-    for out in [&a.output, &a.svg, &a.mcap].into_iter().flatten() {
-        crate::args::check_output(out, &inputs)?;
-    }
+    let outputs: Vec<&std::path::Path> =
+        [&a.output, &a.svg, &a.mcap].into_iter().flatten().map(PathBuf::as_path).collect();
+    crate::args::check_outputs(&outputs, &inputs)?;
     let text = std::fs::read_to_string(&a.scene).with_context(|| format!("reading {}", a.scene.display()))?;
     let scene = Scene::from_json(&text).with_context(|| a.scene.display().to_string())?;
     let kind = PlannerKind::for_scene(&scene);
