@@ -133,11 +133,13 @@ impl Shape {
                 if v.iter().flatten().any(|x| !x.is_finite()) {
                     return bad("polygon has a non-finite coordinate".into());
                 }
-                // Convex and counter-clockwise: every turn is to the left.
+                // Convex and counter-clockwise: every turn is to the left ...
                 let n = v.len();
+                let mut turning = 0.0;
                 for i in 0..n {
                     let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
-                    let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+                    let (d1, d2) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+                    let cross = d1[0] * d2[1] - d1[1] * d2[0];
                     if cross <= 0.0 {
                         return bad(format!(
                             "polygon is not convex and counter-clockwise at vertex {} {:?}",
@@ -145,6 +147,16 @@ impl Shape {
                             b
                         ));
                     }
+                    turning += cross.atan2(d1[0] * d2[0] + d1[1] * d2[1]);
+                }
+                // ... and it goes round once: left turns that add up to 4π or more are a star
+                // (a pentagram turns left at every vertex), whose edges cross. Each turn is in
+                // (0, π), so the sum is a multiple of 2π up to rounding.
+                if !turning.is_finite() || turning > 3.0 * std::f64::consts::PI {
+                    return bad(format!(
+                        "polygon winds {} times round its inside: its edges cross (give the vertices of a convex polygon in counter-clockwise order)",
+                        (turning / std::f64::consts::TAU).round()
+                    ));
                 }
             }
             Shape::Disc { center, radius } => {
@@ -386,6 +398,14 @@ mod tests {
             (SCENE.replace("[[2, 0], [3, 0], [2.5, 1]]", "[[2, 0], [2.5, 1], [3, 0]]"), "convex"),
             (SCENE.replace("\"radius\": 0.5", "\"radius\": -1"), "obstacle 2"),
             (SCENE.replace("\"start\"", "\"begin\""), "unknown field"),
+            // A pentagram turns left at every vertex but its edges cross.
+            (
+                SCENE.replace(
+                    "[[2, 0], [3, 0], [2.5, 1]]",
+                    "[[4, 3], [2.191, 3.588], [3.309, 2.049], [3.309, 3.951], [2.191, 2.412]]",
+                ),
+                "winds 2 times",
+            ),
         ];
         for (text, why) in cases {
             let e = Scene::from_json(&text).unwrap_err().to_string();
