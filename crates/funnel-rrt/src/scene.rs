@@ -37,7 +37,7 @@ pub enum SceneError {
     },
     /// A waypoint that is not `[x, y]`, `[x, y, heading]` or `[x, y, heading, speed]` of
     /// finite numbers.
-    #[error("invalid scene: waypoint {index} {waypoint:?}: give [x, y], [x, y, heading] or [x, y, heading, speed], all finite")]
+    #[error("invalid scene: waypoint {index} {waypoint:?}: give [x, y], [x, y, heading] or [x, y, heading, speed], all finite and within ±1e9 (MAX_COORDINATE)")]
     WaypointForm {
         /// The waypoint's index.
         index: usize,
@@ -117,6 +117,14 @@ pub enum Shape {
 impl Shape {
     fn validate(&self, what: &str) -> Result<(), SceneError> {
         let bad = |problem: String| Err(SceneError::Shape { what: what.to_string(), problem });
+        let coordinates: Vec<f64> = match self {
+            Shape::Box(b) => b.to_vec(),
+            Shape::Polygon(v) => v.iter().flatten().copied().collect(),
+            Shape::Disc { center, radius } => vec![center[0], center[1], *radius],
+        };
+        if let Some(x) = coordinates.iter().find(|x| x.abs() > MAX_COORDINATE) {
+            return bad(format!("coordinate {x:e} is beyond ±{MAX_COORDINATE:e} (MAX_COORDINATE)"));
+        }
         match self {
             Shape::Box(b) => {
                 if b.iter().any(|x| !x.is_finite()) {
@@ -239,6 +247,11 @@ pub enum Coord {
     State(usize),
 }
 
+/// The largest magnitude of a scene coordinate (metres, seconds or state units): a million
+/// kilometres is no robot's workspace, and below it every sum and square the planner forms
+/// stays finite (a workspace of ±1e308 has a width of ∞).
+pub const MAX_COORDINATE: f64 = 1e9;
+
 /// The name of the time coordinate in [`Scene::coords`].
 pub(crate) const TIME_COORD: &str = "t";
 
@@ -267,7 +280,7 @@ impl Scene {
             return Err(SceneError::WaypointsWithCoords);
         }
         for (i, w) in self.waypoints.iter().enumerate() {
-            if !(2..=4).contains(&w.len()) || w.iter().any(|x| !x.is_finite()) {
+            if !(2..=4).contains(&w.len()) || w.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORDINATE) {
                 return Err(SceneError::WaypointForm { index: i, waypoint: w.clone() });
             }
             let p = [w[0], w[1]];
@@ -293,15 +306,18 @@ impl Scene {
             }
             // Where the start lies in the scene's plane depends on the system's state order,
             // which only [`Scene::resolve_coords`] knows: it checks the start there.
-            if self.start.is_empty() || self.start.iter().any(|x| !x.is_finite()) {
-                return Err(SceneError::Start { start: self.start.clone(), problem: "is not a finite state".into() });
+            if self.start.is_empty() || self.start.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORDINATE) {
+                return Err(SceneError::Start {
+                    start: self.start.clone(),
+                    problem: format!("is not a finite state within ±{MAX_COORDINATE:e}"),
+                });
             }
             return Ok(());
         }
-        if self.start.len() < 2 || self.start.iter().any(|x| !x.is_finite()) {
+        if self.start.len() < 2 || self.start.iter().any(|x| !x.is_finite() || x.abs() > MAX_COORDINATE) {
             return Err(SceneError::Start {
                 start: self.start.clone(),
-                problem: "needs at least a finite position".into(),
+                problem: format!("needs at least a finite position, every entry within ±{MAX_COORDINATE:e}"),
             });
         }
         let p = [self.start[0], self.start[1]];
@@ -398,6 +414,8 @@ mod tests {
             (SCENE.replace("[[2, 0], [3, 0], [2.5, 1]]", "[[2, 0], [2.5, 1], [3, 0]]"), "convex"),
             (SCENE.replace("\"radius\": 0.5", "\"radius\": -1"), "obstacle 2"),
             (SCENE.replace("\"start\"", "\"begin\""), "unknown field"),
+            (SCENE.replace("[-5, -8, 5, 8]", "[-1e308, -8, 1e308, 8]"), "workspace: coordinate -1e308 is beyond ±1e9"),
+            (SCENE.replace("[0, -6, 0, 1]", "[0, -6, 0, 1e300]"), "within ±1e9"),
             // A pentagram turns left at every vertex but its edges cross.
             (
                 SCENE.replace(

@@ -265,6 +265,12 @@ pub fn for_generators(system: &System, generators: &[FunnelGenerator]) -> Result
 pub(crate) fn uniform_in(lo: &[f64], hi: &[f64], rng: &mut ChaCha8Rng, out: &mut [f64]) {
     use rand::Rng;
     for ((o, &a), &b) in out.iter_mut().zip(lo).zip(hi) {
-        *o = if a < b { rng.gen_range(a..=b) } else { a };
+        // `a + t (b − a)` as a convex combination: `b − a` overflows for bounds near ±f64::MAX.
+        *o = if a < b {
+            let t: f64 = rng.gen();
+            (a * (1.0 - t) + b * t).clamp(a, b)
+        } else {
+            a
+        };
     }
 }
