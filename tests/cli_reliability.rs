@@ -163,6 +163,29 @@ fn outputs_are_regular_files_each_its_own_and_never_an_input() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn a_key_named_twice_is_refused_naming_the_key() {
+    let dir = folder("duplicate-keys");
+    // A generator whose `beta` appears twice (the second, halved, would win silently).
+    let text = std::fs::read_to_string("tests/fixtures/bicycle.json").unwrap();
+    let twice = text.replacen("\"beta\":", "\"beta\": 0.5,\n  \"beta\":", 1);
+    assert_ne!(twice, text);
+    let gen = dir.join("gen.json");
+    std::fs::write(&gen, &twice).unwrap();
+    let (code, out, err) = funnel(&["show", s(&gen)]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(err.contains("the key `beta` appears twice"), "{err}");
+    // A scene whose start appears twice.
+    let scene = std::fs::read_to_string("examples/scenes/reach_avoid.json").unwrap();
+    let twice = scene.replacen("\"start\":", "\"start\": [0, 0, 0, 1], \"start\":", 1);
+    let path = dir.join("scene.json");
+    std::fs::write(&path, &twice).unwrap();
+    let (code, _, err) = funnel(&["plan", s(&path), "-g", "tests/fixtures/bicycle.json"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("the key `start` appears twice"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The hand-certified double-integrator generator of tests/fixtures.
 const FIXTURE: &str = include_str!("fixtures/double_integrator_lqr.json");
 

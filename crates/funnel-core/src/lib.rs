@@ -27,6 +27,7 @@ pub mod expr;
 pub mod frame;
 pub mod generator;
 pub mod interval;
+pub mod json;
 pub mod lqr;
 pub mod polynomial;
 pub mod region;

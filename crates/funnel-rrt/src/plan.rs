@@ -208,6 +208,7 @@ impl Plan {
     /// (indices, lengths, joints, finite numbers). Whether the plan is *safe* is
     /// [`crate::check::check_plan`]'s question.
     pub fn from_json(text: &str) -> Result<Self, PlanError> {
+        funnel_core::json::check_unique_keys(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
         let raw: serde_json::Value =
             serde_json::from_str(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
         match raw.get("format").and_then(|f| f.as_str()) {

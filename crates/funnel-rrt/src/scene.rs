@@ -258,6 +258,7 @@ pub(crate) const TIME_COORD: &str = "t";
 impl Scene {
     /// Reads and validates a scene from JSON.
     pub fn from_json(text: &str) -> Result<Self, SceneError> {
+        funnel_core::json::check_unique_keys(text).map_err(SceneError::Parse)?;
         let s: Scene = serde_json::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
         s.validate()?;
         Ok(s)

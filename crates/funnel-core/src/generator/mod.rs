@@ -103,6 +103,7 @@ impl FunnelGenerator {
     pub fn from_json(text: &str) -> Result<Self> {
         // Check the format tag first so that a file of another version gets that message,
         // not a complaint about some field it happens to lack.
+        crate::json::check_unique_keys(text).map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
         let raw: serde_json::Value =
             serde_json::from_str(text).map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
         match raw.get("format").and_then(|f| f.as_str()) {
