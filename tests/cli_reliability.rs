@@ -186,6 +186,53 @@ fn a_key_named_twice_is_refused_naming_the_key() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn counts_and_steps_have_caps_checked_before_the_work() {
+    let (code, _, err) = funnel(&[
+        "plan",
+        "examples/scenes/pendulum_evasive.json",
+        "-g",
+        "tests/fixtures/pendulum_theta05_dwell.json",
+        "-g",
+        "tests/fixtures/pendulum_theta09_dwell.json",
+        "--sequence",
+        "0,1,0",
+        "--dt",
+        "1e-300",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("MAX_TRAJOPT_STEPS") && err.contains("use a larger dt"), "{err}");
+    let (code, _, err) =
+        funnel(&["plan", "examples/scenes/reach_avoid.json", "-g", "tests/fixtures/bicycle.json", "--runs", "1e10"]);
+    assert_eq!(code, 2, "not a whole number: a usage error, {err}");
+    let (code, _, err) = funnel(&[
+        "plan",
+        "examples/scenes/reach_avoid.json",
+        "-g",
+        "tests/fixtures/bicycle.json",
+        "--runs",
+        "10000000000",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("MAX_RUNS"), "{err}");
+    let dir = folder("caps");
+    let out = dir.join("ladder.json");
+    let (code, _, err) = funnel(&[
+        "dwell",
+        "tests/fixtures/bicycle.json",
+        "--into",
+        "tests/fixtures/bicycle_stopping.json",
+        "--rungs",
+        "100000",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("MAX_RUNGS"), "{err}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The hand-certified double-integrator generator of tests/fixtures.
 const FIXTURE: &str = include_str!("fixtures/double_integrator_lqr.json");
 

@@ -49,6 +49,9 @@ pub(crate) struct DwellArgs {
     pub output: Option<PathBuf>,
 }
 
+/// The most shells one `funnel dwell --into` certifies.
+const MAX_RUNGS: usize = 100;
+
 /// Runs `funnel dwell`; true if every level was certified.
 pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
     let out = a.output.clone().unwrap_or_else(|| a.generator.clone());
@@ -70,6 +73,12 @@ pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
     let mut levels = a.level.clone();
     if !a.into.is_empty() {
         let others = a.into.iter().map(|p| FunnelGenerator::load(p)).collect::<funnel_core::Result<Vec<_>>>()?;
+        if !(1..=MAX_RUNGS).contains(&a.rungs) {
+            anyhow::bail!(
+                "--rungs {} must be between 1 and MAX_RUNGS = {MAX_RUNGS} (each rung is an SOS solve)",
+                a.rungs
+            );
+        }
         let into = ladder_into(&g, &others, &bx, a.rungs)?;
         let named = |i: usize| a.into[i].display().to_string();
         match into.levels.is_empty() {

@@ -86,9 +86,15 @@ pub(crate) fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(EXIT_NOT_CERTIFIED) })
 }
 
+/// The most seeds one `funnel plan --runs` plans (each a whole RRT search).
+const MAX_RUNS: u64 = 100_000;
+
 pub(crate) fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCode> {
     if n == 0 {
         bail!("--runs needs at least one run");
+    }
+    if n > MAX_RUNS {
+        bail!("--runs {n} is more than the limit MAX_RUNS = {MAX_RUNS}: plan in batches");
     }
     let mut rows = Vec::new();
     let mut all_passed = true;

@@ -82,5 +82,8 @@ pub use search::{search_sequences, search_switch_times, SearchOutcome};
 /// the constraint): a hundred times Clarabel's `1e-8` stopping tolerances.
 pub const CONSTRAINT_MARGIN: f64 = 1e-6;
 
+/// The most steps `N` of one trajectory-optimisation problem.
+pub const MAX_TRAJOPT_STEPS: usize = 100_000;
+
 /// The most obstacle-side combinations solved per schedule.
 pub const MAX_SIDE_COMBINATIONS: usize = 8;

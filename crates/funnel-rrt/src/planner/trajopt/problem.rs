@@ -3,7 +3,7 @@
 //! each admits, the padding of each sample).
 
 use super::schedule::{Schedule, Side, TrajoptOptions};
-use super::CONSTRAINT_MARGIN;
+use super::{CONSTRAINT_MARGIN, MAX_TRAJOPT_STEPS};
 use crate::model::{Discretisation, LinearModel};
 use crate::problem::PlanningError;
 use crate::reference_box::ReferenceBox;
@@ -144,10 +144,21 @@ impl TrajoptProblem {
             )));
         };
         let h = opts.dt;
-        let n_steps = match opts.steps {
-            Some(s) => s,
-            None => (gb[0] / h - 1e-9).ceil().max(1.0) as usize,
+        let wanted = match opts.steps {
+            Some(s) => s as f64,
+            None => (gb[0] / h - 1e-9).ceil().max(1.0),
         };
+        // The QP has (n + m)·N variables and a dense row per obstacle and sample: refuse a step
+        // count no solve can hold before allocating for it.
+        if wanted.is_nan() || wanted > MAX_TRAJOPT_STEPS as f64 {
+            return Err(PlanningError::Option {
+                name: "steps",
+                message: format!(
+                    "{wanted:e} steps of dt = {h:e} s are more than MAX_TRAJOPT_STEPS = {MAX_TRAJOPT_STEPS}; use a larger dt"
+                ),
+            });
+        }
+        let n_steps = wanted as usize;
         let t_end = n_steps as f64 * h;
         if n_steps == 0 || t_end < gb[0] - 1e-9 || t_end > gb[2] + 1e-9 {
             return Err(PlanningError::Goal(format!(
