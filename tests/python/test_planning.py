@@ -172,6 +172,11 @@ def test_plan_errors_are_typed_with_the_parts_they_name(plan1, tmp_path):
     with pytest.raises(fg.InvalidScene, match="radius") as e:
         fg.Plan.from_json(json.dumps(d))
     assert e.value.kind == "shape"
+    d = json.loads(plan1.to_json())
+    d["system"] = "pendulum"
+    with pytest.raises(fg.InvalidPlan, match="`system` is `pendulum`, but generator 0 is for the system") as e:
+        fg.Plan.from_json(json.dumps(d))
+    assert e.value.kind == "metadata"
     with pytest.raises(fg.InvalidPlan, match="MAX_TOTAL_STEPS") as e:
         plan1.check(trials=10**12)
     assert e.value.kind == "too_much_work"

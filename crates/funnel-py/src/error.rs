@@ -25,7 +25,7 @@ create_exception!(
     InvalidPlan,
     FunnelError,
     "A plan that cannot be read, checked or drawn. `kind` names the cause (`io`, `parse`, `format`, \
-     `inconsistent`, `scene`, `no_generator`, `generator`, `mixed_systems`, `evaluation`, `unsupported`, \
+     `inconsistent`, `scene`, `no_generator`, `generator`, `mixed_systems`, `metadata`, `evaluation`, `unsupported`, \
      `options`, `too_much_work`, `interrupted`, `worker_panicked`); `segment`, `generator` and `path` what it \
      names (None where it names none)."
 );
@@ -111,6 +111,7 @@ pub(crate) fn plan_error(e: PlanError) -> PyErr {
         PlanError::NoGenerator => ("no_generator", None, None, None),
         PlanError::Generator { index, .. } => ("generator", None, Some(*index), None),
         PlanError::MixedSystems { index, .. } => ("mixed_systems", None, Some(*index), None),
+        PlanError::Metadata { .. } => ("metadata", None, None, None),
         PlanError::Evaluation(_) => ("evaluation", None, None, None),
         PlanError::Unsupported(_) => ("unsupported", None, None, None),
         PlanError::Options(_) => ("options", None, None, None),

@@ -102,6 +102,17 @@ pub enum PlanError {
         /// Generator 0's system.
         first: String,
     },
+    /// A field of the plan claims what its generators contradict (the plan names another
+    /// system than the generators it embeds).
+    #[error("invalid plan: `{field}` is `{claims}`, but {found}")]
+    Metadata {
+        /// The plan's field.
+        field: &'static str,
+        /// What the field says.
+        claims: String,
+        /// What the generators say instead.
+        found: String,
+    },
     /// Evaluating the plan's funnels or integrating its system failed (a value outside what
     /// the generator's polynomials accept, a reference that cannot be replayed).
     #[error("invalid plan: {0}")]
@@ -252,6 +263,13 @@ impl Plan {
         }
         for (i, g) in self.generators.iter().enumerate() {
             g.validate().map_err(|e| PlanError::Generator { index: i, problem: e.to_string() })?;
+            if g.system.name != self.system {
+                return Err(PlanError::Metadata {
+                    field: "system",
+                    claims: self.system.clone(),
+                    found: format!("generator {i} is for the system `{}`", g.system.name),
+                });
+            }
         }
         if self.segments.is_empty() {
             return whole("the plan has no segment".into());

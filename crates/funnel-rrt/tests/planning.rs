@@ -296,6 +296,11 @@ fn plan_file_errors_are_typed_with_the_parts_they_name() {
     let e = Plan::from_json(&v.to_string()).unwrap_err();
     assert!(matches!(e, PlanError::Inconsistent { segment: Some(k), .. } if k == last), "{e:?}");
     let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
+    v["system"] = "pendulum".into();
+    let e = Plan::from_json(&v.to_string()).unwrap_err();
+    assert!(matches!(e, PlanError::Metadata { field: "system", .. }), "{e:?}");
+    assert!(e.to_string().contains("`system` is `pendulum`, but generator 0 is for the system `bicycle`"), "{e}");
+    let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();
     v["generators"] = serde_json::json!([]);
     assert_eq!(Plan::from_json(&v.to_string()), Err(PlanError::NoGenerator));
     let mut v: serde_json::Value = serde_json::from_str(&p.to_json()).unwrap();

@@ -43,7 +43,7 @@ class InvalidPlan(FunnelError):
     """A plan that cannot be read, checked or drawn (a bad scene in it is an :class:`InvalidScene`).
 
     ``kind`` names the cause: ``io``, ``parse``, ``format``, ``inconsistent``, ``no_generator``,
-    ``generator``, ``mixed_systems``, ``evaluation``, ``unsupported``, ``options``,
+    ``generator``, ``mixed_systems``, ``metadata``, ``evaluation``, ``unsupported``, ``options``,
     ``too_much_work`` or ``worker_panicked``; ``segment`` and ``generator`` the indices at fault
     and ``path`` the file (``None`` where there is none).
     """
