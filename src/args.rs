@@ -60,10 +60,7 @@ pub(crate) fn check_output(path: &Path, inputs: &[&Path]) -> Result<()> {
     let Some(name) = path.file_name() else {
         bail!("output `{shown}` names no file (it ends in `..` or `/`): give a file name");
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
+    let dir = folder_of(path);
     if dir.exists() && !dir.is_dir() {
         bail!("output `{shown}`: `{}` is not a folder", dir.display());
     }
@@ -98,11 +95,7 @@ pub(crate) fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<()> {
     let mut seen: Vec<(PathBuf, &Path)> = Vec::new();
     for out in outputs {
         check_output(out, inputs)?;
-        let key = match (out.parent(), out.file_name()) {
-            (Some(d), Some(name)) => same_file_key(if d.as_os_str().is_empty() { Path::new(".") } else { d }, name),
-            _ => None,
-        };
-        if let Some(key) = key {
+        if let Some(key) = out.file_name().and_then(|name| same_file_key(&folder_of(out), name)) {
             if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
                 bail!(
                     "the outputs `{}` and `{}` are the same file: give each output its own path",
@@ -137,6 +130,14 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     }
     let _ = meta;
     "not a regular file"
+}
+
+/// The folder a file path lands in (`.` for a bare file name).
+fn folder_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
 }
 
 /// The canonical path `path` would have: its folder canonicalised, its file name appended (the
