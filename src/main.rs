@@ -1,8 +1,10 @@
 //! `funnel`: the command-line tool of funnelgen.
 //!
 //! Exit codes: 0 success; 1 an error (bad input, I/O), with a message naming the problem;
-//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p, or `funnel dwell` none at some level;
-//! 4 `funnel verify` saw an escape, or `funnel check-plan` a failure; 5 `funnel plan` found no
+//! 2 a usage error (from the argument parser); 3 `funnel synth` found no certificate at any p,
+//! `funnel dwell` none at some level, or `funnel prove` no proof;
+//! 4 `funnel verify` saw an escape, `funnel check` a proof that fails, or `funnel check-plan` a
+//! failure; 5 `funnel plan` found no
 //! plan within its limits; 130 interrupted.
 
 /// `println!` that never panics. Standard output closed early (`funnel plan … | head`) is no
@@ -57,6 +59,11 @@ enum Command {
     /// Certify that V̂ decreases on a shell of a generator's funnel (the dwell time for
     /// switching back between generators) and add it to the generator file.
     Dwell(commands::dwell::DwellArgs),
+    /// Re-verify generator files' proofs without a solver: every condition re-derived from the
+    /// file's own spec, V̂/β, K̂ and region, and checked rigorously.
+    Check(commands::check::CheckArgs),
+    /// Attach a proof to a generator file as it is (V̂, β, K̂ and shells fixed) and seal it.
+    Prove(commands::prove::ProveArgs),
     /// Re-check a plan file on its own and simulate the true system along it.
     CheckPlan(commands::check_plan::CheckPlanArgs),
     /// The main job: what the README's first command runs.
@@ -86,6 +93,16 @@ fn main() -> ExitCode {
         Command::Show(a) => commands::show::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Dwell(a) => {
             commands::dwell::run(&a).map(|all| if all { ExitCode::SUCCESS } else { ExitCode::from(3) })
+        }
+        Command::Check(a) => commands::check::run(&a).map(|passed| {
+            if passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(commands::verify::EXIT_ESCAPES)
+            }
+        }),
+        Command::Prove(a) => {
+            commands::prove::run(&a).map(|found| if found { ExitCode::SUCCESS } else { ExitCode::from(3) })
         }
         Command::CheckPlan(a) => commands::check_plan::run(&a).map(|passed| {
             if passed {

@@ -34,6 +34,7 @@ pub(crate) struct CheckPlanArgs {
 pub(crate) fn report_json(r: &CheckReport) -> serde_json::Value {
     serde_json::json!({
         "passed": r.passed(), "problems": r.problems, "reference_error": r.reference_error,
+        "reference_drift": r.reference_drift, "proofs_checked": r.proofs_checked,
         "scene_samples": r.scene_samples, "trials": r.trials, "funnel_escapes": r.funnel_escapes,
         "collisions": r.collisions, "goal_misses": r.goal_misses, "max_level": r.max_level, "start_level": r.start_level, "seconds": r.seconds,
     })
@@ -47,7 +48,12 @@ pub(crate) fn print_check(r: &CheckReport) {
         r.seconds
     );
     outln!(
-        "  reference error   {:.2e} (re-integrated, tolerance {:e})",
+        "  generators        {} proofs re-checked without a solver (`funnel check`)",
+        r.proofs_checked
+    );
+    outln!(
+        "  reference drift   {:.2e} summed over the plan (largest step {:.2e}; tolerance {:e} for the whole plan)",
+        r.reference_drift,
         r.reference_error,
         funnel_rrt::check::REFERENCE_TOLERANCE
     );
@@ -74,14 +80,27 @@ pub(crate) fn print_check(r: &CheckReport) {
     outln!("  result            {}", if r.passed() { "PASS" } else { "FAIL" });
 }
 
+/// The generator check every plan's generators get: `funnel check`'s.
+pub(crate) fn proof_check(g: &funnel_core::FunnelGenerator) -> std::result::Result<(), String> {
+    funnel_synth::proof::check_generator(g).map(|_| ()).map_err(|e| e.to_string())
+}
+
 /// Runs `funnel check-plan`; `Ok(false)` when a check failed.
 pub(crate) fn run(a: &CheckPlanArgs) -> Result<bool> {
     let outputs: Vec<&std::path::Path> = [&a.svg, &a.mcap].into_iter().flatten().map(|p| p.as_path()).collect();
     crate::args::check_outputs(&outputs, &[a.plan.as_path()])?;
     let p = Plan::load(&a.plan)?;
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
-    let r =
-        check_plan(&p, &CheckOptions { trials: a.trials, seed: a.seed, keep_runs: keep, ..CheckOptions::default() })?;
+    let r = check_plan(
+        &p,
+        &CheckOptions {
+            trials: a.trials,
+            seed: a.seed,
+            keep_runs: keep,
+            proof_check: Some(proof_check),
+            ..CheckOptions::default()
+        },
+    )?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&report_json(&r))?);
     } else {

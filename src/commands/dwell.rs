@@ -134,6 +134,8 @@ pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
         }
     }
     g.validate()?;
+    // The shells are certified fields: the seal is made again over them.
+    g.seal();
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
     outln!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)

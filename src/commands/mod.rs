@@ -1,10 +1,12 @@
 //! One module per subcommand.
 
+pub(crate) mod check;
 pub(crate) mod check_plan;
 pub(crate) mod demo;
 pub(crate) mod dwell;
 pub(crate) mod model;
 pub(crate) mod plan;
+pub(crate) mod prove;
 pub(crate) mod reproduce;
 pub(crate) mod reproduce_args;
 pub(crate) mod reproduce_library;

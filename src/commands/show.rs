@@ -127,6 +127,19 @@ pub(crate) fn run(a: &ShowArgs) -> Result<()> {
         ),
         None => outln!("  Monte Carlo       not run (funnel verify runs it)"),
     }
+    match &c.proof {
+        Some(p) => outln!(
+            "  proof             attached: {} decision values of the decrease program{}{} (`funnel check` re-verifies it without a solver)",
+            p.decrease.values.len(),
+            if p.containment.is_some() { ", the containment program's" } else { "" },
+            if c.shells.iter().any(|s| s.proof.is_some()) { ", every shell's" } else { "" }
+        ),
+        None => outln!("  proof             none (written before proofs were recorded; `funnel prove` attaches one)"),
+    }
+    outln!(
+        "  seal              {}",
+        if g.is_sealed() { "every certified field matches its digest" } else { "none (the fields are bound to nothing)" }
+    );
     outln!("  certified         {}", if c.is_certified() { "yes" } else { "NO" });
     if c.shells.is_empty() {
         outln!("  shells            none (funnel dwell adds them: the dwell times of switching back)");

@@ -57,6 +57,18 @@ pub enum CoreError {
     /// A funnel generator file is malformed or of another format version.
     #[error("invalid funnel generator: {0}")]
     Generator(String),
+    /// A certified field of a generator file differs from what was certified: its digest does
+    /// not match the one recorded when the file was sealed (the file was edited by hand, or a
+    /// field was deleted).
+    #[error(
+        "generator field `{field}` differs from what was certified (its digest does not match the \
+         recorded one): the file was changed after it was certified; re-run the command that made \
+         it, or `funnel prove` to certify the file as it is now"
+    )]
+    Tampered {
+        /// The field, as the file names it (`beta`, `K`, `certificate.shells`).
+        field: String,
+    },
     /// A polynomial (a product, a power, a parsed expression, a file's monomial, a Taylor order)
     /// would have a total degree above [`crate::polynomial::MAX_DEGREE`].
     #[error("{what} has degree {degree}, above the limit MAX_DEGREE = {limit}")]

@@ -21,6 +21,7 @@
 
 pub mod atomic;
 pub mod cancel;
+pub mod digest;
 pub mod error;
 pub mod error_dynamics;
 pub mod expr;
@@ -45,7 +46,7 @@ pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use frame::{Axis, Frame, Heading, HeadingConvention, Turn};
-pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, ShellRate, SystemRef};
+pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, Proof, ShellRate, SosPoint, SystemRef};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use region::{Region, RegionBound, TimePolynomial};

@@ -407,6 +407,7 @@ impl FunnelGenerator {
             .map_err(|reason| fail(format!("no shell certified at level {level}: {reason}")))?;
         let mut data = self.data.clone();
         data.certificate.add_shell(shell);
+        data.seal();
         Self::wrap(data)
     }
 
@@ -466,7 +467,24 @@ impl FunnelGenerator {
                 Err(_) => {}
             }
         }
+        data.seal();
         Self::wrap(data)
+    }
+
+    /// Re-verifies the generator's proof without a solver, as `funnel check` does: the seal (an
+    /// edited field is named), then every condition re-derived from the embedded spec and this
+    /// generator's V̂/β, K̂, region and shells, checked rigorously at the stored points. Returns
+    /// a dict (`passed`, `programs`, `conditions`, `min_margin`, `seconds`) when it passes;
+    /// raises `FunnelError` naming the first obligation that fails. Runs without the GIL.
+    fn check(&self, py: Python<'_>) -> PyResult<PyObject> {
+        let r = py.allow_threads(|| funnel_synth::proof::check_generator(&self.data)).map_err(|e| fail(e.to_string()))?;
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("passed", true)?;
+        d.set_item("programs", r.programs)?;
+        d.set_item("conditions", r.conditions.len())?;
+        d.set_item("min_margin", r.min_margin())?;
+        d.set_item("seconds", r.time.as_secs_f64())?;
+        Ok(d.into_any().unbind())
     }
 
     /// Pickling: rebuilt from the JSON text.
@@ -555,4 +573,10 @@ impl VerifyReport {
             self.trials, self.funnel_escapes, self.tracking_escapes, self.max_level, self.seconds
         )
     }
+}
+
+/// The generator check of `Plan.check` (`funnel check-plan`'s): every generator a plan uses is
+/// re-proved.
+pub(crate) fn proof_check(g: &CoreGenerator) -> Result<(), String> {
+    funnel_synth::proof::check_generator(g).map(|_| ()).map_err(|e| e.to_string())
 }

@@ -262,7 +262,9 @@ impl Plan {
             return Err(PlanError::NoGenerator);
         }
         for (i, g) in self.generators.iter().enumerate() {
-            g.validate().map_err(|e| PlanError::Generator { index: i, problem: e.to_string() })?;
+            g.validate()
+                .and_then(|()| g.check_seal())
+                .map_err(|e| PlanError::Generator { index: i, problem: e.to_string() })?;
             if g.system.name != self.system {
                 return Err(PlanError::Metadata {
                     field: "system",

@@ -468,6 +468,29 @@ fn lambda_min(m: &DMatrix<f64>) -> f64 {
     e.min()
 }
 
+impl SosProgram {
+    /// The certificate check at a given point: every constraint of the program, with its
+    /// current parameter values, at the decision values `x` (one per variable, in order) — the
+    /// same check a solve ends with (the floating-point pre-filter, then the rigorous check),
+    /// with no solver involved. This is how a stored certificate is re-verified: re-derive the
+    /// program from the data it claims to certify, then check the stored point.
+    ///
+    /// Fails if `x` has the wrong length or a value that is not finite.
+    pub fn check_point(&self, x: &[f64], tol: f64) -> crate::Result<Certificate> {
+        if x.len() != self.num_variables() {
+            return Err(crate::SosError::Malformed(format!(
+                "{} values for a program of {} decision variables",
+                x.len(),
+                self.num_variables()
+            )));
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(crate::SosError::Malformed(format!("value {i} is not finite ({})", x[i])));
+        }
+        Ok(check(self, x, &self.param_values(), tol))
+    }
+}
+
 /// Checks every constraint of `program` at decision-variable values `x`, parameters `theta`:
 /// the floating-point pre-filter on every SOS block, the rigorous check on those that pass it.
 pub(crate) fn check(program: &SosProgram, x: &[f64], theta: &[f64], tol: f64) -> Certificate {

@@ -20,6 +20,10 @@
 //!   [`Certificate`] (the check is explained in [`certificate`]) — a solution counts as
 //!   certified only if [`SosSolution::certified`]: a floating-point pre-filter, then a
 //!   rigorous check (directed-rounding residual bounds, a verified Cholesky test).
+//! * A stored point re-checked without a solver: [`SosProgram::check_point`] runs the same
+//!   certificate check on given decision values, and [`SosProgram::layout_digest`]
+//!   fingerprints the layout those values belong to; [`SetParameters`] fills in parameters on
+//!   the program or on a solver alike.
 //!
 //! ```no_run
 //! use funnel_core::Polynomial;
@@ -72,6 +76,7 @@ mod compiled;
 pub mod error;
 pub mod expr;
 pub mod facial;
+pub mod parameters;
 pub mod poly;
 pub mod program;
 mod rational;
@@ -84,6 +89,7 @@ pub use certificate::{Certificate, CheckKind, ResidualCheck, SosCheck};
 pub use error::{Result, SosError};
 pub use expr::{AffineExpr, Param, Var};
 pub use facial::{FacialReport, FacialRound, FacialSettings, FacialStop};
+pub use parameters::SetParameters;
 pub use poly::AffinePolynomial;
 pub use program::{
     box_polynomial, EqualityConstraint, GramOrigin, MarginScope, ParameterPolynomial, ScalarConstraint, Sense,

@@ -18,7 +18,7 @@ use super::spec::SynthesisSpec;
 use super::{ProgressEvent, SdpRecord, StepKind};
 use crate::error::Result;
 use funnel_core::generator::SosCheckLevel;
-use funnel_core::{Polynomial, TimePolynomial};
+use funnel_core::{Polynomial, Proof, SosPoint, TimePolynomial};
 use funnel_sos::settings::SosSettings;
 use funnel_sos::solution::{SolveInfo, SosSolution};
 use std::time::Duration;
@@ -42,6 +42,9 @@ pub struct CertifiedSolution {
     /// proved by the verified Cholesky test ([`quadratic_proved`]). A solution is only accepted
     /// as certified then, so this is always `Rigorous`; it is recorded in the generator file.
     pub check: SosCheckLevel,
+    /// What re-proves it without a solver: the certified points of the certificate SDP and
+    /// (for a quartic `V̂`) of the containment program, with the formulation's degrees.
+    pub proof: Proof,
 }
 
 /// The outcome of the alternation at one `p`.
@@ -420,7 +423,7 @@ impl Attempt<'_> {
                     let robust = margins.iter().all(|(_, m)| *m >= spec.min_gram_margin);
                     let eq_ok = sol.certificate().equalities.iter().all(|c| c.passed)
                         && sol.certificate().scalars.iter().all(|c| c.passed);
-                    let (containment, proved) =
+                    let (containment, proved, containment_point) =
                         super::containment::containment_checked(f, &v, &self.region, &self.steps.settings)?;
                     margins.extend(containment);
                     // `certified()` includes the rigorous check of every Gram block.
@@ -440,6 +443,15 @@ impl Attempt<'_> {
                                 status: sol.status().to_string(),
                                 margins,
                                 check: SosCheckLevel::Rigorous,
+                                proof: Proof {
+                                    degree_v: f.degree_v,
+                                    degree_v_ref: f.degree_v_ref,
+                                    decrease: SosPoint {
+                                        layout: self.steps.kstep.solver.program().layout_digest(),
+                                        values: sol.values().to_vec(),
+                                    },
+                                    containment: containment_point,
+                                },
                             }),
                             best_gamma: best,
                             reason: "certified".into(),

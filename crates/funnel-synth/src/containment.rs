@@ -28,7 +28,7 @@
 
 use super::problem::{Formulation, TIME};
 use funnel_core::interval::NamedBox;
-use funnel_core::{Interval as Enclosure, Polynomial, TimePolynomial};
+use funnel_core::{Interval as Enclosure, Polynomial, SosPoint, TimePolynomial};
 use funnel_sos::certificate::cholesky::verify_pd;
 use funnel_sos::certificate::interval::{div_up, mul_down, mul_up, sub_down, sub_up};
 use funnel_sos::poly::AffinePolynomial;
@@ -211,29 +211,26 @@ pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, Time
     true
 }
 
-/// The containment margins of `V̂` and whether they are proved: [`quadratic_margins`] and
-/// [`quadratic_proved`] for `V̂ = eᵀP(t, x_r)e`, [`quartic_checked`] for a quartic `V̂`.
+/// The containment margins of `V̂`, whether they are proved, and (for a quartic `V̂`) the point
+/// of the SOS program that proves them: [`quadratic_margins`] and [`quadratic_proved`] for
+/// `V̂ = eᵀP(t, x_r)e`, [`quartic_checked`] for a quartic `V̂`.
 pub fn containment_checked(
     f: &Formulation,
     v: &Polynomial,
     region: &[(String, TimePolynomial, TimePolynomial)],
     settings: &SosSettings,
-) -> crate::error::Result<(Vec<(String, f64)>, bool)> {
+) -> crate::error::Result<(Vec<(String, f64)>, bool, Option<SosPoint>)> {
     if f.degree_v > 2 {
         quartic_checked(f, v, settings)
     } else {
-        Ok((quadratic_margins(f, v, region), quadratic_proved(f, v, region)))
+        Ok((quadratic_margins(f, v, region), quadratic_proved(f, v, region), None))
     }
 }
 
-/// The SOS certificates of a quartic `V̂`'s tracking containment and positivity (the module
-/// doc): the margin `λ_min(Q) − N·max|residual|` of each, and whether every one passed the
-/// rigorous check. `V̂` is over the errors alone (a quartic `V̂` has no `t` and no `x_r`).
-pub fn quartic_checked(
-    f: &Formulation,
-    v: &Polynomial,
-    settings: &SosSettings,
-) -> crate::error::Result<(Vec<(String, f64)>, bool)> {
+/// The SOS program of a quartic `V̂`'s tracking containment and positivity (the module doc),
+/// with `V̂` as data: what [`quartic_checked`] solves and what a stored point of it is checked
+/// against ([`crate::proof`]).
+pub(crate) fn quartic_program(f: &Formulation, v: &Polynomial) -> crate::error::Result<SosProgram> {
     let ev: Vec<&str> = f.evars.iter().map(String::as_str).collect();
     // A V̂ without quartic terms (the LQR start) is certified over the linear monomials.
     let basis = f.error_sos_basis(v.degree());
@@ -255,13 +252,29 @@ pub fn quartic_checked(
     prog.add_le(margin, cap)?;
     prog.set_gram_margin(margin, MarginScope::All)?;
     prog.maximize(margin)?;
+    Ok(prog)
+}
+
+/// The SOS certificates of a quartic `V̂`'s tracking containment and positivity (the module
+/// doc): the margin `λ_min(Q) − N·max|residual|` of each, whether every one passed the
+/// rigorous check, and the certified point. `V̂` is over the errors alone (a quartic `V̂` has
+/// no `t` and no `x_r`).
+pub fn quartic_checked(
+    f: &Formulation,
+    v: &Polynomial,
+    settings: &SosSettings,
+) -> crate::error::Result<(Vec<(String, f64)>, bool, Option<SosPoint>)> {
+    let prog = quartic_program(f, v)?;
     let sol = match prog.solve(settings) {
         Ok(sol) => sol,
         // Infeasible (V̂ is not above e_i²/c_i² everywhere): not proved.
-        Err(e) if e.info().is_some() => return Ok((vec![("quartic containment".into(), f64::NEG_INFINITY)], false)),
+        Err(e) if e.info().is_some() => {
+            return Ok((vec![("quartic containment".into(), f64::NEG_INFINITY)], false, None))
+        }
         Err(e) => return Err(e.into()),
     };
     let margins: Vec<(String, f64)> = sol.certificate().sos.iter().map(|c| (c.name.clone(), c.margin)).collect();
     let proved = sol.certified() && margins.iter().all(|(_, m)| *m > 0.0);
-    Ok((margins, proved))
+    let point = SosPoint { layout: prog.layout_digest(), values: sol.values().to_vec() };
+    Ok((margins, proved, Some(point)))
 }

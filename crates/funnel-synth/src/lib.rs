@@ -16,6 +16,9 @@
 //! * [`alternation`]: bilinear alternation at one `p`, with the margin re-solve;
 //! * [`shape`]: the search over `V̂`'s shape where the alternation stalls;
 //! * [`bisection`]: bisection over `p`;
+//! * [`proof`]: proof-carrying generators — the certified points a generator file carries,
+//!   re-checked without a solver from the file alone (`funnel check`), or found for a file as
+//!   it is (`funnel prove`);
 //! * [`shell`]: the shell-decrease certificate of a finished generator (dwell times for
 //!   switching between generators);
 //! * [`size`]: the SDP sizes, estimated and checked against the spec's limits before anything
@@ -57,6 +60,7 @@ pub mod defaults;
 pub mod error;
 mod lumping;
 pub mod problem;
+pub mod proof;
 pub mod shape;
 pub mod shell;
 pub mod size;
@@ -411,11 +415,15 @@ pub fn synthesize(
                     check: Some(c.check),
                     monte_carlo: None,
                     shells: vec![],
+                    proof: Some(c.proof.clone()),
+                    digests: Default::default(),
                     extra: Default::default(),
                 },
                 extra: Default::default(),
             };
             g.validate()?;
+            let mut g = g;
+            g.seal();
             // Never hand out a generator whose certificate does not hold.
             let g = g.certificate.is_certified().then_some(g);
             (g, Some(*p), Some(region), c.margins.clone())
@@ -529,6 +537,12 @@ mod tests {
                     status: String::new(),
                     margins: vec![],
                     check: SosCheckLevel::Rigorous,
+                    proof: funnel_core::Proof {
+                        degree_v: degree,
+                        degree_v_ref: 0,
+                        decrease: funnel_core::SosPoint { layout: String::new(), values: vec![] },
+                        containment: None,
+                    },
                 },
             )
         });

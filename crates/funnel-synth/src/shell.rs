@@ -34,7 +34,7 @@ use super::problem::{Formulation, Objective, OnBoxes, RegionParams};
 use super::spec::SynthesisSpec;
 use crate::error::{Result, SynthError};
 use funnel_core::generator::SosCheckLevel;
-use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellRate, System, TimePolynomial};
+use funnel_core::{FunnelGenerator, NamedBox, Polynomial, Region, ShellRate, SosPoint, System, TimePolynomial};
 use funnel_sos::program::MarginScope;
 use funnel_sos::program::SosProgram;
 use funnel_sos::sdp::SosSolver;
@@ -127,85 +127,10 @@ pub fn certify_shell_claim(
     settings: &SosSettings,
 ) -> Result<ShellOutcome> {
     let started = Instant::now();
-    let g = generator;
-    g.validate()?;
-    if !(level > 0.0 && level < 1.0) {
-        return Err(SynthError::Argument(format!(
-            "the shell's level must be in (0, 1) (a fraction of β), got {level}"
-        )));
-    }
-    let ref_vars: Vec<&String> = g.ref_state_vars.iter().chain(&g.ref_input_vars).collect();
-    if let Some(x) = bx.names().find(|n| !ref_vars.iter().any(|r| r == n)) {
-        return Err(SynthError::Argument(format!(
-            "the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}"
-        )));
-    }
-    let region = shell_region(g, bx)?;
-    // Taylor remainders and lumped terms bounded over the shell's references only (the
-    // condition claims nothing outside them): a smaller domain, tighter remainders.
-    let mut local = spec.clone();
-    for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
-        if let Some(i) = local.ref_vars.iter().position(|v| v == name) {
-            local.region_max[i] = Some(funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
-            local.region_expand[i] = None;
-        }
-    }
-    let domain = local.region_at(local.p_max);
-    for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
-        let covered = domain.get(name).is_some_and(|iv| iv.lo <= lo.eval(0.0) && hi.eval(0.0) <= iv.hi);
-        if !covered {
-            return Err(SynthError::Argument(format!(
-                "the remainder domain does not cover the shell's bound of `{name}` (internal: the spec's region could not be narrowed)"
-            )));
-        }
-    }
-    // The keys the spec left out are chosen as synthesis chose them, so that the shell's
-    // formulation is the generator's.
-    let (local, _) = super::defaults::resolve(system, &local)?;
-    let spec = &local;
-    let f = Formulation::new(system, spec)?;
-    if f.evars != g.error_vars {
-        return Err(SynthError::Argument(format!(
-            "the generator's errors {:?} are not the system's {:?}: it was synthesised for another system",
-            g.error_vars, f.evars
-        )));
-    }
-    let mut prog = SosProgram::new();
-    let rp = RegionParams::new(&mut prog, &f, spec)?;
-    // The conditions' Grams only: lifting the multipliers' as well cost this program its
-    // accuracy (a pendulum shell at level 0.21: the residual bound rose past λ_min).
-    let objective = Objective::new(&mut prog, MarginScope::Constraints)?;
-    let v = AffinePolynomial::from(&((1.0 / g.beta) * &g.v));
-    // The formulation's dynamics already hold the feed-forward u_r of each input that has one.
-    let k: Vec<AffinePolynomial> =
-        g.k.iter()
-            .zip(&f.feedforward)
-            .map(|(kj, ff)| match ff {
-                Some(u) => AffinePolynomial::from(&(kj - &Polynomial::var(u))),
-                None => AffinePolynomial::from(kj),
-            })
-            .collect();
-    let vdot = f.vdot(&v, &k)?;
-    let mv = Formulation::refs(&f.mvars);
-    let s_in = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
-    let s_out = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
-    let above_c = &v - &AffinePolynomial::from(level);
-    let below_1 = &AffinePolynomial::from(1.0) - &v;
-    let cond =
-        &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?) - &s_out.try_mul(&below_1)?;
-    let boxes = rp.boxes(&f, &f.mvars)?;
-    OnBoxes { g: &boxes, vars: &f.mvars, degree: spec.degree_multiplier, split: false }.require_nonnegative(
-        &mut prog,
-        &f,
-        "shell decrease",
-        cond,
-    )?;
-    // Bounded work: the shell's multipliers rise with V̂'s degree (V̂ = eᵀP(x_r)e), so its SDP is
-    // sized before it is compiled, against the same limits as synthesis.
-    super::size::SizeEstimate::of_program(&prog).check(spec)?;
-    let mut solver = SosSolver::new(&prog, settings.clone())?;
-    rp.set(&mut solver, &region)?;
-    objective.set_minimize(&mut solver, -1e3)?;
+    let sp = ShellProgram::new(system, spec, generator, level, bx)?;
+    let mut solver = SosSolver::new(&sp.program, settings.clone())?;
+    sp.region_params.set(&mut solver, &sp.region)?;
+    sp.objective.set_minimize(&mut solver, -1e3)?;
     let mut out = ShellOutcome { shell: None, best_rate: None, reason: String::new(), time: Duration::ZERO };
     let first = match solver.solve() {
         Ok(s) => s,
@@ -215,7 +140,7 @@ pub fn certify_shell_claim(
             return Ok(out);
         }
     };
-    let gamma = first.value(objective.gamma);
+    let gamma = first.value(sp.objective.gamma);
     out.best_rate = Some(-gamma);
     if gamma.is_nan() || (gamma >= 0.0 && claim == ShellClaim::Decrease) {
         out.reason = format!(
@@ -228,28 +153,17 @@ pub fn certify_shell_claim(
     // Slack above the optimum, for the Gram margin: half the rate for a decrease, a quarter
     // of the growth (at least 0.01·β per second) for a growth bound.
     let gamma_c = if gamma < 0.0 { 0.5 * gamma } else { gamma + (0.25 * gamma).max(0.01) };
-    objective.set_certificate(&mut solver, gamma_c, MARGIN_CAP)?;
-    let cert = match solver.solve() {
-        Ok(s) => s,
-        Err(e) => {
-            out.reason = format!("the certificate SDP failed: {e}");
+    let cert = match sp.certificate_solve(&mut solver, gamma_c) {
+        Ok(c) => c,
+        Err(reason) => {
+            out.reason = reason;
             out.time = started.elapsed();
             return Ok(out);
         }
     };
     out.time = started.elapsed();
-    if !cert.certified() {
-        out.reason = match cert.certificate().failure() {
-            Some(fail) => format!(
-                "the certificate check failed at `{}` (margin {:.3e}): {}",
-                fail.constraint, fail.margin, fail.cause
-            ),
-            None => "the certificate check failed".into(),
-        };
-        return Ok(out);
-    }
     let mut shell_box = NamedBox::new();
-    for (name, lo, hi) in &region {
+    for (name, lo, hi) in &sp.region {
         if bx.get(name).is_some() {
             shell_box.set(name, funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
         }
@@ -260,6 +174,7 @@ pub fn certify_shell_claim(
         region: Region::constant(&shell_box),
         check: SosCheckLevel::Rigorous,
         sos_margins: cert.certificate().sos.iter().map(|c| c.margin).collect(),
+        proof: Some(SosPoint { layout: sp.program.layout_digest(), values: cert.values().to_vec() }),
     };
     if !shell.is_certified() {
         out.reason = "the certificate's margins are not all positive".into();
@@ -267,6 +182,129 @@ pub fn certify_shell_claim(
     }
     out.shell = Some(shell);
     Ok(out)
+}
+
+/// The certificate program of a shell (the module doc), built from the generator's system, its
+/// `V̂/β` and `K̂`, the level and the box: what [`certify_shell_claim`] solves, and what a stored
+/// point of it is checked against ([`crate::proof`]).
+pub(crate) struct ShellProgram {
+    /// The problem data.
+    pub(crate) program: SosProgram,
+    /// `γ` and the Gram margin.
+    pub(crate) objective: Objective,
+    /// The region's parameters.
+    pub(crate) region_params: RegionParams,
+    /// The references it covers: the generator's region narrowed to the box.
+    pub(crate) region: Vec<(String, TimePolynomial, TimePolynomial)>,
+}
+
+impl ShellProgram {
+    /// Builds the program (see [`certify_shell_claim`] for what is refused).
+    pub(crate) fn new(
+        system: &System,
+        spec: &SynthesisSpec,
+        g: &FunnelGenerator,
+        level: f64,
+        bx: &NamedBox,
+    ) -> Result<ShellProgram> {
+        g.validate()?;
+        if !(level > 0.0 && level < 1.0) {
+            return Err(SynthError::Argument(format!(
+                "the shell's level must be in (0, 1) (a fraction of β), got {level}"
+            )));
+        }
+        let ref_vars: Vec<&String> = g.ref_state_vars.iter().chain(&g.ref_input_vars).collect();
+        if let Some(x) = bx.names().find(|n| !ref_vars.iter().any(|r| r == n)) {
+            return Err(SynthError::Argument(format!(
+                "the shell's box bounds `{x}`, which is not a reference variable {ref_vars:?}"
+            )));
+        }
+        let region = shell_region(g, bx)?;
+        // Taylor remainders and lumped terms bounded over the shell's references only (the
+        // condition claims nothing outside them): a smaller domain, tighter remainders.
+        let mut local = spec.clone();
+        for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
+            if let Some(i) = local.ref_vars.iter().position(|v| v == name) {
+                local.region_max[i] = Some(funnel_core::Interval::new(lo.eval(0.0), hi.eval(0.0)));
+                local.region_expand[i] = None;
+            }
+        }
+        let domain = local.region_at(local.p_max);
+        for (name, lo, hi) in region.iter().filter(|(n, _, _)| bx.get(n).is_some()) {
+            let covered = domain.get(name).is_some_and(|iv| iv.lo <= lo.eval(0.0) && hi.eval(0.0) <= iv.hi);
+            if !covered {
+                return Err(SynthError::Argument(format!(
+                    "the remainder domain does not cover the shell's bound of `{name}` (internal: the spec's region could not be narrowed)"
+                )));
+            }
+        }
+        // The keys the spec left out are chosen as synthesis chose them, so that the shell's
+        // formulation is the generator's.
+        let (local, _) = super::defaults::resolve(system, &local)?;
+        let spec = &local;
+        let f = Formulation::new(system, spec)?;
+        if f.evars != g.error_vars {
+            return Err(SynthError::Argument(format!(
+                "the generator's errors {:?} are not the system's {:?}: it was synthesised for another system",
+                g.error_vars, f.evars
+            )));
+        }
+        let mut prog = SosProgram::new();
+        let rp = RegionParams::new(&mut prog, &f, spec)?;
+        // The conditions' Grams only: lifting the multipliers' as well cost this program its
+        // accuracy (a pendulum shell at level 0.21: the residual bound rose past λ_min).
+        let objective = Objective::new(&mut prog, MarginScope::Constraints)?;
+        let v = AffinePolynomial::from(&((1.0 / g.beta) * &g.v));
+        // The formulation's dynamics already hold the feed-forward u_r of each input that has one.
+        let k: Vec<AffinePolynomial> =
+            g.k.iter()
+                .zip(&f.feedforward)
+                .map(|(kj, ff)| match ff {
+                    Some(u) => AffinePolynomial::from(&(kj - &Polynomial::var(u))),
+                    None => AffinePolynomial::from(kj),
+                })
+                .collect();
+        let vdot = f.vdot(&v, &k)?;
+        let mv = Formulation::refs(&f.mvars);
+        let s_in = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
+        let s_out = prog.new_sos_polynomial(&mv, spec.degree_multiplier)?.polynomial().clone();
+        let above_c = &v - &AffinePolynomial::from(level);
+        let below_1 = &AffinePolynomial::from(1.0) - &v;
+        let cond = &(&(&AffinePolynomial::from(objective.gamma) - &vdot) - &s_in.try_mul(&above_c)?)
+            - &s_out.try_mul(&below_1)?;
+        let boxes = rp.boxes(&f, &f.mvars)?;
+        OnBoxes { g: &boxes, vars: &f.mvars, degree: spec.degree_multiplier, split: false }.require_nonnegative(
+            &mut prog,
+            &f,
+            "shell decrease",
+            cond,
+        )?;
+        // Bounded work: the shell's multipliers rise with V̂'s degree (V̂ = eᵀP(x_r)e), so its SDP
+        // is sized before it is compiled, against the same limits as synthesis.
+        super::size::SizeEstimate::of_program(&prog).check(spec)?;
+        Ok(ShellProgram { program: prog, objective, region_params: rp, region })
+    }
+
+    /// The certificate solve at `γ = gamma` (the Gram margin maximised), after the region has
+    /// been set on `solver`: the certified solution, or why there is none.
+    pub(crate) fn certificate_solve(
+        &self,
+        solver: &mut SosSolver,
+        gamma: f64,
+    ) -> std::result::Result<funnel_sos::solution::SosSolution, String> {
+        self.objective.set_certificate(solver, gamma, MARGIN_CAP).map_err(|e| e.to_string())?;
+        let cert = solver.solve().map_err(|e| format!("the certificate SDP failed: {e}"))?;
+        if !cert.certified() {
+            return Err(match cert.certificate().failure() {
+                Some(fail) => format!(
+                    "the certificate check failed at `{}` (margin {:.3e}): {}",
+                    fail.constraint, fail.margin, fail.cause
+                ),
+                None => "the certificate check failed".into(),
+            });
+        }
+        Ok(cert)
+    }
 }
 
 /// The lowest level with a certified shell for the box, by bisection over `(0, 1)` in `steps`

@@ -1,9 +1,47 @@
-//! How a generator was certified, as its file records it: the SOS check it passed, the Monte
-//! Carlo check of the true system, and the certified shell rates (decreases and growth bounds
-//! of `V̂` for switching between generators).
+//! How a generator was certified, as its file records it: the SOS check it passed, the proof
+//! that re-checks it without a solver, the Monte Carlo check of the true system, the certified
+//! shell rates (decreases and growth bounds of `V̂` for switching between generators), and the
+//! digests that bind all of it to the fields it certifies.
 
 use crate::region::Region;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The decision values of one SOS program at its certified point: with the program re-derived
+/// from the file (the system's dynamics, `V̂/β`, `K̂`, the region), they are a certificate the
+/// rigorous check can re-verify without a solver.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SosPoint {
+    /// The fingerprint of the program's layout (its variables, Gram blocks with their bases,
+    /// constraints and parameters; funnel-sos's `SosProgram::layout_digest`): a re-derived
+    /// program with another layout cannot be checked against these values.
+    pub layout: String,
+    /// Every decision value, in the program's variable order (Gram entries, multipliers, `K̂`'s
+    /// coefficients, `γ`, the Gram margin).
+    pub values: Vec<f64>,
+}
+
+/// What re-proves a generator's certificate without a solver (`funnel check`): the points of
+/// the SOS programs whose certificates synthesis accepted.
+///
+/// The check re-derives each program from the file's own system and `V̂/β`, `K̂`, region and
+/// tracking box, overwrites the stored values of `K̂` and `γ` with the file's, and runs the
+/// rigorous check on every condition; it trusts no stored flag or margin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Proof {
+    /// The degree of `V̂` in the errors of the formulation that certified (2 or 4; synthesis
+    /// may keep a simpler stage's `V̂` than the spec's `degree_v`).
+    pub degree_v: u32,
+    /// The degree of `V̂`'s matrix in the reference states (0: `V̂` does not depend on them).
+    pub degree_v_ref: u32,
+    /// The decrease condition `V̂̇ ≤ γ < 0` on the level set with the input limits: the point of
+    /// the controller step's certificate program.
+    pub decrease: SosPoint,
+    /// The tracking containment and positivity of a quartic `V̂` (a quadratic `V̂`'s are matrix
+    /// inequalities, proved directly).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub containment: Option<SosPoint>,
+}
 
 /// The result of the Monte Carlo check ([`crate::verify()`]): closed-loop runs of the true system
 /// that start on the funnel boundary.
@@ -73,6 +111,15 @@ pub struct Certificate {
     /// empty when none was computed (`funnel dwell` adds them).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub shells: Vec<ShellRate>,
+    /// What re-proves the certificate without a solver; `None` in files written before proofs
+    /// were recorded (those are not certified: `funnel prove` attaches one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub proof: Option<Proof>,
+    /// The digest of every certified field, by name (`beta`, `K`, `certificate.shells`; see
+    /// [`super::FunnelGenerator::seal`]): an edit to one of them makes every command refuse
+    /// the file, naming the field. Empty in a file that was never sealed.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub digests: BTreeMap<String, String>,
     /// Fields this version does not know, kept as they were.
     #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
@@ -85,14 +132,19 @@ impl Certificate {
         self.shells.push(shell);
     }
 
-    /// A generator is certified when its SOS check passed — the rigorous check for every file
-    /// that records [`Certificate::check`]; a file without the field predates it and was
-    /// checked in floating point only, which is still accepted (see
-    /// [`Certificate::sos_check_level`]) — `γ < 0`, every margin is positive, and (if it ran)
-    /// the simulation check saw no escape.
+    /// A generator is certified when its record says so and it can be re-checked: the rigorous
+    /// SOS check passed ([`Certificate::check`] is `"rigorous"`), `γ < 0`, every margin is
+    /// positive, (if it ran) the simulation check saw no escape, it carries a [`Proof`], and it
+    /// was sealed ([`Certificate::digests`], which loading a file compares with its fields).
+    ///
+    /// This reads the record; re-verifying the proof itself needs the formulation, which is
+    /// funnel-synth's `proof::check_generator` (`funnel check`, and `funnel check-plan` for
+    /// every generator a plan uses).
     pub fn is_certified(&self) -> bool {
         self.sos_check_passed
-            && self.check != Some(SosCheckLevel::FloatingPoint)
+            && self.check == Some(SosCheckLevel::Rigorous)
+            && self.proof.is_some()
+            && !self.digests.is_empty()
             && self.gamma.is_some_and(|g| g < 0.0)
             && !self.sos_margins.is_empty()
             && self.sos_margins.iter().all(|m| *m > 0.0)
@@ -142,6 +194,10 @@ pub struct ShellRate {
     pub check: SosCheckLevel,
     /// Margin of every SOS constraint of the certificate (all positive).
     pub sos_margins: Vec<f64>,
+    /// The point of the shell's certificate program (re-derived from the generator, the level
+    /// and the box); `None` in files written before proofs were recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proof: Option<SosPoint>,
 }
 
 impl ShellRate {
@@ -173,10 +229,11 @@ impl ShellRate {
         }
     }
 
-    /// Whether the certificate is a proof: the rigorous check passed on every constraint, and
-    /// the numbers are in range.
+    /// Whether the record claims a proof and carries it: the rigorous check passed on every
+    /// constraint, the numbers are in range, and the point that re-checks it is attached.
     pub fn is_certified(&self) -> bool {
         self.check == SosCheckLevel::Rigorous
+            && self.proof.is_some()
             && self.level > 0.0
             && self.level < 1.0
             && self.rate.is_finite()

@@ -99,8 +99,18 @@ pub struct FunnelGenerator {
 }
 
 impl FunnelGenerator {
-    /// Reads a generator from JSON, checking the format version and consistency.
+    /// Reads a generator from JSON, checking the format version, consistency and the seal
+    /// ([`Self::check_seal`]: an edited certified field is refused, named).
     pub fn from_json(text: &str) -> Result<Self> {
+        let g = Self::from_json_unsealed(text)?;
+        g.check_seal()?;
+        Ok(g)
+    }
+
+    /// [`Self::from_json`] without comparing the seal: for `funnel prove`, which certifies a
+    /// file as it is now (edits included) and seals it anew. Everything else reads files
+    /// through [`Self::from_json`].
+    pub fn from_json_unsealed(text: &str) -> Result<Self> {
         // Check the format tag first so that a file of another version gets that message,
         // not a complaint about some field it happens to lack.
         crate::json::check_unique_keys(text).map_err(|e| CoreError::Generator(format!("not valid JSON: {e}")))?;
@@ -291,10 +301,11 @@ impl FunnelGenerator {
 
 mod certificate;
 mod evaluator;
-pub use certificate::{Certificate, MonteCarloResult, ShellRate, SosCheckLevel};
+pub use certificate::{Certificate, MonteCarloResult, Proof, ShellRate, SosCheckLevel, SosPoint};
 pub use evaluator::{Ellipsoid, FunnelEvaluator};
 mod outer;
 mod outer_quartic;
+mod seal;
 pub use outer::outer_quadratic;
 
 #[cfg(test)]

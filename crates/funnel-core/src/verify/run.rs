@@ -87,7 +87,16 @@ pub fn verify_and_record(
     system: &System,
     opts: &VerifyOptions,
 ) -> Result<VerifyReport> {
+    // A sealed generator stays sealed: its seal must hold before the run (an edited generator
+    // gets no fresh seal over its edit), and is made again over the new record.
+    let sealed = generator.is_sealed();
+    if sealed {
+        generator.check_seal()?;
+    }
     let report = verify(generator, system, opts)?;
     generator.certificate.monte_carlo = Some(report.result.clone());
+    if sealed {
+        generator.seal();
+    }
     Ok(report)
 }

@@ -281,6 +281,7 @@ impl Plan {
             seed: args::or_default("seed", seed, 1, args::uint)?,
             keep_runs: args::or_default("keep_runs", keep_runs, 40, args::size)?,
             cancel: Some(cancel.clone()),
+            proof_check: Some(crate::generator::proof_check),
             ..CheckOptions::default()
         };
         let r = interruptible(py, &cancel, || check_plan(&self.data, &opts))?.map_err(plan_error)?;

@@ -2,9 +2,13 @@
 //!
 //! [`check_plan`] trusts nothing the planner computed. From the plan file it re-derives:
 //!
+//! * **the generators**: every one certified by its record, and (with
+//!   [`CheckOptions::proof_check`], as `funnel check-plan` and the Python package run it) by
+//!   its proof re-checked without a solver — the first obligations the report names;
 //! * **the reference**: every step re-integrated from `states[k]` under `inputs[k]` with fine
-//!   RK4 of the reference model (16 sub-steps), within [`REFERENCE_TOLERANCE`] of
-//!   `states[k+1]`;
+//!   RK4 of the reference model (16 sub-steps); the differences from `states[k+1]`, and the
+//!   jumps at the joints, summed over the whole plan within [`REFERENCE_TOLERANCE`] — a
+//!   per-step drift too small to see cannot add up to another reference;
 //! * **admissibility**: every state and input, at every sub-step, inside its generator's region
 //!   at its clock (and the clock inside a time-varying generator's horizon);
 //! * **the funnel against the scene** at four sub-samples per step, each cross-section grown by
@@ -34,7 +38,7 @@ mod trials;
 
 pub(crate) use coords::coords_picture;
 pub(crate) use reference::admissible;
-pub use report::{CheckOptions, CheckReport, MAX_RUN_STEPS, MAX_TOTAL_STEPS, REFERENCE_TOLERANCE};
+pub use report::{CheckOptions, CheckReport, ProofCheck, MAX_RUN_STEPS, MAX_TOTAL_STEPS, REFERENCE_TOLERANCE};
 
 use crate::collision::Ellipse;
 use crate::plan::{Plan, PlanError};
@@ -58,11 +62,55 @@ pub fn check_plan(plan: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanE
             ),
         });
     }
-    if let Some(coord) = coords::time_and_state(plan, &system)? {
-        report::check_limits(plan, opts)?;
-        return coords::check_coords(plan, &system, coord, opts);
+    let (certificates, proved) = certificates(plan, opts);
+    let mut report = match coords::time_and_state(plan, &system)? {
+        Some(coord) => {
+            report::check_limits(plan, opts)?;
+            coords::check_coords(plan, &system, coord, opts)?
+        }
+        None => plane::check(plan, opts, start)?,
+    };
+    let joints = reference::joint_drift(plan);
+    if joints > 0.0 {
+        let before = report.reference_drift;
+        report.reference_drift += joints;
+        if before <= REFERENCE_TOLERANCE && report.reference_drift > REFERENCE_TOLERANCE {
+            report.problems.push(format!(
+                "the stored reference jumps by {joints:.3e} in all at the joints between segments: its drift adds up to {:.3e}, more than the tolerance {REFERENCE_TOLERANCE:e} for the whole plan",
+                report.reference_drift
+            ));
+        }
     }
-    plane::check(plan, opts, start)
+    // The generators' obligations come first: a plan is no better than its funnels.
+    report.problems.splice(0..0, certificates);
+    report.proofs_checked = proved;
+    Ok(report)
+}
+
+/// The first obligations of a plan: every generator it embeds certified by its record and, with
+/// [`CheckOptions::proof_check`], by its re-checked proof. The problems, and how many proofs
+/// passed.
+fn certificates(plan: &Plan, opts: &CheckOptions) -> (Vec<String>, usize) {
+    let mut problems = Vec::new();
+    let mut proved = 0;
+    for (i, g) in plan.generators.iter().enumerate() {
+        if let Some(check) = opts.proof_check {
+            match check(g) {
+                Ok(()) => proved += 1,
+                Err(why) => {
+                    problems.push(format!("generator {i} (`{}`) does not pass `funnel check`: {why}", g.name));
+                    continue;
+                }
+            }
+        }
+        if !g.certificate.is_certified() {
+            problems.push(format!(
+                "generator {i} (`{}`) is not certified (its record claims no rigorous, proved and sealed certificate): a plan made with it is uncertified",
+                g.name
+            ));
+        }
+    }
+    (problems, proved)
 }
 
 /// The funnel cross-sections at every reference sample of a plan, `(plan time, ellipse)`: in

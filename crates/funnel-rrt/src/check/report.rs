@@ -3,7 +3,10 @@
 
 use crate::plan::{Plan, PlanError};
 
-/// Largest difference allowed between a stored reference state and the re-integrated one.
+/// Largest difference allowed between the stored reference and the reference model's solution
+/// under the stored inputs, accumulated over the whole plan ([`CheckReport::reference_drift`]):
+/// the sum over every step of the difference between the stored next state and the state
+/// re-integrated from the stored one, and over every joint of the jump between segments.
 pub const REFERENCE_TOLERANCE: f64 = 1e-6;
 
 /// Most integration steps of one closed-loop run (`duration / dt`): the same memory bound as
@@ -17,8 +20,13 @@ pub use funnel_core::verify::MAX_RUN_STEPS;
 /// scene.
 pub const MAX_TOTAL_STEPS: f64 = 2e9;
 
+/// A check of a generator's proof (funnel-synth's `proof::check_generator`, which this crate
+/// cannot call: it needs the SOS formulation): `Err` with why it fails. The command line and
+/// the Python package pass it, so that `check-plan` re-proves every generator a plan uses.
+pub type ProofCheck = fn(&funnel_core::FunnelGenerator) -> Result<(), String>;
+
 /// Options of [`check_plan`](crate::check_plan).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct CheckOptions {
     /// Closed-loop runs of the true system (0: none).
     pub trials: u64,
@@ -33,11 +41,14 @@ pub struct CheckOptions {
     /// Stops the closed-loop runs before the next run when raised (a Ctrl-C from Python); the
     /// check then fails with "interrupted" and reports nothing.
     pub cancel: Option<funnel_core::CancelFlag>,
+    /// Re-proves every generator the plan embeds, before anything else (`None`: only the
+    /// record is read, [`funnel_core::Certificate::is_certified`]).
+    pub proof_check: Option<ProofCheck>,
 }
 
 impl Default for CheckOptions {
     fn default() -> Self {
-        Self { trials: 200, seed: 1, dt: 2e-3, keep_runs: 0, threads: 0, cancel: None }
+        Self { trials: 200, seed: 1, dt: 2e-3, keep_runs: 0, threads: 0, cancel: None, proof_check: None }
     }
 }
 
@@ -46,6 +57,12 @@ impl Default for CheckOptions {
 pub struct CheckReport {
     /// Largest difference between a stored and a re-integrated reference state.
     pub reference_error: f64,
+    /// The differences accumulated over the whole plan: every step's difference and every
+    /// joint's, summed (the bound [`REFERENCE_TOLERANCE`] holds for this sum, so that a drift
+    /// too small to see at any one step cannot add up to a different reference).
+    pub reference_drift: f64,
+    /// Generators whose proof was re-checked ([`CheckOptions::proof_check`]) and passed.
+    pub proofs_checked: usize,
     /// Every problem found in the plan itself (empty: the plan is consistent and safe).
     pub problems: Vec<String>,
     /// Sub-samples whose funnel was tested against the scene.

@@ -27,6 +27,7 @@ mod checks;
 mod constraints;
 mod display;
 mod gram;
+mod layout;
 mod on_set;
 mod polynomials;
 mod records;

@@ -13,18 +13,62 @@ use funnel_sos::poly::AffinePolynomial;
 use funnel_sos::program::{MarginScope, ParameterPolynomial, SosProgram};
 use funnel_sos::sdp::SosSolver;
 use funnel_sos::settings::SosSettings;
+use funnel_sos::SetParameters;
 use funnel_sos::solution::SosSolution;
 
 /// The K̂ step: `V̂` fixed, search `K̂`, `λ`, `σ±` and the box multipliers; minimise `γ`.
 pub struct KStep {
     /// The compiled program.
     pub solver: SosSolver,
+    form: KStepForm,
+}
+
+/// The handles of the K̂-step program's unknowns and parameters, apart from the program: what
+/// sets `V̂`, the region and `γ` on a solver for a solve, or on the program itself for a
+/// solver-free check of a stored certificate ([`crate::proof`]).
+#[derive(Clone, Debug)]
+pub(crate) struct KStepForm {
     v: ParameterPolynomial,
     k: Vec<AffinePolynomial>,
     lambda: AffinePolynomial,
     sigma: Vec<AffinePolynomial>,
     objective: Objective,
     region: RegionParams,
+}
+
+impl KStepForm {
+    /// Sets `V̂` (with `β = 1`) and the region `R^s_p(t)`.
+    pub(crate) fn set(
+        &self,
+        target: &mut impl SetParameters,
+        v: &Polynomial,
+        region: &[(String, TimePolynomial, TimePolynomial)],
+    ) -> Result<()> {
+        target.set_parameter_polynomial(&self.v, v)?;
+        self.region.set(target, region)
+    }
+
+    /// Minimise `γ ≥ floor` (no Gram margin).
+    pub(crate) fn set_minimize(&self, target: &mut impl SetParameters, floor: f64) -> Result<()> {
+        self.objective.set_minimize(target, floor)
+    }
+
+    /// Fixes `γ` and sets the Gram-margin cap, as the certificate solve does.
+    pub(crate) fn set_certificate(&self, target: &mut impl SetParameters, gamma: f64, margin_cap: f64) -> Result<()> {
+        self.objective.set_certificate(target, gamma, margin_cap)
+    }
+
+    /// The decision variable of `γ`.
+    pub(crate) fn gamma(&self) -> funnel_sos::Var {
+        self.objective.gamma
+    }
+
+    /// The searched feedback polynomials of `K̂` (one per input; total input minus the
+    /// feed-forward `u_r` where the formulation adds one), each coefficient one decision
+    /// variable.
+    pub(crate) fn feedback(&self) -> &[AffinePolynomial] {
+        &self.k
+    }
 }
 
 /// What a K̂ step found.
@@ -43,6 +87,13 @@ pub struct KStepResult {
 impl KStep {
     /// Builds and compiles the K̂-step program.
     pub fn new(f: &Formulation, spec: &SynthesisSpec, settings: &SosSettings) -> Result<KStep> {
+        let (prog, form) = Self::program(f, spec)?;
+        let solver = SosSolver::new(&prog, settings.clone())?;
+        Ok(KStep { solver, form })
+    }
+
+    /// The K̂-step program (the problem data) and its handles, uncompiled.
+    pub(crate) fn program(f: &Formulation, spec: &SynthesisSpec) -> Result<(SosProgram, KStepForm)> {
         let mut prog = SosProgram::new();
         let region = RegionParams::new(&mut prog, f, spec)?;
         let v = prog.new_parameter_polynomial_from("V", &f.v_support())?;
@@ -71,8 +122,7 @@ impl KStep {
         }
         let sp: Vec<AffinePolynomial> = sigma.clone();
         input_constraints(&mut prog, f, spec, &region, InputLimits { gamma, v: &vp, k: &k, sigma: &sp })?;
-        let solver = SosSolver::new(&prog, settings.clone())?;
-        Ok(KStep { solver, v, k, lambda, sigma, objective, region })
+        Ok((prog, KStepForm { v, k, lambda, sigma, objective, region }))
     }
 
     /// Sets `V̂`, the region and the `γ` floor for the next solve (which minimises `γ`).
@@ -82,25 +132,25 @@ impl KStep {
         region: &[(String, TimePolynomial, TimePolynomial)],
         gamma_floor: f64,
     ) -> Result<()> {
-        self.solver.set_parameter_polynomial(&self.v, v)?;
-        self.region.set(&mut self.solver, region)?;
-        self.objective.set_minimize(&mut self.solver, gamma_floor)
+        self.form.set(&mut self.solver, v, region)?;
+        self.form.set_minimize(&mut self.solver, gamma_floor)
     }
 
     /// Turns the next solve into the certificate solve: `γ` fixed at `gamma`, the smallest
     /// eigenvalue of every Gram matrix maximised (up to `margin_cap`). Call after [`Self::set`].
     pub fn set_certificate(&mut self, gamma: f64, margin_cap: f64) -> Result<()> {
-        self.objective.set_certificate(&mut self.solver, gamma, margin_cap)
+        self.form.set_certificate(&mut self.solver, gamma, margin_cap)
     }
 
     /// Solves.
     pub fn solve(&self) -> Result<(SosSolution, KStepResult)> {
         let sol = self.solver.solve()?;
+        let f = &self.form;
         let r = KStepResult {
-            gamma: sol.value(self.objective.gamma),
-            k: self.k.iter().map(|k| sol.polynomial(k)).collect(),
-            lambda: sol.polynomial(&self.lambda),
-            sigma: self.sigma.iter().map(|s| sol.polynomial(s)).collect(),
+            gamma: sol.value(f.objective.gamma),
+            k: f.k.iter().map(|k| sol.polynomial(k)).collect(),
+            lambda: sol.polynomial(&f.lambda),
+            sigma: f.sigma.iter().map(|s| sol.polynomial(s)).collect(),
         };
         Ok((sol, r))
     }

@@ -4,7 +4,7 @@
 use crate::error::Result;
 use funnel_sos::expr::{Param, Var};
 use funnel_sos::program::{MarginScope, SosProgram};
-use funnel_sos::sdp::SosSolver;
+use funnel_sos::SetParameters;
 
 /// The cap on the Gram margin of the certificate solve. Gram entries are of order one (the
 /// conditions are scaled to the unit box and `β = 1`); the cap only keeps the program bounded.
@@ -42,14 +42,14 @@ impl Objective {
     }
 
     /// Minimise `γ ≥ floor`.
-    pub(crate) fn set_minimize(&self, solver: &mut SosSolver, floor: f64) -> Result<()> {
+    pub(crate) fn set_minimize(&self, solver: &mut impl SetParameters, floor: f64) -> Result<()> {
         solver.set_parameter(self.floor, floor)?;
         solver.set_parameter(self.ceiling, 1e3)?;
         Ok(solver.set_parameter(self.margin_cap, 0.0)?)
     }
 
     /// Fix `γ` and maximise the Gram margin (at most `cap`).
-    pub(crate) fn set_certificate(&self, solver: &mut SosSolver, gamma: f64, cap: f64) -> Result<()> {
+    pub(crate) fn set_certificate(&self, solver: &mut impl SetParameters, gamma: f64, cap: f64) -> Result<()> {
         solver.set_parameter(self.floor, gamma)?;
         solver.set_parameter(self.ceiling, gamma)?;
         Ok(solver.set_parameter(self.margin_cap, cap)?)

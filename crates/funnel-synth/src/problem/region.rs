@@ -8,7 +8,7 @@ use funnel_core::{Polynomial, TimePolynomial};
 use funnel_sos::expr::Param;
 use funnel_sos::poly::AffinePolynomial;
 use funnel_sos::program::{box_polynomial, SosProgram};
-use funnel_sos::sdp::SosSolver;
+use funnel_sos::SetParameters;
 
 /// Region-bound parameters shared by the constraints of one program.
 ///
@@ -99,7 +99,7 @@ impl RegionParams {
     }
 
     /// Sets the bounds to `R^s_p(t)` ([`SynthesisSpec::region_at_t`]).
-    pub fn set(&self, solver: &mut SosSolver, region: &[(String, TimePolynomial, TimePolynomial)]) -> Result<()> {
+    pub fn set(&self, solver: &mut impl SetParameters, region: &[(String, TimePolynomial, TimePolynomial)]) -> Result<()> {
         for ((v, lo, hi), hull) in self.params.iter().zip(&self.hull) {
             let (_, l, h) = region
                 .iter()
