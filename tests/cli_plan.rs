@@ -91,7 +91,10 @@ fn bad_input_is_refused_with_the_reason() {
     // An uncertified generator.
     let gen = tmp("uncertified.json");
     let mut g: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(GEN).unwrap()).unwrap();
+    // An honest one: its check failed, and nothing sealed it (an edited flag in a sealed file
+    // is refused as an edit: tests/tampering.rs).
     g["certificate"]["sos_check_passed"] = false.into();
+    g["certificate"].as_object_mut().unwrap().remove("digests");
     std::fs::write(&gen, g.to_string()).unwrap();
     let (code, _, err) = funnel(&["plan", SCENE, "-g", s(&gen)]);
     assert_eq!(code, 1);

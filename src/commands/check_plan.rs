@@ -47,10 +47,7 @@ pub(crate) fn print_check(r: &CheckReport) {
         r.trials,
         r.seconds
     );
-    outln!(
-        "  generators        {} proofs re-checked without a solver (`funnel check`)",
-        r.proofs_checked
-    );
+    outln!("  generators        {} proofs re-checked without a solver (`funnel check`)", r.proofs_checked);
     outln!(
         "  reference drift   {:.2e} summed over the plan (largest step {:.2e}; tolerance {:e} for the whole plan)",
         r.reference_drift,

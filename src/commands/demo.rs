@@ -101,12 +101,15 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
         p.duration,
         o.stats.duration_before_shortcut
     );
-    let r = check_plan(&p, &CheckOptions {
+    let r = check_plan(
+        &p,
+        &CheckOptions {
             trials: a.plan_trials,
             keep_runs: 40,
             proof_check: Some(super::check_plan::proof_check),
             ..CheckOptions::default()
-        })?;
+        },
+    )?;
     print_check(&r);
     if !r.passed() {
         bail!("the plan failed its check; nothing written");

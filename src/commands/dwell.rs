@@ -125,7 +125,7 @@ pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
                     r.time.as_secs_f64(),
                     shell_dwell_text(&s)
                 );
-                g.certificate.add_shell(s);
+                g.add_shell(s)?;
             }
             None => {
                 all = false;
@@ -134,8 +134,6 @@ pub(crate) fn run(a: &DwellArgs) -> Result<bool> {
         }
     }
     g.validate()?;
-    // The shells are certified fields: the seal is made again over them.
-    g.seal();
     g.save(&out).with_context(|| format!("writing {}", out.display()))?;
     outln!("wrote {} ({} shells)", out.display(), g.certificate.shells.len());
     Ok(all)

@@ -23,8 +23,7 @@ pub(crate) struct ProveArgs {
 /// Runs `funnel prove`; `Ok(false)` when no proof was found.
 pub(crate) fn run(a: &ProveArgs) -> Result<bool> {
     let out = a.output.clone().unwrap_or_else(|| a.generator.clone());
-    let inputs: Vec<&std::path::Path> =
-        if a.output.is_some() { vec![a.generator.as_path()] } else { Vec::new() };
+    let inputs: Vec<&std::path::Path> = if a.output.is_some() { vec![a.generator.as_path()] } else { Vec::new() };
     crate::args::check_output(&out, &inputs)?;
     let text = std::fs::read_to_string(&a.generator).with_context(|| format!("reading {}", a.generator.display()))?;
     // The seal is not compared: proving certifies the file as it is now, edits included.

@@ -216,6 +216,10 @@ pub(crate) fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryRepor
         let c = level_of(c0.v0);
         let mut g = plan.generators[0].clone();
         g.beta *= c;
+        // The library funnel {V̂ ≤ cβ} is certified by the parent's shell at level c, which a
+        // plan file cannot say: unsealed, it is "not certified" to the checker, and every other
+        // obligation must hold (`library_covers`).
+        g.certificate.digests.clear();
         let end = plan.segments.last().and_then(|s| s.states.last()).cloned().unwrap_or_default();
         let dv = reach(c);
         let mut out = Vec::new();
@@ -233,7 +237,7 @@ pub(crate) fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryRepor
             let Some(sc) = scene(*case) else { continue };
             p.scene = sc;
             p.start = vec![0.0, 0.0, 0.0, case.v0];
-            if check_plan(&p, &check).is_ok_and(|r| r.passed()) {
+            if check_plan(&p, &check).is_ok_and(|r| library_covers(&r)) {
                 out.push(j);
             }
         }
@@ -287,4 +291,14 @@ pub(crate) fn run(bicycle: &FunnelGenerator, grid: &Grid) -> Result<LibraryRepor
         speed_half_width,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Whether a library funnel's plan holds: every obligation of the check but the generator's
+/// own certificate (the funnel `{V̂ ≤ cβ}` is certified by its parent's shell, see above), and
+/// no failed run.
+fn library_covers(r: &funnel_rrt::CheckReport) -> bool {
+    r.problems.iter().all(|m| m.starts_with("generator ") && m.contains("is not certified"))
+        && r.funnel_escapes == 0
+        && r.collisions == 0
+        && r.goal_misses == 0
 }

@@ -125,7 +125,7 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
         for &level in &into.levels {
             let r = certify_shell(&system, &spec, g, level, &bx, &SosSettings::default())?;
             match r.shell {
-                Some(s) => g.certificate.add_shell(s),
+                Some(s) => g.add_shell(s)?,
                 None => eprintln!("{stem}: no shell at level {level:.4}: {}", r.reason),
             }
         }
@@ -199,7 +199,7 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
             &SosSettings::default(),
         )?;
         match r.shell {
-            Some(sh) => accelerating.certificate.add_shell(sh),
+            Some(sh) => accelerating.add_shell(sh)?,
             None => eprintln!("bicycle_accelerating: no growth bound at level {GROWTH_LEVEL}: {}", r.reason),
         }
     }

@@ -138,7 +138,11 @@ pub(crate) fn run(a: &ShowArgs) -> Result<()> {
     }
     outln!(
         "  seal              {}",
-        if g.is_sealed() { "every certified field matches its digest" } else { "none (the fields are bound to nothing)" }
+        if g.is_sealed() {
+            "every certified field matches its digest"
+        } else {
+            "none (the fields are bound to nothing)"
+        }
     );
     outln!("  certified         {}", if c.is_certified() { "yes" } else { "NO" });
     if c.shells.is_empty() {

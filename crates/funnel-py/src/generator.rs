@@ -406,8 +406,7 @@ impl FunnelGenerator {
             .certify_shell(py, level, &bx)?
             .map_err(|reason| fail(format!("no shell certified at level {level}: {reason}")))?;
         let mut data = self.data.clone();
-        data.certificate.add_shell(shell);
-        data.seal();
+        data.add_shell(shell).map_err(err)?;
         Self::wrap(data)
     }
 
@@ -455,7 +454,7 @@ impl FunnelGenerator {
         let last = into.levels.len().saturating_sub(1);
         for (k, &level) in into.levels.iter().enumerate() {
             match self.certify_shell(py, level, &bx)? {
-                Ok(shell) => data.certificate.add_shell(shell),
+                Ok(shell) => data.add_shell(shell).map_err(err)?,
                 Err(reason) if k == last => {
                     return Err(fail(format!(
                         "the switch into generator {} needs V̂/β ≤ {:.4}; its lowest shell, at level {level:.4}, did not certify: {reason}",
@@ -467,7 +466,6 @@ impl FunnelGenerator {
                 Err(_) => {}
             }
         }
-        data.seal();
         Self::wrap(data)
     }
 
@@ -477,7 +475,8 @@ impl FunnelGenerator {
     /// a dict (`passed`, `programs`, `conditions`, `min_margin`, `seconds`) when it passes;
     /// raises `FunnelError` naming the first obligation that fails. Runs without the GIL.
     fn check(&self, py: Python<'_>) -> PyResult<PyObject> {
-        let r = py.allow_threads(|| funnel_synth::proof::check_generator(&self.data)).map_err(|e| fail(e.to_string()))?;
+        let r =
+            py.allow_threads(|| funnel_synth::proof::check_generator(&self.data)).map_err(|e| fail(e.to_string()))?;
         let d = pyo3::types::PyDict::new(py);
         d.set_item("passed", true)?;
         d.set_item("programs", r.programs)?;

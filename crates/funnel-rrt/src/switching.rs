@@ -366,6 +366,9 @@ mod tests {
             region: Region::constant(&NamedBox::new().with("x_r", lo, hi).unwrap()),
             check: funnel_core::generator::SosCheckLevel::Rigorous,
             sos_margins: vec![1e-3],
+            // The switching rule reads the shell's record; re-checking a proof is funnel-synth's
+            // (tests/tampering.rs), so these hand-made shells carry an empty point.
+            proof: Some(funnel_core::SosPoint { layout: String::new(), values: vec![] }),
         }
     }
 

@@ -127,7 +127,7 @@ fn tampered_plans_fail_the_check() {
     let mut moved = p.clone();
     moved.segments[2].states[1][0] += 1e-3;
     let r = check_plan(&moved, &CheckOptions { trials: 0, ..CheckOptions::default() }).unwrap();
-    assert!(r.problems.iter().any(|m| m.contains("differs from the reference model")), "{:?}", r.problems);
+    assert!(r.problems.iter().any(|m| m.contains("is not the reference model's solution")), "{:?}", r.problems);
     // An input outside the region (u_r2 beyond the certified steering range).
     let mut fast = p.clone();
     fast.segments[1].inputs[0][1] = 0.9;
@@ -225,6 +225,8 @@ fn a_change_of_generator_happens_only_where_the_switching_test_holds() {
     let mut small = vehicle();
     small.name = "small".into();
     small.v = 1.25 * &small.v;
+    // An edited generator is no longer the certified one: unsealed, it plans only uncertified.
+    small.certificate.digests.clear();
     let problem = Problem::new(reach_avoid(), vec![small, large], ProblemOptions { allow_uncertified: true }).unwrap();
     assert_eq!(problem.start_generator, 0);
     let mut switched = 0;
@@ -239,7 +241,9 @@ fn a_change_of_generator_happens_only_where_the_switching_test_holds() {
             switched += (w[0].generator != w[1].generator) as u32;
         }
         let r = check_plan(&p, &CheckOptions { trials: 0, ..CheckOptions::default() }).unwrap();
-        assert!(r.problems.is_empty(), "seed {seed}: {:?}", r.problems);
+        // The edited generator is reported as uncertified, first; nothing else may be wrong.
+        assert!(r.problems[0].contains("generator 0 (`small`) is not certified"), "seed {seed}: {:?}", r.problems);
+        assert!(r.problems[1..].is_empty(), "seed {seed}: {:?}", r.problems);
     }
     assert!(switched > 0, "no plan used the switch");
 }

@@ -151,7 +151,11 @@ fn each_generator_alone_is_infeasible_and_the_sequence_is_solved() {
     // The same plan with its generators' shells removed: the joints are not sound, and the
     // checker says so.
     let mut stripped = plan.clone();
-    stripped.generators.iter_mut().for_each(|g| g.certificate.shells.clear());
+    stripped.generators.iter_mut().for_each(|g| {
+        g.certificate.shells.clear();
+        // Sealed again, as an attacker would: the joints, not the seal, must catch it.
+        g.seal();
+    });
     let r = funnel_rrt::check_plan(&stripped, &funnel_rrt::CheckOptions { trials: 0, ..Default::default() }).unwrap();
     assert!(!r.passed() && r.problems.iter().any(|m| m.contains("not sound")), "{:?}", r.problems);
     // The same schedule solved directly gives the same plan, and one QP (one admissible side).

@@ -87,6 +87,8 @@ fn a_funnel_not_affine_in_t_is_refused_by_the_planner_and_the_checker() {
     let bump = &Polynomial::var("t").pow(2) * &Polynomial::var("e_along").pow(2);
     gens[0].v = &gens[0].v + &(1e-3 * &bump);
     gens[0].validate().unwrap();
+    // Sealed again, as an attacker would: the checks of the form, not the seal, must catch it.
+    gens[0].seal();
     let err = plan_waypoints(&scene("uturn.json"), &gens, &WaypointOptions::default()).unwrap_err().to_string();
     assert!(err.contains("not affine in t"), "{err}");
     let mut tampered = plan.clone();

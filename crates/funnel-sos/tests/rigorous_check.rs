@@ -332,7 +332,9 @@ fn generator_certificates_record_the_check() {
     });
     let old: funnel_core::Certificate = serde_json::from_value(base.clone()).unwrap();
     assert_eq!(old.check, None);
-    assert!(old.is_certified());
+    // A file from before the rigorous check (and before proofs) is no longer certified: it
+    // cannot be re-checked (`funnel prove` attaches a proof).
+    assert!(!old.is_certified());
     assert_eq!(old.sos_check_level(), SosCheckLevel::FloatingPoint);
     // Round trip: the old file is written back without the field.
     assert!(serde_json::to_value(&old).unwrap().get("check").is_none());
@@ -340,7 +342,17 @@ fn generator_certificates_record_the_check() {
     new["check"] = "rigorous".into();
     let new: funnel_core::Certificate = serde_json::from_value(new).unwrap();
     assert_eq!(new.check, Some(SosCheckLevel::Rigorous));
-    assert!(new.is_certified());
+    // Rigorous, but without a proof and a seal the record alone does not certify.
+    assert!(!new.is_certified());
+    let mut proved = new.clone();
+    proved.proof = Some(funnel_core::Proof {
+        degree_v: 2,
+        degree_v_ref: 0,
+        decrease: funnel_core::SosPoint { layout: String::new(), values: vec![] },
+        containment: None,
+    });
+    proved.digests.insert("V".into(), "sha256:…".into());
+    assert!(proved.is_certified());
     assert_eq!(serde_json::to_value(&new).unwrap()["check"], "rigorous");
     let mut fp = base;
     fp["check"] = "floating-point".into();

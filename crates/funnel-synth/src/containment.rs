@@ -211,6 +211,10 @@ pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, Time
     true
 }
 
+/// The containment's named margins, whether they are proved, and a quartic `V̂`'s certified
+/// point ([`containment_checked`]).
+pub type ContainmentCheck = (Vec<(String, f64)>, bool, Option<SosPoint>);
+
 /// The containment margins of `V̂`, whether they are proved, and (for a quartic `V̂`) the point
 /// of the SOS program that proves them: [`quadratic_margins`] and [`quadratic_proved`] for
 /// `V̂ = eᵀP(t, x_r)e`, [`quartic_checked`] for a quartic `V̂`.
@@ -219,7 +223,7 @@ pub fn containment_checked(
     v: &Polynomial,
     region: &[(String, TimePolynomial, TimePolynomial)],
     settings: &SosSettings,
-) -> crate::error::Result<(Vec<(String, f64)>, bool, Option<SosPoint>)> {
+) -> crate::error::Result<ContainmentCheck> {
     if f.degree_v > 2 {
         quartic_checked(f, v, settings)
     } else {
@@ -263,7 +267,7 @@ pub fn quartic_checked(
     f: &Formulation,
     v: &Polynomial,
     settings: &SosSettings,
-) -> crate::error::Result<(Vec<(String, f64)>, bool, Option<SosPoint>)> {
+) -> crate::error::Result<ContainmentCheck> {
     let prog = quartic_program(f, v)?;
     let sol = match prog.solve(settings) {
         Ok(sol) => sol,

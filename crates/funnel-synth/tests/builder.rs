@@ -240,5 +240,7 @@ fn a_synthesis_from_a_built_spec_certifies_the_same_generator() {
     assert_eq!(b.k, a.k, "K̂");
     assert_eq!(b.region, a.region, "region");
     assert_eq!(b.tracking_bounds, a.tracking_bounds);
-    assert_eq!(b.certificate, a.certificate);
+    // The same certificate, proof included; the digests differ only as the embedded spec texts do.
+    let unsealed = |c: &funnel_core::Certificate| funnel_core::Certificate { digests: Default::default(), ..c.clone() };
+    assert_eq!(unsealed(&b.certificate), unsealed(&a.certificate));
 }

@@ -64,7 +64,7 @@ fn a_quartic_v_certifies_more_on_the_quadratic_drift_and_the_closed_loop_respect
     // The containment certificates are recorded with the others.
     let spec = SynthesisSpec::from_system(&quartic).unwrap();
     let f = Formulation::new(&quartic, &spec).unwrap();
-    let (margins, proved) = quartic_checked(&f, &g.v, &SosSettings::default()).unwrap();
+    let (margins, proved, _) = quartic_checked(&f, &g.v, &SosSettings::default()).unwrap();
     assert!(proved, "{margins:?}");
     assert!(
         margins.iter().any(|(n, _)| n == "tracking e_x") && margins.iter().any(|(n, _)| n == "V positive definite")

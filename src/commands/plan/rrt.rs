@@ -107,12 +107,15 @@ pub(crate) fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCo
             "collision_checks": o.stats.collision_checks,
         });
         if let (Some(p), true) = (&o.plan, a.check_trials > 0) {
-            let r = check_plan(p, &CheckOptions {
+            let r = check_plan(
+                p,
+                &CheckOptions {
                     trials: a.check_trials,
                     seed,
                     proof_check: Some(crate::commands::check_plan::proof_check),
                     ..CheckOptions::default()
-                })?;
+                },
+            )?;
             all_passed &= r.passed();
             checked += 1;
             row["check_passed"] = r.passed().into();

@@ -69,6 +69,21 @@ impl FunnelGenerator {
         self.certificate.digests = self.field_digests();
     }
 
+    /// Adds a certified shell ([`super::Certificate::add_shell`]); a sealed generator is sealed
+    /// again over it, after its seal is found to hold (an edited generator gets no fresh seal
+    /// over its edit).
+    pub fn add_shell(&mut self, shell: super::ShellRate) -> Result<()> {
+        let sealed = self.is_sealed();
+        if sealed {
+            self.check_seal()?;
+        }
+        self.certificate.add_shell(shell);
+        if sealed {
+            self.seal();
+        }
+        Ok(())
+    }
+
     /// Whether the generator was sealed.
     pub fn is_sealed(&self) -> bool {
         !self.certificate.digests.is_empty()

@@ -37,7 +37,7 @@ pub(crate) fn reference_mismatch(report: &mut CheckReport, k: usize, j: usize, y
     let before = report.reference_drift;
     // NaN (a non-finite re-integration) counts as past the tolerance.
     report.reference_drift = if err.is_nan() { f64::INFINITY } else { before + err };
-    let past = !(report.reference_drift <= REFERENCE_TOLERANCE);
+    let past = report.reference_drift.is_nan() || report.reference_drift > REFERENCE_TOLERANCE;
     if past && before <= REFERENCE_TOLERANCE {
         report.problems.push(format!(
             "segment {k}, step {j}: the stored reference is not the reference model's solution under the stored inputs: the differences add up to {:.3e} over the plan by states[{}] (this step {err:.3e}), more than the tolerance {REFERENCE_TOLERANCE:e} for the whole plan",

@@ -25,7 +25,8 @@ impl SosProgram {
         }
         for g in &self.grams {
             let basis: Vec<String> = g.basis.iter().map(|m| format!("{:?}", m.exponents())).collect();
-            let _ = writeln!(text, "gram {} {} [{}] {:?} {}", g.name, g.first, g.vars.join(","), g.origin, basis.join(" "));
+            let _ =
+                writeln!(text, "gram {} {} [{}] {:?} {}", g.name, g.first, g.vars.join(","), g.origin, basis.join(" "));
         }
         for s in &self.sos {
             let _ = writeln!(text, "sos {} {:?}", s.name, s.grams);

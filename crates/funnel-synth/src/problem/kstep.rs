@@ -13,8 +13,8 @@ use funnel_sos::poly::AffinePolynomial;
 use funnel_sos::program::{MarginScope, ParameterPolynomial, SosProgram};
 use funnel_sos::sdp::SosSolver;
 use funnel_sos::settings::SosSettings;
-use funnel_sos::SetParameters;
 use funnel_sos::solution::SosSolution;
+use funnel_sos::SetParameters;
 
 /// The K̂ step: `V̂` fixed, search `K̂`, `λ`, `σ±` and the box multipliers; minimise `γ`.
 pub struct KStep {

@@ -99,7 +99,11 @@ impl RegionParams {
     }
 
     /// Sets the bounds to `R^s_p(t)` ([`SynthesisSpec::region_at_t`]).
-    pub fn set(&self, solver: &mut impl SetParameters, region: &[(String, TimePolynomial, TimePolynomial)]) -> Result<()> {
+    pub fn set(
+        &self,
+        solver: &mut impl SetParameters,
+        region: &[(String, TimePolynomial, TimePolynomial)],
+    ) -> Result<()> {
         for ((v, lo, hi), hull) in self.params.iter().zip(&self.hull) {
             let (_, l, h) = region
                 .iter()

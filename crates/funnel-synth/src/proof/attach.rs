@@ -27,7 +27,9 @@ fn stages(g: &FunnelGenerator) -> Vec<(u32, u32)> {
     let spec_stage = g
         .system()
         .ok()
-        .and_then(|s| crate::spec::SynthesisSpec::from_system(&s).ok().and_then(|sp| crate::defaults::resolve(&s, &sp).ok()))
+        .and_then(|s| {
+            crate::spec::SynthesisSpec::from_system(&s).ok().and_then(|sp| crate::defaults::resolve(&s, &sp).ok())
+        })
         .map(|(sp, _)| (sp.degree_v, sp.degree_v_ref));
     if let Some((dv, dvr)) = spec_stage {
         out.push((if quartic { dv } else { 2 }, if on_reference { dvr } else { 0 }));
@@ -51,7 +53,12 @@ pub fn prove_generator(g: &FunnelGenerator, settings: &SosSettings) -> Result<Fu
     for (dv, dvr) in stages(g) {
         let d = match derive(g, dv, dvr) {
             Ok(d) => d,
-            Err(e @ ProofFailure::Metadata { field: "certificate.proof.degree_v" | "certificate.proof.degree_v_ref", .. }) => {
+            Err(
+                e @ ProofFailure::Metadata {
+                    field: "certificate.proof.degree_v" | "certificate.proof.degree_v_ref",
+                    ..
+                },
+            ) => {
                 last = e;
                 continue;
             }
@@ -111,13 +118,14 @@ fn prove_at(
     form.set_minimize(&mut solver, -1e3).map_err(failed)?;
     let best = solver.solve().map_err(|e| failed(format!("the decrease SDP with the file's K̂: {e}")))?;
     let gamma_star = best.value(form.gamma());
-    if !(gamma_star < -d.resolved.feasibility_tol) {
+    if gamma_star.is_nan() || gamma_star >= -d.resolved.feasibility_tol {
         return Err(ProofFailure::Gamma { gamma: Some(gamma_star) });
     }
     // The certificate solve at a γ with room both ways: the file's own γ first (what its K̂
     // was certified with), then fractions of the optimum. A Gram near-singular at one γ (the
     // rigorous check refuses it) may be clear of the boundary at another.
-    let mut candidates: Vec<f64> = g.certificate.gamma.filter(|x| x.is_finite() && *x < 0.0 && *x >= gamma_star).into_iter().collect();
+    let mut candidates: Vec<f64> =
+        g.certificate.gamma.filter(|x| x.is_finite() && *x < 0.0 && *x >= gamma_star).into_iter().collect();
     candidates.extend([0.5, 0.25, 0.75].map(|c| c * gamma_star));
     let mut failure = None;
     let mut found = None;
@@ -158,7 +166,8 @@ fn prove_at(
     let mut out = g.clone();
     for (i, sh) in out.certificate.shells.iter_mut().enumerate() {
         let bx = sh.region.at(0.0);
-        let sp = ShellProgram::new(&d.system, &d.spec, g, sh.level, &bx).map_err(|e| failed(format!("shell {i}: {e}")))?;
+        let sp =
+            ShellProgram::new(&d.system, &d.spec, g, sh.level, &bx).map_err(|e| failed(format!("shell {i}: {e}")))?;
         let mut solver = SosSolver::new(&sp.program, settings.clone()).map_err(failed)?;
         sp.region_params.set(&mut solver, &sp.region).map_err(failed)?;
         let cert = sp
@@ -179,6 +188,8 @@ fn prove_at(
         decrease: SosPoint { layout, values: cert.values().to_vec() },
         containment,
     });
+    c.sos_margins = cert.certificate().sos.iter().map(|x| x.margin).collect();
+    c.sos_check_passed = true;
     out.seal();
     // The record says what the re-check found.
     let report = check_generator(&out)?;

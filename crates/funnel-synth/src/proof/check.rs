@@ -102,18 +102,29 @@ pub fn check_generator(g: &FunnelGenerator) -> Result<ProofReport, ProofFailure>
         x[sp.objective.gamma.index()] = -sh.rate;
         checked(&prog, &x, tol, &name, &mut report)?;
     }
+    // What the file says must agree with what it proves.
+    let c = &g.certificate;
+    if !c.sos_check_passed {
+        return Err(ProofFailure::Record("`certificate.sos_check_passed` is false".into()));
+    }
+    if c.check != Some(funnel_core::generator::SosCheckLevel::Rigorous) {
+        return Err(ProofFailure::Record(format!("`certificate.check` is {:?}, not \"rigorous\"", c.check)));
+    }
+    if c.sos_margins.is_empty() || c.sos_margins.iter().any(|m| m.is_nan() || *m <= 0.0) {
+        return Err(ProofFailure::Record(
+            "`certificate.sos_margins` is empty or has a margin that is not positive".into(),
+        ));
+    }
+    if let Some((i, _)) = c.shells.iter().enumerate().find(|(_, s)| !s.is_certified()) {
+        return Err(ProofFailure::Record(format!("shell {i} does not claim a rigorous certificate")));
+    }
     report.time = started.elapsed();
     Ok(report)
 }
 
 /// The containment of `{V̂ ≤ 1}` in the tracking box and `V̂ ≻ 0`: proved from `V̂` directly for
 /// a quadratic `V̂`, by its own program's stored point for a quartic one.
-fn containment(
-    d: &Derived,
-    point: Option<&SosPoint>,
-    tol: f64,
-    report: &mut ProofReport,
-) -> Result<(), ProofFailure> {
+fn containment(d: &Derived, point: Option<&SosPoint>, tol: f64, report: &mut ProofReport) -> Result<(), ProofFailure> {
     if d.f.degree_v > 2 {
         let point = point.ok_or(ProofFailure::NoProof)?;
         let prog = quartic_program(&d.f, &d.v).map_err(|e| ProofFailure::Form {
@@ -125,9 +136,11 @@ fn containment(
     } else {
         report.programs += 1;
         if quadratic_proved(&d.f, &d.v, &d.region) {
-            report.conditions.extend(crate::containment::quadratic_margins(&d.f, &d.v, &d.region).into_iter().map(
-                |(name, margin)| CheckedCondition { program: "containment".into(), name, margin },
-            ));
+            report.conditions.extend(
+                crate::containment::quadratic_margins(&d.f, &d.v, &d.region)
+                    .into_iter()
+                    .map(|(name, margin)| CheckedCondition { program: "containment".into(), name, margin }),
+            );
             Ok(())
         } else {
             Err(ProofFailure::Containment)

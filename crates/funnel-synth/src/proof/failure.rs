@@ -69,6 +69,10 @@ pub enum ProofFailure {
         /// Runs that left the tracking box.
         tracking_escapes: u64,
     },
+    /// The proof holds but the file's own record does not claim a certificate (a flag flipped
+    /// to `false`, `"check": "floating-point"`, a margin that is not positive): a file passes
+    /// only when what it says and what it proves agree.
+    Record(String),
     /// The programs could not be re-derived from the file (an unreadable spec, a size refusal).
     Derive(String),
 }
@@ -82,7 +86,7 @@ impl fmt::Display for ProofFailure {
             ),
             ProofFailure::Unsealed => write!(
                 f,
-                "the file was never sealed (`certificate.digests` is empty): its fields are bound to no certificate"
+                "the file was never sealed (`certificate.digests` is empty): its fields are bound to no certificate; `funnel prove` certifies and seals it"
             ),
             ProofFailure::Tampered { field } => write!(
                 f,
@@ -114,6 +118,7 @@ impl fmt::Display for ProofFailure {
                 f,
                 "field `certificate.monte_carlo` records {funnel_escapes} funnel and {tracking_escapes} tracking escapes"
             ),
+            ProofFailure::Record(m) => write!(f, "the file's certificate record does not claim a certificate: {m}"),
             ProofFailure::Derive(m) => write!(f, "the programs cannot be re-derived from the file: {m}"),
         }
     }
