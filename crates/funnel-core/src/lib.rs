@@ -46,7 +46,9 @@ pub use error::{CoreError, Result};
 pub use error_dynamics::{ErrorDynamics, Remainder, RemainderSource};
 pub use expr::{CompiledExpr, Expr, Scope, Trig};
 pub use frame::{Axis, Frame, Heading, HeadingConvention, Turn};
-pub use generator::{Certificate, Ellipsoid, FunnelEvaluator, FunnelGenerator, Proof, ShellRate, SosPoint, SystemRef};
+pub use generator::{
+    Certificate, Ellipsoid, FormulationKeys, FunnelEvaluator, FunnelGenerator, Proof, ShellRate, SosPoint, SystemRef,
+};
 pub use interval::{Interval, NamedBox};
 pub use polynomial::{CompiledPolynomial, Monomial, Polynomial};
 pub use region::{Region, RegionBound, TimePolynomial};

@@ -451,6 +451,7 @@ impl Attempt<'_> {
                                         values: sol.values().to_vec(),
                                     },
                                     containment: containment_point,
+                                    keys: Some(spec.formulation_keys()),
                                 },
                             }),
                             best_gamma: best,

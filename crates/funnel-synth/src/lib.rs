@@ -542,6 +542,7 @@ mod tests {
                         degree_v_ref: 0,
                         decrease: funnel_core::SosPoint { layout: String::new(), values: vec![] },
                         containment: None,
+                        keys: None,
                     },
                 },
             )

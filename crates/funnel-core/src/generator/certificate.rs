@@ -41,6 +41,26 @@ pub struct Proof {
     /// inequalities, proved directly).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub containment: Option<SosPoint>,
+    /// The `[synthesis]` tuning keys the decrease program was built with, as synthesis resolved
+    /// the ones the spec leaves out: the check builds the same program without choosing them
+    /// again (which costs as much as building the formulation). Any keys give a sound program
+    /// (the Taylor remainders are rigorous at every degree); other keys give another layout,
+    /// which the stored point does not fit. `None`: the check resolves them as synthesis does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub keys: Option<FormulationKeys>,
+}
+
+/// The resolved tuning keys of a proof's formulation ([`Proof::keys`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FormulationKeys {
+    /// `degree_k`.
+    pub degree_k: u32,
+    /// `degree_lambda`.
+    pub degree_lambda: u32,
+    /// `degree_input_multiplier`.
+    pub degree_input_multiplier: u32,
+    /// `taylor_degree`.
+    pub taylor_degree: u32,
 }
 
 /// The result of the Monte Carlo check ([`crate::verify()`]): closed-loop runs of the true system

@@ -301,7 +301,7 @@ impl FunnelGenerator {
 
 mod certificate;
 mod evaluator;
-pub use certificate::{Certificate, MonteCarloResult, Proof, ShellRate, SosCheckLevel, SosPoint};
+pub use certificate::{Certificate, FormulationKeys, MonteCarloResult, Proof, ShellRate, SosCheckLevel, SosPoint};
 pub use evaluator::{Ellipsoid, FunnelEvaluator};
 mod outer;
 mod outer_quartic;

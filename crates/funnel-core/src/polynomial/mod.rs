@@ -466,7 +466,13 @@ impl Polynomial {
         let mut powers: Vec<Vec<Polynomial>> = substitutions.iter().map(|_| vec![Polynomial::constant(1.0)]).collect();
         let kept: Vec<String> =
             self.vars.iter().zip(&sub_of).filter(|(_, s)| s.is_none()).map(|(v, _)| v.clone()).collect();
-        let mut out = Polynomial { vars: kept.clone(), terms: BTreeMap::new() };
+        // Every term's product first, then their sum over one variable order: adding each
+        // product to a sum over other variables would re-align the whole sum every time
+        // (quadratic in its size). The order is the one those additions would give — ours
+        // kept, then each product's new variables in turn — and each monomial's coefficient is
+        // summed in the same order, so the result is the same to the last bit.
+        let mut products = Vec::with_capacity(self.terms.len());
+        let mut vars = kept.clone();
         for (m, c) in &self.terms {
             let mut kept_exps = Vec::with_capacity(kept.len());
             let mut factor = Polynomial::constant(*c);
@@ -485,7 +491,20 @@ impl Polynomial {
                 }
             }
             let mono = Polynomial { vars: kept.clone(), terms: single(kept_exps, 1.0) };
-            out += &(&mono * &factor);
+            let product = &mono * &factor;
+            for v in &product.vars {
+                if !vars.contains(v) {
+                    vars.push(v.clone());
+                }
+            }
+            products.push(product);
+        }
+        let mut out = Polynomial { vars, terms: BTreeMap::new() };
+        for product in products {
+            let aligned = product.with_vars(&out.vars).expect("the union covers every product");
+            for (m, c) in aligned.terms {
+                out.add_term(m, c);
+            }
         }
         out
     }

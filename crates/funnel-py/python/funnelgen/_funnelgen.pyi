@@ -172,6 +172,7 @@ class FunnelGenerator:
     def project(self, x_r: ArrayLike, coords: Sequence[int], t: float = 0.0) -> tuple[FloatArray, FloatArray]: ...
     def world_ellipse(self, x_r: ArrayLike, states: Sequence[int], t: float = 0.0) -> tuple[FloatArray, FloatArray]: ...
     def verify(self, trials: int = 1000, seed: int = 1, duration: float = 3.0) -> VerifyReport: ...
+    def check(self) -> dict[str, object]: ...
     def with_shell(
         self, level: float, box: Optional[Mapping[str, tuple[float, float]]] = None
     ) -> FunnelGenerator: ...
@@ -255,6 +256,8 @@ class CheckReport:
     passed: bool
     problems: list[str]
     reference_error: float
+    reference_drift: float
+    proofs_checked: int
     scene_samples: int
     trials: int
     funnel_escapes: int

@@ -19,6 +19,13 @@ pub(crate) struct CheckReport {
     /// Largest difference between a stored and a re-integrated reference state.
     #[pyo3(get)]
     reference_error: f64,
+    /// Those differences and the jumps at the joints summed over the whole plan (the tolerance
+    /// 1e-6 holds for the sum).
+    #[pyo3(get)]
+    reference_drift: f64,
+    /// Generators whose proof was re-checked without a solver (as `funnel check`) and passed.
+    #[pyo3(get)]
+    proofs_checked: usize,
     /// Sub-samples whose funnel was tested against the scene.
     #[pyo3(get)]
     scene_samples: u64,
@@ -51,13 +58,15 @@ pub(crate) struct CheckReport {
 }
 
 /// Everything of a report, for pickling.
-type State = (Vec<String>, f64, u64, u64, u64, u64, u64, f64, Option<f64>, f64, Vec<Run>);
+type State = ((Vec<String>, f64, f64, usize), u64, u64, u64, u64, u64, f64, Option<f64>, f64, Vec<Run>);
 
 impl CheckReport {
     pub(super) fn new(r: funnel_rrt::CheckReport) -> Self {
         Self {
             problems: r.problems,
             reference_error: r.reference_error,
+            reference_drift: r.reference_drift,
+            proofs_checked: r.proofs_checked,
             scene_samples: r.scene_samples,
             trials: r.trials,
             funnel_escapes: r.funnel_escapes,
@@ -91,8 +100,7 @@ impl CheckReport {
     fn __reduce__(slf: &Bound<'_, Self>) -> PyResult<(PyObject, (State,))> {
         let s = slf.get();
         let state = (
-            s.problems.clone(),
-            s.reference_error,
+            (s.problems.clone(), s.reference_error, s.reference_drift, s.proofs_checked),
             s.scene_samples,
             s.trials,
             s.funnel_escapes,
@@ -110,8 +118,7 @@ impl CheckReport {
     #[staticmethod]
     fn _from_state(state: State) -> Self {
         let (
-            problems,
-            reference_error,
+            (problems, reference_error, reference_drift, proofs_checked),
             scene_samples,
             trials,
             funnel_escapes,
@@ -125,6 +132,8 @@ impl CheckReport {
         Self {
             problems,
             reference_error,
+            reference_drift,
+            proofs_checked,
             scene_samples,
             trials,
             funnel_escapes,

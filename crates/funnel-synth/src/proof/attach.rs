@@ -51,7 +51,7 @@ pub fn prove_generator(g: &FunnelGenerator, settings: &SosSettings) -> Result<Fu
     g.validate().map_err(failed)?;
     let mut last = ProofFailure::NoProof;
     for (dv, dvr) in stages(g) {
-        let d = match derive(g, dv, dvr) {
+        let d = match derive(g, dv, dvr, None) {
             Ok(d) => d,
             Err(
                 e @ ProofFailure::Metadata {
@@ -187,6 +187,7 @@ fn prove_at(
         degree_v_ref,
         decrease: SosPoint { layout, values: cert.values().to_vec() },
         containment,
+        keys: Some(d.resolved.formulation_keys()),
     });
     c.sos_margins = cert.certificate().sos.iter().map(|x| x.margin).collect();
     c.sos_check_passed = true;

@@ -69,7 +69,7 @@ pub fn check_generator(g: &FunnelGenerator) -> Result<ProofReport, ProofFailure>
             });
         }
     }
-    let d = derive(g, proof.degree_v, proof.degree_v_ref)?;
+    let d = derive(g, proof.degree_v, proof.degree_v_ref, proof.keys.as_ref())?;
     let tol = SosSettings::default().check_tol;
     let mut report = ProofReport::default();
 

@@ -42,8 +42,14 @@ fn same<T: PartialEq + std::fmt::Debug>(field: &'static str, file: &T, derived: 
     }
 }
 
-/// The programs' data for `g` at the stage `(degree_v, degree_v_ref)` its proof records.
-pub(super) fn derive(g: &FunnelGenerator, degree_v: u32, degree_v_ref: u32) -> Result<Derived, ProofFailure> {
+/// The programs' data for `g` at the stage `(degree_v, degree_v_ref)` its proof records, with
+/// the tuning keys it records (`None`: resolved as synthesis resolves them).
+pub(super) fn derive(
+    g: &FunnelGenerator,
+    degree_v: u32,
+    degree_v_ref: u32,
+    keys: Option<&funnel_core::FormulationKeys>,
+) -> Result<Derived, ProofFailure> {
     let system = g.system().map_err(derive_error)?;
     same("system.name", &g.system.name, &system.name)?;
     same("error", &g.error, &system.error_map)?;
@@ -58,7 +64,10 @@ pub(super) fn derive(g: &FunnelGenerator, degree_v: u32, degree_v_ref: u32) -> R
     let spec = SynthesisSpec::from_system(&system).map_err(derive_error)?;
     same("tracking_bounds", &g.tracking_bounds, &spec.tracking)?;
     same("horizon", &g.horizon, &spec.horizon)?;
-    let (mut resolved, _) = crate::defaults::resolve(&system, &spec).map_err(derive_error)?;
+    let mut resolved = match keys {
+        Some(k) => spec.with_formulation_keys(k),
+        None => crate::defaults::resolve(&system, &spec).map_err(derive_error)?.0,
+    };
     // The stage synthesis kept: the spec's own, or its simpler V̂ (`lib.rs`' SimplerStage).
     if degree_v != resolved.degree_v {
         if !(degree_v == 2 && resolved.degree_v > 2 && resolved.simpler_first) {

@@ -98,3 +98,26 @@ pub(crate) use read::additive_error;
 #[cfg(test)]
 pub(crate) use read::KEYS;
 pub use unset::UnsetKeys;
+
+impl SynthesisSpec {
+    /// The tuning keys a proof records ([`funnel_core::FormulationKeys`]).
+    pub fn formulation_keys(&self) -> funnel_core::FormulationKeys {
+        funnel_core::FormulationKeys {
+            degree_k: self.degree_k,
+            degree_lambda: self.degree_lambda,
+            degree_input_multiplier: self.degree_input_multiplier,
+            taylor_degree: self.taylor_degree,
+        }
+    }
+
+    /// The spec with a proof's recorded tuning keys set.
+    pub fn with_formulation_keys(&self, k: &funnel_core::FormulationKeys) -> SynthesisSpec {
+        SynthesisSpec {
+            degree_k: k.degree_k,
+            degree_lambda: k.degree_lambda,
+            degree_input_multiplier: k.degree_input_multiplier,
+            taylor_degree: k.taylor_degree,
+            ..self.clone()
+        }
+    }
+}
