@@ -29,6 +29,7 @@ pub mod frame;
 pub mod generator;
 pub mod interval;
 pub mod json;
+pub mod linalg;
 pub mod lqr;
 pub mod polynomial;
 pub mod region;

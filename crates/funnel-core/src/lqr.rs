@@ -83,8 +83,8 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(z.view((0, 0), (n, n)) + &eye)));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n))));
-    let p = lhs
-        .svd(true, true)
+    let p = crate::linalg::svd(&lhs, true, true)
+        .ok_or_else(|| CoreError::Domain("LQR: the singular value decomposition did not converge".into()))?
         .solve(&rhs, 1e-12)
         .map_err(|e| CoreError::Domain(format!("LQR: least-squares solve failed: {e}")))?;
     let p = 0.5 * (&p + p.transpose());
@@ -116,13 +116,20 @@ pub struct UncontrollableMode {
 /// space `W` of the controllability matrix `[B, AB, …, Aⁿ⁻¹B]` (numerical rank by SVD,
 /// relative `1e-9`); it is `A`-invariant from the left, `W A = F W`, `F = W A Wᵀ` for
 /// orthonormal rows `W`, and the eigenvalues of `F` are the uncontrollable modes. Empty when
-/// `(A, B)` is stabilisable (then [`lqr`] has a solution).
-pub fn unstabilisable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> Vec<UncontrollableMode> {
+/// `(A, B)` is stabilisable (then [`lqr`] has a solution). Fails when `A` or `B` is not
+/// finite or a decomposition does not converge ([`crate::linalg`]).
+pub fn unstabilisable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> Result<Vec<UncontrollableMode>> {
     let n = a.nrows();
     let m = b.ncols();
     if n == 0 || a.ncols() != n || b.nrows() != n {
-        return Vec::new();
+        return Ok(Vec::new());
     }
+    let failed = |what: &str| {
+        CoreError::Domain(format!(
+            "the linearisation's controllability: the {what} of a {n}×{n} matrix did not converge in {} iterations",
+            crate::linalg::MAX_ITERATIONS
+        ))
+    };
     let mut c = DMatrix::<f64>::zeros(n, n * m.max(1));
     let mut block = b.clone();
     for k in 0..n {
@@ -131,23 +138,23 @@ pub fn unstabilisable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> Vec
         }
         block = a * &block;
     }
-    let svd = (&c * c.transpose()).symmetric_eigen();
+    let svd = crate::linalg::symmetric_eigen(&(&c * c.transpose())).ok_or_else(|| failed("eigen-decomposition"))?;
     let top = svd.eigenvalues.iter().fold(0.0f64, |x, &v| x.max(v.abs()));
     let null: Vec<usize> = (0..n).filter(|&i| svd.eigenvalues[i].abs() <= 1e-18 * top.max(1e-300) || m == 0).collect();
     if null.is_empty() {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     let w = DMatrix::from_fn(null.len(), n, |r, j| svd.eigenvectors[(j, null[r])]);
     let f = &w * a * w.transpose();
     let mut out = Vec::new();
-    let eig = f.clone().complex_eigenvalues();
+    let eig = crate::linalg::complex_eigenvalues(&f).ok_or_else(|| failed("Schur decomposition"))?;
     for l in eig.iter() {
         if l.re >= -tol {
             // A direction of the subspace for this mode: the row of W, rotated by the real
             // eigenvector of F where the mode is real; else the subspace's first row.
             let dir = if l.im.abs() <= tol {
                 let shifted = &f - DMatrix::<f64>::identity(null.len(), null.len()) * l.re;
-                let sv = shifted.transpose().svd(false, true);
+                let sv = crate::linalg::svd(&shifted.transpose(), false, true).ok_or_else(|| failed("SVD"))?;
                 match sv.v_t {
                     Some(vt) => {
                         let k = sv.singular_values.imin();
@@ -167,7 +174,7 @@ pub fn unstabilisable_modes(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> Vec
             });
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -202,24 +209,24 @@ mod tests {
         // ẋ₁ = x₁ not actuated, ẋ₂ = −x₂ + u: the mode +1 along x₁.
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
         let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
-        let modes = unstabilisable_modes(&a, &b, 1e-9);
+        let modes = unstabilisable_modes(&a, &b, 1e-9).unwrap();
         assert_eq!(modes.len(), 1);
         assert!((modes[0].growth - 1.0).abs() < 1e-9 && modes[0].direction[0].abs() > 0.999, "{modes:?}");
         // A stable uncontrollable mode is no obstacle: ẋ₁ = −x₁.
         let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -1.0]);
-        assert!(unstabilisable_modes(&a, &b, 1e-9).is_empty());
+        assert!(unstabilisable_modes(&a, &b, 1e-9).unwrap().is_empty());
         // A car at zero speed: e_cross' = v e_θ with v = 0, e_θ' = v u = 0: both marginal
         // modes unreachable by the steering; the speed is actuated.
         let a = DMatrix::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let b = DMatrix::from_row_slice(3, 1, &[0.0, 0.0, 1.0]);
-        let modes = unstabilisable_modes(&a, &b, 1e-9);
+        let modes = unstabilisable_modes(&a, &b, 1e-9).unwrap();
         assert_eq!(modes.len(), 2);
         for m in &modes {
             assert!(m.direction[2].abs() < 1e-9, "{m:?}");
         }
         // Controllable pairs have none.
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
-        assert!(unstabilisable_modes(&a, &b, 1e-9).is_empty());
+        assert!(unstabilisable_modes(&a, &b, 1e-9).unwrap().is_empty());
     }
 
     #[test]

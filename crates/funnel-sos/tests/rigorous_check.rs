@@ -350,6 +350,7 @@ fn generator_certificates_record_the_check() {
         degree_v_ref: 0,
         decrease: funnel_core::SosPoint { layout: String::new(), values: vec![] },
         containment: None,
+        keys: None,
     });
     proved.digests.insert("V".into(), "sha256:…".into());
     assert!(proved.is_certified());

@@ -407,7 +407,7 @@ impl Formulation {
                 0.0
             }
         });
-        let modes = funnel_core::lqr::unstabilisable_modes(&a, &b, 1e-9);
+        let modes = funnel_core::lqr::unstabilisable_modes(&a, &b, 1e-9)?;
         if !modes.is_empty() {
             return Err(SynthError::Spec(self.unstabilisable_message(spec, &modes)));
         }
