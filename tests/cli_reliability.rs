@@ -89,6 +89,52 @@ fn spec_mistakes_are_exit_1_naming_the_key_and_nothing_is_written() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A chain of `n` integrators with a nonlinear last equation, a box on every state: a spec
+/// whose SOS programs grow quickly with `n`.
+fn chain_spec(n: usize) -> String {
+    let xs: Vec<String> = (1..=n).map(|i| format!("x{i}")).collect();
+    let rs: Vec<String> = (1..=n).map(|i| format!("r{i}")).collect();
+    let quoted = |v: &[String]| v.iter().map(|x| format!("\"{x}\"")).collect::<Vec<_>>().join(", ");
+    let mut t = format!(
+        "[system]\nname = \"chain{n}\"\nstates = [{}]\ninputs = [\"u\"]\ndisturbances = []\nerror = \"difference\"\n[system.dynamics]\n",
+        quoted(&xs)
+    );
+    for i in 0..n - 1 {
+        t += &format!("{} = \"{}\"\n", xs[i], xs[i + 1]);
+    }
+    t += &format!("{} = \"u + 0.1*sin({})*cos(x1)\"\n", xs[n - 1], xs.join("+"));
+    t += "[system.bounds]\nu = [-3, 3]\n";
+    t += &format!("[reference]\nstates = [{}]\ninputs = [\"u_r\"]\n[reference.dynamics]\n", quoted(&rs));
+    for i in 0..n - 1 {
+        t += &format!("{} = \"{}\"\n", rs[i], rs[i + 1]);
+    }
+    t += &format!("{} = \"u_r\"\n[synthesis]\n", rs[n - 1]);
+    let boxes = |v: &[String], b: &str| v.iter().map(|x| format!("{x} = {b}")).collect::<Vec<_>>().join(", ");
+    t += &format!("tracking = {{ {} }}\n", boxes(&xs, "[-0.2, 0.2]"));
+    t += &format!("nominal = {{ {}, u_r = 0.0 }}\n", boxes(&rs, "0.0"));
+    t += &format!("region_max = {{ {}, u_r = [-1, 1] }}\n", boxes(&rs, "[-0.5, 0.5]"));
+    t + "horizon = \"infinite\"\ndegree_v = 2\n"
+}
+
+/// A spec too large for the machine is refused by its size estimate, before the SOS programs
+/// are formulated (a 16-state chain took 35 s of sign-symmetry enumeration to reach the same
+/// refusal), naming the limit and the key that raises it; nothing is written.
+#[test]
+fn a_very_large_spec_is_refused_by_its_size_estimate() {
+    let dir = folder("large");
+    let spec = dir.join("chain16.toml");
+    std::fs::write(&spec, chain_spec(16)).unwrap();
+    let out = dir.join("gen.json");
+    let (code, stdout, err) = funnel(&["synth", s(&spec), "-o", s(&out)]);
+    assert_eq!(code, 1, "{stdout}{err}");
+    for w in ["[synthesis].max_gram_order", "too large", "order up to 231", "MiB of dense KKT blocks"] {
+        assert!(err.contains(w), "`{w}` missing from stderr: {err}");
+    }
+    assert!(!err.contains("SDP sizes") && !err.contains("start ["), "work began: {err}");
+    assert!(!out.exists() && leftovers(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn output_paths_are_checked_before_the_synthesis() {
     let dir = folder("paths");

@@ -303,6 +303,10 @@ pub(crate) fn synthesize_with_progress(
                 }
                 if let Some(h) = &plain {
                     h.line(&format!("{ev} [{sdps} SDPs so far]"));
+                    // The heartbeat says what runs now: after the sizes are known, the solver.
+                    if let ProgressEvent::AttemptStarted { p } = ev {
+                        h.status(format!("solving the SOS programs at p = {p:.4} ({sdps} SDPs solved so far)"));
+                    }
                 }
             }
             _ => {}
