@@ -126,12 +126,12 @@ fn detect_with(
         // the sign of e_i times its input's.
         let e_i = Parity { bits: 1 << i, odd: false };
         conditions.extend(parity_conditions(&f0[i], &bit_of, &never, e_i));
-        for j in 0..input_bounds.len() {
+        for (j, column) in fu[i].iter().enumerate().take(input_bounds.len()) {
             let mut sign = e_i;
             if let Some(k) = inputs.iter().position(|&x| x == j) {
                 sign.bits ^= 1 << (cands.len() + k);
             }
-            conditions.extend(parity_conditions(&fu[i][j], &bit_of, &never, sign));
+            conditions.extend(parity_conditions(column, &bit_of, &never, sign));
         }
     }
     conditions.sort_unstable();
