@@ -352,7 +352,7 @@ def test_a_tampered_plan_fails_its_check_or_its_load(plan1, tmp_path):
     r = tampered.check(trials=0)
     assert not r.passed and r.reference_error > 1e-6
     assert len(r.problems) == 1 and f"segment {k}, step {len(states) // 2 - 1}" in r.problems[0], r.problems
-    assert "differs from the reference model's solution" in r.problems[0]
+    assert "is not the reference model's solution under the stored inputs" in r.problems[0]
     # An obstacle added to the embedded scene on the reference (away from the start): the
     # reference is intact, the funnel meets the new obstacle.
     d = json.loads(plan1.to_json())
@@ -395,6 +395,11 @@ def test_no_plan_found_on_a_walled_scene(scene, gen):
 def test_uncertified_generators_need_allow_uncertified(scene, gen):
     d = json.loads(gen.to_json())
     d["certificate"]["monte_carlo"]["funnel_escapes"] = 3
+    # Edited, the file no longer matches its seal and is refused, the field named; without the
+    # seal it reads, and is not certified (its record has escapes, and it is unsealed).
+    with pytest.raises(fg.FunnelError, match="certificate.monte_carlo"):
+        fg.FunnelGenerator.from_json(json.dumps(d))
+    d["certificate"]["digests"] = {}
     bad = fg.FunnelGenerator.from_json(json.dumps(d))
     assert not bad.certified
     with pytest.raises(fg.FunnelError, match="not certified.*allow_uncertified=True"):

@@ -376,9 +376,11 @@ impl FunnelGenerator {
         let duration = args::or_default("duration", duration, 3.0, args::float)?;
         let cancel = CancelFlag::new();
         let opts = VerifyOptions { trials, seed, duration, cancel: Some(cancel.clone()), ..VerifyOptions::default() };
-        let r = interruptible(py, &cancel, || funnel_core::verify(&self.data, &self.system, &opts))?.map_err(err)?;
+        // Recorded as `funnel verify` records it: a sealed generator is sealed again over the
+        // new result (its seal checked first), so the copy it returns still loads as certified.
         let mut recorded = self.data.clone();
-        recorded.certificate.monte_carlo = Some(r.result.clone());
+        let r = interruptible(py, &cancel, || funnel_core::verify_and_record(&mut recorded, &self.system, &opts))?
+            .map_err(err)?;
         Ok(VerifyReport {
             trials: r.result.trials,
             funnel_escapes: r.result.funnel_escapes,
