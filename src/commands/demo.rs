@@ -41,7 +41,7 @@ pub(crate) struct DemoArgs {
 fn synthesise(name: &str, path: &Path, trials: u64) -> Result<FunnelGenerator> {
     let system = System::builtin(name)?;
     let spec = SynthesisSpec::from_system(&system)?;
-    let r = synthesize_with_progress(&system, &spec, false, None)?;
+    let r = synthesize_with_progress(&system, &spec, false, None, None)?;
     print_summary(&r, &spec);
     let Some(mut g) = r.generator else {
         bail!("no certificate was found for `{name}`; nothing written");

@@ -37,6 +37,13 @@ const TASKS: &[Task] = &[
         paper: "u_r ∈ [−0.35, 0.35]",
     },
     Task {
+        name: "pendulum, θ_r ∈ [−0.5, 0.5], containing the θ_r ≤ 0.9 funnel's half-level shell",
+        spec_file: "examples/pendulum_contains_theta09.toml",
+        spec: include_str!("../../examples/pendulum_contains_theta09.toml"),
+        variable: "u_r",
+        paper: "the return funnel of the evasive manoeuvre (Fig. 4)",
+    },
+    Task {
         name: "pendulum, θ_r unrestricted",
         spec_file: "examples/pendulum_unrestricted.toml",
         spec: include_str!("../../examples/pendulum_unrestricted.toml"),
@@ -56,6 +63,13 @@ const TASKS: &[Task] = &[
         spec: include_str!("../../examples/bicycle_stopping.toml"),
         variable: "",
         paper: "certified (v_r ∈ [1, 2](1 − t), u_r1 ∈ [−2, −1], u_r2 ∈ [−0.5, 0.5](1 − t))",
+    },
+    Task {
+        name: "vehicle, stopping into which the manoeuvring funnel fits from clock 0.6 (T = 1)",
+        spec_file: "examples/bicycle_stopping_uturn.toml",
+        spec: include_str!("../../examples/bicycle_stopping_uturn.toml"),
+        variable: "",
+        paper: "the U-turn's stopping funnel, which the manoeuvring one fits (Fig. 6a)",
     },
     Task {
         name: "vehicle, accelerating (T = 1)",
@@ -82,7 +96,7 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
         eprintln!("== {} ({})", task.name, task.spec_file);
         let system = System::from_toml_str(task.spec).with_context(|| task.spec_file.to_string())?;
         let spec = SynthesisSpec::from_system(&system).with_context(|| task.spec_file.to_string())?;
-        let r = synthesize_with_progress(&system, &spec, false, None)?;
+        let r = synthesize_with_progress(&system, &spec, false, None, Some(&a.out))?;
         let fmt_p = |p: Option<f64>| p.map_or_else(|| "none".to_string(), |p| format!("{p:.4}"));
         let bracket = format!("[{}, {}]", fmt_p(r.p_certified), fmt_p(r.p_failed));
         let (ours, check) = match r.generator {

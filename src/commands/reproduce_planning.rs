@@ -13,6 +13,7 @@
 //!   (the accelerating generator's growth bound certified here when its file has none), and the
 //!   reach-avoid scene with waypoints, each re-checked with closed-loop runs;
 
+use super::plan::PlanFiles;
 use super::reproduce_args::ReproduceArgs;
 use super::synth::synthesize_with_progress;
 use anyhow::{bail, Context, Result};
@@ -25,6 +26,7 @@ use funnel_rrt::{
 use funnel_sos::SosSettings;
 use funnel_synth::shell::{certify_shell, certify_shell_claim, ShellClaim};
 use funnel_synth::SynthesisSpec;
+use std::path::PathBuf;
 use std::time::Instant;
 
 const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
@@ -36,8 +38,10 @@ const REACH_AVOID_WAYPOINTS: &str = include_str!("../../examples/scenes/reach_av
 const GROWTH_LEVEL: f64 = 0.05;
 
 /// The pendulum generators and the half-width of the `θ_r` box their shells hold for: the
-/// return to A (θ_r ≤ 0.5) happens near the upright, so B's shells need only a small box.
-const PENDULUMS: [(&str, f64); 2] = [("pendulum", 0.05), ("pendulum_theta09", 0.1)];
+/// return to A (θ_r ≤ 0.5) happens near the upright, so B's shells need only a small box. A is
+/// synthesised to contain B's half-level shell (`examples/pendulum_contains_theta09.toml`), so
+/// B is synthesised first.
+const PENDULUMS: [(&str, f64); 2] = [("pendulum_contains_theta09", 0.05), ("pendulum_theta09", 0.1)];
 /// Shells per ladder (`funnel dwell --into --rungs`).
 const RUNGS: usize = 12;
 
@@ -56,10 +60,44 @@ fn generator(a: &ReproduceArgs, stem: &str, spec_text: &str) -> Result<FunnelGen
     eprintln!("== synthesising {stem} (not in {})", a.out.display());
     let system = System::from_toml_str(spec_text)?;
     let spec = SynthesisSpec::from_system(&system)?;
-    let r = synthesize_with_progress(&system, &spec, false, None)?;
+    let r = synthesize_with_progress(&system, &spec, false, None, Some(&a.out))?;
     let g = r.generator.with_context(|| format!("{stem}: no certificate"))?;
     crate::args::save_generator(&g, &path)?;
     Ok(g)
+}
+
+/// The rows that write a plan, by the stem of their files in --out.
+const PLAN_ROWS: [&str; 4] = ["reach_avoid", "pendulum_evasive", "uturn", "reach_avoid_waypoints"];
+
+/// The plan file, SVG and MCAP of the row `stem` in --out.
+fn row_files(a: &ReproduceArgs, stem: &str) -> [PathBuf; 3] {
+    ["plan.json", "svg", "mcap"].map(|ext| a.out.join(format!("{stem}.{ext}")))
+}
+
+/// Writes the row's plan and pictures (with closed-loop `runs` drawn); returns what the table
+/// says about them.
+fn write_row(
+    a: &ReproduceArgs,
+    stem: &str,
+    plan: &funnel_rrt::Plan,
+    tree: Vec<Vec<[f64; 2]>>,
+    runs: Vec<Vec<(f64, [f64; 2])>>,
+) -> Result<String> {
+    let [p, svg, mcap] = row_files(a, stem);
+    PlanFiles { plan: Some(&p), svg: Some(&svg), mcap: Some(&mcap) }.write(plan, tree, runs)?;
+    Ok(format!("; files {} (.svg, .mcap)", p.display()))
+}
+
+/// `check-plan`'s options for a row: `trials` closed-loop runs, some kept for the pictures, and
+/// (with `prove`) every generator's proof re-checked, as `funnel check-plan` does.
+fn check_options(trials: u64, seed: u64, prove: bool) -> CheckOptions {
+    CheckOptions {
+        trials,
+        seed,
+        keep_runs: 40,
+        proof_check: prove.then_some(super::check_plan::proof_check as fn(&FunnelGenerator) -> _),
+        ..CheckOptions::default()
+    }
 }
 
 /// The planning rows; returns false if a plan that should pass its check did not.
@@ -67,6 +105,12 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
     let mut rows: Vec<[String; 3]> = Vec::new();
     let mut all = true;
     let trials = a.trials;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    for stem in PLAN_ROWS {
+        for f in row_files(a, stem) {
+            crate::args::check_output(&f, &[])?;
+        }
+    }
 
     // Reach-avoid, 100 seeds.
     let bicycle = generator(a, "bicycle", include_str!("../../examples/bicycle.toml"))?;
@@ -77,14 +121,19 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
     if a.seeds == 0 {
         bail!("--seeds needs at least one seed");
     }
+    let mut files = String::from("; no plan file (seed 1 found none)");
     for seed in 1..=a.seeds {
         let o = funnel_rrt::plan(&problem, &PlannerOptions { seed, ..PlannerOptions::default() })?;
         ms.push(o.stats.planning_ms);
         if let Some(p) = &o.plan {
             found += 1;
             dur.push(p.duration);
-            let r = check_plan(p, &CheckOptions { trials: check_trials, seed, ..CheckOptions::default() })?;
+            // The generator's proof is the same for every seed: re-checked with the first plan.
+            let r = check_plan(p, &check_options(check_trials, seed, found == 1))?;
             passed += r.passed() as u32;
+            if seed == 1 {
+                files = format!("{} (seed 1)", write_row(a, "reach_avoid", p, o.tree.clone(), r.runs.clone())?);
+            }
         }
     }
     all &= u64::from(passed) == a.seeds;
@@ -95,7 +144,7 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
         format!("reach-avoid, funnel-tree RRT (examples/scenes/reach_avoid.json), {} seeds", a.seeds),
         "\"less than 10 s in MATLAB in all of 10 runs\"".into(),
         format!(
-            "{found}/{n} found, planning median {:.2} ms, p90 {:.2} ms; duration median {:.2} s; {passed}/{n} pass check-plan ({check_trials} runs each); {:.1} s in all",
+            "{found}/{n} found, planning median {:.2} ms, p90 {:.2} ms; duration median {:.2} s; {passed}/{n} pass check-plan ({check_trials} runs each); {:.1} s in all{files}",
             q(&ms, 0.5),
             q(&ms, 0.9),
             q(&dur, 0.5),
@@ -107,14 +156,9 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
     // The evasive manoeuvre.
     // Each generator gets the ladder of shells that its switch into the other needs (as
     // `funnel dwell --into` makes it): the levels follow from the two funnels' shapes.
-    let mut pendulums = Vec::new();
-    for (stem, _) in PENDULUMS {
-        let text = match stem {
-            "pendulum" => include_str!("../../examples/pendulum.toml"),
-            _ => include_str!("../../examples/pendulum_theta09.toml"),
-        };
-        pendulums.push(generator(a, stem, text)?);
-    }
+    let theta09 = generator(a, PENDULUMS[1].0, include_str!("../../examples/pendulum_theta09.toml"))?;
+    let theta05 = generator(a, PENDULUMS[0].0, include_str!("../../examples/pendulum_contains_theta09.toml"))?;
+    let mut pendulums = vec![theta05, theta09];
     let bare = pendulums.clone();
     for (i, (stem, half)) in PENDULUMS.into_iter().enumerate() {
         let g = &mut pendulums[i];
@@ -147,8 +191,9 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
         }
         Some(b) => {
             let plan = b.plan.as_ref().expect("solved");
-            let r = check_plan(plan, &CheckOptions { trials, ..CheckOptions::default() })?;
+            let r = check_plan(plan, &check_options(trials, 1, true))?;
             all &= b.certified && r.passed();
+            let files = write_row(a, "pendulum_evasive", plan, Vec::new(), r.runs.clone())?;
             let joints: Vec<String> = b
                 .joints
                 .iter()
@@ -162,7 +207,7 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
                 })
                 .collect();
             format!(
-                "A alone {}, B alone {}; A → B → A solved (switch steps {:?}, QP {:.1} ms, search {:.2} s), levels at the joints {}; certified {}; check-plan {} ({} runs: {} above the level bound, {} collisions, {} goal misses)",
+                "A alone {}, B alone {}; A → B → A solved (switch steps {:?}, QP {:.1} ms, search {:.2} s), levels at the joints {}; certified {}; check-plan {} ({} runs: {} above the level bound, {} collisions, {} goal misses){files}",
                 alone[0],
                 alone[1],
                 b.schedule.switch_steps,
@@ -204,15 +249,19 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
         }
     }
     let growth = accelerating.certificate.shells.first().map_or(f64::NAN, |s| -s.rate);
-    let stopping = generator(a, "bicycle_stopping", include_str!("../../examples/bicycle_stopping.toml"))?;
-    for (label, paper, scene, gens) in [
+    // The stopping generator synthesised to contain the manoeuvring funnel from clock 0.6 on
+    // (`[synthesis].contains`, read from --out where `bicycle` was just saved).
+    let stopping = generator(a, "bicycle_stopping_uturn", include_str!("../../examples/bicycle_stopping_uturn.toml"))?;
+    for (stem, label, paper, scene, gens) in [
         (
+            "uturn",
             "U-turn by waypoints with backward chaining (examples/scenes/uturn.json), accelerating → manoeuvring → stopping",
             "a robust plan through waypoints, each funnel fitting the next (Fig. 6a)",
             UTURN,
             vec![accelerating, bicycle.clone(), stopping],
         ),
         (
+            "reach_avoid_waypoints",
             "reach-avoid by waypoints (examples/scenes/reach_avoid_waypoints.json), manoeuvring generator",
             "a provably robust plan with waypoints and collision-aware local steps (Fig. 7a)",
             REACH_AVOID_WAYPOINTS,
@@ -225,12 +274,13 @@ pub(crate) fn run(a: &ReproduceArgs) -> Result<bool> {
                 format!("no plan: {e}")
             }
             Ok(o) => {
-                let r = check_plan(&o.plan, &CheckOptions { trials, ..CheckOptions::default() })?;
+                let r = check_plan(&o.plan, &check_options(trials, 1, true))?;
                 all &= o.certified && r.passed();
+                let files = write_row(a, stem, &o.plan, Vec::new(), r.runs.clone())?;
                 let legs: Vec<String> =
                     o.legs.iter().map(|l| format!("{} for {:.2} s (entry level {:.3})", l.generator, l.duration, l.entry_level)).collect();
                 format!(
-                    "legs (generator, duration, entry level): {}; {:.2} s, planned in {:.1} ms ({} legs evaluated){}; certified {}; check-plan {} ({} runs from {}: {} above the level bound, {} collisions, {} goal misses)",
+                    "legs (generator, duration, entry level): {}; {:.2} s, planned in {:.1} ms ({} legs evaluated){}; certified {}; check-plan {} ({} runs from {}: {} above the level bound, {} collisions, {} goal misses){files}",
                     legs.join(", "),
                     o.plan.duration,
                     o.plan.stats.planning_ms,

@@ -10,7 +10,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use funnel_core::System;
+use funnel_core::{FunnelGenerator, System};
 use funnel_synth::{synthesize, ProgressEvent, SynthesisOptions, SynthesisResult, SynthesisSpec};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -111,6 +111,10 @@ pub(crate) struct SynthArgs {
     /// bisection, the fewest SDPs where each region scale builds on the last).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=64))]
     pub threads: Option<u16>,
+    /// The folder the generator files of `[synthesis].contains` are read from (default: the
+    /// spec's folder).
+    #[arg(long, value_name = "DIR")]
+    pub generators: Option<PathBuf>,
 }
 
 fn summary_json(r: &SynthesisResult, spec: &SynthesisSpec, system: &System) -> serde_json::Value {
@@ -251,6 +255,7 @@ pub(crate) fn synthesize_with_progress(
     spec: &SynthesisSpec,
     verbose: bool,
     threads: Option<usize>,
+    base_dir: Option<&Path>,
 ) -> Result<SynthesisResult> {
     let terminal = std::io::stderr().is_terminal();
     let bar = if verbose || !terminal { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
@@ -312,10 +317,47 @@ pub(crate) fn synthesize_with_progress(
             _ => {}
         }
     };
-    let options = SynthesisOptions { name: Some(system.name.clone()), threads, ..Default::default() };
+    let options = SynthesisOptions {
+        name: Some(system.name.clone()),
+        threads,
+        base_dir: base_dir.map(Path::to_path_buf),
+        ..Default::default()
+    };
     let r = synthesize(system, spec, &options, &mut progress).context("synthesis");
     bar.finish_and_clear();
     r
+}
+
+/// The `[synthesis].contains` requirements of a certified generator `g` checked again by the
+/// planner's own switching test (`funnel_rrt::switching::inclusion_ratio`, what `check-plan`
+/// applies at a joint), at the ends and the middle of each clock window, the reference at the
+/// centre of the region there: `ℓ·ρ²` is the level of `g`'s funnel the contained shell reaches.
+fn containment_lines(g: &FunnelGenerator, spec: &SynthesisSpec, base: Option<&Path>) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for c in &spec.contains {
+        let path = match base {
+            Some(b) if Path::new(&c.generator).is_relative() => b.join(&c.generator),
+            _ => PathBuf::from(&c.generator),
+        };
+        let other = FunnelGenerator::load(&path)?;
+        let (ea, eb) = (g.evaluator()?, other.evaluator()?);
+        let (t0, t1) = c.clock.unwrap_or((0.0, g.horizon.unwrap_or(0.0)));
+        let mut worst: f64 = 0.0;
+        for t in [t0, 0.5 * (t0 + t1), t1] {
+            let at = g.region.at(t);
+            let xr: Vec<f64> =
+                g.ref_state_vars.iter().map(|x| at.get(x).map_or(0.0, |iv| 0.5 * (iv.lo + iv.hi))).collect();
+            let rho = funnel_rrt::switching::inclusion_ratio(&eb, 0.0, &ea, t, &xr)?;
+            worst = worst.max(c.level * rho * rho);
+        }
+        let clocks =
+            if g.horizon.is_some() { format!(" at clocks {t0}, {}, {t1}", 0.5 * (t0 + t1)) } else { String::new() };
+        out.push(format!(
+            "  contains            `{}` at level {}: it reaches level {worst:.4} of this funnel (the planner's switching test{clocks})",
+            c.generator, c.level
+        ));
+    }
+    Ok(out)
 }
 
 /// Runs `funnel synth`.
@@ -330,11 +372,21 @@ pub(crate) fn run(a: &SynthArgs) -> Result<ExitCode> {
         outln!("system `{}` (error map {})", system.name, system.error_map.as_str());
         outln!("  frame               {}", super::frame_text(&system));
     }
-    let r = synthesize_with_progress(&system, &spec, a.verbose, a.threads.map(usize::from))?;
+    // `[synthesis].contains` paths are read from the spec's folder.
+    let base = a
+        .generators
+        .clone()
+        .or_else(|| spec_path.is_file().then(|| spec_path.parent().unwrap_or(Path::new("")).to_path_buf()));
+    let r = synthesize_with_progress(&system, &spec, a.verbose, a.threads.map(usize::from), base.as_deref())?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&summary_json(&r, &spec, &system))?);
     } else {
         print_summary(&r, &spec);
+    }
+    if let (Some(g), false) = (&r.generator, a.json) {
+        for line in containment_lines(g, &spec, base.as_deref())? {
+            outln!("{line}");
+        }
     }
     match &r.generator {
         Some(g) => {

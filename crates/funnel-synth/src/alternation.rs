@@ -426,6 +426,9 @@ impl Attempt<'_> {
                     let (containment, proved, containment_point) =
                         super::containment::containment_checked(f, &v, &self.region, &self.steps.settings)?;
                     margins.extend(containment);
+                    // The funnels of other generators it must contain: margins, and the proof.
+                    margins.extend(crate::contains::margins(f, &v, &self.region));
+                    let proved = proved && crate::contains::proved(f, &v, &self.region);
                     // `certified()` includes the rigorous check of every Gram block.
                     let ok = sol.certified()
                         && robust

@@ -70,7 +70,7 @@ fn named_matrices(f: &Formulation, p: &DMatrix<f64>, at: &str) -> Vec<(String, D
 }
 
 /// Grid points of `bx`, `GRID` per variable (its corners included).
-fn grid(bx: &NamedBox) -> Vec<Vec<(String, f64)>> {
+pub(crate) fn grid(bx: &NamedBox) -> Vec<Vec<(String, f64)>> {
     let mut points = vec![Vec::new()];
     for (name, iv) in bx.iter() {
         let mut next = Vec::new();
@@ -120,7 +120,12 @@ pub fn quadratic_margins(
 /// ([`Polynomial::quadratic_form_entries`]) is a polynomial in `t` and `V̂`'s reference states,
 /// enclosed by [`funnel_core::taylor::poly_range`] with `t` a point. `None` if `V̂` has a term
 /// not quadratic in `e` (the formulation makes none).
-fn entry_enclosures(f: &Formulation, v: &Polynomial, t: f64, cell: &NamedBox) -> Option<(Vec<f64>, Vec<f64>)> {
+pub(crate) fn entry_enclosures(
+    f: &Formulation,
+    v: &Polynomial,
+    t: f64,
+    cell: &NamedBox,
+) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = f.evars.len();
     let mut domain = cell.clone();
     domain.set(TIME, Enclosure::point(t));
@@ -167,7 +172,7 @@ fn cell_proved(f: &Formulation, lo: &[f64], hi: &[f64]) -> bool {
 }
 
 /// `cell` halved along its widest side.
-fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
+pub(crate) fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
     let (name, iv) = cell.iter().max_by(|a, b| a.1.width().total_cmp(&b.1.width()))?;
     if iv.width() <= 0.0 {
         return None;

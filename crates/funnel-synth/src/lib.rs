@@ -56,6 +56,7 @@
 pub mod alternation;
 pub mod bisection;
 pub mod containment;
+pub mod contains;
 pub mod defaults;
 pub mod error;
 mod lumping;
@@ -224,6 +225,9 @@ pub struct SynthesisOptions {
     /// SDPs with one and 0.741 in 115 with two, the vehicle 0.793 in 52 and 0.794 in 84, but
     /// θ_r ≤ 0.9 0.460 in 82 and 0.388 in 93 (docs/BENCHMARKS.md).
     pub threads: Option<usize>,
+    /// The folder relative paths in the spec are read from (`[synthesis].contains`): the spec
+    /// file's own, for a spec read from a file; `None` is the current folder.
+    pub base_dir: Option<std::path::PathBuf>,
 }
 
 /// Most threads (region scales per bisection round) a synthesis uses.
@@ -319,7 +323,8 @@ pub fn synthesize(
     let t0 = Instant::now();
     let (resolved, mut choices) = defaults::resolve(system, spec)?;
     let spec = &resolved;
-    let f = Formulation::new(system, spec)?;
+    let mut f = Formulation::new(system, spec)?;
+    f.contained = contains::resolve(&f, spec, options.base_dir.as_deref())?;
     choices.extend(f.choices.iter().cloned());
     if !choices.is_empty() {
         progress(&ProgressEvent::Chosen(choices.clone()));
@@ -338,7 +343,8 @@ pub fn synthesize(
                 stage.simple, stage.keys
             )));
             let t = Instant::now();
-            let fs = Formulation::new(system, &stage.spec)?;
+            let mut fs = Formulation::new(system, &stage.spec)?;
+            fs.contained = contains::resolve(&fs, &stage.spec, options.base_dir.as_deref())?;
             setup_time += t.elapsed();
             let (mut b, setup) = run_bisection(&fs, &stage.spec, options, &mut sdps, progress)?;
             setup_time += setup;

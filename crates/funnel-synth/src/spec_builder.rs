@@ -320,6 +320,23 @@ impl<'a> SynthesisSpecBuilder<'a> {
         self.set_bool("simpler_first", on)
     }
 
+    /// Appends to `contains`: the funnel must contain `{V̂_B ≤ level·β_B}` of the generator in
+    /// the file `generator` (relative paths from [`crate::SynthesisOptions::base_dir`]), over
+    /// the clock window `clock` of a time-varying generator (`None`: its whole horizon).
+    pub fn contains(&mut self, generator: &str, level: f64, clock: Option<(f64, f64)>) -> &mut Self {
+        let mut entry = toml::Table::new();
+        entry.insert("generator".into(), toml::Value::String(generator.to_string()));
+        entry.insert("level".into(), toml::Value::Float(level));
+        if let Some((t0, t1)) = clock {
+            entry.insert("clock".into(), interval(t0, t1));
+        }
+        let list = self.table.entry("contains".to_string()).or_insert_with(|| toml::Value::Array(Vec::new()));
+        if let toml::Value::Array(a) = list {
+            a.push(toml::Value::Table(entry));
+        }
+        self
+    }
+
     /// `max_gram_order`: refuse SDPs whose estimated largest Gram block is larger.
     pub fn max_gram_order(&mut self, order: u32) -> &mut Self {
         self.set_uint("max_gram_order", order)
@@ -378,7 +395,8 @@ mod tests {
             .simpler_first(true)
             .max_gram_order(150)
             .max_sdp_columns(100_000)
-            .max_sdp_memory_mb(4096);
+            .max_sdp_memory_mb(4096)
+            .contains("other.json", 1.0, None);
         let mut set: Vec<&str> = b.table().keys().map(String::as_str).collect();
         let mut known = crate::spec::KEYS.to_vec();
         set.sort_unstable();

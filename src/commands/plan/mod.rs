@@ -14,7 +14,7 @@ mod trajopt;
 mod waypoints;
 
 pub(crate) use args::PlanArgs;
-pub(crate) use output::quantile;
+pub(crate) use output::{quantile, PlanFiles};
 
 use anyhow::{Context, Result};
 use funnel_core::FunnelGenerator;

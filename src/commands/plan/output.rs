@@ -4,6 +4,7 @@
 use super::args::PlanArgs;
 use anyhow::{Context, Result};
 use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
+use std::path::{Path, PathBuf};
 
 /// Exit code when no plan was found within the limits.
 pub(super) const EXIT_NO_PLAN: u8 = 5;
@@ -21,30 +22,54 @@ pub(crate) fn write_outputs(
     tree: Vec<Vec<[f64; 2]>>,
     runs: Vec<Vec<(f64, [f64; 2])>>,
 ) -> Result<()> {
-    if let Some(out) = &a.output {
-        p.save(out)?;
+    let files = PlanFiles { plan: a.output.as_deref(), svg: a.svg.as_deref(), mcap: a.mcap.as_deref() };
+    for written in files.write(p, tree, runs)? {
         if !a.json {
-            outln!("wrote {}", out.display());
-        }
-    }
-    if a.svg.is_some() || a.mcap.is_some() {
-        let mut view = PlanView::of(p)?;
-        view.tree = tree;
-        view.runs = runs;
-        if let Some(svg) = &a.svg {
-            write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
-            if !a.json {
-                outln!("wrote {}", svg.display());
-            }
-        }
-        if let Some(m) = &a.mcap {
-            write_mcap(&view, m)?;
-            if !a.json {
-                outln!("wrote {}", m.display());
-            }
+            outln!("wrote {}", written.display());
         }
     }
     Ok(())
+}
+
+/// Where a plan and its pictures go (each optional).
+pub(crate) struct PlanFiles<'a> {
+    /// The plan file (`funnelgen.plan/1`).
+    pub plan: Option<&'a Path>,
+    /// The SVG picture.
+    pub svg: Option<&'a Path>,
+    /// The MCAP log (Foxglove schemas).
+    pub mcap: Option<&'a Path>,
+}
+
+impl PlanFiles<'_> {
+    /// Writes plan `p` (atomically) and its pictures, with the planner's `tree` and closed-loop
+    /// `runs` drawn; returns the paths written, in that order.
+    pub(crate) fn write(
+        &self,
+        p: &funnel_rrt::Plan,
+        tree: Vec<Vec<[f64; 2]>>,
+        runs: Vec<Vec<(f64, [f64; 2])>>,
+    ) -> Result<Vec<PathBuf>> {
+        let mut written = Vec::new();
+        if let Some(out) = self.plan {
+            p.save(out)?;
+            written.push(out.to_path_buf());
+        }
+        if self.svg.is_some() || self.mcap.is_some() {
+            let mut view = PlanView::of(p)?;
+            view.tree = tree;
+            view.runs = runs;
+            if let Some(svg) = self.svg {
+                write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+                written.push(svg.to_path_buf());
+            }
+            if let Some(m) = self.mcap {
+                write_mcap(&view, m)?;
+                written.push(m.to_path_buf());
+            }
+        }
+        Ok(written)
+    }
 }
 
 /// The `q`-quantile of sorted values (nearest rank).

@@ -71,6 +71,10 @@ pub struct Formulation {
     pub degree_v_ref: u32,
     /// The degree of `V̂` in the errors: 2 (`V̂ = eᵀPe`) or 4 (terms of degree 2 to 4 in `e`).
     pub degree_v: u32,
+    /// Funnels of other generators `V̂` must contain (`[synthesis].contains`, resolved by
+    /// [`crate::contains::resolve`]; empty until then): imposed by the V̂ step, proved on
+    /// acceptance.
+    pub contained: Vec<crate::contains::ContainedFunnel>,
 }
 
 /// The time variable of time-varying generators.
@@ -278,6 +282,7 @@ impl Formulation {
             rate_vars,
             degree_v_ref: spec.degree_v_ref,
             degree_v: spec.degree_v,
+            contained: Vec::new(),
         };
         f.lqr_v = f.symmetrize(&f.lqr_quadratic(spec)?).with_vars(&f.vvars)?;
         Ok(f)

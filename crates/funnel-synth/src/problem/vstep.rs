@@ -83,14 +83,8 @@ impl VStep {
             f.check_times()
                 .into_iter()
                 .map(|t| {
-                    let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
-                    for (m, c) in v.terms() {
-                        let mut e = m.exponents().to_vec();
-                        let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
-                        terms.push((e, c.clone() * w));
-                    }
                     let at = if f.horizon.is_some() { format!(" (t = {t})") } else { String::new() };
-                    Ok((at, AffinePolynomial::from_terms(f.evars.clone(), terms)?))
+                    Ok((at, v_at_time(f, &v, t)?))
                 })
                 .collect::<Result<Vec<_>>>()?
         } else {
@@ -135,6 +129,16 @@ impl VStep {
                 )?;
             }
         }
+        // Switch-aware synthesis: eᵀMe − V̂(t) ≥ 0 for every funnel {eᵀMe ≤ 1} to contain, at
+        // the ends of its clock window (with the 0.1 % back-off; proved on acceptance,
+        // crate::contains::proved).
+        for c in &f.contained {
+            let m = AffinePolynomial::from(&c.quadratic_form(f, 1.0 - 1e-3)?);
+            for &t in &c.times {
+                let ve = if f.vref_vars.is_empty() { v_at_time(f, &v, t)? } else { v.clone() };
+                require(&mut prog, c.condition_name(f, t), &m - &ve)?;
+            }
+        }
         let solver = SosSolver::new(&prog, settings.clone())?;
         Ok(VStep { solver, v, k, lambda, sigma, objective, region })
     }
@@ -164,6 +168,18 @@ impl VStep {
         let v = sol.polynomial(&self.v);
         Ok((sol, g, v))
     }
+}
+
+/// `V̂` at clock `t` over the errors alone (`V̂` itself without a horizon): `V̂` is affine in `t`,
+/// so conditions affine in `V̂` hold on a clock window when they hold at both its ends.
+fn v_at_time(f: &Formulation, v: &AffinePolynomial, t: f64) -> Result<AffinePolynomial> {
+    let mut terms: Vec<(Vec<u32>, funnel_sos::expr::AffineExpr)> = Vec::new();
+    for (m, c) in v.terms() {
+        let mut e = m.exponents().to_vec();
+        let w = if f.horizon.is_some() { t.powi(e.pop().unwrap_or(0) as i32) } else { 1.0 };
+        terms.push((e, c.clone() * w));
+    }
+    Ok(AffinePolynomial::from_terms(f.evars.clone(), terms)?)
 }
 
 /// The terms of `v` of degree exactly `d` (of a `V̂` over the errors alone).

@@ -1,5 +1,6 @@
 //! The typed `[synthesis]` table ([`SynthesisSpec`]) and the defaults of its size limits.
 
+use super::contains::ContainsSpec;
 use super::unset::UnsetKeys;
 use funnel_core::{Interval, TimePolynomial};
 
@@ -96,4 +97,6 @@ pub struct SynthesisSpec {
     pub max_sdp_columns: u32,
     /// Most estimated memory of the dense KKT blocks of one SDP, MiB.
     pub max_sdp_memory_mb: u32,
+    /// Funnels of other generators the funnel must contain (switch-aware synthesis).
+    pub contains: Vec<ContainsSpec>,
 }

@@ -52,6 +52,10 @@
 //! max_gram_order = 150        # refuse SDPs whose estimated largest Gram block is larger
 //! max_sdp_columns = 100000    # … that have more decision variables (estimated)
 //! max_sdp_memory_mb = 4096    # … whose dense KKT blocks need more memory (estimated, MiB)
+//! contains = [{ generator = "bicycle.json", level = 1.0, clock = [0.6, 1.0] }]
+//!                             # switch-aware synthesis: the funnel must contain the level-1
+//!                             # funnel of that generator at every clock in [0.6, 1]
+//!                             # ([`ContainsSpec`], [`crate::contains`]); default: none
 //! ```
 //!
 //! From Rust the same table is set up key by key with [`SynthesisSpec::builder`]
@@ -82,6 +86,7 @@
 //!   `e_theta`);
 //! * an unknown key, with the closest known key suggested.
 
+mod contains;
 mod data;
 mod limits;
 mod message;
@@ -89,6 +94,7 @@ mod read;
 mod region;
 mod unset;
 
+pub use contains::ContainsSpec;
 pub use data::{SynthesisSpec, DEFAULT_MAX_GRAM_ORDER, DEFAULT_MAX_SDP_COLUMNS, DEFAULT_MAX_SDP_MEMORY_MB};
 pub(crate) use limits::MAX_DEGREE_LAMBDA;
 pub use limits::{MAX_MAGNITUDE, MIN_WIDTH};

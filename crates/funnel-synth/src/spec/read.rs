@@ -182,6 +182,7 @@ pub(crate) const KEYS: &[&str] = &[
     "max_gram_order",
     "max_sdp_columns",
     "max_sdp_memory_mb",
+    "contains",
 ];
 
 fn boolean(t: &toml::Table, key: &str, default: bool) -> Result<bool> {
@@ -491,6 +492,10 @@ impl SynthesisSpec {
             max_gram_order: uint(t, "max_gram_order", DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,
             max_sdp_columns: uint(t, "max_sdp_columns", DEFAULT_MAX_SDP_COLUMNS, 1..=u32::MAX)?,
             max_sdp_memory_mb: uint(t, "max_sdp_memory_mb", DEFAULT_MAX_SDP_MEMORY_MB, 1..=u32::MAX)?,
+            contains: match t.get("contains") {
+                None => Vec::new(),
+                Some(v) => super::contains::parse(v, horizon)?,
+            },
         };
         if let Some(v) = t.get("v_ref_states") {
             spec.v_ref_states = Some(v_ref_states(system, &spec, v)?);
