@@ -120,12 +120,7 @@ pub fn quadratic_margins(
 /// ([`Polynomial::quadratic_form_entries`]) is a polynomial in `t` and `V̂`'s reference states,
 /// enclosed by [`funnel_core::taylor::poly_range`] with `t` a point. `None` if `V̂` has a term
 /// not quadratic in `e` (the formulation makes none).
-pub(crate) fn entry_enclosures(
-    f: &Formulation,
-    v: &Polynomial,
-    t: f64,
-    cell: &NamedBox,
-) -> Option<(Vec<f64>, Vec<f64>)> {
+fn entry_enclosures(f: &Formulation, v: &Polynomial, t: f64, cell: &NamedBox) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = f.evars.len();
     let mut domain = cell.clone();
     domain.set(TIME, Enclosure::point(t));
@@ -172,7 +167,7 @@ fn cell_proved(f: &Formulation, lo: &[f64], hi: &[f64]) -> bool {
 }
 
 /// `cell` halved along its widest side.
-pub(crate) fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
+fn halves(cell: &NamedBox) -> Option<(NamedBox, NamedBox)> {
     let (name, iv) = cell.iter().max_by(|a, b| a.1.width().total_cmp(&b.1.width()))?;
     if iv.width() <= 0.0 {
         return None;
@@ -196,22 +191,33 @@ pub fn quadratic_proved(f: &Formulation, v: &Polynomial, region: &[(String, Time
     if bx.len() != f.vref_vars.len() {
         return false;
     }
-    for t in f.check_times() {
-        let mut cells = vec![bx.clone()];
-        let mut count = 1;
-        while let Some(cell) = cells.pop() {
-            let Some((lo, hi)) = entry_enclosures(f, v, t, &cell) else { return false };
-            if cell_proved(f, &lo, &hi) {
-                continue;
-            }
-            if count >= MAX_CELLS {
-                return false;
-            }
-            let Some((a, b)) = halves(&cell) else { return false };
-            cells.push(a);
-            cells.push(b);
-            count += 1;
+    f.check_times().into_iter().all(|t| proved_on_cells(f, v, t, &bx, &|lo, hi| cell_proved(f, lo, hi)))
+}
+
+/// Whether `test` proves its matrices on the whole box `bx` at clock `t`: `test` gets the
+/// enclosures `[lo, hi]` of `P`'s entries on a cell ([`entry_enclosures`]); a cell it does not
+/// prove is halved along its widest side, up to [`MAX_CELLS`] cells.
+pub(crate) fn proved_on_cells(
+    f: &Formulation,
+    v: &Polynomial,
+    t: f64,
+    bx: &NamedBox,
+    test: &dyn Fn(&[f64], &[f64]) -> bool,
+) -> bool {
+    let mut cells = vec![bx.clone()];
+    let mut count = 1;
+    while let Some(cell) = cells.pop() {
+        let Some((lo, hi)) = entry_enclosures(f, v, t, &cell) else { return false };
+        if test(&lo, &hi) {
+            continue;
         }
+        if count >= MAX_CELLS {
+            return false;
+        }
+        let Some((a, b)) = halves(&cell) else { return false };
+        cells.push(a);
+        cells.push(b);
+        count += 1;
     }
     true
 }

@@ -21,7 +21,7 @@
 //! whose `V̂` is a quadratic form in the errors with constant coefficients, inside this spec's
 //! tracking box (else no funnel in the box contains it, and [`resolve`] says so).
 
-use crate::containment::{entry_enclosures, grid, halves, reference_box, MAX_CELLS};
+use crate::containment::{grid, proved_on_cells, reference_box};
 use crate::error::{Result, SynthError};
 use crate::problem::Formulation;
 use crate::spec::{ContainsSpec, SynthesisSpec};
@@ -224,28 +224,15 @@ pub fn proved(f: &Formulation, v: &Polynomial, region: &[(String, TimePolynomial
         return false;
     }
     let n = f.evars.len();
-    for c in &f.contained {
-        for &t in &c.times {
-            let mut cells = vec![bx.clone()];
-            let mut count = 1;
-            while let Some(cell) = cells.pop() {
-                let Some((p_lo, p_hi)) = entry_enclosures(f, v, t, &cell) else { return false };
+    f.contained.iter().all(|c| {
+        c.times.iter().all(|&t| {
+            proved_on_cells(f, v, t, &bx, &|p_lo, p_hi| {
                 // M − P ∈ [M_lo − P_hi, M_hi − P_lo], rounded outward.
-                let d_lo: Vec<f64> = c.lo.iter().zip(&p_hi).map(|(m, p)| sub_down(*m, *p)).collect();
-                let d_hi: Vec<f64> = c.hi.iter().zip(&p_lo).map(|(m, p)| sub_up(*m, *p)).collect();
+                let d_lo: Vec<f64> = c.lo.iter().zip(p_hi).map(|(m, p)| sub_down(*m, *p)).collect();
+                let d_hi: Vec<f64> = c.hi.iter().zip(p_lo).map(|(m, p)| sub_up(*m, *p)).collect();
                 let r = d_lo.iter().zip(&d_hi).map(|(l, h)| sub_up(*h, *l)).fold(0.0, f64::max);
-                if verify_pd(&d_lo, n, r).is_ok() {
-                    continue;
-                }
-                if count >= MAX_CELLS {
-                    return false;
-                }
-                let Some((a, b)) = halves(&cell) else { return false };
-                cells.push(a);
-                cells.push(b);
-                count += 1;
-            }
-        }
-    }
-    true
+                verify_pd(&d_lo, n, r).is_ok()
+            })
+        })
+    })
 }
