@@ -335,11 +335,7 @@ pub(crate) fn synthesize_with_progress(
 fn containment_lines(g: &FunnelGenerator, spec: &SynthesisSpec, base: Option<&Path>) -> Result<Vec<String>> {
     let mut out = Vec::new();
     for c in &spec.contains {
-        let path = match base {
-            Some(b) if Path::new(&c.generator).is_relative() => b.join(&c.generator),
-            _ => PathBuf::from(&c.generator),
-        };
-        let other = FunnelGenerator::load(&path)?;
+        let other = FunnelGenerator::load(&c.path(base))?;
         let (ea, eb) = (g.evaluator()?, other.evaluator()?);
         let (t0, t1) = c.clock.unwrap_or((0.0, g.horizon.unwrap_or(0.0)));
         let mut worst: f64 = 0.0;

@@ -71,10 +71,7 @@ fn resolve_one(
             "needs a quadratic V̂ (degree_v = 2): the containment of a quartic funnel is not formulated",
         ));
     }
-    let path = match base {
-        Some(b) if Path::new(&c.generator).is_relative() => b.join(&c.generator),
-        _ => Path::new(&c.generator).to_path_buf(),
-    };
+    let path = c.path(base);
     let g = FunnelGenerator::load(&path)
         .map_err(|e| spec_error(i, ".generator", format!("cannot read `{}`: {e}", path.display())))?;
     let name = format!("`{}`", c.generator);

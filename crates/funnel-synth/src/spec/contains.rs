@@ -24,6 +24,18 @@ pub struct ContainsSpec {
     pub clock: Option<(f64, f64)>,
 }
 
+impl ContainsSpec {
+    /// The generator file: `generator` itself when absolute, else under `base` (the current
+    /// folder when `None`).
+    pub fn path(&self, base: Option<&std::path::Path>) -> std::path::PathBuf {
+        let own = std::path::Path::new(&self.generator);
+        match base {
+            Some(b) if own.is_relative() => b.join(own),
+            _ => own.to_path_buf(),
+        }
+    }
+}
+
 /// Parses `contains` for a generator with `horizon`.
 pub(super) fn parse(v: &toml::Value, horizon: Option<f64>) -> Result<Vec<ContainsSpec>> {
     let list = v.as_array().ok_or_else(|| {
