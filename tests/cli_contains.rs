@@ -4,19 +4,13 @@
 //! requirement cannot be met or read is refused naming the entry, with nothing written.
 
 mod common;
-use common::funnel;
+use common::{fresh_folder, funnel, s};
 use funnel_core::FunnelGenerator;
 use std::path::{Path, PathBuf};
 
+/// A fresh folder for one test.
 fn folder(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("funnel-contains-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    fresh_folder("contains", test)
 }
 
 fn root(path: &str) -> PathBuf {

@@ -7,7 +7,7 @@
 //! they were skipped.
 
 mod common;
-use common::funnel;
+use common::{fresh_folder, funnel, s};
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -18,14 +18,7 @@ const SCALAR: &str = include_str!("fixtures/scalar.toml");
 
 /// A fresh folder for one test.
 fn folder(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("funnel-reliability-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    fresh_folder("reliability", test)
 }
 
 /// Temporary files the atomic writer or the output check could have left in `dir`.

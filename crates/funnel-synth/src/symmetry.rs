@@ -87,21 +87,10 @@ fn parity_conditions(
 /// variables that occur and of the inputs; the first in enumeration order wins (masks in
 /// increasing order, bit `i` the `i`-th of errors, symmetric region variables, remainders,
 /// then the symmetric inputs). The variable names are distinct: they are one polynomial ring's.
+///
+/// `symmetric` says which region variables have boxes symmetric about 0
+/// ([`SynthesisSpec::symmetric_about_zero`]): only those may flip.
 pub(super) fn detect_symmetry(
-    f0: &[Polynomial],
-    fu: &[Vec<Polynomial>],
-    evars: &[String],
-    region_vars: &[String],
-    unit_vars: &[String],
-    input_bounds: &[Interval],
-    spec: &SynthesisSpec,
-) -> Option<Symmetry> {
-    detect_with(f0, fu, evars, region_vars, unit_vars, input_bounds, &|v| spec.symmetric_about_zero(v))
-}
-
-/// [`detect_symmetry`] with the region variables whose boxes are symmetric about 0 given by
-/// `symmetric`.
-fn detect_with(
     f0: &[Polynomial],
     fu: &[Vec<Polynomial>],
     evars: &[String],
@@ -258,7 +247,7 @@ mod tests {
             let bounds = [Interval::new(-1.0, 1.0), Interval::new(0.0, 1.0)];
             let region: Vec<String> = vec!["r".into(), "w".into()];
             let expected = detect_by_polynomials(&f0, &fu, &evars, &cands, &[0], 2);
-            let got = detect_with(&f0, &fu, &evars, &region, &[], &bounds, &|_| true);
+            let got = detect_symmetry(&f0, &fu, &evars, &region, &[], &bounds, &|_| true);
             let got_mask = got.map(|s| {
                 let mut m =
                     cands.iter().enumerate().filter(|(_, c)| s.flipped.contains(c)).fold(0u64, |m, (i, _)| m | 1 << i);

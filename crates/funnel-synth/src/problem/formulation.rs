@@ -251,8 +251,10 @@ impl Formulation {
             }
         }
         let symmetry = if spec.symmetry {
-            detect_symmetry(&f0, &fu, &evars, &region_vars, &unit_vars, &system.input_bounds, spec)
-                .and_then(|s| extend_to_rates(s, &vref_vars, &vref_rates, &rate_vars, spec))
+            detect_symmetry(&f0, &fu, &evars, &region_vars, &unit_vars, &system.input_bounds, &|v| {
+                spec.symmetric_about_zero(v)
+            })
+            .and_then(|s| extend_to_rates(s, &vref_vars, &vref_rates, &rate_vars, spec))
         } else {
             None
         };

@@ -64,32 +64,32 @@ pub(super) fn derive(
     let spec = SynthesisSpec::from_system(&system).map_err(derive_error)?;
     same("tracking_bounds", &g.tracking_bounds, &spec.tracking)?;
     same("horizon", &g.horizon, &spec.horizon)?;
-    let mut resolved = match keys {
+    let resolved = match keys {
         Some(k) => spec.with_formulation_keys(k),
         None => crate::defaults::resolve(&system, &spec).map_err(derive_error)?.0,
     };
     // The stage synthesis kept: the spec's own, or its simpler V̂ (`lib.rs`' SimplerStage).
-    if degree_v != resolved.degree_v {
-        if !(degree_v == 2 && resolved.degree_v > 2 && resolved.simpler_first) {
-            return Err(ProofFailure::Metadata {
-                field: "certificate.proof.degree_v",
-                file: degree_v.to_string(),
-                derived: format!("degree_v = {} (or 2 with simpler_first)", resolved.degree_v),
-            });
+    let resolved = if (degree_v, degree_v_ref) == (resolved.degree_v, resolved.degree_v_ref) {
+        resolved
+    } else {
+        match crate::SimplerStage::of(&resolved) {
+            Some(stage) if (stage.spec.degree_v, stage.spec.degree_v_ref) == (degree_v, degree_v_ref) => stage.spec,
+            _ if degree_v != resolved.degree_v => {
+                return Err(ProofFailure::Metadata {
+                    field: "certificate.proof.degree_v",
+                    file: degree_v.to_string(),
+                    derived: format!("degree_v = {} (or 2 with simpler_first)", resolved.degree_v),
+                })
+            }
+            _ => {
+                return Err(ProofFailure::Metadata {
+                    field: "certificate.proof.degree_v_ref",
+                    file: degree_v_ref.to_string(),
+                    derived: format!("degree_v_ref = {} (or 0 with simpler_first)", resolved.degree_v_ref),
+                })
+            }
         }
-        resolved.degree_v = 2;
-    }
-    if degree_v_ref != resolved.degree_v_ref {
-        if !(degree_v_ref == 0 && resolved.degree_v_ref > 0 && resolved.simpler_first) {
-            return Err(ProofFailure::Metadata {
-                field: "certificate.proof.degree_v_ref",
-                file: degree_v_ref.to_string(),
-                derived: format!("degree_v_ref = {} (or 0 with simpler_first)", resolved.degree_v_ref),
-            });
-        }
-        resolved.degree_v_ref = 0;
-        resolved.v_ref_states = None;
-    }
+    };
     let f = Formulation::new(&system, &resolved).map_err(derive_error)?;
     let region = region_of(g, &resolved)?;
     let v = (1.0 / g.beta) * &g.v;
