@@ -1,8 +1,10 @@
 //! End-to-end syntheses, spec → certified generator: the pendulum (examples/pendulum.toml and
 //! examples/pendulum_cubic.toml, θ_r ∈ [−0.5, 0.5], the built-in's quadratic K̂ and the cubic
 //! one `funnel reproduce` runs; examples/pendulum_theta09.toml, θ_r ∈ [−0.9, 0.9]) and the vehicle's
-//! manoeuvring task (examples/bicycle.toml). Prints one instrumented run of each (the bound,
-//! the SDP count, the time per SDP), then criterion.
+//! manoeuvring task (examples/bicycle.toml); and the example robots that synthesis scales to
+//! (examples/robots/: the quadrotor, 6 states, an LMI design split per axis; the Dubins
+//! airplane, 5 states; the steering car). Prints one instrumented run of each (the bound, the
+//! SDP count, the time per SDP, the largest Gram block), then criterion.
 //!
 //! Run: `cargo bench --bench synthesis`
 
@@ -22,8 +24,9 @@ fn load(file: &str) -> (System, SynthesisSpec) {
 fn single_run(name: &str, system: &System, spec: &SynthesisSpec, opts: &SynthesisOptions, every_sdp: bool) {
     let r = synthesize(system, spec, opts, &mut |_| {}).unwrap();
     let n = r.sdps.len();
+    let largest = r.sdps.iter().flat_map(|s| s.sizes.psd_orders.iter().copied()).max().unwrap_or(0);
     println!(
-        "{name}: bracket {:?}, {n} SDPs, total {:.3} s (setup {:.1} ms, SDPs {:.3} s, {:.1} ms per SDP)",
+        "{name}: bracket {:?}, {n} SDPs, largest Gram block {largest}, total {:.3} s (setup {:.1} ms, SDPs {:.3} s, {:.1} ms per SDP)",
         r.bracket(),
         r.total_time.as_secs_f64(),
         r.setup_time.as_secs_f64() * 1e3,
@@ -45,6 +48,9 @@ fn bench(c: &mut Criterion) {
         ("pendulum theta_r<=0.5 cubic K end to end", "pendulum_cubic.toml", false),
         ("pendulum theta_r<=0.9 end to end", "pendulum_theta09.toml", false),
         ("vehicle manoeuvring end to end", "bicycle.toml", false),
+        ("quadrotor end to end", "robots/quadrotor.toml", false),
+        ("airplane end to end", "robots/airplane.toml", false),
+        ("steering car end to end", "robots/steering_car.toml", false),
     ];
     let mut g = c.benchmark_group("synthesis");
     g.sample_size(10).measurement_time(Duration::from_secs(60));

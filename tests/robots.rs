@@ -108,6 +108,14 @@ fn the_car_with_a_steering_angle_synthesises_plans_and_checks() {
 }
 
 #[test]
+fn the_flying_robots_synthesise_and_verify() {
+    // A quadrotor (a 3D double integrator with drag and gusts, 6 states) and a Dubins airplane
+    // (heading from +x, height, airspeed, crosswind; 5 states), each from problem data only.
+    synthesise_and_verify("quadrotor");
+    synthesise_and_verify("airplane");
+}
+
+#[test]
 fn both_heading_conventions_certify_the_same_funnel() {
     let x = load(Path::new("tests/fixtures/robots/unicycle.json"));
     let y = load(Path::new("tests/fixtures/robots/unicycle_y.json"));

@@ -280,10 +280,12 @@ pub(crate) fn synthesize_with_progress(
                     }
                 }
             }
-            ProgressEvent::Planned(_) | ProgressEvent::Stage(_) if !verbose => match &plain {
-                Some(h) => h.line(&ev.to_string()),
-                None => bar.println(ev.to_string()),
-            },
+            ProgressEvent::Symmetry(_) | ProgressEvent::Planned(_) | ProgressEvent::Stage(_) if !verbose => {
+                match &plain {
+                    Some(h) => h.line(&ev.to_string()),
+                    None => bar.println(ev.to_string()),
+                }
+            }
             ProgressEvent::Sdp(rec) => {
                 sdps += 1;
                 bar.inc(1);

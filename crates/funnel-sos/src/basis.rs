@@ -329,6 +329,33 @@ pub fn parity_blocks(basis: &[Monomial], flipped: &[bool]) -> Vec<Vec<Monomial>>
     vec![even, odd]
 }
 
+/// Splits a basis into the parity classes of a group of sign symmetries given by generators,
+/// `flipped[g][i]` whether generator `g` flips variable `i` (exponents aligned with each
+/// `flipped[g]`): one block per class `c` (bit `g` of `c` set when the monomial is odd under
+/// generator `g`), in increasing `c`, empty classes included. With one generator it is
+/// [`parity_blocks`]. A polynomial invariant under the group that is `mᵀQm` with `Q ⪰ 0` is
+/// also the sum over the classes (average `Q` over the group: a cross block between two
+/// classes changes sign under a generator that separates them, and cancels), so the
+/// block-diagonal Gram loses nothing.
+pub fn class_blocks(basis: &[Monomial], flipped: &[Vec<bool>]) -> Vec<Vec<Monomial>> {
+    if let [one] = flipped {
+        return parity_blocks(basis, one);
+    }
+    let mut blocks: Vec<Vec<Monomial>> = vec![Vec::new(); 1 << flipped.len()];
+    for m in basis {
+        let class = flipped.iter().enumerate().fold(0usize, |c, (g, f)| {
+            let odd = m.exponents().iter().zip(f).filter(|(_, f)| **f).fold(false, |p, (a, _)| p ^ (a % 2 == 1));
+            if odd {
+                c | 1 << g
+            } else {
+                c
+            }
+        });
+        blocks[class].push(m.clone());
+    }
+    blocks
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -152,6 +152,10 @@ pub enum ProgressEvent {
     /// The tuning keys the spec left out were chosen from the system: one line per key, what
     /// and why ([`defaults`]). Sent first, only when something was chosen.
     Chosen(Vec<String>),
+    /// The sign symmetries found in the error dynamics, in words ([`problem::Symmetry::describe`]):
+    /// each splits every Gram block by parity. Sent before [`ProgressEvent::Planned`], only when
+    /// there is one.
+    Symmetry(String),
     /// The SDP sizes were estimated and are within the spec's limits; the programs are built
     /// next, then solved.
     Planned(SizeEstimate),
@@ -194,6 +198,7 @@ impl fmt::Display for ProgressEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ProgressEvent::Chosen(c) => write!(f, "chosen from the system: {}", c.join("; ")),
+            ProgressEvent::Symmetry(s) => write!(f, "symmetry: {s}"),
             ProgressEvent::Planned(e) => write!(f, "SDP sizes (estimated upper bounds): {e}"),
             ProgressEvent::Stage(s) => write!(f, "stage: {s}"),
             ProgressEvent::AttemptStarted { p } => write!(f, "p = {p:.4}: start"),
@@ -328,6 +333,9 @@ pub fn synthesize(
     choices.extend(f.choices.iter().cloned());
     if !choices.is_empty() {
         progress(&ProgressEvent::Chosen(choices.clone()));
+    }
+    if let Some(s) = &f.symmetry {
+        progress(&ProgressEvent::Symmetry(s.describe()));
     }
     let size_estimate = SizeEstimate::new(&f, spec);
     size_estimate.check(spec)?;

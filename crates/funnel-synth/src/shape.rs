@@ -43,7 +43,9 @@ impl ShapeSpace {
         let root =
             &eig.eigenvectors * DMatrix::from_diagonal(&eig.eigenvalues.map(f64::sqrt)) * eig.eigenvectors.transpose();
         let even = |i: usize, j: usize| {
-            f.symmetry.as_ref().is_none_or(|s| s.flipped.contains(&f.evars[i]) == s.flipped.contains(&f.evars[j]))
+            f.symmetry.as_ref().is_none_or(|s| {
+                s.generators.iter().all(|g| g.flipped.contains(&f.evars[i]) == g.flipped.contains(&f.evars[j]))
+            })
         };
         let entries = (0..n)
             .flat_map(|j| (0..=j).map(move |i| (i, j)))

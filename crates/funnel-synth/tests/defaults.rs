@@ -134,3 +134,77 @@ fn the_free_multiplier_rises_to_the_degree_of_the_dynamics() {
     println!("quintic with degree_lambda = 2: {reason}");
     assert!(reason.contains("infeasible"), "{reason}");
 }
+
+/// Loads one of the example robots (examples/robots/NAME.toml).
+fn robot(name: &str) -> (System, SynthesisSpec) {
+    load(&format!("robots/{name}.toml"))
+}
+
+#[test]
+fn a_quadrotor_is_an_lmi_design_split_per_axis() {
+    let (system, spec) = robot("quadrotor");
+    let (chosen, why) = resolve(&system, &spec).unwrap();
+    // Affine error dynamics: linear K̂ and constant multipliers, every condition a quadratic form.
+    let keys = (chosen.degree_k, chosen.degree_lambda, chosen.degree_multiplier, chosen.degree_input_multiplier);
+    assert_eq!(keys, (1, 0, 0, 0), "{why:?}");
+    assert!(why.len() == 1 && why[0].contains("affine"), "{why:?}");
+    // One sign flip per axis: (e_p, e_v, a_r, w) of x, of y, of z, each with its own input.
+    let f = Formulation::new(&system, &chosen).unwrap();
+    let s = f.symmetry.as_ref().expect("the axes are symmetries");
+    assert_eq!(s.generators.len(), 3, "{}", s.describe());
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let g = s.generators.iter().find(|g| g.flipped.contains(&format!("e_p{axis}"))).expect("an axis flip");
+        let mut want = vec![format!("e_p{axis}"), format!("e_v{axis}"), format!("a{axis}_r"), format!("w{axis}")];
+        want.sort();
+        let mut got = g.flipped.clone();
+        got.sort();
+        assert_eq!(got, want);
+        assert_eq!(g.input_odd, (0..3).map(|j| j == k).collect::<Vec<_>>());
+    }
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    let g = r.generator.as_ref().expect("certified");
+    assert!(g.certificate.is_certified());
+    assert_eq!(g.certificate.check, Some(funnel_core::generator::SosCheckLevel::Rigorous));
+    // The whole of region_max, in two SDPs whose Gram blocks are at most 1 + 3 + 3 + 3: the
+    // decrease condition's basis (1, e, w) split per axis (before: one block of order 55).
+    assert_eq!(r.p_certified, Some(spec.p_max), "{:?}", r.bracket());
+    let largest = r.sdps.iter().flat_map(|s| s.sizes.psd_orders.iter().copied()).max().unwrap();
+    assert!(largest <= 10, "largest Gram block {largest}");
+    // V̂ has no term coupling two axes; K̂ of each axis reads only its own errors.
+    let axis = |v: &str| {
+        let name = v.trim_end_matches("_r");
+        ["x", "y", "z"].iter().position(|a| name.ends_with(a)).unwrap_or_else(|| panic!("`{v}`: no axis"))
+    };
+    let coupled = |p: &funnel_core::Polynomial| {
+        p.terms().any(|(m, c)| {
+            let used: Vec<usize> =
+                m.exponents().iter().zip(p.vars()).filter(|(a, _)| **a > 0).map(|(_, v)| axis(v)).collect();
+            c.abs() > 0.0 && used.windows(2).any(|w| w[0] != w[1])
+        })
+    };
+    assert!(!coupled(&g.v), "V̂ = {}", g.v);
+    for (j, k) in g.k.iter().enumerate() {
+        assert!(!coupled(k), "K̂_{j} = {k}");
+    }
+}
+
+#[test]
+fn a_dubins_airplane_gets_a_quadratic_feedback_on_its_quadratic_model() {
+    let (system, spec) = robot("airplane");
+    let (chosen, why) = resolve(&system, &spec).unwrap();
+    // Degree 3 Taylor models are too large; on degree 2 models K̂ stays quadratic.
+    assert_eq!((chosen.taylor_degree, chosen.degree_k, chosen.degree_input_multiplier), (2, 2, 0), "{why:?}");
+    assert!(why.iter().any(|w| w.starts_with("degree_k = 2: the dynamics' Taylor models")), "{why:?}");
+    // The plane's mirror and the height are two symmetries.
+    let f = Formulation::new(&system, &chosen).unwrap();
+    let s = f.symmetry.as_ref().expect("symmetric");
+    assert_eq!(s.generators.len(), 2, "{}", s.describe());
+    assert!(s
+        .generators
+        .iter()
+        .any(|g| g.flipped.iter().any(|v| v == "e_pz") && !g.flipped.iter().any(|v| v == "e_cross")));
+    let r = synthesize(&system, &spec, &SynthesisOptions::default(), &mut |_| {}).unwrap();
+    let g = r.generator.as_ref().expect("certified");
+    assert!(g.certificate.is_certified());
+    assert_eq!(r.p_certified, Some(spec.p_max), "{:?}", r.bracket());
+}

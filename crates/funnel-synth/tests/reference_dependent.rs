@@ -47,7 +47,9 @@ fn the_pendulum_v_depends_on_theta_r_and_its_rate_enters_the_decrease() {
     assert!(f.mvars.iter().any(|v| v == "omega_r") && !f.kvars.iter().any(|v| v == "omega_r"));
     // The sign symmetry (e, θ_r, u_r) ↦ −(e, θ_r, u_r) extends to ω_r, so 2θ_r ω_r eᵀP₂e is invariant.
     let s = f.symmetry.as_ref().expect("the pendulum is symmetric");
-    assert!(s.flipped.iter().any(|v| v == "theta_r") && s.flipped.iter().any(|v| v == "omega_r"));
+    assert_eq!(s.generators.len(), 1, "{s:?}");
+    let flipped = &s.generators[0].flipped;
+    assert!(flipped.iter().any(|v| v == "theta_r") && flipped.iter().any(|v| v == "omega_r"));
 }
 
 #[test]
@@ -64,7 +66,7 @@ fn v_ref_states_name_what_v_depends_on_and_those_k_lacks_join_both_conditions_wi
     assert!(f.mvars.iter().any(|v| v == "omega_r") && f.ivars.iter().any(|v| v == "omega_r"));
     // θ̇_r = ω_r and ω̇_r = u_r are equivariant when ω_r flips with θ_r and u_r.
     let s = f.symmetry.as_ref().expect("the pendulum is symmetric");
-    assert!(s.flipped.iter().any(|v| v == "omega_r"));
+    assert!(s.flips("omega_r"));
 
     // Errors name the key and the problem.
     for (line, needle) in [

@@ -20,8 +20,9 @@ fn bicycle_formulation_drops_unrestricted_and_cancelled_variables() {
     assert_eq!(f.mvars, ["e_along", "e_cross", "e_theta", "e_v", "v_r", "u_r2", "dw_e_along", "dw_e_cross"]);
     assert_eq!(f.ivars.last().map(String::as_str), Some("u_r1"));
     let s = f.symmetry.as_ref().expect("the mirror symmetry");
-    assert_eq!(s.flipped, ["e_cross", "e_theta", "u_r2", "dw_e_cross"]);
-    assert_eq!(s.input_odd, [false, true]);
+    assert_eq!(s.generators.len(), 1, "{s:?}");
+    assert_eq!(s.generators[0].flipped, ["e_cross", "e_theta", "u_r2", "dw_e_cross"]);
+    assert_eq!(s.generators[0].input_odd, [false, true]);
     // η bounds: slide 0.05 plus the trig remainders over |e_θ| ≤ 0.3 (the independent
     // prototype of docs/REPRODUCTION.md: 0.0545).
     for (_, b, _) in &f.lumped {

@@ -61,6 +61,10 @@ pub struct FormulationKeys {
     pub degree_input_multiplier: u32,
     /// `taylor_degree`.
     pub taylor_degree: u32,
+    /// `degree_multiplier` (the box multipliers of the decrease condition); `None` in files
+    /// written before it was recorded, whose programs used the spec's value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degree_multiplier: Option<u32>,
 }
 
 /// The result of the Monte Carlo check ([`crate::verify()`]): closed-loop runs of the true system

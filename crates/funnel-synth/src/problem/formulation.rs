@@ -290,8 +290,8 @@ impl Formulation {
         Ok(f)
     }
 
-    /// Drops the terms of `q` that are odd under the symmetry (an invariant polynomial is
-    /// its own average with its mirror image).
+    /// Drops the terms of `q` that are not invariant under the symmetries (an invariant
+    /// polynomial is its own average over the group).
     pub fn symmetrize(&self, q: &Polynomial) -> Polynomial {
         match &self.symmetry {
             None => q.clone(),
@@ -299,27 +299,28 @@ impl Formulation {
                 let vars = q.vars().to_vec();
                 let terms = q
                     .terms()
-                    .filter(|(m, _)| !s.is_odd(&vars, m.exponents()))
+                    .filter(|(m, _)| s.is_invariant(&vars, m.exponents()))
                     .map(|(m, c)| (m.exponents().to_vec(), c));
                 Polynomial::from_terms(vars.clone(), terms).expect("same variables")
             }
         }
     }
 
-    /// `basis` restricted to monomials of the given parity (`odd`) over `vars` (all of it
-    /// without a symmetry).
-    fn with_parity(&self, vars: &[String], basis: Vec<funnel_core::Monomial>, odd: bool) -> Vec<funnel_core::Monomial> {
+    /// `basis` restricted to monomials of the parity class `class` over `vars` (all of it
+    /// without a symmetry; see [`Symmetry::class`]).
+    fn with_class(&self, vars: &[String], basis: Vec<funnel_core::Monomial>, class: u64) -> Vec<funnel_core::Monomial> {
         match &self.symmetry {
             None => basis,
-            Some(s) => basis.into_iter().filter(|m| s.is_odd(vars, m.exponents()) == odd).collect(),
+            Some(s) => basis.into_iter().filter(|m| s.class(vars, m.exponents()) == class).collect(),
         }
     }
 
-    /// Gram blocks for `basis` over `vars`: the parity classes under the symmetry, or one block.
+    /// Gram blocks for `basis` over `vars`: the parity classes under the symmetries, or one
+    /// block.
     pub(super) fn blocks(&self, vars: &[String], basis: Vec<funnel_core::Monomial>) -> Vec<Vec<funnel_core::Monomial>> {
         match &self.symmetry {
             None => vec![basis],
-            Some(s) => funnel_sos::basis::parity_blocks(&basis, &s.flags(vars)),
+            Some(s) => funnel_sos::basis::class_blocks(&basis, &s.flags(vars)),
         }
     }
 
@@ -553,7 +554,7 @@ impl Formulation {
                 }
             }
         }
-        self.with_parity(&self.vvars, out, false)
+        self.with_class(&self.vvars, out, 0)
     }
 
     /// `V̂` at the reference state `xr` (named values of [`Self::vref_vars`]; itself when `V̂`
@@ -589,12 +590,12 @@ impl Formulation {
     }
 
     pub(super) fn k_basis(&self, degree: u32, j: usize) -> Vec<funnel_core::Monomial> {
-        let odd = self.symmetry.as_ref().is_some_and(|s| s.input_odd[j]);
-        self.with_parity(&self.kvars, full_basis(self.kvars.len(), 0, degree), odd)
+        let class = self.symmetry.as_ref().map_or(0, |s| s.input_class(j));
+        self.with_class(&self.kvars, full_basis(self.kvars.len(), 0, degree), class)
     }
 
     pub(super) fn lambda_basis(&self, degree: u32) -> Vec<funnel_core::Monomial> {
-        self.with_parity(&self.mvars, full_basis(self.mvars.len(), 0, degree), false)
+        self.with_class(&self.mvars, full_basis(self.mvars.len(), 0, degree), 0)
     }
 
     /// Support of the input-limit multipliers `σ±`.

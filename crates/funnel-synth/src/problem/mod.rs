@@ -48,7 +48,7 @@ mod region;
 mod vstep;
 
 pub use super::lumping::LumpedBall;
-pub use super::symmetry::Symmetry;
+pub use super::symmetry::{SignFlip, Symmetry};
 pub(crate) use boxes::OnBoxes;
 pub(crate) use formulation::TIME;
 pub use formulation::{Formulation, QUARTIC_FLOOR};

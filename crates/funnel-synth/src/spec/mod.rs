@@ -113,6 +113,7 @@ impl SynthesisSpec {
             degree_lambda: self.degree_lambda,
             degree_input_multiplier: self.degree_input_multiplier,
             taylor_degree: self.taylor_degree,
+            degree_multiplier: Some(self.degree_multiplier),
         }
     }
 
@@ -123,6 +124,7 @@ impl SynthesisSpec {
             degree_lambda: k.degree_lambda,
             degree_input_multiplier: k.degree_input_multiplier,
             taylor_degree: k.taylor_degree,
+            degree_multiplier: k.degree_multiplier.unwrap_or(self.degree_multiplier),
             ..self.clone()
         }
     }

@@ -487,6 +487,7 @@ impl SynthesisSpec {
                 taylor_degree: !t.contains_key("taylor_degree"),
                 degree_input_multiplier: !t.contains_key("degree_input_multiplier"),
                 degree_lambda: !t.contains_key("degree_lambda"),
+                degree_multiplier: !t.contains_key("degree_multiplier"),
                 lump_scale: !t.contains_key("lump_scale"),
             },
             max_gram_order: uint(t, "max_gram_order", DEFAULT_MAX_GRAM_ORDER, 1..=u32::MAX)?,

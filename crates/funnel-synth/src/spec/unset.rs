@@ -12,6 +12,8 @@ pub struct UnsetKeys {
     pub degree_input_multiplier: bool,
     /// `degree_lambda` absent.
     pub degree_lambda: bool,
+    /// `degree_multiplier` absent.
+    pub degree_multiplier: bool,
     /// `lump_scale` absent.
     pub lump_scale: bool,
 }
