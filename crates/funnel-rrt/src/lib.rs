@@ -9,7 +9,9 @@
 //! tie them together. See docs/ARCHITECTURE.md.
 //!
 //! **What to use.** The crate root re-exports the API of a planning user:
-//! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in;
+//! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in (a 3D scene is
+//!   a [`SpatialScene`] of [`Obstacle3`] and [`Shape3`], read with [`AnyScene`]; the planner
+//!   does not plan in 3D yet);
 //!   [`plan_scene`] / [`ScenePlanner`] chooses the planner ([`PlannerKind`]) and plans, with
 //!   [`SceneOptions`]; [`Problem`] and [`plan()`] are the RRT itself, [`search_sequences`] and
 //!   [`search_switch_times`] trajectory optimisation;
@@ -55,4 +57,4 @@ pub use planner::{
     plan, plan_scene, PlanOutcome, PlannerKind, PlannerOptions, SceneOptions, SceneOutcome, ScenePlanner,
 };
 pub use problem::{PlanningError, Problem, ProblemOptions};
-pub use scene::{Coord, Obstacle, Scene, SceneError, Shape};
+pub use scene::{AnyScene, Coord, Obstacle, Obstacle3, Scene, SceneError, Shape, Shape3, SpatialScene};

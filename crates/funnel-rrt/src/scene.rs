@@ -1,5 +1,6 @@
 //! Scenes (the scene file of docs/GUIDE.md §5): where a plan must stay, what it must avoid,
-//! where it starts and ends.
+//! where it starts and ends. This module holds the plane's scene; [`spatial`] the 3D one
+//! ([`SpatialScene`], a workspace of six numbers) and [`AnyScene`], the reader of either.
 //!
 //! ```json
 //! {"workspace": [-5, -8, 5, 8],
@@ -13,16 +14,21 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub mod spatial;
+
+pub use spatial::{AnyScene, Obstacle3, Shape3, SpatialScene, MAX_CONVEX_POINTS};
+
 /// A scene that failed validation: one variant per cause, with the parts of the scene it names.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SceneError {
     /// Not JSON, or JSON that is not a scene (a missing, unknown or mistyped field).
     #[error("invalid scene: {0}")]
     Parse(String),
-    /// A shape that is not valid; `what` names it (`workspace`, `obstacle 3`, `goal`).
+    /// A shape that is not valid; `what` names it (`workspace`, `obstacle 3`, `goal`; in a 3D
+    /// scene also `waypoint 2`, a waypoint that is not `[x, y, z, …]` of finite numbers).
     #[error("invalid scene: {what}: {problem}")]
     Shape {
-        /// The shape: `workspace`, `obstacle <i>` or `goal`.
+        /// The shape: `workspace`, `obstacle <i>`, `goal` or (3D) `waypoint <i>`.
         what: String,
         /// What is wrong with it.
         problem: String,
