@@ -11,7 +11,7 @@
 //! **What to use.** The crate root re-exports the API of a planning user:
 //! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in (a 3D scene is
 //!   a [`SpatialScene`] of [`Obstacle3`] and [`Shape3`], read with [`AnyScene`]; the planner
-//!   does not plan in 3D yet);
+//!   does not plan in 3D yet, the collision layer tests an [`Ellipsoid`] against it);
 //!   [`plan_scene`] / [`ScenePlanner`] chooses the planner ([`PlannerKind`]) and plans, with
 //!   [`SceneOptions`]; [`Problem`] and [`plan()`] are the RRT itself, [`search_sequences`] and
 //!   [`search_switch_times`] trajectory optimisation;
@@ -46,7 +46,7 @@ pub mod switching;
 pub mod validity;
 
 pub use check::{check_plan, CheckOptions, CheckReport};
-pub use collision::Ellipse;
+pub use collision::{Ellipse, Ellipsoid};
 pub use model::{for_generators, ModelError, ReferenceModel};
 pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
 pub use planner::trajopt::{
