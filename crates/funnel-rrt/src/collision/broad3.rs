@@ -36,8 +36,8 @@ pub struct ObstacleIndex3 {
     bvh: Option<Bvh>,
     /// The obstacle index of each BVH leaf.
     leaf_obstacle: Vec<usize>,
-    /// Obstacles without a finite AABB (non-finite coordinates, an empty hull): always handed to
-    /// the narrow phase, which answers them conservatively.
+    /// Obstacles without a finite AABB (non-finite coordinates, an empty hull, an inverted box or
+    /// height range): always handed to the narrow phase, which answers them conservatively.
     unbounded: Vec<usize>,
 }
 
@@ -176,8 +176,10 @@ fn shape_aabb(s: &Shape3) -> Option<[f64; 6]> {
         ),
     };
     // `min`/`max` skip a NaN point and a NaN radius: checked here. An empty hull keeps its
-    // infinite start and is refused by the first test.
+    // infinite start and is refused by the first test; an inverted box or height range, which
+    // the narrow phase answers as a contact, would never be a BVH candidate and is refused too.
     let finite = b.iter().all(|x| x.is_finite())
+        && (0..3).all(|k| b[k] <= b[k + 3])
         && match s {
             Shape3::Convex(points) => points.iter().flatten().all(|x| x.is_finite()),
             Shape3::Sphere { radius, .. } | Shape3::Cylinder { radius, .. } => radius.is_finite(),
@@ -256,6 +258,11 @@ mod tests {
         let nan_sphere = Obstacle3 { shape: Shape3::Sphere { center: [0.0; 3], radius: f64::NAN }, time_window: None };
         let index = ObstacleIndex3::new(&[nan_sphere]);
         assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(0), "NaN radius: a contact");
+        let inverted =
+            Obstacle3 { shape: Shape3::Cylinder { center: [0.0, 0.0], radius: 1.0, z: [1.0, 0.0] }, time_window: None };
+        let index = ObstacleIndex3::new(&[inverted.clone(), boxed([0.0, 0.0, 1.0, 1.0, 1.0, 0.0], None)]);
+        assert!(intersects_shape3(&e, &inverted.shape), "the narrow phase's conservative answer");
+        assert_eq!(index.first_contact(&e, [0.0, 1.0], &mut checks), Some(0), "inverted: as the narrow phase says");
         // Mixed with bounded obstacles, whose BVH leaves keep their obstacle indices.
         let mixed = [
             obstacles[1].clone(),
