@@ -272,7 +272,11 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 /// An obstacle in space: a shape, present always or only during a time window.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Written as the shape's key and, optionally, `time_window` in one object. Reading refuses an
+/// object that names no shape, two shapes or an unknown key (serde's `flatten`, which the plane's
+/// `Obstacle` uses, would keep the first shape and drop the rest without a word).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Obstacle3 {
     /// The obstacle's shape.
     #[serde(flatten)]
@@ -280,6 +284,27 @@ pub struct Obstacle3 {
     /// `[t_start, t_end]` when the obstacle is present; always present if absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_window: Option<[f64; 2]>,
+}
+
+impl<'de> Deserialize<'de> for Obstacle3 {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut map = serde_json::Map::<String, serde_json::Value>::deserialize(deserializer)?;
+        let time_window = match map.remove("time_window") {
+            Some(w) => serde_json::from_value::<Option<[f64; 2]>>(w)
+                .map_err(|e| D::Error::custom(format!("time_window: {e}")))?,
+            None => None,
+        };
+        if map.len() != 1 {
+            let keys: Vec<&String> = map.keys().collect();
+            return Err(D::Error::custom(format!(
+                "an obstacle is one shape (`box`, `sphere`, `cylinder` or `convex`) and an optional `time_window`; \
+                 this one has {keys:?} besides"
+            )));
+        }
+        let shape = serde_json::from_value(serde_json::Value::Object(map)).map_err(D::Error::custom)?;
+        Ok(Obstacle3 { shape, time_window })
+    }
 }
 
 impl Obstacle3 {
@@ -525,7 +550,20 @@ mod tests {
             (SCENE.replace("[0, -4, 1, 0, 0, 0]", "[0, -4]"), "needs at least a finite position [x, y, z]"),
             (SCENE.replace("[0, -4, 1, 0, 0, 0]", "[0, -4, 1, 1e300]"), "within ±1e9"),
             (SCENE.replace("\"start\"", "\"begin\""), "unknown field `begin`"),
-            (SCENE.replace("\"sphere\"", "\"ball\""), "no variant of enum Shape3"),
+            (SCENE.replace("\"sphere\"", "\"ball\""), "unknown variant `ball`"),
+            (
+                SCENE.replace("{\"box\": [-1, -1, 0, 1, 1, 2]}", "{\"box\": [-1, -1, 0, 1, 1, 2], \"colour\": 1}"),
+                "this one has [\"box\", \"colour\"]",
+            ),
+            (
+                SCENE.replace(
+                    "{\"box\": [-1, -1, 0, 1, 1, 2]}",
+                    "{\"box\": [-1, -1, 0, 1, 1, 2], \"sphere\": {\"center\": [0, 0, 0], \"radius\": 1}}",
+                ),
+                "this one has [\"box\", \"sphere\"]",
+            ),
+            (SCENE.replace("{\"box\": [-1, -1, 0, 1, 1, 2]}", "{\"time_window\": [0, 1]}"), "this one has []"),
+            (SCENE.replace("\"time_window\": [1.0, 3.0]", "\"time_window\": [1.0]"), "time_window: invalid length 1"),
             (SCENE.replace("\"radius\": 0.5}", "\"radius\": 0.5, \"colour\": 1}"), "unknown field `colour`"),
             (
                 SCENE.replace("{\"box\": [-0.5, 3.5, 0.5, 0.5, 4.5, 1.5]}", "{\"box\": [6, 6, 0, 7, 7, 1]}"),
