@@ -28,7 +28,7 @@
 //! lower bound of the Euclidean gap. A pair is *surely separated* when `lb ≥ 1 + M_w` and the gap
 //! is at least `M_p` times the pair's scale (shape size + major semi-axis + distance of the
 //! centres): `M_w = 5e-9` for the closed forms (box: the level is decided at `1 + 1e-9`; sphere),
-//! `1e-6` for the GJK-based tests (cylinder, hull: GJK may stop at a relative `1.5e-7`, which
+//! `1e-6` for the GJK-based tests (cylinder, hull: GJK may stop at a relative `√(10 ε) ≈ 4.7e-8`, which
 //! their documentation allows as conservatism), `M_p = 5e-9` (the sphere's slack is Euclidean,
 //! `1e-9` of the scale). Everything between is "undecided" and not scored; missed contacts and
 //! false positives must both be zero, and at most 5 % of the pairs may be undecided.

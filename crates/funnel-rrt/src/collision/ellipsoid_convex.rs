@@ -42,7 +42,7 @@ impl Support3 for Hull<'_> {
 /// True if the ellipsoid meets the convex hull of the points.
 ///
 /// Conservative: a separation is reported only when a plane proves it with the margin of
-/// [`super::support3`]; near tangency (a whitened gap below about `1.5e-7` relative, GJK's
+/// [`super::support3`]; near tangency (a whitened gap below about `5e-8` relative, GJK's
 /// stopping tolerance when it stops before reaching the nearest face) the answer may be a contact
 /// that is not there, never the reverse. Degenerate input is answered for what it is: no point is
 /// the empty set (`false`), one point a point, two a segment, coplanar points a polygon. A

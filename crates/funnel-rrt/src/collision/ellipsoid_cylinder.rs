@@ -40,7 +40,7 @@ impl Support3 for Cylinder {
 /// `center = [x, y]`, radius and height range `z = [z₀, z₁]`.
 ///
 /// Conservative: a separation is reported only when a plane proves it with the margin of
-/// [`super::support3`]; near tangency (a whitened gap below about `1.5e-7` relative, GJK's
+/// [`super::support3`]; near tangency (a whitened gap below about `5e-8` relative, GJK's
 /// tolerance) the answer may be a contact that is not there, never the reverse. A negative
 /// radius is taken as 0 (the cylinder is its axis segment); a non-finite number, or `z₀ > z₁`,
 /// reports a contact. No allocation.

@@ -6,7 +6,7 @@
 //! `d·z` is `(L⁻ᵀ d)·(y − c)`), so GJK needs no more than the shape's own support map.
 //! `E ∩ S ≠ ∅ ⇔ dist(0, T(S)) ≤ 1`; GJK approximates the point of `T(S)` nearest to the origin.
 //!
-//! GJK's answer is not trusted: it stops on a relative tolerance (`√(10 ε) ≈ 1.5e-7` in parry
+//! GJK's answer is not trusted: it stops on a relative tolerance (`√(10 ε) ≈ 4.7e-8` in parry
 //! 0.31), caps its iterations, and its "intersection" verdict is a numerical judgement. It only
 //! proposes a direction. A separation is reported when the direction `n` it found (or one of its
 //! variants) *proves* it: with `m = L⁻ᵀ n` and `y* ∈ S` the minimiser of `m·y` over `S` (the
@@ -19,7 +19,7 @@
 //! being exact either. `τ = CONTACT_SLACK · (√(mᵀΣm) + Σᵢ |mᵢ (yᵢ* − cᵢ)|) + 8ε Σᵢ |mᵢ| (|yᵢ*| + |cᵢ|)`
 //! covers the rounding of both sides (the last term that of `y* − c` far from the origin).
 //! Otherwise the answer is a contact. So every miss is proved and rounding or an unconverged
-//! GJK can only add contacts: for the shapes here, separations of less than about `1.5e-7`
+//! GJK can only add contacts: for the shapes here, separations of less than about `5e-8`
 //! relative (in the whitened distance) may be reported as contacts, never the reverse.
 
 use super::{Ellipsoid, CONTACT_SLACK};
