@@ -144,7 +144,7 @@ fn steering_stays_in_the_region_and_exact_connections_land() {
         let mut steered = 0;
         for _ in 0..30 {
             let a = rng.gen_range(-3.0..3.0f64);
-            let t = Target { position: [4.0 * a.cos(), 4.0 * a.sin()], direction: m.direction_at(a) };
+            let t = Target { position: [4.0 * a.cos(), 4.0 * a.sin()], direction: m.direction_at(a), height: None };
             let Some(phases) = m.steer(0, &from, &t, &opts, &mut rng) else { continue };
             steered += 1;
             for p in &phases {
@@ -195,6 +195,99 @@ fn the_cross_section_turns_with_the_frames_heading() {
                 for j in 0..2 {
                     assert!((fast.shape()[i][j] - slow.shape[(i, j)]).abs() < 1e-12, "{name}");
                 }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_flying_robots_get_their_height_and_its_rate_bound() {
+    // The quadrotor is linear (px, py, pz, vx, vy, vz), the airplane general (px, py, pz, psi, v):
+    // both have the height pz as the third position state, and |ż_r| is bounded by the region
+    // (the quadrotor's vz_r ≤ 1, the airplane's climb rate c_r ≤ 0.8).
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for (name, kind, climb) in [("quadrotor", "linear", 1.0), ("airplane", "general", 0.8)] {
+        let (g, s) = fixture(name);
+        let m = for_generators(&s, std::slice::from_ref(&g)).unwrap();
+        assert_eq!((m.kind(), m.plane(), m.height()), (kind, [0, 1], Some(2)), "{name}");
+        let top = m.top_motion(0);
+        assert!((top.climb - climb).abs() < 1e-9, "{name}: climb bound {}", top.climb);
+        assert!((top.speed3() - top.speed.hypot(top.climb)).abs() < 1e-12);
+        // The bound holds along sampled admissible references (the quadrotor's region bounds
+        // vz_r directly; the airplane's ż_r = c_r).
+        let mut u = vec![0.0; s.reference.inputs.len()];
+        let mut f = vec![0.0; s.n_states()];
+        for _ in 0..200 {
+            let x = admissible_state(&g, &mut rng);
+            m.sample_input(0, &mut rng, &mut u);
+            s.f_ref(&x, &u, &mut f);
+            assert!(f[2].abs() <= top.climb * (1.0 + 1e-12) + 1e-12, "{name}: ż = {} > {}", f[2], top.climb);
+            let p = m.position3(&x);
+            assert_eq!(p, [x[0], x[1], x[2]]);
+        }
+    }
+    // A planar robot has no height; its position in space sits at z = 0.
+    let (g, s) = fixture("unicycle");
+    let m = for_generators(&s, &[g]).unwrap();
+    assert_eq!(m.height(), None);
+    assert_eq!(m.position3(&[1.0, 2.0, 0.3, 1.0]), [1.0, 2.0, 0.0]);
+}
+
+#[test]
+fn steering_towards_a_height_climbs_and_stays_admissible() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for (name, start) in
+        [("quadrotor", vec![2.0, 0.0, 2.0, 0.0, 0.0, 0.0]), ("airplane", vec![6.0, 0.0, 6.0, 0.0, 4.0])]
+    {
+        let (g, s) = fixture(name);
+        let m = for_generators(&s, std::slice::from_ref(&g)).unwrap();
+        let region = funnel_core::Region::constant(&g.region.hull());
+        let opts = SteerOptions { max_len: 6.0, max_dt: 0.05, cruise_speed: None };
+        for (dz, sign) in [(4.0, 1.0), (-1.5, -1.0)] {
+            // Ahead and above (or below): the edge ends higher (lower) than it starts.
+            let t = Target {
+                position: [start[0] + 8.0, start[1] + 1.0],
+                direction: [0.0, 0.0],
+                height: Some(start[2] + dz),
+            };
+            // The linear model steers exactly; the general one keeps the best of a few sampled
+            // held inputs, so it is judged over several edges.
+            let mut climbed = 0.0;
+            let tries = 20;
+            for _ in 0..tries {
+                let phases = m.steer(0, &start, &t, &opts, &mut rng).expect("an edge");
+                let mut x = start.clone();
+                for p in &phases {
+                    for _ in 0..p.steps {
+                        m.propagate(&mut x, &p.input, p.dt);
+                        // Every held input is the region's: only admissible references are planned.
+                        let mut pt = Vec::new();
+                        for b in region.bounds() {
+                            let v = g.ref_state_vars.iter().position(|n| *n == b.name).map(|k| x[k]);
+                            let v =
+                                v.or_else(|| g.ref_input_vars.iter().position(|n| *n == b.name).map(|k| p.input[k]));
+                            pt.push(v.unwrap());
+                        }
+                        assert!(region.contains(0.0, &pt, 1e-6), "{name}: left the region at {x:?}");
+                    }
+                }
+                climbed += (x[2] - start[2]) / tries as f64;
+            }
+            assert!(
+                climbed * sign > 0.2,
+                "{name}: towards dz = {dz} the edges moved the height by {climbed} on average"
+            );
+            // Without a target height the linear model keeps the height's rate where it was.
+            if name == "quadrotor" {
+                let flat = Target { height: None, ..t };
+                let phases = m.steer(0, &start, &flat, &opts, &mut rng).expect("an edge");
+                let mut y = start.clone();
+                for p in &phases {
+                    for _ in 0..p.steps {
+                        m.propagate(&mut y, &p.input, p.dt);
+                    }
+                }
+                assert!((y[2] - start[2]).abs() < 1e-6, "a planar target moved the height to {}", y[2]);
             }
         }
     }

@@ -271,7 +271,7 @@ impl CarReference {
             let v = region.hull_of(&system.reference.states[car.state[3]]);
             let vmax = v.lo.abs().max(v.hi.abs());
             let kmax = steer.lo.abs().max(steer.hi.abs()) / car.length;
-            motion.push(Motion { speed: vmax, turn: vmax * kmax });
+            motion.push(Motion { speed: vmax, turn: vmax * kmax, climb: 0.0 });
             limits.push(CarLimits::from_region(&car, system, &g.region));
         }
         let regions = generators.iter().map(|g| g.region.clone()).collect();
@@ -319,7 +319,7 @@ impl ReferenceModel for CarReference {
         match self.limits(g) {
             Some(l) => {
                 let v = l.speed[0].abs().max(l.speed[1].abs());
-                Motion { speed: v, turn: v * l.kappa_max }
+                Motion { speed: v, turn: v * l.kappa_max, climb: 0.0 }
             }
             None => self.motion[g],
         }
@@ -328,7 +328,7 @@ impl ReferenceModel for CarReference {
     #[inline]
     fn motion_bound(&self, _g: usize, x: &[f64], u: &[f64], h: f64) -> Motion {
         let (speed, turn) = self.car.motion_bound(x, u, h);
-        Motion { speed, turn }
+        Motion { speed, turn, climb: 0.0 }
     }
 
     fn chord_margins(&self, g: usize, h: f64) -> Vec<f64> {

@@ -9,12 +9,14 @@
 //!   generator's region (its hull over the horizon): `|ṗ_r| ≤` the enclosure's magnitude. For a
 //!   vehicle whose frame was recognised the velocity turns with the heading
 //!   (`ṗ(θ) = R(σθ) ṗ(0)`, checked when the frame was recognised), so `|ṗ|` is bounded at zero
-//!   heading; the heading's rate by the enclosure of its dynamics. These hold while the
+//!   heading; the heading's rate by the enclosure of its dynamics; the height's rate, for a
+//!   system whose frame has one, by the enclosure of its dynamics. These hold while the
 //!   reference stays in the region, which every planner checks at every sample.
 //! * **Steering**: a control sampler. From a state, [`CANDIDATES`] held inputs — the centre
 //!   of the region's input box, its corners in turn, and uniform samples — are each propagated
 //!   coarsely for the time the edge's length takes at the top speed (stopping where the
-//!   reference leaves the region), and the one that ends nearest the target position is kept. There is no exact steering between states
+//!   reference leaves the region), and the one that ends nearest the target position (in
+//!   space, with the height, when the target has one) is kept. There is no exact steering between states
 //!   ([`ReferenceModel::connect`] is `None`): shortcutting and waypoint chaining, which need
 //!   it, leave such a model's paths as the tree found them or refuse it.
 
@@ -41,6 +43,8 @@ const COARSE_STEPS: usize = 6;
 pub struct GeneralModel {
     system: System,
     plane: [usize; 2],
+    /// The height state, for a system whose frame has a third position state.
+    height: Option<usize>,
     heading: Option<(usize, HeadingConvention)>,
     regions: Vec<RegionIndex>,
     /// Per generator, the input box `(lo, hi)`.
@@ -54,6 +58,7 @@ impl GeneralModel {
     pub fn new(system: &System, generators: &[FunnelGenerator]) -> Result<Self, ModelError> {
         let frame = system.frame();
         let plane = system.position_plane();
+        let height = super::height_state(system);
         let heading = frame.and_then(|f| f.heading.map(|h| (h.state, h.convention)));
         let equivariant = frame.is_some_and(|f| f.origin == FrameOrigin::Recognised) && heading.is_some();
         let r = &system.reference;
@@ -100,9 +105,10 @@ impl GeneralModel {
             };
             regions.push(region);
             inputs.push((lo, hi));
-            motion.push(Motion { speed, turn: if turn.is_nan() { f64::INFINITY } else { turn } });
+            let climb = height.map_or(0.0, mag);
+            motion.push(Motion { speed, turn: if turn.is_nan() { f64::INFINITY } else { turn }, climb });
         }
-        Ok(Self { system: system.clone(), plane, heading, regions, inputs, motion })
+        Ok(Self { system: system.clone(), plane, height, heading, regions, inputs, motion })
     }
 
     /// RK4 with the input held, `n` equal sub-steps over `h`. No heap allocation for up to
@@ -177,6 +183,10 @@ impl ReferenceModel for GeneralModel {
         self.heading.map(|(h, _)| h)
     }
 
+    fn height(&self) -> Option<usize> {
+        self.height
+    }
+
     fn direction(&self, x: &[f64]) -> [f64; 2] {
         match self.heading {
             Some((h, conv)) => conv.axes(x[h]).0,
@@ -225,7 +235,11 @@ impl ReferenceModel for GeneralModel {
         opts: &SteerOptions,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Phase>> {
-        let top = self.motion[g].speed;
+        // In a 3D scene (a target height, and a height state to reach it with) the edge's
+        // length is travelled in space.
+        let height = self.height.zip(target.height);
+        let m = self.motion[g];
+        let top = if height.is_some() { m.speed3() } else { m.speed };
         if !(top.is_finite() && top > 0.0) {
             return None;
         }
@@ -255,7 +269,8 @@ impl ReferenceModel for GeneralModel {
             // a model without exact steering loops, and its plans get longer (the steering
             // car's slalom, docs/BENCHMARKS.md "Choices made by measurement").
             let p = self.position(&x);
-            let cost = (p[0] - target.position[0]).powi(2) + (p[1] - target.position[1]).powi(2);
+            let dz = height.map_or(0.0, |(z, h)| x[z] - h);
+            let cost = (p[0] - target.position[0]).powi(2) + (p[1] - target.position[1]).powi(2) + dz * dz;
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 best = Some((cost, u.clone()));
             }

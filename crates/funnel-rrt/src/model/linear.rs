@@ -188,6 +188,8 @@ pub const MAX_STEER_STEPS: usize = 4000;
 pub struct LinearReference {
     model: LinearModel,
     plane: [usize; 2],
+    /// The height state, for a system whose frame has a third position state.
+    height: Option<usize>,
     boxes: Vec<ReferenceBox>,
     motion: Vec<Motion>,
     /// Discretisations by step, the last few used.
@@ -204,6 +206,7 @@ impl LinearReference {
         generators: &[FunnelGenerator],
     ) -> Result<Option<Self>, super::ModelError> {
         let plane = system.position_plane();
+        let height = super::height_state(system);
         let mut boxes = Vec::new();
         let mut motion = Vec::new();
         for g in generators {
@@ -216,10 +219,11 @@ impl LinearReference {
                 let us = (0..model.m()).map(|j| (model.b[(i, j)], mag(b.input_lo[j], b.input_hi[j])));
                 xs.chain(us).map(|(c, m)| if c == 0.0 { 0.0 } else { c.abs() * m }).sum()
             };
-            motion.push(Motion { speed: rate(plane[0]).hypot(rate(plane[1])), turn: 0.0 });
+            let climb = height.map_or(0.0, rate);
+            motion.push(Motion { speed: rate(plane[0]).hypot(rate(plane[1])), turn: 0.0, climb });
             boxes.push(ReferenceBox::of(g, &g.region));
         }
-        Ok(Some(Self { model, plane, boxes, motion, cache: Mutex::new(Vec::new()) }))
+        Ok(Some(Self { model, plane, height, boxes, motion, cache: Mutex::new(Vec::new()) }))
     }
 
     /// The exact discretisation at step `h`, cached.
@@ -329,21 +333,23 @@ impl LinearReference {
         None
     }
 
-    /// The state a target asks for: `from` with the position at the target and the other
-    /// states changed least so that the position's rate is `velocity`.
-    fn target_state(&self, from: &[f64], position: [f64; 2], velocity: [f64; 2]) -> Vec<f64> {
+    /// The state a target asks for: `from` with the position states `pos` at `position` and
+    /// the other states changed least so that the position's rate is `velocity` (both aligned
+    /// with `pos`: the plane's two states, and the height in a 3D scene).
+    fn target_state(&self, from: &[f64], pos: &[usize], position: &[f64], velocity: &[f64]) -> Vec<f64> {
         let nx = self.model.n();
         let mut x = from.to_vec();
-        x[self.plane[0]] = position[0];
-        x[self.plane[1]] = position[1];
-        let free: Vec<usize> = (0..nx).filter(|i| !self.plane.contains(i)).collect();
+        for (&i, &p) in pos.iter().zip(position) {
+            x[i] = p;
+        }
+        let free: Vec<usize> = (0..nx).filter(|i| !pos.contains(i)).collect();
         if free.is_empty() {
             return x;
         }
         // (A x)_p = v over the free states: A_pf x_f = v − A_pp x_p, least-norm change.
-        let rows = DMatrix::from_fn(2, free.len(), |r, c| self.model.a[(self.plane[r], free[c])]);
-        let now = DVector::from_fn(2, |r, _| (0..nx).map(|j| self.model.a[(self.plane[r], j)] * x[j]).sum::<f64>());
-        let want = DVector::from_column_slice(&velocity) - now;
+        let rows = DMatrix::from_fn(pos.len(), free.len(), |r, c| self.model.a[(pos[r], free[c])]);
+        let now = DVector::from_fn(pos.len(), |r, _| (0..nx).map(|j| self.model.a[(pos[r], j)] * x[j]).sum::<f64>());
+        let want = DVector::from_column_slice(velocity) - now;
         if let Ok(dx) = rows.clone().svd(true, true).solve(&want, 1e-12) {
             for (c, &i) in free.iter().enumerate() {
                 x[i] += dx[c];
@@ -375,6 +381,10 @@ impl ReferenceModel for LinearReference {
 
     fn heading(&self) -> Option<usize> {
         None
+    }
+
+    fn height(&self) -> Option<usize> {
+        self.height
     }
 
     fn direction(&self, x: &[f64]) -> [f64; 2] {
@@ -410,22 +420,29 @@ impl ReferenceModel for LinearReference {
         opts: &SteerOptions,
         _rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Phase>> {
-        let p0 = self.position(from);
-        let (dx, dy) = (target.position[0] - p0[0], target.position[1] - p0[1]);
-        let dist = dx.hypot(dy);
+        // The position states the target fixes: the plane's, and the height in a 3D scene.
+        let mut pos = vec![self.plane[0], self.plane[1]];
+        let mut wanted = vec![target.position[0], target.position[1]];
+        if let (Some(z), Some(h)) = (self.height, target.height) {
+            pos.push(z);
+            wanted.push(h);
+        }
+        let delta: Vec<f64> = pos.iter().zip(&wanted).map(|(&i, &w)| w - from[i]).collect();
+        let dist = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
         if dist.is_nan() || dist <= 1e-9 {
             return None;
         }
         // Cut the target at the edge's length, and travel at the cruise speed (or a share of the
         // region's top speed) towards it.
         let reach = dist.min(opts.max_len);
-        let goal = [p0[0] + dx * reach / dist, p0[1] + dy * reach / dist];
-        let top = self.motion[g].speed;
+        let goal: Vec<f64> = pos.iter().zip(&delta).map(|(&i, d)| from[i] + d * reach / dist).collect();
+        let m = self.motion[g];
+        let top = if pos.len() == 3 { m.speed3() } else { m.speed };
         let speed = opts.cruise_speed.unwrap_or(0.5 * top).min(0.9 * top);
         // Arrive moving along the line from the start: a sampled direction of arrival would
         // make the least-energy path loop for a model that has no heading to reach.
-        let dir = [dx / dist, dy / dist];
-        let x1 = self.target_state(from, goal, [speed * dir[0], speed * dir[1]]);
+        let velocity: Vec<f64> = delta.iter().map(|d| speed * d / dist).collect();
+        let x1 = self.target_state(from, &pos, &goal, &velocity);
         let h = opts.max_dt;
         if !(top.is_finite() && top > 0.0) {
             return None;

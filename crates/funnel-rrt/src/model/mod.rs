@@ -21,11 +21,13 @@
 
 pub mod car;
 pub mod general;
+mod height;
 pub mod linear;
 mod region_index;
 
 pub use car::{CarLimits, CarModel, CarReference};
 pub use general::GeneralModel;
+pub(crate) use height::height_state;
 pub use linear::{Discretisation, LinearModel, LinearReference};
 pub(crate) use region_index::RegionIndex;
 
@@ -50,14 +52,25 @@ impl Phase {
     }
 }
 
-/// Bounds on the reference's motion over a step: how fast its position moves, `|ṗ_r| ≤ speed`,
-/// and how fast its heading turns, `|θ̇_r| ≤ turn` (0 without a heading).
+/// Bounds on the reference's motion over a step: how fast its position moves in the plane,
+/// `|ṗ_r| ≤ speed`, how fast its height changes, `|ż_r| ≤ climb` (0 for a model without a
+/// height state), and how fast its heading turns, `|θ̇_r| ≤ turn` (0 without a heading). In
+/// space the position moves at most `hypot(speed, climb)` ([`Motion::speed3`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motion {
-    /// Bound on the position's speed.
+    /// Bound on the position's speed in the plane.
     pub speed: f64,
     /// Bound on the heading's rate.
     pub turn: f64,
+    /// Bound on the height's rate (0 without a height).
+    pub climb: f64,
+}
+
+impl Motion {
+    /// The bound on the position's speed in space, `hypot(speed, climb)`.
+    pub fn speed3(&self) -> f64 {
+        self.speed.hypot(self.climb)
+    }
 }
 
 /// Where a planner wants an edge to go: a workspace position and, where it matters, a
@@ -68,6 +81,9 @@ pub struct Target {
     pub position: [f64; 2],
     /// The direction of travel wanted there (unit), or `[0, 0]`.
     pub direction: [f64; 2],
+    /// The height wanted there, in a 3D scene (the third position state,
+    /// [`ReferenceModel::height`]); `None` in a plane, where the height is the model's to keep.
+    pub height: Option<f64>,
 }
 
 /// Limits of one steering call.
@@ -112,6 +128,20 @@ pub trait ReferenceModel: std::fmt::Debug + Send + Sync {
 
     /// The heading state, for a model that has one (its difference is wrapped in comparisons).
     fn heading(&self) -> Option<usize>;
+
+    /// The height state — the third position state of the system's frame — for a model that
+    /// plans in 3D scenes; `None` for one that lives in a plane.
+    fn height(&self) -> Option<usize> {
+        None
+    }
+
+    /// The position of a reference state in space: the plane's two coordinates and the height
+    /// (0 without a height state).
+    #[inline]
+    fn position3(&self, x: &[f64]) -> [f64; 3] {
+        let [i, j] = self.plane();
+        [x[i], x[j], self.height().map_or(0.0, |k| x[k])]
+    }
 
     /// The unit direction of travel at a reference state (zero where the model does not know
     /// it, e.g. at rest): the planners' nearest-neighbour metric uses it.

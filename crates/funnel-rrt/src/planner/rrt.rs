@@ -238,12 +238,12 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
             let s = model.position(&nodes[i].state);
             // Approach the goal point from the node, give or take a little.
             let bearing = model.angle_of([p[0] - s[0], p[1] - s[1]]) + 0.3 * (rng.gen::<f64>() - 0.5);
-            (i, Target { position: p, direction: model.direction_at(bearing) })
+            (i, Target { position: p, direction: model.direction_at(bearing), height: None })
         } else {
             let p = [rng.gen_range(ws[0]..=ws[2]), rng.gen_range(ws[1]..=ws[3])];
             let a = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
             let d = model.direction_at(a);
-            (nn.nearest(nn.key(p, d)), Target { position: p, direction: d })
+            (nn.nearest(nn.key(p, d)), Target { position: p, direction: d, height: None })
         };
         let node = &nodes[from];
         // A change of generator, where the switching test allows it.
