@@ -223,6 +223,15 @@ fn a_key_named_twice_is_refused_naming_the_key() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("the key `start` appears twice"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+    // A 3D scene given to the planar planners is named as one, with what reads it.
+    let (code, _, err) = funnel(&[
+        "plan",
+        "examples/scenes/robots/quadrotor_forest3d.json",
+        "-g",
+        "tests/fixtures/robots/quadrotor.json",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("this is a 3D scene (its workspace has 6 numbers)"), "{err}");
 }
 
 #[test]

@@ -265,6 +265,22 @@ impl Scene {
     /// Reads and validates a scene from JSON.
     pub fn from_json(text: &str) -> Result<Self, SceneError> {
         funnel_core::json::check_unique_keys(text).map_err(SceneError::Parse)?;
+        // A workspace of another length is named, not left to serde's "trailing characters".
+        if let Ok(value) = serde_json::from_str::<serde_json::Value>(text) {
+            match value.get("workspace").and_then(|w| w.as_array()).map(Vec::len) {
+                Some(4) | None => {}
+                Some(6) => {
+                    return Err(SceneError::Parse(
+                        "this is a 3D scene (its workspace has 6 numbers) where a planar one (4 numbers) is read: \
+                         the planners of this version plan in the plane (a 3D scene reads with AnyScene::from_json)"
+                            .into(),
+                    ))
+                }
+                Some(n) => {
+                    return Err(SceneError::Parse(format!("workspace has {n} numbers: give 4 (a plane) or 6 (3D)")))
+                }
+            }
+        }
         let s: Scene = serde_json::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
         s.validate()?;
         Ok(s)
@@ -458,6 +474,14 @@ mod tests {
             SceneError::TimeWindow { obstacle: 2, window: [3.0, 1.0] }
         );
         assert!(matches!(err(SCENE.replace("\"start\"", "\"begin\"")), SceneError::Parse(_)));
+        // A workspace of the wrong length is named; a 3D scene is told apart.
+        let three = r#"{"workspace": [0, 0, 0, 1, 1, 1], "start": [0.5, 0.5, 0.5], "goal": {"box": [0, 0, 0, 1, 1, 1]}}"#;
+        let SceneError::Parse(m) = err(three.to_string()) else { panic!("a parse error") };
+        assert!(m.contains("3D scene") && m.contains("6 numbers"), "{m}");
+        let SceneError::Parse(m) = err(SCENE.replace("\"workspace\": [", "\"workspace\": [1, ")) else {
+            panic!("a parse error")
+        };
+        assert!(m.contains("workspace has 5 numbers"), "{m}");
         let with_waypoint = |w: &str| SCENE.replace("\"goal\"", &format!("\"waypoints\": [{w}], \"goal\""));
         assert_eq!(
             err(with_waypoint("[0, 0]")),
