@@ -1,6 +1,8 @@
 //! `funnel show`: a look at a generator file — its system, region, bounds, `V̂`, `β`, `K̂`, the
 //! certificate and the funnel's extent — and, with `--svg`, a picture of its cross-sections
-//! over the region (`crate::funnel_picture`).
+//! over the region (`crate::funnel_picture`). Given a scene file, its dimension, obstacles,
+//! start and goal; a 3D scene's picture with `--svg` (a top and a side view) and `--mcap`
+//! (Foxglove's `SceneUpdate` primitives, `funnel_rrt::export::spatial`).
 
 use crate::funnel_picture::{cross_sections, write_funnel_svg};
 use anyhow::{Context, Result};
@@ -11,11 +13,17 @@ use std::path::PathBuf;
 /// Arguments of `funnel show`.
 #[derive(Args)]
 pub(crate) struct ShowArgs {
-    /// The generator file (funnelgen.generator/1).
+    /// The generator file (funnelgen.generator/1), or a scene file (a JSON object with a
+    /// `workspace`).
     pub generator: PathBuf,
-    /// Draw the funnel's cross-sections over the region into this SVG file.
+    /// Draw the funnel's cross-sections over the region (a generator), or a 3D scene's top and
+    /// side views, into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// A 3D scene only: write it as an MCAP file with Foxglove's SceneUpdate (open it in
+    /// Foxglove's 3D panel).
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
     /// Print the whole of V̂ and K̂ however many terms they have (else the first 12 of each).
     #[arg(long)]
     pub full: bool,
@@ -45,8 +53,13 @@ fn interval_text(lo: f64, hi: f64) -> String {
 
 /// Runs `funnel show`.
 pub(crate) fn run(a: &ShowArgs) -> Result<()> {
-    if let Some(svg) = &a.svg {
-        crate::args::check_output(svg, &[a.generator.as_path()])?;
+    let outputs: Vec<&std::path::Path> = a.svg.iter().chain(&a.mcap).map(PathBuf::as_path).collect();
+    crate::args::check_outputs(&outputs, &[a.generator.as_path()])?;
+    if let Some(text) = scene_text(&a.generator) {
+        return show_scene(a, &text);
+    }
+    if a.mcap.is_some() {
+        anyhow::bail!("--mcap draws a 3D scene; `{}` is a generator file", a.generator.display());
     }
     let g = FunnelGenerator::load(&a.generator)?;
     let system = g.system().context("the generator's system")?;
@@ -180,6 +193,61 @@ pub(crate) fn run(a: &ShowArgs) -> Result<()> {
     if let Some(svg) = &a.svg {
         write_funnel_svg(&g, &sections, svg).with_context(|| format!("writing {}", svg.display()))?;
         outln!("\nwrote {} ({})", svg.display(), sections.caption);
+    }
+    Ok(())
+}
+
+/// The file's text if it is a scene (a JSON object with a `workspace`), else `None` (the
+/// generator reader then says what is wrong with it).
+fn scene_text(path: &std::path::Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    value.get("workspace").is_some().then_some(text)
+}
+
+/// `funnel show SCENE`: what the scene holds, and a 3D scene's pictures.
+fn show_scene(a: &ShowArgs, text: &str) -> Result<()> {
+    use funnel_rrt::export::{write_spatial_mcap, write_spatial_svg, SpatialView};
+    use funnel_rrt::scene::{AnyScene, Shape3};
+    let path = a.generator.display();
+    let scene = AnyScene::from_json(text).with_context(|| format!("{path}: invalid scene"))?;
+    match &scene {
+        AnyScene::Planar(s) => {
+            outln!("scene {path}: planar, workspace {:?}", s.workspace);
+            let windowed = s.obstacles.iter().filter(|o| o.time_window.is_some()).count();
+            outln!("  obstacles         {} ({windowed} with a time window)", s.obstacles.len());
+            outln!("  start             {:?}", s.start);
+            outln!("  goal              {:?}", s.goal);
+            if a.svg.is_some() || a.mcap.is_some() {
+                anyhow::bail!(
+                    "a planar scene is drawn with its plan: `funnel plan {path} -g GEN --svg FILE --mcap FILE`"
+                );
+            }
+        }
+        AnyScene::Spatial(s) => {
+            outln!("scene {path}: 3D, workspace {:?}", s.workspace);
+            let count = |f: &dyn Fn(&Shape3) -> bool| s.obstacles.iter().filter(|o| f(&o.shape)).count();
+            let windowed = s.obstacles.iter().filter(|o| o.time_window.is_some()).count();
+            outln!(
+                "  obstacles         {}: {} boxes, {} spheres, {} cylinders, {} convex hulls ({windowed} with a time window)",
+                s.obstacles.len(),
+                count(&|o| matches!(o, Shape3::Box(_))),
+                count(&|o| matches!(o, Shape3::Sphere { .. })),
+                count(&|o| matches!(o, Shape3::Cylinder { .. })),
+                count(&|o| matches!(o, Shape3::Convex(_)))
+            );
+            outln!("  start             {:?}", s.start);
+            outln!("  goal              {:?}", s.goal);
+            let view = SpatialView::of_scene(s);
+            if let Some(svg) = &a.svg {
+                write_spatial_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+                outln!("wrote {} (top and side views)", svg.display());
+            }
+            if let Some(m) = &a.mcap {
+                write_spatial_mcap(&view, m)?;
+                outln!("wrote {} (foxglove.SceneUpdate on {})", m.display(), funnel_rrt::export::mcap::TOPIC_OBSTACLES);
+            }
+        }
     }
     Ok(())
 }

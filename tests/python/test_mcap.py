@@ -169,3 +169,43 @@ def test_mcap_decodes_with_the_standard_readers(tmp_path):
     if "FUNNELGEN_MCAP_SAMPLE" not in os.environ:
         # The plan of PLAN_ARGS, with its closed-loop runs.
         assert result["counts"]["/plan/runs"] == 1
+
+
+def test_a_3d_forest_decodes_with_its_entity_kinds(tmp_path):
+    """`funnel show SCENE --mcap` of the quadrotor's 3D forest: one SceneUpdate at 0 on the
+    obstacles topic, decoded by the standard readers, every obstacle as its primitive (poles as
+    cylinders, the wall's boxes as cubes, the floating spheres as spheres), and the workspace's
+    twelve edges."""
+    exe = funnel_binary()
+    if exe is None:
+        pytest.fail("no `funnel` binary: set FUNNEL_BIN or build one (cargo build --profile ci)")
+    scene_path = ROOT / "examples" / "scenes" / "robots" / "quadrotor_forest3d.json"
+    out = tmp_path / "forest.mcap"
+    subprocess.run([str(exe), "show", str(scene_path), "--mcap", str(out)], check=True, capture_output=True)
+    scene = json.loads(scene_path.read_text())
+    with open(out, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        messages = list(reader.iter_decoded_messages(topics=["/scene/obstacles"]))
+    assert len(messages) == 1
+    _, channel, message, msg = messages[0]
+    assert type(msg).DESCRIPTOR.full_name == "foxglove.SceneUpdate" and message.log_time == 0
+    kinds = {}
+    for e in msg.entities:
+        assert e.frame_id == FRAME
+        kinds.setdefault(metadata(e).get("kind"), []).append(e)
+    want = {"cylinder": 0, "box": 0, "sphere": 0}
+    for o in scene["obstacles"]:
+        (k,) = o.keys()
+        want[k] += 1
+    assert len(kinds["cylinder"]) == want["cylinder"] >= 100
+    # The goal is a box too (its metadata also says role = goal).
+    assert len(kinds["box"]) == want["box"] + 1
+    assert len(kinds["sphere"]) == want["sphere"]
+    for e in kinds["cylinder"]:
+        (c,) = e.cylinders
+        assert c.size.z == pytest.approx(scene["workspace"][5] - scene["workspace"][2])
+    for e in kinds["sphere"]:
+        (s,) = e.spheres
+        assert s.size.x == s.size.y == s.size.z > 0
+    (ws,) = kinds["workspace"]
+    assert len(ws.lines[0].points) == 24

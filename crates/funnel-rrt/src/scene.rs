@@ -475,7 +475,8 @@ mod tests {
         );
         assert!(matches!(err(SCENE.replace("\"start\"", "\"begin\"")), SceneError::Parse(_)));
         // A workspace of the wrong length is named; a 3D scene is told apart.
-        let three = r#"{"workspace": [0, 0, 0, 1, 1, 1], "start": [0.5, 0.5, 0.5], "goal": {"box": [0, 0, 0, 1, 1, 1]}}"#;
+        let three =
+            r#"{"workspace": [0, 0, 0, 1, 1, 1], "start": [0.5, 0.5, 0.5], "goal": {"box": [0, 0, 0, 1, 1, 1]}}"#;
         let SceneError::Parse(m) = err(three.to_string()) else { panic!("a parse error") };
         assert!(m.contains("3D scene") && m.contains("6 numbers"), "{m}");
         let SceneError::Parse(m) = err(SCENE.replace("\"workspace\": [", "\"workspace\": [1, ")) else {

@@ -81,14 +81,14 @@ pub fn write_mcap(view: &PlanView, path: &Path) -> Result<(), ExportError> {
 }
 
 /// One message to log: a scene update on one of the scene topics, or the stats.
-enum Payload {
+pub(super) enum Payload {
     Scene(SceneTopic, SceneUpdate),
     Stats(Vec<u8>),
 }
 
 /// The scene-update topics.
 #[derive(Clone, Copy)]
-enum SceneTopic {
+pub(super) enum SceneTopic {
     Obstacles,
     Reference,
     Funnel,
@@ -97,8 +97,13 @@ enum SceneTopic {
 
 /// The recording as bytes.
 fn mcap_bytes(view: &PlanView) -> Result<Vec<u8>, foxglove::FoxgloveError> {
-    let events = events(view);
+    record(&events(view))
+}
 
+/// The recording of `events` (in time order) as bytes: the one place that sets up the
+/// channels and the writer, for plans in the plane and views in space
+/// ([`super::spatial`]) alike.
+pub(super) fn record(events: &[(u64, Payload)]) -> Result<Vec<u8>, foxglove::FoxgloveError> {
     // A context of our own: nothing else logs into this recording, and concurrent exports do
     // not share channels.
     let ctx = Context::new();
@@ -117,7 +122,7 @@ fn mcap_bytes(view: &PlanView) -> Result<Vec<u8>, foxglove::FoxgloveError> {
         .message_encoding("json")
         .schema(Schema::new(STATS_SCHEMA, "jsonschema", stats_schema()))
         .build_raw()?;
-    for (t, payload) in &events {
+    for (t, payload) in events {
         match payload {
             Payload::Scene(topic, msg) => {
                 let ch = match topic {
@@ -276,31 +281,31 @@ impl Geometry {
 }
 
 // Colours as in the SVG figure.
-const OBSTACLE: Color = Color { r: 0.62, g: 0.62, b: 0.62, a: 1.0 };
-const TIMED_OBSTACLE: Color = Color { r: 0.62, g: 0.5, b: 0.42, a: 0.6 };
-const GOAL: Color = Color { r: 0.18, g: 0.49, b: 0.2, a: 0.35 };
-const WORKSPACE: Color = Color { r: 0.2, g: 0.2, b: 0.2, a: 1.0 };
-const FUNNEL: Color = Color { r: 0.12, g: 0.53, b: 0.9, a: 0.35 };
-const REFERENCE: Color = Color { r: 0.13, g: 0.13, b: 0.13, a: 1.0 };
+pub(super) const OBSTACLE: Color = Color { r: 0.62, g: 0.62, b: 0.62, a: 1.0 };
+pub(super) const TIMED_OBSTACLE: Color = Color { r: 0.62, g: 0.5, b: 0.42, a: 0.6 };
+pub(super) const GOAL: Color = Color { r: 0.18, g: 0.49, b: 0.2, a: 0.35 };
+pub(super) const WORKSPACE: Color = Color { r: 0.2, g: 0.2, b: 0.2, a: 1.0 };
+pub(super) const FUNNEL: Color = Color { r: 0.12, g: 0.53, b: 0.9, a: 0.35 };
+pub(super) const REFERENCE: Color = Color { r: 0.13, g: 0.13, b: 0.13, a: 1.0 };
 const RUN: Color = Color { r: 0.98, g: 0.55, b: 0.0, a: 0.9 };
 
 /// Plan time in nanoseconds, clamped to what a Foxglove timestamp holds (0 to about 136
 /// years); a NaN gives 0.
-fn nanos(t: f64) -> u64 {
+pub(super) fn nanos(t: f64) -> u64 {
     let max = f64::from(u32::MAX);
     // `as` saturates and maps NaN to 0; the clamp keeps `timestamp` in range.
     (t.clamp(0.0, max) * 1e9).round() as u64
 }
 
 /// A Foxglove timestamp from nanoseconds.
-fn timestamp(ns: u64) -> Timestamp {
+pub(super) fn timestamp(ns: u64) -> Timestamp {
     let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
     // The remainder is below 1e9, so the constructor cannot carry and cannot panic.
     Timestamp::new(sec, (ns % 1_000_000_000) as u32)
 }
 
 /// An empty entity in the world frame, stamped `ns`, with `kind` in its metadata.
-fn entity(id: &str, ns: u64, kind: &str) -> SceneEntity {
+pub(super) fn entity(id: &str, ns: u64, kind: &str) -> SceneEntity {
     SceneEntity {
         timestamp: Some(timestamp(ns)),
         frame_id: FRAME.into(),
@@ -310,12 +315,12 @@ fn entity(id: &str, ns: u64, kind: &str) -> SceneEntity {
     }
 }
 
-fn kv(key: &str, value: &str) -> KeyValuePair {
+pub(super) fn kv(key: &str, value: &str) -> KeyValuePair {
     KeyValuePair { key: key.into(), value: value.into() }
 }
 
 /// A pose at `(x, y, z)` turned by `yaw` about z.
-fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
+pub(super) fn pose(x: f64, y: f64, z: f64, yaw: f64) -> Pose {
     let h = 0.5 * yaw;
     Pose {
         position: Some(Vector3 { x, y, z }),

@@ -2,7 +2,10 @@
 //! Foxglove Studio and for scripts.
 //!
 //! Both exporters draw the same [`PlanView`]: the plan, the funnel cross-sections along its
-//! reference, optionally the planner's tree and closed-loop runs of the true system.
+//! reference, optionally the planner's tree and closed-loop runs of the true system. In space,
+//! [`spatial`] draws a [`SpatialView`] — a 3D scene and, when there is one, a reference with
+//! its ellipsoidal cross-sections — as MCAP (Foxglove's `SceneUpdate` primitives) and as an
+//! SVG of a top and a side view.
 //!
 //! Neither exporter panics on any view: a non-finite number (a NaN position, an infinite time)
 //! drops the element it belongs to — a point of a polyline, a cross-section, an obstacle — and
@@ -11,9 +14,11 @@
 //! failed write leaves an existing file as it was.
 
 pub mod mcap;
+pub mod spatial;
 pub mod svg;
 
 pub use self::mcap::{write_mcap, ExportError};
+pub use self::spatial::{spatial_svg, write_spatial_mcap, write_spatial_svg, SpatialView};
 pub use self::svg::{plan_svg, write_svg};
 
 use crate::collision::Ellipse;
