@@ -23,7 +23,9 @@
 //! The modules hold the rest for those who build on the pieces: [`collision`] (queries of a
 //! funnel's cross-section against shapes, grouped by kind), [`export`] (SVG and MCAP),
 //! [`switching`] and [`shell_ladder`] (when a change of generator is sound), [`validity`],
-//! [`goal`], [`section`] (a generator's cross-section in the position plane).
+//! [`goal`], [`section`] (a generator's cross-section in the position plane); in space
+//! [`section3`] (the cross-section on the three position states, an [`Ellipsoid`]), which the
+//! planners do not call yet.
 #![warn(missing_docs)]
 
 // Clarabel (the trajectory optimiser's QP) is built with its SDP support, which calls LAPACK:
@@ -41,6 +43,7 @@ pub mod problem;
 mod reference_box;
 pub mod scene;
 pub mod section;
+pub mod section3;
 pub mod shell_ladder;
 pub mod switching;
 pub mod validity;

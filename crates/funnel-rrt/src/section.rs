@@ -30,6 +30,64 @@ pub(crate) fn geometry_evaluator(g: &FunnelGenerator) -> funnel_core::Result<Fun
     g.reference_free_outer()?.evaluator()
 }
 
+/// What a cross-section of either dimension needs of a generator: its evaluator (levels and
+/// feedback), the evaluator of its geometry (see [`geometry_evaluator`]), whether that geometry
+/// moves with `t` (else one projection serves every query), and whether the funnel between two
+/// samples is bounded by the two samples' funnels (the outer `V̂` at most affine in `t`).
+pub(crate) struct FunnelGeometry {
+    /// `g.evaluator()`.
+    pub(crate) evaluator: FunnelEvaluator,
+    /// The reference-free outer funnel's evaluator.
+    pub(crate) geometry: FunnelEvaluator,
+    /// The outer funnel depends on `t` (it depends on no reference state by construction).
+    pub(crate) varies: bool,
+    /// The outer `V̂` has degree ≤ 1 in `t`.
+    pub(crate) between_samples: bool,
+}
+
+impl FunnelGeometry {
+    /// The geometry of `g`, or the core's error in words.
+    pub(crate) fn of(g: &FunnelGenerator) -> Result<Self, String> {
+        let evaluator = g.evaluator().map_err(|e| e.to_string())?;
+        let outer = g.reference_free_outer().map_err(|e| e.to_string())?;
+        let geometry = outer.evaluator().map_err(|e| e.to_string())?;
+        let varies = outer.v.depends_on(funnel_core::generator::TIME_VAR);
+        let between_samples = outer.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
+        Ok(Self { evaluator, geometry, varies, between_samples })
+    }
+}
+
+/// A vehicle's heading state and its convention: the first two position errors rotate with it.
+pub(crate) type VehicleHeading = (usize, HeadingConvention);
+
+/// The error coordinates of the position states `states` (the frame's position, in its order)
+/// and the heading that rotates the first two, as [`position_plane`] and
+/// [`crate::section3::position_space`] take them: for a `planar_vehicle` map with a heading,
+/// `e_along, e_cross` (errors 0 and 1) for the first two and the additive error of each further
+/// one; otherwise every state's additive error ([`System::state_error`]). An error if a state
+/// has no additive error.
+pub(crate) fn position_errors<const N: usize>(
+    system: &System,
+    states: [usize; N],
+) -> Result<([usize; N], Option<VehicleHeading>), String> {
+    let heading = match (system.error_map, system.frame().and_then(|f| f.heading)) {
+        (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => Some((h.state, h.convention)),
+        _ => None,
+    };
+    let rotated = if heading.is_some() { 2.min(N) } else { 0 };
+    let mut coords = [0usize; N];
+    for (k, (c, &i)) in coords.iter_mut().zip(&states).enumerate() {
+        *c = if k < rotated {
+            k
+        } else {
+            system.state_error(i).ok_or_else(|| {
+                format!("the position state {i} of `{}` has no additive error under its error map", system.name)
+            })?
+        };
+    }
+    Ok((coords, heading))
+}
+
 /// The position cross-section of one generator's funnel.
 #[derive(Clone, Debug)]
 pub struct FunnelSection {
@@ -70,13 +128,9 @@ impl FunnelSection {
     pub fn new(g: &FunnelGenerator, system: &System) -> Result<Self, SectionError> {
         let err = |m: String| SectionError { name: g.name.clone(), message: m };
         let PositionPlane { plane, coords, heading } = position_plane(system).map_err(err)?;
-        let evaluator = g.evaluator().map_err(|e| err(e.to_string()))?;
-        let outer = g.reference_free_outer().map_err(|e| err(e.to_string()))?;
-        let geometry = outer.evaluator().map_err(|e| err(e.to_string()))?;
         // The outer funnel depends on no reference state: only t can move its shape.
-        let depends = outer.v.depends_on(funnel_core::generator::TIME_VAR);
-        let between_samples = outer.v.degree_in(funnel_core::generator::TIME_VAR) <= 1;
-        let (fixed, reach) = if depends {
+        let FunnelGeometry { evaluator, geometry, varies, between_samples } = FunnelGeometry::of(g).map_err(err)?;
+        let (fixed, reach) = if varies {
             (None, None)
         } else {
             let zeros = vec![0.0; g.ref_state_vars.len()];
@@ -197,19 +251,12 @@ pub fn position_plane(system: &System) -> Result<PositionPlane, String> {
         return Err(format!("the system `{}` has fewer than two states; there is no plane to plan in", system.name));
     }
     let plane = system.position_plane();
-    let Some(frame) = system.frame() else {
+    if system.frame().is_none() {
         // No recognised position: the first two states.
         return Ok(PositionPlane { plane, coords: plane, heading: None });
-    };
-    match (system.error_map, frame.heading) {
-        (funnel_core::ErrorMapKind::PlanarVehicle, Some(h)) => {
-            Ok(PositionPlane { plane, coords: [0, 1], heading: Some((h.state, h.convention)) })
-        }
-        _ => {
-            let e = |i: usize| system.state_error(i).expect("a difference map's states are all additive");
-            Ok(PositionPlane { plane, coords: [e(plane[0]), e(plane[1])], heading: None })
-        }
     }
+    let (coords, heading) = position_errors(system, plane)?;
+    Ok(PositionPlane { plane, coords, heading })
 }
 
 #[cfg(test)]
