@@ -24,8 +24,8 @@
 //! funnel's cross-section against shapes, grouped by kind), [`export`] (SVG and MCAP),
 //! [`switching`] and [`shell_ladder`] (when a change of generator is sound), [`validity`],
 //! [`goal`], [`section`] (a generator's cross-section in the position plane); in space
-//! [`section3`] (the cross-section on the three position states, an [`Ellipsoid`]), which the
-//! planners do not call yet.
+//! [`section3`] (the cross-section on the three position states, an [`Ellipsoid`]),
+//! [`validity3`] and [`goal3`], which the planners do not call yet.
 #![warn(missing_docs)]
 
 // Clarabel (the trajectory optimiser's QP) is built with its SDP support, which calls LAPACK:
@@ -36,6 +36,7 @@ pub mod check;
 pub mod collision;
 pub mod export;
 pub mod goal;
+pub mod goal3;
 pub mod model;
 pub mod plan;
 pub mod planner;
@@ -47,6 +48,7 @@ pub mod section3;
 pub mod shell_ladder;
 pub mod switching;
 pub mod validity;
+pub mod validity3;
 
 pub use check::{check_plan, CheckOptions, CheckReport};
 pub use collision::{Ellipse, Ellipsoid};
