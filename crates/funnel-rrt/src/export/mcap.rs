@@ -180,25 +180,9 @@ fn events(view: &PlanView) -> Vec<(u64, Payload)> {
     // Time-windowed obstacles: added at the window's start, deleted at its end.
     for (i, o) in scene.obstacles.iter().enumerate() {
         let Some(w) = o.time_window else { continue };
-        let id = format!("obstacle/{i}");
-        let start = if w[0].is_nan() { 0 } else { nanos(w[0]) };
-        let Some(mut e) = shape_entity(&id, &o.shape, start, TIMED_OBSTACLE, g.height) else { continue };
-        e.metadata.push(kv("time_window", &format!("[{}, {}]", w[0], w[1])));
-        ev.push((start, Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![], entities: vec![e] })));
-        if w[1].is_finite() {
-            // A deletion removes only entities stamped strictly earlier, so it must come later
-            // than the addition even for an empty window.
-            let end = nanos(w[1]).max(start.saturating_add(1));
-            let deletion = SceneEntityDeletion {
-                timestamp: Some(timestamp(end)),
-                r#type: scene_entity_deletion::Type::MatchingId as i32,
-                id,
-            };
-            ev.push((
-                end,
-                Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![deletion], entities: vec![] }),
-            ));
-        }
+        ev.extend(windowed(&format!("obstacle/{i}"), w, |id, start| {
+            shape_entity(id, &o.shape, start, TIMED_OBSTACLE, g.height)
+        }));
     }
 
     // The reference path.
@@ -256,6 +240,36 @@ fn events(view: &PlanView) -> Vec<(u64, Payload)> {
     }
 
     ev.sort_by_key(|(t, _)| *t);
+    ev
+}
+
+/// The messages of an obstacle present during the window `w`: the entity `make(id, start)`
+/// gives, with the window in its metadata, added at the window's start (0 if it is not a
+/// number) and deleted at its end (never, if the end is not finite); none if `make` gives none.
+pub(super) fn windowed(
+    id: &str,
+    w: [f64; 2],
+    make: impl FnOnce(&str, u64) -> Option<SceneEntity>,
+) -> Vec<(u64, Payload)> {
+    let start = if w[0].is_nan() { 0 } else { nanos(w[0]) };
+    let Some(mut e) = make(id, start) else { return Vec::new() };
+    e.metadata.push(kv("time_window", &format!("[{}, {}]", w[0], w[1])));
+    let mut ev =
+        vec![(start, Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![], entities: vec![e] }))];
+    if w[1].is_finite() {
+        // A deletion removes only entities stamped strictly earlier, so it must come later
+        // than the addition even for an empty window.
+        let end = nanos(w[1]).max(start.saturating_add(1));
+        let deletion = SceneEntityDeletion {
+            timestamp: Some(timestamp(end)),
+            r#type: scene_entity_deletion::Type::MatchingId as i32,
+            id: id.to_string(),
+        };
+        ev.push((
+            end,
+            Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![deletion], entities: vec![] }),
+        ));
+    }
     ev
 }
 

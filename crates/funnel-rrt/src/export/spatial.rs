@@ -21,15 +21,15 @@
 //! panic; files are written atomically.
 
 use super::mcap::{
-    entity, kv, nanos, pose, record, timestamp, ExportError, Payload, SceneTopic, FUNNEL, GOAL, OBSTACLE, REFERENCE,
+    entity, kv, nanos, pose, record, windowed, ExportError, Payload, SceneTopic, FUNNEL, GOAL, OBSTACLE, REFERENCE,
     TIMED_OBSTACLE, WORKSPACE,
 };
 use super::write_atomic;
 use crate::collision::Ellipsoid;
 use crate::scene::{Shape3, SpatialScene};
 use foxglove::messages::{
-    line_primitive, scene_entity_deletion, CubePrimitive, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion,
-    SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TriangleListPrimitive, Vector3,
+    line_primitive, CubePrimitive, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, TriangleListPrimitive, Vector3,
 };
 use std::fmt::Write as _;
 use std::path::Path;
@@ -85,24 +85,7 @@ fn events(view: &SpatialView) -> Vec<(u64, Payload)> {
     ev.push((0, Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![], entities })));
     for (i, o) in scene.obstacles.iter().enumerate() {
         let Some(w) = o.time_window else { continue };
-        let id = format!("obstacle/{i}");
-        let start = if w[0].is_nan() { 0 } else { nanos(w[0]) };
-        let Some(mut e) = shape_entity(&id, &o.shape, start, TIMED_OBSTACLE) else { continue };
-        e.metadata.push(kv("time_window", &format!("[{}, {}]", w[0], w[1])));
-        ev.push((start, Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![], entities: vec![e] })));
-        if w[1].is_finite() {
-            // A deletion removes only entities stamped strictly earlier.
-            let end = nanos(w[1]).max(start.saturating_add(1));
-            let deletion = SceneEntityDeletion {
-                timestamp: Some(timestamp(end)),
-                r#type: scene_entity_deletion::Type::MatchingId as i32,
-                id,
-            };
-            ev.push((
-                end,
-                Payload::Scene(SceneTopic::Obstacles, SceneUpdate { deletions: vec![deletion], entities: vec![] }),
-            ));
-        }
+        ev.extend(windowed(&format!("obstacle/{i}"), w, |id, start| shape_entity(id, &o.shape, start, TIMED_OBSTACLE)));
     }
     if !view.reference.is_empty() {
         let mut e = entity("reference", 0, "reference");
