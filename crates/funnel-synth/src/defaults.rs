@@ -13,9 +13,9 @@
 //!   a quadratic `K̂` then certifies in minutes where the cubic one would be refused.
 //! * `degree_k = 2` also where the Taylor models of the dynamics have degree ≤ 2 (chosen by
 //!   the rule below or given): a cubic `K̂` lifts the closed loop above the model's degree and
-//!   only adds Gram size. Measured: the steering car certifies all of its `region_max` in
-//!   3.3 s instead of 42.5 s, the Dubins airplane of examples/robots/ in seconds instead of
-//!   not within 10 minutes.
+//!   only adds Gram size: the steering car and the Dubins airplane of examples/robots/
+//!   certify all of their `region_max` with a quadratic `K̂` in a tenth of the time or less
+//!   (docs/BENCHMARKS.md, "Synthesis that scales").
 //! * `degree_input_multiplier`: 0 when `degree_k ≤ 2` (with a quadratic `K̂` the input-limit
 //!   conditions with constant multipliers are of degree 2, the same as the dynamics' ones),
 //!   else the plain default 2.
@@ -145,7 +145,8 @@ pub fn resolve(system: &System, spec: &SynthesisSpec) -> Result<(SynthesisSpec, 
 /// and a quadratic form is SOS exactly when its matrix is PSD. The programs are then the LMIs of
 /// a linear design (the S-procedure over the boxes), and the plain defaults (cubic `K̂`, multipliers
 /// of degree 2) only raise each Gram block from `1 + n` monomials to `(n + 1)(n + 2)/2` — on a
-/// 6-state double integrator with 3 disturbances 10 against 55, 44 s an SDP against 20 ms.
+/// 6-state double integrator with 3 disturbances 10 against 55 (docs/BENCHMARKS.md has the
+/// times).
 fn affine_error_dynamics(system: &System, spec: &SynthesisSpec) -> Result<Option<(SynthesisSpec, Vec<String>)>> {
     let u = &spec.unset;
     if !u.degree_k || spec.degree_v != 2 || spec.degree_v_ref != 0 {
