@@ -197,8 +197,9 @@ impl Shape {
     }
 }
 
-/// An obstacle: a shape, present always or only during a time window.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// An obstacle: a shape, present always or only during a time window. Read strictly
+/// ([`one_shape`]): one shape and an optional `time_window`, nothing else.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Obstacle {
     /// The obstacle's shape.
     #[serde(flatten)]
@@ -206,6 +207,39 @@ pub struct Obstacle {
     /// `[t_start, t_end]` when the obstacle is present; always present if absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_window: Option<[f64; 2]>,
+}
+
+impl<'de> Deserialize<'de> for Obstacle {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let (shape, time_window) = one_shape(deserializer, "`box`, `polygon` or `disc`")?;
+        Ok(Obstacle { shape, time_window })
+    }
+}
+
+/// Reads an obstacle object strictly, for scenes of either dimension: exactly one shape key
+/// (one of `kinds`, which the message names) and an optional `time_window`. A second shape or
+/// an unknown key is refused naming the keys — with serde's `flatten` either would be dropped
+/// without a word, and the scene read would not be the scene written.
+pub(crate) fn one_shape<'de, D: serde::Deserializer<'de>, S: serde::de::DeserializeOwned>(
+    deserializer: D,
+    kinds: &str,
+) -> Result<(S, Option<[f64; 2]>), D::Error> {
+    use serde::de::Error;
+    let mut map = serde_json::Map::<String, serde_json::Value>::deserialize(deserializer)?;
+    let time_window = match map.remove("time_window") {
+        Some(w) => {
+            serde_json::from_value::<Option<[f64; 2]>>(w).map_err(|e| D::Error::custom(format!("time_window: {e}")))?
+        }
+        None => None,
+    };
+    if map.len() != 1 {
+        let keys: Vec<&String> = map.keys().collect();
+        return Err(D::Error::custom(format!(
+            "an obstacle is one shape ({kinds}) and an optional `time_window`; this one has {keys:?} besides"
+        )));
+    }
+    let shape = serde_json::from_value(serde_json::Value::Object(map)).map_err(D::Error::custom)?;
+    Ok((shape, time_window))
 }
 
 impl Obstacle {
@@ -448,7 +482,19 @@ mod tests {
                 "winds 2 times",
             ),
         ];
-        for (text, why) in cases {
+        // An obstacle is one shape: a second one, or a key no obstacle has, is named.
+        let strict = [
+            (
+                SCENE.replace(
+                    r#"{"box": [-1, -1, 1, 1]}"#,
+                    r#"{"box": [-1, -1, 1, 1], "disc": {"center": [0, 0], "radius": 1}}"#,
+                ),
+                r#"has ["box", "disc"] besides"#,
+            ),
+            (SCENE.replace(r#"{"box": [-1, -1, 1, 1]}"#, r#"{"box": [-1, -1, 1, 1], "colour": "red"}"#), "\"colour\""),
+            (SCENE.replace(r#"{"box": [-1, -1, 1, 1]}"#, r#"{"time_window": [0, 1]}"#), "has [] besides"),
+        ];
+        for (text, why) in cases.into_iter().chain(strict) {
             let e = Scene::from_json(&text).unwrap_err().to_string();
             assert!(e.contains(why), "{why}: {e}");
         }

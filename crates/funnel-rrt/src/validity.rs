@@ -62,8 +62,11 @@ pub(crate) fn substep_validity(
     let reach = section.reach().unwrap_or_else(|| {
         es.iter().zip(&ends).fold(0.0f64, |m, (e, (_, xr))| match e {
             Some(e) => {
+                // From the reference's position: the plane's states, which need not be the
+                // first two (a spec may order its states as it likes).
                 let c = e.center();
-                m.max((c[0] - xr[0]).hypot(c[1] - xr[1]) + e.semi_axes().0)
+                let [i, j] = section.plane();
+                m.max((c[0] - xr[i]).hypot(c[1] - xr[j]) + e.semi_axes().0)
             }
             None => f64::INFINITY,
         })

@@ -288,21 +288,7 @@ pub struct Obstacle3 {
 
 impl<'de> Deserialize<'de> for Obstacle3 {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        use serde::de::Error;
-        let mut map = serde_json::Map::<String, serde_json::Value>::deserialize(deserializer)?;
-        let time_window = match map.remove("time_window") {
-            Some(w) => serde_json::from_value::<Option<[f64; 2]>>(w)
-                .map_err(|e| D::Error::custom(format!("time_window: {e}")))?,
-            None => None,
-        };
-        if map.len() != 1 {
-            let keys: Vec<&String> = map.keys().collect();
-            return Err(D::Error::custom(format!(
-                "an obstacle is one shape (`box`, `sphere`, `cylinder` or `convex`) and an optional `time_window`; \
-                 this one has {keys:?} besides"
-            )));
-        }
-        let shape = serde_json::from_value(serde_json::Value::Object(map)).map_err(D::Error::custom)?;
+        let (shape, time_window) = super::one_shape(deserializer, "`box`, `sphere`, `cylinder` or `convex`")?;
         Ok(Obstacle3 { shape, time_window })
     }
 }
