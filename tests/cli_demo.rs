@@ -33,6 +33,15 @@ fn demo_writes_a_certified_verified_generator_and_a_checked_plan() {
         assert!(std::fs::metadata(tmp(f)).unwrap().len() > 1000, "{f}");
     }
     assert!(stdout.matches("PASS").count() >= 2, "{stdout}");
+    // The flying robot: the quadrotor certified and verified, its 3D forest drawn.
+    let q = funnel_core::FunnelGenerator::load(&tmp("quadrotor.json")).unwrap();
+    assert!(q.certificate.is_certified() && q.state_vars.len() == 6, "{:?}", q.certificate);
+    let mc = q.certificate.monte_carlo.as_ref().unwrap();
+    assert_eq!((mc.trials, mc.funnel_escapes, mc.tracking_escapes), (200, 0, 0));
+    for f in ["quadrotor_forest3d.svg", "quadrotor_forest3d.mcap"] {
+        assert!(std::fs::metadata(tmp(f)).unwrap().len() > 10_000, "{f}");
+    }
+    assert!(stdout.contains("demo 4/4") && stdout.matches("PASS").count() >= 3, "{stdout}");
 }
 
 #[test]

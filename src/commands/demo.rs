@@ -7,6 +7,10 @@
 //! 3. Plans the reach-avoid scene (examples/scenes/reach_avoid.json) with the funnel-tree RRT,
 //!    re-checks the plan with closed-loop runs of the true vehicle, and writes the plan, its SVG
 //!    and its MCAP.
+//! 4. A flying robot: synthesises the quadrotor's generator from its spec
+//!    (examples/robots/quadrotor.toml, 6 states, problem data only), checks it, and draws its
+//!    3D forest (examples/scenes/robots/quadrotor_forest3d.json) as MCAP and SVG. The planners
+//!    are planar today, so the demo plans no path through it.
 
 use super::check_plan::print_check;
 use super::synth::{print_summary, synthesize_with_progress};
@@ -14,13 +18,19 @@ use super::verify::check;
 use anyhow::{bail, Result};
 use clap::Args;
 use funnel_core::{FunnelGenerator, System, VerifyOptions};
-use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
+use funnel_rrt::export::{
+    mcap::write_mcap, svg::write_svg, write_spatial_mcap, write_spatial_svg, PlanView, SpatialView,
+};
+use funnel_rrt::scene::AnyScene;
 use funnel_rrt::{check_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
 use funnel_synth::SynthesisSpec;
 use std::path::{Path, PathBuf};
 
 /// The reach-avoid scene, embedded so that the demo runs from any folder.
 const REACH_AVOID: &str = include_str!("../../examples/scenes/reach_avoid.json");
+/// The quadrotor's spec and its 3D forest, embedded likewise.
+const QUADROTOR: &str = include_str!("../../examples/robots/quadrotor.toml");
+const FOREST3D: &str = include_str!("../../examples/scenes/robots/quadrotor_forest3d.json");
 
 /// Arguments of `funnel demo`.
 #[derive(Args)]
@@ -39,9 +49,14 @@ pub(crate) struct DemoArgs {
 
 /// Synthesises the built-in system's generator, checks it and writes it to `path`.
 fn synthesise(name: &str, path: &Path, trials: u64) -> Result<FunnelGenerator> {
-    let system = System::builtin(name)?;
-    let spec = SynthesisSpec::from_system(&system)?;
-    let r = synthesize_with_progress(&system, &spec, false, None, None)?;
+    synthesise_system(&System::builtin(name)?, path, trials)
+}
+
+/// Synthesises `system`'s generator, checks it and writes it to `path`.
+fn synthesise_system(system: &System, path: &Path, trials: u64) -> Result<FunnelGenerator> {
+    let (system, name) = (system, system.name.as_str());
+    let spec = SynthesisSpec::from_system(system)?;
+    let r = synthesize_with_progress(system, &spec, false, None, None)?;
     print_summary(&r, &spec);
     let Some(mut g) = r.generator else {
         bail!("no certificate was found for `{name}`; nothing written");
@@ -72,21 +87,29 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
         a.output.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     // Every file the demo writes lives in that folder: check them before minutes of work.
     crate::args::check_output(&a.output, &[])?;
-    for name in ["bicycle.json", "reach_avoid.plan.json", "reach_avoid.svg", "reach_avoid.mcap"] {
+    for name in [
+        "bicycle.json",
+        "reach_avoid.plan.json",
+        "reach_avoid.svg",
+        "reach_avoid.mcap",
+        "quadrotor.json",
+        "quadrotor_forest3d.svg",
+        "quadrotor_forest3d.mcap",
+    ] {
         crate::args::check_output(&dir.join(name), &[])?;
     }
-    outln!("funnelgen demo 1/3: a certified funnel generator for the inverted pendulum");
+    outln!("funnelgen demo 1/4: a certified funnel generator for the inverted pendulum");
     outln!("  θ̇ = ω − 0.2 sin θ, ω̇ = sin θ + u, |u| ≤ 1.15; reference θ̇_r = ω_r, ω̇_r = u_r");
     outln!("  tracking |θ − θ_r| ≤ 0.2, |ω − ω_r| ≤ 0.2; region θ_r ∈ [−0.5, 0.5], ω_r ∈ [−1, 1], u_r as large as certifiable\n");
     synthesise("pendulum", &a.output, a.trials)?;
 
     outln!(
-        "\nfunnelgen demo 2/3: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)"
+        "\nfunnelgen demo 2/4: the vehicle's manoeuvring generator (kinematic bicycle, slide disturbance |d| ≤ 0.05)"
     );
     outln!("  tracking 0.3 on every error; v_r ∈ [0.5, 2.5], u_r1 ∈ [−1, 1], steering u_r2 as large as certifiable\n");
     let g = vehicle(&dir.join("bicycle.json"), a.trials)?;
 
-    outln!("\nfunnelgen demo 3/3: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");
+    outln!("\nfunnelgen demo 3/4: the reach-avoid task: from (0, −6) to the goal around (0, 6), never stopping");
     let scene = Scene::from_json(REACH_AVOID)?;
     let problem = Problem::new(scene, vec![g], ProblemOptions::default())?;
     let o = plan(&problem, &PlannerOptions { record_tree: true, ..PlannerOptions::default() })?;
@@ -126,5 +149,23 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     outln!("\nwrote {} (funnelgen.plan/1; re-check it with `funnel check-plan`)", plan_path.display());
     outln!("wrote {} (open it in a browser)", svg.display());
     outln!("wrote {} (open it in Foxglove)", mcap.display());
+
+    outln!("\nfunnelgen demo 4/4: a flying robot — a quadrotor as a 3D double integrator with drag and gusts");
+    outln!("  6 states, 3 inputs, problem data only (examples/robots/quadrotor.toml): an LMI design, split per axis\n");
+    let quad = System::from_toml_str(QUADROTOR)?;
+    synthesise_system(&quad, &dir.join("quadrotor.json"), a.trials)?;
+    let AnyScene::Spatial(forest) = AnyScene::from_json(FOREST3D)? else {
+        bail!("the embedded forest is not a 3D scene");
+    };
+    let view = SpatialView::of_scene(&forest);
+    let (svg, mcap) = (dir.join("quadrotor_forest3d.svg"), dir.join("quadrotor_forest3d.mcap"));
+    write_spatial_svg(&view, &svg)?;
+    write_spatial_mcap(&view, &mcap)?;
+    outln!(
+        "\nits 3D forest: {} obstacles (poles, a wall with a window, floating spheres); the planners plan in the plane today",
+        forest.obstacles.len()
+    );
+    outln!("wrote {} (top and side views)", svg.display());
+    outln!("wrote {} (open it in Foxglove's 3D panel)", mcap.display());
     Ok(())
 }
