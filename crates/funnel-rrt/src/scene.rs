@@ -198,7 +198,7 @@ impl Shape {
 }
 
 /// An obstacle: a shape, present always or only during a time window. Read strictly
-/// ([`one_shape`]): one shape and an optional `time_window`, nothing else.
+/// (`one_shape`): one shape and an optional `time_window`, nothing else.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Obstacle {
     /// The obstacle's shape.

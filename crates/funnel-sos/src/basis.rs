@@ -332,8 +332,9 @@ pub fn parity_blocks(basis: &[Monomial], flipped: &[bool]) -> Vec<Vec<Monomial>>
 /// Splits a basis into the parity classes of a group of sign symmetries given by generators,
 /// `flipped[g][i]` whether generator `g` flips variable `i` (exponents aligned with each
 /// `flipped[g]`): one block per class `c` (bit `g` of `c` set when the monomial is odd under
-/// generator `g`), in increasing `c`, empty classes included. With one generator it is
-/// [`parity_blocks`]. A polynomial invariant under the group that is `mᵀQm` with `Q ⪰ 0` is
+/// generator `g`), in increasing `c`; with several generators only the classes some monomial
+/// falls in (there are `2^k` classes and a decoupled system has one generator per axis). With
+/// one generator it is [`parity_blocks`], whose two blocks may be empty. A polynomial invariant under the group that is `mᵀQm` with `Q ⪰ 0` is
 /// also the sum over the classes (average `Q` over the group: a cross block between two
 /// classes changes sign under a generator that separates them, and cancels), so the
 /// block-diagonal Gram loses nothing.
@@ -341,9 +342,9 @@ pub fn class_blocks(basis: &[Monomial], flipped: &[Vec<bool>]) -> Vec<Vec<Monomi
     if let [one] = flipped {
         return parity_blocks(basis, one);
     }
-    let mut blocks: Vec<Vec<Monomial>> = vec![Vec::new(); 1 << flipped.len()];
+    let mut blocks: std::collections::BTreeMap<u64, Vec<Monomial>> = std::collections::BTreeMap::new();
     for m in basis {
-        let class = flipped.iter().enumerate().fold(0usize, |c, (g, f)| {
+        let class = flipped.iter().enumerate().fold(0u64, |c, (g, f)| {
             let odd = m.exponents().iter().zip(f).filter(|(_, f)| **f).fold(false, |p, (a, _)| p ^ (a % 2 == 1));
             if odd {
                 c | 1 << g
@@ -351,9 +352,9 @@ pub fn class_blocks(basis: &[Monomial], flipped: &[Vec<bool>]) -> Vec<Vec<Monomi
                 c
             }
         });
-        blocks[class].push(m.clone());
+        blocks.entry(class).or_default().push(m.clone());
     }
-    blocks
+    blocks.into_values().collect()
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! * error dynamics affine in every variable (a linear system with the difference error, any
 //!   number of states): `degree_k = 1`, and `degree_lambda`, `degree_multiplier`,
 //!   `degree_input_multiplier` 0 where left out — every condition is then a quadratic form, so
-//!   the SOS programs are the LMIs of a linear design ([`affine_error_dynamics`]). The rules
+//!   the SOS programs are the LMIs of a linear design (`affine_error_dynamics`). The rules
 //!   below are for the rest.
 //! * `degree_k`: the plain default 3, or 2 where at 3 the SDPs pass the spec's size limits at
 //!   every Taylor order the rule below may choose (a vehicle whose turn rate is speed times an
@@ -155,8 +155,7 @@ fn affine_error_dynamics(system: &System, spec: &SynthesisSpec) -> Result<Option
     let f = Formulation::new(system, spec)?;
     // A Taylor remainder would make the model affine only up to a rigorous remainder: the rule
     // is for dynamics that are affine as written.
-    let remainders = f.unit_vars.iter().any(|v| !system.disturbances.contains(v));
-    if remainders || f.closed_loop_degree(1) > 1 {
+    if taylor_remainders(&f, system) || f.closed_loop_degree(1) > 1 {
         return Ok(None);
     }
     let mut out = spec.clone();
@@ -202,8 +201,13 @@ fn input_multiplier_rule(spec: &SynthesisSpec, out: &mut SynthesisSpec, why: &mu
 /// True if the error dynamics need Taylor models (some `sin`/`cos` or other non-polynomial
 /// term): then `taylor_degree` is the degree of the model of the dynamics.
 fn uses_taylor_models(system: &System, spec: &SynthesisSpec) -> Result<bool> {
-    let f = Formulation::new(system, spec)?;
-    Ok(f.unit_vars.iter().any(|v| !system.disturbances.contains(v)) || !f.lumped.is_empty())
+    Ok(taylor_remainders(&Formulation::new(system, spec)?, system))
+}
+
+/// True if the formulation bounds a Taylor remainder: a unit-box variable that is not one of
+/// the system's disturbances (a lumped remainder is one too).
+fn taylor_remainders(f: &Formulation, system: &System) -> bool {
+    f.unit_vars.iter().any(|v| !system.disturbances.contains(v))
 }
 
 /// The size check synthesis runs first, for `spec`: `Some(refusal)` when the SDPs would pass
