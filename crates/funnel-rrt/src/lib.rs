@@ -35,6 +35,7 @@ extern crate funnel_blas;
 pub mod check;
 pub mod collision;
 pub mod export;
+pub mod geometry;
 pub mod goal;
 pub mod goal3;
 pub mod model;

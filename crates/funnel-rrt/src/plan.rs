@@ -31,8 +31,9 @@
 //! deterministic: the same plan gives the same bytes, so plans from the same inputs and seed
 //! differ only in their timing field (`stats.planning_ms`).
 
-use crate::scene::{Scene, SceneError};
+use crate::scene::{Scene, SceneError, SpatialScene};
 use funnel_core::{FunnelGenerator, System};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use thiserror::Error;
@@ -193,15 +194,48 @@ pub struct PlanStats {
     pub planner: String,
 }
 
-/// A plan: the scene, the generators, and the reference in segments.
+/// A scene a plan file can hold: the plane's [`Scene`] or a [`SpatialScene`]. The file is the
+/// same in both dimensions; only the scene (its workspace's length) says which.
+pub trait PlanScene: Clone + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned {
+    /// The workspace's dimension: 2 or 3.
+    const DIMENSION: usize;
+    /// Validates the scene (shapes, time windows, start, goal).
+    fn validate(&self) -> Result<(), SceneError>;
+    /// The true start state.
+    fn start(&self) -> &[f64];
+}
+
+impl PlanScene for Scene {
+    const DIMENSION: usize = 2;
+    fn validate(&self) -> Result<(), SceneError> {
+        Scene::validate(self)
+    }
+    fn start(&self) -> &[f64] {
+        &self.start
+    }
+}
+
+impl PlanScene for SpatialScene {
+    const DIMENSION: usize = 3;
+    fn validate(&self) -> Result<(), SceneError> {
+        SpatialScene::validate(self)
+    }
+    fn start(&self) -> &[f64] {
+        &self.start
+    }
+}
+
+/// A plan: the scene, the generators, and the reference in segments. `Plan` is a plan in the
+/// plane; `Plan<SpatialScene>` ([`SpatialPlan`]) one in space; [`AnyPlan`] reads either.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Plan {
+#[serde(bound = "S: PlanScene")]
+pub struct Plan<S = Scene> {
     /// Always [`PLAN_FORMAT`].
     pub format: String,
     /// The system's name.
     pub system: String,
     /// The scene, as read.
-    pub scene: Scene,
+    pub scene: S,
     /// Every generator used, whole.
     pub generators: Vec<FunnelGenerator>,
     /// The true start state.
@@ -214,20 +248,41 @@ pub struct Plan {
     pub stats: PlanStats,
 }
 
-impl Plan {
-    /// Reads a plan from JSON: the format tag first, then the fields, then the structure
-    /// (indices, lengths, joints, finite numbers). Whether the plan is *safe* is
-    /// [`crate::check::check_plan`]'s question.
-    pub fn from_json(text: &str) -> Result<Self, PlanError> {
-        funnel_core::json::check_unique_keys(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
-        let raw: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
-        match raw.get("format").and_then(|f| f.as_str()) {
-            Some(PLAN_FORMAT) => {}
-            Some(other) => return Err(PlanError::Format { found: Some(other.to_string()) }),
-            None => return Err(PlanError::Format { found: None }),
+/// A plan in space: its scene is a [`SpatialScene`].
+pub type SpatialPlan = Plan<SpatialScene>;
+
+/// Reads a plan file with `read`, naming the file in any error.
+fn load_with<T>(path: &std::path::Path, read: fn(&str) -> Result<T, PlanError>) -> Result<T, PlanError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| PlanError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+    read(&text).map_err(|e| PlanError::InFile { path: path.to_path_buf(), error: Box::new(e) })
+}
+
+/// The plan file's JSON with its format tag checked, and the dimension of its scene (the
+/// length of the scene's workspace over two; `None` when there is no such array).
+fn plan_value(text: &str) -> Result<(serde_json::Value, Option<usize>), PlanError> {
+    funnel_core::json::check_unique_keys(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
+    let raw: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| PlanError::Parse(format!("not valid JSON: {e}")))?;
+    match raw.get("format").and_then(|f| f.as_str()) {
+        Some(PLAN_FORMAT) => {}
+        Some(other) => return Err(PlanError::Format { found: Some(other.to_string()) }),
+        None => return Err(PlanError::Format { found: None }),
+    }
+    let n = raw.get("scene").and_then(|s| s.get("workspace")).and_then(|w| w.as_array()).map(Vec::len);
+    Ok((raw, n))
+}
+
+impl<S: PlanScene> Plan<S> {
+    fn from_value(raw: serde_json::Value, workspace_len: Option<usize>) -> Result<Self, PlanError> {
+        if let Some(n) = workspace_len.filter(|&n| n != 2 * S::DIMENSION) {
+            return Err(PlanError::Unsupported(format!(
+                "the plan's scene has a workspace of {n} numbers; this reader takes plans in {}D (a workspace of {})",
+                S::DIMENSION,
+                2 * S::DIMENSION
+            )));
         }
-        let p: Plan = serde_json::from_value(raw).map_err(|e| PlanError::Parse(e.to_string()))?;
+        let p: Self = serde_json::from_value(raw).map_err(|e| PlanError::Parse(e.to_string()))?;
         p.validate()?;
         Ok(p)
     }
@@ -241,13 +296,6 @@ impl Plan {
     pub fn save(&self, path: &std::path::Path) -> Result<(), PlanError> {
         funnel_core::atomic::write_atomic(path, self.to_json().as_bytes())
             .map_err(|e| PlanError::Io { path: path.to_path_buf(), message: e.to_string() })
-    }
-
-    /// Reads a plan file.
-    pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| PlanError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-        Self::from_json(&text).map_err(|e| PlanError::InFile { path: path.to_path_buf(), error: Box::new(e) })
     }
 
     /// Structural consistency: format, generator indices, state and input lengths, finite
@@ -371,5 +419,75 @@ impl Plan {
             let n = if k == last { s.states.len() } else { s.states.len() - 1 };
             (0..n).map(move |j| (s.t0 + s.dt * j as f64, k, j))
         })
+    }
+}
+
+// Reading is in the plane only: `Plan::load` names `Plan<_>` in an expression, so a second impl
+// would make every caller spell the dimension; a plan in space is read with `AnyPlan`.
+impl Plan {
+    /// Reads a plan in the plane from JSON: the format tag first, then the fields, then the
+    /// structure (indices, lengths, joints, finite numbers). Whether the plan is *safe* is
+    /// [`crate::check::check_plan`]'s question. A plan in space is refused naming it
+    /// ([`AnyPlan::from_json`] reads both).
+    pub fn from_json(text: &str) -> Result<Self, PlanError> {
+        let (raw, n) = plan_value(text)?;
+        Self::from_value(raw, n)
+    }
+
+    /// Reads a plan file in the plane.
+    pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
+        load_with(path, Self::from_json)
+    }
+}
+
+/// A plan file of either dimension, as its scene's workspace says.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyPlan {
+    /// A plan in the plane.
+    Planar(Plan),
+    /// A plan in space.
+    Spatial(SpatialPlan),
+}
+
+impl AnyPlan {
+    /// Reads a plan of either dimension (a scene workspace of 4 numbers: the plane; 6: space).
+    pub fn from_json(text: &str) -> Result<Self, PlanError> {
+        let (raw, n) = plan_value(text)?;
+        match n {
+            Some(6) => SpatialPlan::from_value(raw, n).map(AnyPlan::Spatial),
+            Some(4) | None => Plan::from_value(raw, n).map(AnyPlan::Planar),
+            Some(n) => {
+                Err(PlanError::Parse(format!("the scene's workspace has {n} numbers: give 4 (a plane) or 6 (3D)")))
+            }
+        }
+    }
+
+    /// Reads a plan file of either dimension.
+    pub fn load(path: &std::path::Path) -> Result<Self, PlanError> {
+        load_with(path, Self::from_json)
+    }
+
+    /// The plan in space, if it is one.
+    pub fn spatial(&self) -> Option<&SpatialPlan> {
+        match self {
+            AnyPlan::Spatial(p) => Some(p),
+            AnyPlan::Planar(_) => None,
+        }
+    }
+
+    /// The plan in the plane, if it is one.
+    pub fn planar(&self) -> Option<&Plan> {
+        match self {
+            AnyPlan::Planar(p) => Some(p),
+            AnyPlan::Spatial(_) => None,
+        }
+    }
+
+    /// The workspace's dimension: 2 or 3.
+    pub fn dimension(&self) -> usize {
+        match self {
+            AnyPlan::Planar(_) => 2,
+            AnyPlan::Spatial(_) => 3,
+        }
     }
 }

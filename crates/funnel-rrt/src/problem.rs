@@ -6,12 +6,11 @@
 //! dimension than the system's, a start outside the first funnel or whose funnel meets an
 //! obstacle, a goal smaller than every funnel.
 
-use crate::collision::Ellipse;
-use crate::goal::GoalRegion;
+use crate::geometry::{CrossSection, Geometry, Planar, SceneGeometry, Spatial};
 use crate::model::{ModelError, ReferenceModel, RegionIndex};
-use crate::scene::{Scene, SceneError};
-use crate::section::FunnelSection;
-use crate::validity::{Validity, ValidityChecker};
+use crate::plan::PlanScene;
+use crate::scene::SceneError;
+use crate::validity::Validity;
 use funnel_core::{FunnelGenerator, System};
 use thiserror::Error;
 
@@ -70,25 +69,26 @@ pub struct ProblemOptions {
     pub allow_uncertified: bool,
 }
 
-/// A planning problem, checked.
+/// A planning problem, checked: in the plane (`Problem`, [`Planar`]) or in space
+/// ([`SpatialProblem`]).
 #[derive(Debug)]
-pub struct Problem {
+pub struct Problem<G: Geometry = Planar> {
     /// The scene.
-    pub scene: Scene,
+    pub scene: G::Scene,
     /// The generators, in the order given.
     pub generators: Vec<FunnelGenerator>,
     /// The system they were computed for.
     pub system: System,
     /// Each generator's position cross-section.
-    pub sections: Vec<FunnelSection>,
+    pub sections: Vec<G::Section>,
     /// The reference model of the system, with each generator's limits.
     pub model: Box<dyn ReferenceModel>,
     /// Each generator's region, indexed for admissibility tests.
     pub(crate) regions: Vec<RegionIndex>,
     /// The validity checker of the scene.
-    pub validity: ValidityChecker,
+    pub validity: G::Validity,
     /// The goal.
-    pub goal: GoalRegion,
+    pub goal: G::Goal,
     /// The start reference: the true start with restricted states clamped into the region.
     pub start_reference: Vec<f64>,
     /// The generator whose funnel contains the true start.
@@ -97,21 +97,19 @@ pub struct Problem {
     pub certified: bool,
 }
 
-impl Problem {
+/// A planning problem in space.
+pub type SpatialProblem = Problem<Spatial>;
+
+impl<G: Geometry> Problem<G> {
     /// Checks the scene and the generators and builds the problem.
-    pub fn new(scene: Scene, generators: Vec<FunnelGenerator>, opts: ProblemOptions) -> Result<Self, PlanningError> {
+    pub fn new<S>(scene: S, generators: Vec<FunnelGenerator>, opts: ProblemOptions) -> Result<Self, PlanningError>
+    where
+        S: SceneGeometry<Geometry = G> + PlanScene,
+        G: Geometry<Scene = S>,
+    {
         scene.validate()?;
-        if let Some(c) = &scene.coords {
-            return Err(PlanningError::Unsupported(format!(
-                "the funnel-tree RRT plans in the position plane; this scene's obstacles live in ({}, {}): plan it \
-                 with trajectory optimisation (planner::trajopt)",
-                c[0], c[1]
-            )));
-        }
-        if !scene.waypoints.is_empty() {
-            return Err(PlanningError::Unsupported(
-                "this scene has waypoints, which the funnel-tree RRT does not follow: plan it with the waypoint planner (planner::waypoints)".into(),
-            ));
+        if let Some(why) = G::rrt_refusal(&scene) {
+            return Err(PlanningError::Unsupported(why));
         }
         if generators.is_empty() {
             return Err(PlanningError::Unsupported("a plan needs at least one generator".into()));
@@ -152,12 +150,13 @@ impl Problem {
             }
         }
         let system = system.expect("at least one generator");
-        if scene.start.len() != system.n_states() {
+        let start = scene.start().to_vec();
+        if start.len() != system.n_states() {
             return Err(PlanningError::Start {
-                start: scene.start.clone(),
+                start: start.clone(),
                 message: format!(
                     "has {} entries; the system `{}` has the {} states {:?}",
-                    scene.start.len(),
+                    start.len(),
                     system.name,
                     system.n_states(),
                     system.states
@@ -170,7 +169,7 @@ impl Problem {
         let model = crate::model::for_generators(&system, &generators)?;
         let mut sections = Vec::new();
         for (i, g) in generators.iter().enumerate() {
-            let s = FunnelSection::new(g, &system).map_err(|e| gen_err(i, g, e.message))?;
+            let s = G::section(g, &system).map_err(|e| gen_err(i, g, e.message))?;
             if !s.is_fixed() {
                 return Err(gen_err(i, g, "V̂ depends on the reference or on time; the planner's swept check between samples needs a cross-section of fixed shape".into()));
             }
@@ -182,17 +181,17 @@ impl Problem {
                 ));
             }
             let m = model.top_motion(i);
-            if !(m.speed.is_finite() && m.turn.is_finite()) {
+            if !(G::speed(&m).is_finite() && m.turn.is_finite()) {
                 return Err(gen_err(
                     i,
                     g,
                     format!(
                         "its region does not bound how fast the reference moves (speed ≤ {}, turn rate ≤ {}): bound the states and inputs the position's and heading's reference dynamics use",
-                        m.speed, m.turn
+                        G::speed(&m), m.turn
                     ),
                 ));
             }
-            if m.speed <= 0.0 {
+            if G::speed(&m) <= 0.0 {
                 return Err(gen_err(i, g, "its region does not let the reference's position move".into()));
             }
             if let Some(why) = model.steering_refusal(i) {
@@ -201,41 +200,44 @@ impl Problem {
             sections.push(s);
         }
         let regions: Vec<RegionIndex> = generators.iter().map(RegionIndex::new).collect();
-        let validity = ValidityChecker::new(&scene);
-        let goal = GoalRegion::new(scene.goal.clone());
+        let validity = G::validity(&scene);
+        let goal = G::goal(&scene);
         // The goal must hold some funnel (at some heading, for a model with one).
-        let mut probe = scene.start.clone();
+        let mut probe = start.clone();
         let headings: Vec<Option<f64>> = match model.heading() {
             Some(_) => (0..72).map(|k| Some(-std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0)).collect(),
             None => vec![None],
         };
         let fits = sections.iter().any(|s| {
-            goal.can_hold(headings.iter().filter_map(|th| {
-                if let (Some(th), Some(h)) = (th, model.heading()) {
-                    probe[h] = *th;
-                }
-                s.at(0.0, &probe)
-            }))
+            G::can_hold(
+                &goal,
+                headings.iter().filter_map(|th| {
+                    if let (Some(th), Some(h)) = (th, model.heading()) {
+                        probe[h] = *th;
+                    }
+                    s.at(0.0, &probe)
+                }),
+            )
         });
         if !fits {
             return Err(PlanningError::Goal(format!(
-                "the goal region {:?} is smaller than every funnel's cross-section at every heading; no plan can end with the funnel inside it",
-                scene.goal
+                "the goal region {} is smaller than every funnel's cross-section at every heading; no plan can end with the funnel inside it",
+                G::describe_goal(&goal)
             )));
         }
         // The start reference: the true start, with restricted reference states clamped into
         // the region; the true start must then lie in that funnel.
         let mut start_generator = None;
-        let mut start_reference = scene.start.clone();
+        let mut start_reference = start.clone();
         let mut why = String::new();
         for (i, g) in generators.iter().enumerate() {
-            let mut xr = scene.start.clone();
+            let mut xr = start.clone();
             for b in g.region.bounds() {
                 if let Some(k) = g.ref_state_vars.iter().position(|v| *v == b.name) {
                     xr[k] = xr[k].clamp(b.lower.eval(0.0), b.upper.eval(0.0));
                 }
             }
-            let inside = sections[i].evaluator().contains_state(&system, 0.0, &scene.start, &xr).unwrap_or(false);
+            let inside = sections[i].evaluator().contains_state(&system, 0.0, &start, &xr).unwrap_or(false);
             if inside {
                 start_generator = Some(i);
                 start_reference = xr;
@@ -247,25 +249,25 @@ impl Problem {
             );
         }
         let start_generator = start_generator.ok_or_else(|| PlanningError::Start {
-            start: scene.start.clone(),
+            start: start.clone(),
             message: format!("lies in no generator's funnel around an admissible reference: {why}"),
         })?;
         let e = sections[start_generator].at(0.0, &start_reference).ok_or_else(|| PlanningError::Start {
-            start: scene.start.clone(),
+            start: start.clone(),
             message: "the first funnel has no cross-section".into(),
         })?;
         let mut checks = 0;
-        match validity.check(&e, [0.0, 0.0], &mut checks) {
+        match G::check(&validity, &e, [0.0, 0.0], &mut checks) {
             Validity::Free => {}
             Validity::OutsideWorkspace => {
                 return Err(PlanningError::Start {
-                    start: scene.start.clone(),
+                    start: start.clone(),
                     message: "the first funnel's cross-section is not inside the workspace".into(),
                 })
             }
             Validity::Obstacle(i) => {
                 return Err(PlanningError::Start {
-                    start: scene.start.clone(),
+                    start: start.clone(),
                     message: format!("the first funnel's cross-section meets obstacle {i}"),
                 })
             }
@@ -286,7 +288,7 @@ impl Problem {
     }
 
     /// The cross-section of generator `g` at reference `x_r` (time-invariant generators).
-    pub fn section(&self, g: usize, xr: &[f64]) -> Option<Ellipse> {
+    pub fn section(&self, g: usize, xr: &[f64]) -> Option<G::Shape> {
         self.sections[g].at(0.0, xr)
     }
 }

@@ -3,12 +3,13 @@
 //! (`push_phases`, which the waypoint planner's legs go through too).
 
 use super::node::Node;
+use crate::geometry::Geometry;
 use crate::model::{Phase, ReferenceModel};
-use crate::plan::{Plan, PlanStats, Segment, PLAN_FORMAT};
+use crate::plan::{Plan, PlanScene, PlanStats, Segment, PLAN_FORMAT};
 use crate::problem::Problem;
 
 /// The plan of `path` (its first node is the start reference).
-pub(crate) fn assemble(problem: &Problem, path: &[Node], mut stats: PlanStats) -> Plan {
+pub(crate) fn assemble<G: Geometry>(problem: &Problem<G>, path: &[Node], mut stats: PlanStats) -> Plan<G::Scene> {
     let mut segments = Vec::new();
     let mut x = path[0].state.clone();
     let mut t = 0.0;
@@ -21,7 +22,7 @@ pub(crate) fn assemble(problem: &Problem, path: &[Node], mut stats: PlanStats) -
         system: problem.system.name.clone(),
         scene: problem.scene.clone(),
         generators: problem.generators.clone(),
-        start: problem.scene.start.clone(),
+        start: problem.scene.start().to_vec(),
         segments,
         duration: t,
         stats,

@@ -17,9 +17,9 @@ pub mod shortcut;
 pub mod trajopt;
 pub mod waypoints;
 
+use crate::geometry::{CrossSection, Geometry};
 use crate::model::Phase;
 use crate::problem::{PlanningError, Problem};
-use crate::section::FunnelSection;
 use crate::validity::{swept_margin, Validity};
 
 pub use entry::{plan_scene, PlannerKind, SceneOptions, SceneOutcome, ScenePlanner};
@@ -28,21 +28,23 @@ pub use rrt::{plan, PlanOutcome, PlannerOptions};
 /// How one generator's samples are checked: the largest step, the margin that covers the
 /// motion within half a step of a sample, and the cross-section grown by it.
 #[derive(Clone, Debug)]
-pub(crate) struct SampleRule {
+pub(crate) struct SampleRule<G: Geometry> {
     /// Largest step of an edge, seconds: the sample spacing over the top speed.
     pub max_dt: f64,
     /// The generator's cross-section grown to contain `E ⊕ B(δ)`, with the swept margin
-    /// `δ = (h/2)(v̄ + r ω̄)` at `h = max_dt`, the top speed and the top turn rate.
-    pub swept: FunnelSection,
+    /// `δ = (h/2)(v̄ + r ω̄)` at `h = max_dt`, the top speed (in space, with the climb) and the
+    /// top turn rate.
+    pub swept: G::Section,
 }
 
-impl SampleRule {
+impl<G: Geometry> SampleRule<G> {
     /// The rule of generator `g` for samples `spacing` metres apart at the top speed.
-    pub(crate) fn new(problem: &Problem, g: usize, spacing: f64) -> Result<Self, PlanningError> {
+    pub(crate) fn new(problem: &Problem<G>, g: usize, spacing: f64) -> Result<Self, PlanningError> {
         let m = problem.model.top_motion(g);
-        let max_dt = spacing / m.speed;
+        let speed = G::speed(&m);
+        let max_dt = spacing / speed;
         let reach = problem.sections[g].reach().unwrap_or(0.0);
-        let delta = swept_margin(max_dt, m.speed, reach, m.turn);
+        let delta = swept_margin(max_dt, speed, reach, m.turn);
         let swept = problem.sections[g].grown(delta).ok_or_else(|| PlanningError::Generator {
             index: g,
             name: problem.generators[g].name.clone(),
@@ -78,11 +80,11 @@ pub(crate) enum Blocked {
 
 /// What [`walk`] needs besides the edge.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct WalkSpec<'a> {
+pub(crate) struct WalkSpec<'a, G: Geometry> {
     /// The generator of the edge.
     pub generator: usize,
     /// Its sample rule.
-    pub rule: &'a SampleRule,
+    pub rule: &'a SampleRule<G>,
     /// The start state and plan time.
     pub start: (&'a [f64], f64),
     /// The edge's phases.
@@ -101,7 +103,7 @@ const ADMISSIBLE_TOL: f64 = 1e-9;
 /// free of the workspace boundary and of every obstacle present within half a step of it. Stops
 /// at the first invalid sample (the valid prefix is returned) or, if asked, at the first sample
 /// whose funnel lies in the goal. One allocation (the state) per walk.
-pub(crate) fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> WalkResult {
+pub(crate) fn walk<G: Geometry>(problem: &Problem<G>, spec: &WalkSpec<G>, checks: &mut u64) -> WalkResult {
     let g = spec.generator;
     let section = &problem.sections[g];
     let region = &problem.regions[g];
@@ -110,7 +112,7 @@ pub(crate) fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> Walk
     let mut x = x0.to_vec();
     let sample = |x: &[f64], t: f64, checks: &mut u64| -> Validity {
         match spec.rule.swept.at(0.0, x) {
-            Some(e) => problem.validity.check(&e, [t - hw, t + hw], checks),
+            Some(e) => G::check(&problem.validity, &e, [t - hw, t + hw], checks),
             None => Validity::OutsideWorkspace,
         }
     };
@@ -143,8 +145,8 @@ pub(crate) fn walk(problem: &Problem, spec: &WalkSpec, checks: &mut u64) -> Walk
             out.end.copy_from_slice(&x);
             out.end_time = t;
             if spec.stop_at_goal
-                && problem.goal.may_hold(problem.model.position(&x))
-                && section.at(0.0, &x).is_some_and(|e| problem.goal.reached(&e))
+                && G::may_hold(&problem.goal, G::position(problem.model.as_ref(), &x))
+                && section.at(0.0, &x).is_some_and(|e| G::reached(&problem.goal, &e))
             {
                 out.reached_goal = true;
                 return out;

@@ -14,16 +14,19 @@
 //!
 //! Targets are positions with a direction of travel drawn uniformly in the workspace or, with
 //! probability `goal_bias`, a point of the goal region approached from the nearest node.
-//! Nearest neighbours come from a k-d tree over `(x, y, w d_x, w d_y)`, `d` the direction of
-//! travel the model gives a state (the heading's, for a vehicle) — for the car a cheap proxy for
-//! the curvature-bounded path length (`w` is `heading_weight` turning radii; 0 for a model that
-//! does not turn, which is nearest in position alone). The search stops at the first node whose
+//! Nearest neighbours come from a k-d tree over `(x, y, w d_x, w d_y)` (in space
+//! `(x, y, z, w d_x, w d_y)`), `d` the direction of travel the model gives a state (the
+//! heading's, for a vehicle) — for the car a cheap proxy for the curvature-bounded path length
+//! (`w` is `heading_weight` turning radii; 0 for a model that does not turn, which is nearest in
+//! position alone). In space targets are drawn in the workspace's box and carry a height the
+//! reference model steers to ([`Target::height`]); the tree is the same. The search stops at the first node whose
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
 use super::node::Node;
 use super::{positive, truncate, walk, SampleRule, WalkSpec};
-use crate::model::{SteerOptions, Target};
+use crate::geometry::{CrossSection, Geometry};
+use crate::model::SteerOptions;
 use crate::plan::{Plan, PlanStats};
 use crate::problem::{PlanningError, Problem};
 use crate::switching::can_switch;
@@ -103,11 +106,11 @@ impl PlannerOptions {
     }
 }
 
-/// What a planning run produced.
+/// What a planning run produced (`PlanOutcome<SpatialScene>` in space).
 #[derive(Clone, Debug)]
-pub struct PlanOutcome {
+pub struct PlanOutcome<S = crate::scene::Scene> {
     /// The plan, if one was found.
-    pub plan: Option<Plan>,
+    pub plan: Option<Plan<S>>,
     /// Counts and timings (also inside the plan).
     pub stats: PlanStats,
     /// The tree's edges as polylines, if `record_tree` was set.
@@ -118,13 +121,15 @@ pub struct PlanOutcome {
 
 /// The nearest-neighbour index: a k-d tree, with a linear scan as the fallback should the tree
 /// refuse a point (it bounds how many equal coordinates a leaf holds).
-struct Neighbours {
-    kd: MutableKdTree<f64, 4>,
-    keys: Vec<[f64; 4]>,
+struct Neighbours<const K: usize> {
+    kd: MutableKdTree<f64, K>,
+    keys: Vec<[f64; K]>,
     /// Nodes taken out of the index (see [`RETIRE_AFTER`]).
     retired: Vec<bool>,
     kd_ok: bool,
     w: f64,
+    /// The number of position coordinates that lead each key.
+    dim: usize,
 }
 
 /// A node from which this many extensions in a row made no progress (fewer than three valid
@@ -133,9 +138,9 @@ struct Neighbours {
 /// samples, it would keep drawing the search. The root is never retired.
 const RETIRE_AFTER: u8 = 3;
 
-impl Neighbours {
+impl<const K: usize> Neighbours<K> {
     fn new(w: f64) -> Self {
-        Self { kd: MutableKdTree::default(), keys: Vec::new(), retired: Vec::new(), kd_ok: true, w }
+        Self { kd: MutableKdTree::default(), keys: Vec::new(), retired: Vec::new(), kd_ok: true, w, dim: K - 2 }
     }
 
     /// Takes node `i` out of the index (never the root).
@@ -149,12 +154,17 @@ impl Neighbours {
         }
     }
 
-    /// `(x, y, w d_x, w d_y)` of a position and a direction of travel.
-    fn key(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 4] {
-        [p[0], p[1], self.w * d[0], self.w * d[1]]
+    /// `(x, y, w d_x, w d_y)` (in space `(x, y, z, w d_x, w d_y)`) of a position and a
+    /// direction of travel.
+    fn key(&self, p: &[f64], d: [f64; 2]) -> [f64; K] {
+        let mut k = [0.0; K];
+        k[..self.dim].copy_from_slice(&p[..self.dim]);
+        k[self.dim] = self.w * d[0];
+        k[self.dim + 1] = self.w * d[1];
+        k
     }
 
-    fn add(&mut self, k: [f64; 4]) {
+    fn add(&mut self, k: [f64; K]) {
         if self.kd_ok && self.kd.add(&k, self.keys.len() as u32).is_err() {
             self.kd_ok = false;
         }
@@ -162,11 +172,11 @@ impl Neighbours {
         self.retired.push(false);
     }
 
-    fn nearest(&self, q: [f64; 4]) -> usize {
+    fn nearest(&self, q: [f64; K]) -> usize {
         if self.kd_ok {
             return self.kd.query(&q).nearest_one::<SquaredEuclidean<f64>>().execute().item as usize;
         }
-        let d = |k: &[f64; 4]| k.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
+        let d = |k: &[f64; K]| k.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
         (0..self.keys.len())
             .filter(|&i| !self.retired[i])
             .min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b])))
@@ -174,8 +184,8 @@ impl Neighbours {
     }
 
     /// The node nearest in position alone (direction ignored).
-    fn nearest_position(&self, p: [f64; 2]) -> usize {
-        let d = |k: &[f64; 4]| (k[0] - p[0]).powi(2) + (k[1] - p[1]).powi(2);
+    fn nearest_position(&self, p: &[f64]) -> usize {
+        let d = |k: &[f64; K]| (0..self.dim).map(|i| (k[i] - p[i]).powi(2)).sum::<f64>();
         (0..self.keys.len())
             .filter(|&i| !self.retired[i])
             .min_by(|&a, &b| d(&self.keys[a]).total_cmp(&d(&self.keys[b])))
@@ -183,8 +193,22 @@ impl Neighbours {
     }
 }
 
-/// Plans a path from the problem's start to its goal with the funnel-tree RRT.
-pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, PlanningError> {
+/// Plans a path from the problem's start to its goal with the funnel-tree RRT, in the plane
+/// or in space.
+pub fn plan<G: Geometry>(problem: &Problem<G>, opts: &PlannerOptions) -> Result<PlanOutcome<G::Scene>, PlanningError> {
+    // The k-d tree's dimension is a constant: the position's and the direction's two.
+    if G::DIMENSION == 2 {
+        grow::<G, 4>(problem, opts)
+    } else {
+        grow::<G, 5>(problem, opts)
+    }
+}
+
+fn grow<G: Geometry, const K: usize>(
+    problem: &Problem<G>,
+    opts: &PlannerOptions,
+) -> Result<PlanOutcome<G::Scene>, PlanningError> {
+    debug_assert_eq!(K, G::DIMENSION + 2);
     opts.validate()?;
     let started = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -204,14 +228,14 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
             }
         })
         .fold(0.0, f64::max);
-    let mut nn = Neighbours::new(opts.heading_weight * radius);
-    let key_of = |x: &[f64]| [model.position(x), model.direction(x)];
-    nn.add(nn.key(key_of(&root)[0], key_of(&root)[1]));
+    let mut nn = Neighbours::<K>::new(opts.heading_weight * radius);
+    let key_of = |x: &[f64]| (G::position(model, x), model.direction(x));
+    let (p0, d0) = key_of(&root);
+    nn.add(nn.key(p0.as_ref(), d0));
     let mut nodes =
         vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
     let mut fails: Vec<u8> = vec![0];
     let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
-    let ws = problem.scene.workspace;
     let mut goal_node = None;
     let mut failure = None;
     // A start whose funnel already lies in the goal still gets a plan of at least one edge:
@@ -233,17 +257,18 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         }
         iter += 1;
         let (from, target) = if rng.gen_bool(opts.goal_bias) {
-            let p = problem.goal.sample(&mut rng);
-            let i = nn.nearest_position(p);
+            let p = G::sample_goal(&problem.goal, &mut rng);
+            let i = nn.nearest_position(p.as_ref());
             let s = model.position(&nodes[i].state);
+            let q = G::plane_of(p);
             // Approach the goal point from the node, give or take a little.
-            let bearing = model.angle_of([p[0] - s[0], p[1] - s[1]]) + 0.3 * (rng.gen::<f64>() - 0.5);
-            (i, Target { position: p, direction: model.direction_at(bearing), height: None })
+            let bearing = model.angle_of([q[0] - s[0], q[1] - s[1]]) + 0.3 * (rng.gen::<f64>() - 0.5);
+            (i, G::target(p, model.direction_at(bearing)))
         } else {
-            let p = [rng.gen_range(ws[0]..=ws[2]), rng.gen_range(ws[1]..=ws[3])];
+            let p = G::sample_workspace(&problem.scene, &mut rng);
             let a = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
             let d = model.direction_at(a);
-            (nn.nearest(nn.key(p, d)), Target { position: p, direction: d, height: None })
+            (nn.nearest(nn.key(p.as_ref(), d)), G::target(p, d))
         };
         let node = &nodes[from];
         // A change of generator, where the switching test allows it.
@@ -282,8 +307,8 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
         }
         fails[from] = 0;
         let kept = truncate(&phases, w.valid_steps);
-        let [p, d] = key_of(&w.end);
-        nn.add(nn.key(p, d));
+        let (p, d) = key_of(&w.end);
+        nn.add(nn.key(p.as_ref(), d));
         nodes.push(Node { state: w.end, time: w.end_time, parent: Some(from), generator: g, phases: kept });
         fails.push(0);
         if w.reached_goal {
@@ -313,8 +338,8 @@ pub fn plan(problem: &Problem, opts: &PlannerOptions) -> Result<PlanOutcome, Pla
     Ok(PlanOutcome { plan: Some(plan), stats, tree, failure: None })
 }
 
-/// Every tree edge as a polyline of reference positions.
-fn tree_polylines(problem: &Problem, nodes: &[Node]) -> Vec<Vec<[f64; 2]>> {
+/// Every tree edge as a polyline of reference positions (in space, seen from above).
+fn tree_polylines<G: Geometry>(problem: &Problem<G>, nodes: &[Node]) -> Vec<Vec<[f64; 2]>> {
     let model = problem.model.as_ref();
     nodes
         .iter()

@@ -13,6 +13,7 @@
 
 use super::node::Node;
 use super::{walk, SampleRule, WalkSpec};
+use crate::geometry::Geometry;
 use crate::model::Phase;
 use crate::problem::Problem;
 
@@ -20,7 +21,7 @@ use crate::problem::Problem;
 pub const SPLIT_STEPS: usize = 20;
 
 /// The path with every edge split into pieces of at most `every` steps.
-fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
+fn split<G: Geometry>(problem: &Problem<G>, path: Vec<Node>, every: usize) -> Vec<Node> {
     let mut out: Vec<Node> = Vec::with_capacity(path.len());
     let mut it = path.into_iter();
     let Some(first) = it.next() else { return out };
@@ -64,9 +65,14 @@ fn split(problem: &Problem, path: Vec<Node>, every: usize) -> Vec<Node> {
 }
 
 /// The path straightened by one greedy pass.
-pub(crate) fn shortcut(problem: &Problem, path: Vec<Node>, rules: &[SampleRule], checks: &mut u64) -> Vec<Node> {
+pub(crate) fn shortcut<G: Geometry>(
+    problem: &Problem<G>,
+    path: Vec<Node>,
+    rules: &[SampleRule<G>],
+    checks: &mut u64,
+) -> Vec<Node> {
     let mut path = split(problem, path, SPLIT_STEPS);
-    let timed = problem.scene.obstacles.iter().any(|o| o.time_window.is_some());
+    let timed = G::timed(&problem.scene);
     let mut i = 0;
     while i + 2 < path.len() {
         for j in (i + 2..path.len()).rev() {
@@ -82,12 +88,12 @@ pub(crate) fn shortcut(problem: &Problem, path: Vec<Node>, rules: &[SampleRule],
 
 /// The path with nodes `i + 1 .. j` replaced by a direct edge from `i` to `j`, if it is valid,
 /// faster, and leaves every later edge valid.
-fn try_join(
-    problem: &Problem,
+fn try_join<G: Geometry>(
+    problem: &Problem<G>,
     path: &[Node],
     i: usize,
     j: usize,
-    rules: &[SampleRule],
+    rules: &[SampleRule<G>],
     timed: bool,
     checks: &mut u64,
 ) -> Option<Vec<Node>> {
