@@ -128,6 +128,12 @@ pub trait Geometry: Copy + std::fmt::Debug + Send + Sync + 'static {
     fn plane_of(p: Self::Point) -> [f64; 2];
     /// The squared distance between two positions.
     fn distance2(a: Self::Point, b: Self::Point) -> f64;
+    /// The point of the given coordinates (the first [`Geometry::DIMENSION`] of `c`).
+    fn point(c: &[f64]) -> Self::Point;
+    /// The ball of radius `r` about `p`, as a cross-section.
+    fn ball(p: Self::Point, r: f64) -> Option<Self::Shape>;
+    /// The centre of the goal's bounding box.
+    fn goal_center(goal: &Self::Goal) -> Self::Point;
     /// A steering target at `p` with the direction of travel `d` (horizontal).
     fn target(p: Self::Point, direction: [f64; 2]) -> Target;
     /// The bound on the position's speed that the swept margin uses.
@@ -228,6 +234,15 @@ impl Geometry for Planar {
     fn distance2(a: [f64; 2], b: [f64; 2]) -> f64 {
         (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
     }
+    fn point(c: &[f64]) -> [f64; 2] {
+        [c[0], c[1]]
+    }
+    fn ball(p: [f64; 2], r: f64) -> Option<Ellipse> {
+        Ellipse::disc(p, r)
+    }
+    fn goal_center(goal: &GoalRegion) -> [f64; 2] {
+        goal.center()
+    }
     fn target(p: [f64; 2], direction: [f64; 2]) -> Target {
         Target { position: p, direction, height: None }
     }
@@ -316,6 +331,15 @@ impl Geometry for Spatial {
     }
     fn distance2(a: [f64; 3], b: [f64; 3]) -> f64 {
         (0..3).map(|i| (a[i] - b[i]).powi(2)).sum()
+    }
+    fn point(c: &[f64]) -> [f64; 3] {
+        [c[0], c[1], c[2]]
+    }
+    fn ball(p: [f64; 3], r: f64) -> Option<Ellipsoid> {
+        Ellipsoid::ball(p, r)
+    }
+    fn goal_center(goal: &SpatialGoal) -> [f64; 3] {
+        goal.center()
     }
     fn target(p: [f64; 3], direction: [f64; 2]) -> Target {
         Target { position: [p[0], p[1]], direction, height: Some(p[2]) }

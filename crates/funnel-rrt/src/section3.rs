@@ -75,6 +75,9 @@ pub struct SpatialSection {
     space: PositionSpace,
     /// `(c, Σ)` in error coordinates when the geometry is independent of `t`.
     fixed: Option<([f64; 3], [[f64; 3]; 3])>,
+    /// The fixed cross-section about the origin when it does not turn with a heading: every
+    /// cross-section is then this one translated (no factorisation per sample).
+    translate: Option<Ellipsoid>,
     /// `|c| + a₀` when fixed: the largest distance from the reference position to a point of
     /// the cross-section.
     reach: Option<f64>,
@@ -98,7 +101,8 @@ impl SpatialSection {
                 Ellipsoid::new(c, s).ok_or_else(|| err("the funnel's position cross-section is degenerate".into()))?;
             (Some((c, s)), Some(norm(c) + probe.semi_axes()[0]))
         };
-        Ok(Self { evaluator, geometry, space, fixed, reach, between_samples })
+        let translate = Self::translated_shape(fixed, &space);
+        Ok(Self { evaluator, geometry, space, fixed, translate, reach, between_samples })
     }
 
     /// The same section grown to contain `E ⊕ B(δ)` at every reference (for a fixed section;
@@ -107,14 +111,21 @@ impl SpatialSection {
     pub fn grown(&self, delta: f64) -> Option<Self> {
         let (c, s) = self.fixed?;
         let g = Ellipsoid::new(c, s)?.grown(delta)?;
+        let fixed = Some((c, g.shape()));
         Some(Self {
             evaluator: self.evaluator.clone(),
             geometry: self.geometry.clone(),
             space: self.space,
-            fixed: Some((c, g.shape())),
+            fixed,
+            translate: Self::translated_shape(fixed, &self.space),
             reach: Some(norm(c) + g.semi_axes()[0]),
             between_samples: true,
         })
+    }
+
+    fn translated_shape(fixed: Option<([f64; 3], [[f64; 3]; 3])>, space: &PositionSpace) -> Option<Ellipsoid> {
+        let (c, s) = fixed?;
+        space.heading.is_none().then(|| Ellipsoid::new(c, s)).flatten()
     }
 
     /// The compiled generator (its own `V̂`, for levels and feedback).
@@ -151,11 +162,14 @@ impl SpatialSection {
         if !t.is_finite() || xr.len() <= p[0].max(p[1]).max(p[2]) || !xr.iter().all(|x| x.is_finite()) {
             return None;
         }
+        let pr = [xr[p[0]], xr[p[1]], xr[p[2]]];
+        if let Some(e) = &self.translate {
+            return e.translated(pr);
+        }
         let (c, s) = match self.fixed {
             Some(cs) => cs,
             None => projected(&self.geometry, t, xr, &self.space.coords).ok()?,
         };
-        let pr = [xr[p[0]], xr[p[1]], xr[p[2]]];
         match self.space.heading {
             None => Ellipsoid::new([pr[0] + c[0], pr[1] + c[1], pr[2] + c[2]], s),
             Some((h, conv)) => {

@@ -194,6 +194,53 @@ pub struct LinearReference {
     motion: Vec<Motion>,
     /// Discretisations by step, the last few used.
     cache: Mutex<Vec<(u64, Arc<Discretisation>)>>,
+    /// Steering tables by step, the last few used.
+    tables: Mutex<Vec<(u64, Arc<SteerTables>)>>,
+}
+
+/// What least-energy steering needs of a step `h` that does not depend on the states: the
+/// blocks `B_k = Φᵏ Γ` (row-major `n × m` each) and the Gramians `W_{k+1} = Σ_{j≤k} B_j B_jᵀ`
+/// (row-major `n × n` each), `k = 0 … len − 1`. Steering from many states with one step (the
+/// RRT's) builds them once instead of once per edge.
+#[derive(Debug)]
+struct SteerTables {
+    len: usize,
+    blocks: Vec<f64>,
+    grams: Vec<f64>,
+}
+
+impl SteerTables {
+    fn new(d: &Discretisation, len: usize) -> Self {
+        let (phi, gamma) = (&d.phi, &d.gamma);
+        let (nx, m) = (phi.nrows(), gamma.ncols());
+        let mut blocks = vec![0.0; len * nx * m];
+        let mut grams = vec![0.0; len * nx * nx];
+        for i in 0..nx {
+            for j in 0..m {
+                blocks[i * m + j] = gamma[(i, j)];
+            }
+        }
+        let mut gram = vec![0.0; nx * nx];
+        for k in 0..len {
+            if k > 0 {
+                let (done, rest) = blocks.split_at_mut(k * nx * m);
+                let prev = &done[(k - 1) * nx * m..];
+                for i in 0..nx {
+                    for j in 0..m {
+                        rest[i * m + j] = (0..nx).map(|l| phi[(i, l)] * prev[l * m + j]).sum();
+                    }
+                }
+            }
+            let bk = &blocks[k * nx * m..(k + 1) * nx * m];
+            for i in 0..nx {
+                for l in 0..nx {
+                    gram[i * nx + l] += (0..m).map(|j| bk[i * m + j] * bk[l * m + j]).sum::<f64>();
+                }
+            }
+            grams[k * nx * nx..(k + 1) * nx * nx].copy_from_slice(&gram);
+        }
+        Self { len, blocks, grams }
+    }
 }
 
 impl LinearReference {
@@ -223,7 +270,33 @@ impl LinearReference {
             motion.push(Motion { speed: rate(plane[0]).hypot(rate(plane[1])), turn: 0.0, climb });
             boxes.push(ReferenceBox::of(g, &g.region));
         }
-        Ok(Some(Self { model, plane, height, boxes, motion, cache: Mutex::new(Vec::new()) }))
+        Ok(Some(Self {
+            model,
+            plane,
+            height,
+            boxes,
+            motion,
+            cache: Mutex::new(Vec::new()),
+            tables: Mutex::new(Vec::new()),
+        }))
+    }
+
+    /// The steering tables of the step `d.h` for horizons up to `n_max` steps, cached beside the
+    /// discretisation (built again, twice as long, when a longer horizon is asked for).
+    fn tables(&self, d: &Discretisation, n_max: usize) -> Arc<SteerTables> {
+        let key = d.h.to_bits();
+        let mut cache = self.tables.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, t)) = cache.iter().find(|(k, t)| *k == key && t.len >= n_max) {
+            return t.clone();
+        }
+        let len = n_max.max(64).next_power_of_two().min(MAX_STEER_STEPS.max(n_max));
+        let t = Arc::new(SteerTables::new(d, len));
+        cache.retain(|(k, _)| *k != key);
+        if cache.len() >= 8 {
+            cache.remove(0);
+        }
+        cache.push((key, t.clone()));
+        t
     }
 
     /// The exact discretisation at step `h`, cached.
@@ -246,8 +319,9 @@ impl LinearReference {
     /// with `clip`, the last horizon's inputs clipped into the box instead (they then no longer
     /// reach `x1` exactly, but head for it).
     ///
-    /// One pass builds the blocks `B_k = Φᵏ Γ` and the Gramians `W_N = Σ_{k<N} B_k B_kᵀ` of every
-    /// horizon: the inputs of least energy over `N` steps are `u_k = B_{N−1−k}ᵀ W_N⁻¹ (x1 − Φᴺ x0)`.
+    /// The blocks `B_k = Φᵏ Γ` and the Gramians `W_N = Σ_{k<N} B_k B_kᵀ` of every horizon depend
+    /// on the step alone and are kept ([`SteerTables`]): the inputs of least energy over `N`
+    /// steps are `u_k = B_{N−1−k}ᵀ W_N⁻¹ (x1 − Φᴺ x0)`.
     fn least_energy(
         &self,
         g: usize,
@@ -263,15 +337,9 @@ impl LinearReference {
             return None;
         }
         let d = self.disc(h);
-        let (phi, gamma) = (&d.phi, &d.gamma);
-        // B_k, row-major n × m each, k = 0 … n_max − 1.
-        let mut blocks = vec![0.0; n_max * nx * m];
-        for i in 0..nx {
-            for j in 0..m {
-                blocks[i * m + j] = gamma[(i, j)];
-            }
-        }
-        let mut gram = vec![0.0; nx * nx];
+        let tables = self.tables(&d, n_max);
+        let phi = &d.phi;
+        let (blocks, grams) = (&tables.blocks, &tables.grams);
         // Φᴺ x0, advanced one step at a time.
         let mut free = x0.to_vec();
         let mut next = vec![0.0; nx];
@@ -279,32 +347,18 @@ impl LinearReference {
         let tol = 1e-9;
         let last = horizons.len() - 1;
         for k in 0..n_max {
-            if k > 0 {
-                let (done, rest) = blocks.split_at_mut(k * nx * m);
-                let prev = &done[(k - 1) * nx * m..];
-                for i in 0..nx {
-                    for j in 0..m {
-                        rest[i * m + j] = (0..nx).map(|l| phi[(i, l)] * prev[l * m + j]).sum();
-                    }
-                }
-            }
-            let bk = &blocks[k * nx * m..(k + 1) * nx * m];
-            for i in 0..nx {
-                for l in 0..nx {
-                    gram[i * nx + l] += (0..m).map(|j| bk[i * m + j] * bk[l * m + j]).sum::<f64>();
-                }
-            }
             for i in 0..nx {
                 next[i] = (0..nx).map(|l| phi[(i, l)] * free[l]).sum();
             }
             std::mem::swap(&mut free, &mut next);
+            let gram = &grams[k * nx * nx..(k + 1) * nx * nx];
             let n = k + 1;
             let Some(which) = horizons.iter().position(|&hz| hz == n) else { continue };
             if n * m < nx {
                 continue;
             }
             let r = DVector::from_iterator(nx, x1.iter().zip(&free).map(|(a, b)| a - b));
-            let Some(chol) = DMatrix::from_row_slice(nx, nx, &gram).cholesky() else { continue };
+            let Some(chol) = DMatrix::from_row_slice(nx, nx, gram).cholesky() else { continue };
             let y = chol.solve(&r);
             let mut steps: Vec<Vec<f64>> = (0..n)
                 .map(|s| {

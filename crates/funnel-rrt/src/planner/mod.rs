@@ -11,6 +11,7 @@
 
 pub mod assemble;
 pub mod entry;
+mod lead;
 mod node;
 pub mod rrt;
 pub mod shortcut;

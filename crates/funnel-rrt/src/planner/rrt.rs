@@ -23,6 +23,7 @@
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
+use super::lead::Lead;
 use super::node::Node;
 use super::{positive, truncate, walk, SampleRule, WalkSpec};
 use crate::geometry::{CrossSection, Geometry};
@@ -57,6 +58,9 @@ pub struct PlannerOptions {
     pub cruise_speed: Option<f64>,
     /// Probability of trying a change of generator at a node (when several are given).
     pub switch_bias: f64,
+    /// Probability of a target near the geometric lead ([`super::lead`]), when one is found;
+    /// `None`: the dimension's default, [`DEFAULT_LEAD_BIAS`].
+    pub lead_bias: Option<f64>,
     /// Straighten the found path.
     pub shortcut: bool,
     /// Keep the tree's edges as polylines for pictures.
@@ -78,6 +82,7 @@ impl Default for PlannerOptions {
             heading_weight: 4.0,
             cruise_speed: None,
             switch_bias: 0.3,
+            lead_bias: None,
             shortcut: true,
             record_tree: false,
             cancel: None,
@@ -94,7 +99,11 @@ impl PlannerOptions {
         if let Some(v) = self.cruise_speed {
             positive("cruise_speed", v)?;
         }
-        for (name, p) in [("goal_bias", self.goal_bias), ("switch_bias", self.switch_bias)] {
+        for (name, p) in [
+            ("goal_bias", self.goal_bias),
+            ("switch_bias", self.switch_bias),
+            ("lead_bias", self.lead_bias.unwrap_or(0.0)),
+        ] {
             if !(0.0..=1.0).contains(&p) {
                 return Err(PlanningError::Option { name, message: format!("is a probability, got {p}") });
             }
@@ -105,6 +114,11 @@ impl PlannerOptions {
         Ok(())
     }
 }
+
+/// The lead bias when [`PlannerOptions::lead_bias`] is `None`, by dimension: none in the plane
+/// (the paper's scenes have wide passages, and their plans and benchmarks are the RRT's own),
+/// one target in two in space, where a window in a wall is a small share of the workspace.
+pub const DEFAULT_LEAD_BIAS: [f64; 2] = [0.0, 0.5];
 
 /// What a planning run produced (`PlanOutcome<SpatialScene>` in space).
 #[derive(Clone, Debug)]
@@ -236,6 +250,15 @@ fn grow<G: Geometry, const K: usize>(
         vec![Node { state: root, time: 0.0, parent: None, generator: problem.start_generator, phases: Vec::new() }];
     let mut fails: Vec<u8> = vec![0];
     let mut stats = PlanStats { seed: opts.seed, planner: "rrt".into(), ..PlanStats::default() };
+    let lead_bias = opts.lead_bias.unwrap_or(DEFAULT_LEAD_BIAS[G::DIMENSION - 2]);
+    // The lead is for a ball the size of the smallest funnel (the generator most likely to
+    // fit a passage), sampled around by that radius.
+    let lead_radius = rules.iter().filter_map(|r| r.swept.reach()).fold(f64::INFINITY, f64::min);
+    let lead = if lead_bias > 0.0 && lead_radius.is_finite() {
+        Lead::<G>::find(problem, lead_radius, opts.max_edge_length, &mut rng)
+    } else {
+        None
+    };
     let mut goal_node = None;
     let mut failure = None;
     // A start whose funnel already lies in the goal still gets a plan of at least one edge:
@@ -256,7 +279,10 @@ fn grow<G: Geometry, const K: usize>(
             break;
         }
         iter += 1;
-        let (from, target) = if rng.gen_bool(opts.goal_bias) {
+        let (from, target) = if let Some(l) = lead.as_ref().filter(|_| rng.gen_bool(lead_bias)) {
+            let (p, d) = l.sample(lead_radius, &mut rng);
+            (nn.nearest(nn.key(p.as_ref(), d)), G::target(p, d))
+        } else if rng.gen_bool(opts.goal_bias) {
             let p = G::sample_goal(&problem.goal, &mut rng);
             let i = nn.nearest_position(p.as_ref());
             let s = model.position(&nodes[i].state);
