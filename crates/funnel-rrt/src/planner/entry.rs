@@ -6,6 +6,7 @@
 //! | `coords` (obstacles in state coordinates over time, e.g. `["t", "theta"]`) | trajectory optimisation ([`super::trajopt`]): one QP per schedule of generators, for a linear reference model |
 //! | `waypoints` | waypoint chaining ([`super::waypoints`]): legs chosen backwards from the goal, for a model with exact pose-to-pose steering |
 //! | neither | the funnel-tree RRT ([`super::rrt`]) with shortcutting, for any reference model |
+//! | a 3D workspace (a [`SpatialScene`]) | the funnel-tree RRT in space, the funnel's cross-section an ellipsoid |
 //!
 //! [`ScenePlanner::new`] checks the problem once (the costly part: cross-sections, outer
 //! ellipses, the reference model), [`ScenePlanner::plan`] plans, as often as asked (the RRT with
@@ -15,9 +16,9 @@
 use super::trajopt::{search_sequences, search_switch_times, SearchOutcome, TrajoptOptions, TrajoptProblem};
 use super::waypoints::{plan_waypoints, WaypointOptions, WaypointOutcome};
 use super::{PlanOutcome, PlannerOptions};
-use crate::plan::Plan;
-use crate::problem::{PlanningError, Problem, ProblemOptions};
-use crate::scene::Scene;
+use crate::plan::{Plan, SpatialPlan};
+use crate::problem::{PlanningError, Problem, ProblemOptions, SpatialProblem};
+use crate::scene::{AnyScene, Scene, SpatialScene};
 use funnel_core::FunnelGenerator;
 
 /// The planner a scene calls for.
@@ -32,6 +33,15 @@ pub enum PlannerKind {
 }
 
 impl PlannerKind {
+    /// The planner for a scene of either dimension: the RRT in space, else as
+    /// [`PlannerKind::for_scene`].
+    pub fn for_any(scene: &AnyScene) -> Self {
+        match scene {
+            AnyScene::Planar(s) => Self::for_scene(s),
+            AnyScene::Spatial(_) => PlannerKind::Rrt,
+        }
+    }
+
     /// The planner for `scene` (the table in the module doc): trajectory optimisation for a
     /// scene in state coordinates, waypoint chaining for one with waypoints, else the RRT.
     pub fn for_scene(scene: &Scene) -> Self {
@@ -96,6 +106,13 @@ pub enum SceneOutcome {
         /// True if every generator is certified.
         certified: bool,
     },
+    /// The RRT's outcome in space, and whether every generator is certified.
+    Rrt3 {
+        /// The plan (if found), its counts and timings.
+        outcome: PlanOutcome<SpatialScene>,
+        /// True if every generator is certified.
+        certified: bool,
+    },
     /// Waypoint chaining's outcome, or why no chain was found.
     Waypoints {
         /// The plan with its legs, if a chain was found.
@@ -111,18 +128,27 @@ impl SceneOutcome {
     /// The planner that ran.
     pub fn kind(&self) -> PlannerKind {
         match self {
-            SceneOutcome::Rrt { .. } => PlannerKind::Rrt,
+            SceneOutcome::Rrt { .. } | SceneOutcome::Rrt3 { .. } => PlannerKind::Rrt,
             SceneOutcome::Waypoints { .. } => PlannerKind::Waypoints,
             SceneOutcome::Trajopt(_) => PlannerKind::Trajopt,
         }
     }
 
-    /// The plan, if one was found.
+    /// The plan in the plane, if one was found (a plan in space is [`Self::spatial_plan`]).
     pub fn plan(&self) -> Option<&Plan> {
         match self {
             SceneOutcome::Rrt { outcome, .. } => outcome.plan.as_ref(),
+            SceneOutcome::Rrt3 { .. } => None,
             SceneOutcome::Waypoints { outcome, .. } => outcome.as_ref().map(|o| &o.plan),
             SceneOutcome::Trajopt(s) => s.best.as_ref().and_then(|b| b.plan.as_ref()),
+        }
+    }
+
+    /// The plan in space, if one was found.
+    pub fn spatial_plan(&self) -> Option<&SpatialPlan> {
+        match self {
+            SceneOutcome::Rrt3 { outcome, .. } => outcome.plan.as_ref(),
+            _ => None,
         }
     }
 
@@ -133,6 +159,7 @@ impl SceneOutcome {
     pub fn certified(&self) -> bool {
         match self {
             SceneOutcome::Rrt { outcome, certified } => *certified && outcome.plan.is_some(),
+            SceneOutcome::Rrt3 { outcome, certified } => *certified && outcome.plan.is_some(),
             SceneOutcome::Waypoints { outcome, .. } => outcome.as_ref().is_some_and(|o| o.certified),
             SceneOutcome::Trajopt(s) => s.best.as_ref().is_some_and(|b| b.certified && b.plan.is_some()),
         }
@@ -142,6 +169,9 @@ impl SceneOutcome {
     pub fn failure(&self) -> Option<String> {
         match self {
             SceneOutcome::Rrt { outcome, .. } => {
+                outcome.plan.is_none().then(|| outcome.failure.clone().unwrap_or_else(|| "no plan".into()))
+            }
+            SceneOutcome::Rrt3 { outcome, .. } => {
                 outcome.plan.is_none().then(|| outcome.failure.clone().unwrap_or_else(|| "no plan".into()))
             }
             SceneOutcome::Waypoints { failure, .. } => failure.clone(),
@@ -154,6 +184,7 @@ impl SceneOutcome {
 #[derive(Debug)]
 enum Prepared {
     Rrt(Problem),
+    Rrt3(SpatialProblem),
     Waypoints(Scene, Vec<FunnelGenerator>),
     Trajopt(TrajoptProblem),
 }
@@ -165,10 +196,22 @@ pub struct ScenePlanner {
 }
 
 impl ScenePlanner {
-    /// Checks the scene and the generators for the planner the scene calls for; every refusal
-    /// says why (a scene the planner cannot plan, a generator it cannot use, a start outside the
+    /// Checks the scene (of either dimension: a [`Scene`], a [`SpatialScene`] or an
+    /// [`AnyScene`]) and the generators for the planner the scene calls for; every refusal says
+    /// why (a scene the planner cannot plan, a generator it cannot use, a start outside the
     /// first funnel, a reference model it cannot steer, …).
-    pub fn new(scene: Scene, generators: Vec<FunnelGenerator>, opts: &SceneOptions) -> Result<Self, PlanningError> {
+    pub fn new(
+        scene: impl Into<AnyScene>,
+        generators: Vec<FunnelGenerator>,
+        opts: &SceneOptions,
+    ) -> Result<Self, PlanningError> {
+        let scene = match scene.into() {
+            AnyScene::Planar(s) => s,
+            AnyScene::Spatial(s) => {
+                let p = Problem::new(s, generators, ProblemOptions { allow_uncertified: opts.allow_uncertified })?;
+                return Ok(Self { prepared: Prepared::Rrt3(p) });
+            }
+        };
         let prepared = match PlannerKind::for_scene(&scene) {
             PlannerKind::Rrt => Prepared::Rrt(Problem::new(
                 scene,
@@ -195,7 +238,7 @@ impl ScenePlanner {
     /// The planner this scene calls for.
     pub fn kind(&self) -> PlannerKind {
         match self.prepared {
-            Prepared::Rrt(_) => PlannerKind::Rrt,
+            Prepared::Rrt(_) | Prepared::Rrt3(_) => PlannerKind::Rrt,
             Prepared::Waypoints(..) => PlannerKind::Waypoints,
             Prepared::Trajopt(_) => PlannerKind::Trajopt,
         }
@@ -205,6 +248,14 @@ impl ScenePlanner {
     pub fn rrt_problem(&self) -> Option<&Problem> {
         match &self.prepared {
             Prepared::Rrt(p) => Some(p),
+            _ => None,
+        }
+    }
+
+    /// The RRT's checked problem in space, for a 3D scene.
+    pub fn spatial_problem(&self) -> Option<&SpatialProblem> {
+        match &self.prepared {
+            Prepared::Rrt3(p) => Some(p),
             _ => None,
         }
     }
@@ -222,6 +273,9 @@ impl ScenePlanner {
         Ok(match &self.prepared {
             Prepared::Rrt(problem) => {
                 SceneOutcome::Rrt { outcome: super::plan(problem, &opts.rrt)?, certified: problem.certified }
+            }
+            Prepared::Rrt3(problem) => {
+                SceneOutcome::Rrt3 { outcome: super::plan(problem, &opts.rrt)?, certified: problem.certified }
             }
             Prepared::Waypoints(scene, generators) => {
                 let w = WaypointOptions { allow_uncertified: opts.allow_uncertified, ..opts.waypoints.clone() };
@@ -242,7 +296,7 @@ impl ScenePlanner {
 /// Plans `scene` with `generators` once, with the planner the scene calls for
 /// ([`ScenePlanner::new`], then [`ScenePlanner::plan`]).
 pub fn plan_scene(
-    scene: Scene,
+    scene: impl Into<AnyScene>,
     generators: Vec<FunnelGenerator>,
     opts: &SceneOptions,
 ) -> Result<SceneOutcome, PlanningError> {

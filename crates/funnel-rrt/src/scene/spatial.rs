@@ -412,6 +412,18 @@ pub enum AnyScene {
     Spatial(SpatialScene),
 }
 
+impl From<Scene> for AnyScene {
+    fn from(s: Scene) -> Self {
+        AnyScene::Planar(s)
+    }
+}
+
+impl From<SpatialScene> for AnyScene {
+    fn from(s: SpatialScene) -> Self {
+        AnyScene::Spatial(s)
+    }
+}
+
 impl AnyScene {
     /// Reads and validates a scene of either dimension: a workspace of 4 numbers is the plane's
     /// [`Scene`] (read exactly as [`Scene::from_json`] reads it), 6 numbers a [`SpatialScene`];
