@@ -5,12 +5,14 @@
 //!
 //! `reach_avoid/100_seeds`: one iteration plans the reach-avoid scene for the seeds 1..=100
 //! (time per plan = the figure / 100). `forest/10_seeds`: the 1200-obstacle scene, seeds 1..=10.
-//! `ROBOT_SCENE/20_seeds`: seeds 1..=20 (time per plan = the figure / 20).
+//! `ROBOT_SCENE/20_seeds`: seeds 1..=20 (time per plan = the figure / 20); among them the
+//! flying robots in their 3D forests (`quadrotor_forest3d`, `airplane_forest3d`).
 //! Run: `cargo bench --bench planning`. Numbers: docs/BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use funnel_core::FunnelGenerator;
-use funnel_rrt::{plan, PlannerOptions, Problem, ProblemOptions, Scene};
+use funnel_rrt::geometry::Geometry;
+use funnel_rrt::{plan, AnyScene, PlannerOptions, Problem, ProblemOptions, Scene, SpatialProblem};
 use std::path::Path;
 
 fn problem(scene: &str) -> Problem {
@@ -25,7 +27,16 @@ fn problem_with(scene: &str, generator: &str) -> Problem {
         .expect("a valid problem")
 }
 
-fn plan_seeds(p: &Problem, seeds: std::ops::RangeInclusive<u64>) -> usize {
+fn spatial_problem(robot: &str) -> SpatialProblem {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let g = FunnelGenerator::load(&root.join(format!("tests/fixtures/robots/{robot}.json"))).expect("the generator");
+    let text =
+        std::fs::read_to_string(root.join(format!("examples/scenes/robots/{robot}_forest3d.json"))).expect("the scene");
+    let AnyScene::Spatial(scene) = AnyScene::from_json(&text).expect("a valid scene") else { panic!("a 3D scene") };
+    Problem::new(scene, vec![g], ProblemOptions::default()).expect("a valid problem")
+}
+
+fn plan_seeds<G: Geometry>(p: &Problem<G>, seeds: std::ops::RangeInclusive<u64>) -> usize {
     seeds
         .filter(|&seed| {
             plan(p, &PlannerOptions { seed, ..PlannerOptions::default() }).expect("options are valid").plan.is_some()
@@ -48,6 +59,10 @@ fn bench(c: &mut Criterion) {
             );
             g.bench_function(format!("{robot}_{kind}/20_seeds"), |b| b.iter(|| assert_eq!(plan_seeds(&p, 1..=20), 20)));
         }
+    }
+    for robot in ["quadrotor", "airplane"] {
+        let p = spatial_problem(robot);
+        g.bench_function(format!("{robot}_forest3d/20_seeds"), |b| b.iter(|| assert_eq!(plan_seeds(&p, 1..=20), 20)));
     }
     g.finish();
 }

@@ -9,14 +9,15 @@
 //! tie them together. See docs/ARCHITECTURE.md.
 //!
 //! **What to use.** The crate root re-exports the API of a planning user:
-//! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in (a 3D scene is
-//!   a [`SpatialScene`] of [`Obstacle3`] and [`Shape3`], read with [`AnyScene`]; the planner
-//!   does not plan in 3D yet, the collision layer tests an [`Ellipsoid`] against it);
+//! * a [`Scene`] ([`Obstacle`], [`Shape`]; [`SceneError`]) and generators go in, or a 3D scene:
+//!   a [`SpatialScene`] of [`Obstacle3`] and [`Shape3`] ([`AnyScene`] reads either);
 //!   [`plan_scene`] / [`ScenePlanner`] chooses the planner ([`PlannerKind`]) and plans, with
-//!   [`SceneOptions`]; [`Problem`] and [`plan()`] are the RRT itself, [`search_sequences`] and
+//!   [`SceneOptions`]; [`Problem`] (in space [`SpatialProblem`]) and [`plan()`] are the RRT
+//!   itself, one for both dimensions ([`geometry::Geometry`]), [`search_sequences`] and
 //!   [`search_switch_times`] trajectory optimisation;
 //! * a [`Plan`] comes out ([`Segment`], [`PlanStats`], the file format [`PLAN_FORMAT`];
-//!   [`PlanError`]); [`check_plan`] re-checks it ([`CheckOptions`], [`CheckReport`]);
+//!   [`PlanError`]; in space a [`SpatialPlan`], [`AnyPlan`] reads either); [`check_plan`]
+//!   re-checks it ([`CheckOptions`], [`CheckReport`]);
 //! * [`ReferenceModel`] is how a planner sees a system, [`for_generators`] picks the model of
 //!   a system (the car, linear, general: [`model`]).
 //!
@@ -25,7 +26,8 @@
 //! [`switching`] and [`shell_ladder`] (when a change of generator is sound), [`validity`],
 //! [`goal`], [`section`] (a generator's cross-section in the position plane); in space
 //! [`section3`] (the cross-section on the three position states, an [`Ellipsoid`]),
-//! [`validity3`] and [`goal3`], which the planners do not call yet.
+//! [`validity3`] and [`goal3`]; [`geometry`] ties each dimension's pieces together for the
+//! planner.
 #![warn(missing_docs)]
 
 // Clarabel (the trajectory optimiser's QP) is built with its SDP support, which calls LAPACK:
@@ -54,7 +56,7 @@ pub mod validity3;
 pub use check::{check_plan, CheckOptions, CheckReport};
 pub use collision::{Ellipse, Ellipsoid};
 pub use model::{for_generators, ModelError, ReferenceModel};
-pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
+pub use plan::{AnyPlan, Plan, PlanError, PlanStats, Segment, SpatialPlan, PLAN_FORMAT};
 pub use planner::trajopt::{
     search_sequences, search_switch_times, Schedule, SearchOutcome, SwitchRule, TrajoptOptions, TrajoptOutcome,
     TrajoptProblem, TrajoptStatus,
@@ -62,5 +64,5 @@ pub use planner::trajopt::{
 pub use planner::{
     plan, plan_scene, PlanOutcome, PlannerKind, PlannerOptions, SceneOptions, SceneOutcome, ScenePlanner,
 };
-pub use problem::{PlanningError, Problem, ProblemOptions};
+pub use problem::{PlanningError, Problem, ProblemOptions, SpatialProblem};
 pub use scene::{AnyScene, Coord, Obstacle, Obstacle3, Scene, SceneError, Shape, Shape3, SpatialScene};

@@ -159,3 +159,44 @@ fn straighten<G: Geometry>(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Spatial;
+    use crate::scene::AnyScene;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_lead_through_the_quadrotors_forest_is_free_and_passes_the_window() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let text = std::fs::read_to_string(format!("{root}/examples/scenes/robots/quadrotor_forest3d.json")).unwrap();
+        let AnyScene::Spatial(scene) = AnyScene::from_json(&text).unwrap() else { panic!("a 3D scene") };
+        let path = format!("{root}/tests/fixtures/robots/quadrotor.json");
+        let g = funnel_core::FunnelGenerator::load(std::path::Path::new(&path)).unwrap();
+        let problem = Problem::<Spatial>::new(scene, vec![g], Default::default()).unwrap();
+        let r = 0.5;
+        for seed in 0..5 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let lead = Lead::<Spatial>::find(&problem, r, 2.5, &mut rng).expect("a lead");
+            let p = &lead.points;
+            assert_eq!(p[0], Spatial::position(problem.model.as_ref(), &problem.start_reference));
+            assert_eq!(*p.last().unwrap(), Spatial::goal_center(&problem.goal));
+            // Every segment free for the ball, checked densely here (a tenth of the radius).
+            let mut checks = 0;
+            for w in p.windows(2) {
+                let n = (Spatial::distance2(w[0], w[1]).sqrt() / (0.1 * r)).ceil() as usize;
+                for k in 0..=n {
+                    let b = Spatial::ball(lerp::<Spatial>(w[0], w[1], k as f64 / n as f64), 0.97 * r).unwrap();
+                    let v = Spatial::check(&problem.validity, &b, [0.0, f64::INFINITY], &mut checks);
+                    assert_eq!(v, Validity::Free, "seed {seed}: the lead meets the scene at {:?}", b.center());
+                }
+            }
+            // It passes the wall (x = 25) inside the window: 2 m square round (y, z) = (0, 2.5).
+            let cross = p.windows(2).find(|w| w[0][0] < 25.0 && w[1][0] >= 25.0).expect("the lead passes the wall");
+            let f = (25.0 - cross[0][0]) / (cross[1][0] - cross[0][0]);
+            let q = lerp::<Spatial>(cross[0], cross[1], f);
+            assert!(q[1].abs() < 1.0 && (q[2] - 2.5).abs() < 1.0, "seed {seed}: crosses the wall at {q:?}");
+        }
+    }
+}
