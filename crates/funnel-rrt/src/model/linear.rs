@@ -343,6 +343,7 @@ impl LinearReference {
         // Φᴺ x0, advanced one step at a time.
         let mut free = x0.to_vec();
         let mut next = vec![0.0; nx];
+        let mut u = vec![0.0; m];
         let b = &self.boxes[g];
         let tol = 1e-9;
         let last = horizons.len() - 1;
@@ -360,18 +361,33 @@ impl LinearReference {
             let r = DVector::from_iterator(nx, x1.iter().zip(&free).map(|(a, b)| a - b));
             let Some(chol) = DMatrix::from_row_slice(nx, nx, gram).cholesky() else { continue };
             let y = chol.solve(&r);
-            let mut steps: Vec<Vec<f64>> = (0..n)
-                .map(|s| {
-                    let bk = &blocks[(n - 1 - s) * nx * m..(n - s) * nx * m];
-                    (0..m).map(|j| (0..nx).map(|i| bk[i * m + j] * y[i]).sum()).collect()
-                })
-                .collect();
-            if steps.iter().flatten().any(|v: &f64| !v.is_finite()) {
+            // u_s = B_{n−1−s}ᵀ y, written into `out`.
+            let input = |s: usize, out: &mut [f64]| {
+                let bk = &blocks[(n - 1 - s) * nx * m..(n - s) * nx * m];
+                for (j, o) in out.iter_mut().enumerate() {
+                    *o = (0..nx).map(|i| bk[i * m + j] * y[i]).sum();
+                }
+            };
+            // Scan the inputs first without keeping them: most horizons do not fit, and the
+            // kept inputs are the edge's only allocation.
+            let (mut finite, mut fits) = (true, true);
+            for s in 0..n {
+                input(s, &mut u);
+                finite &= u.iter().all(|v| v.is_finite());
+                fits &= u.iter().enumerate().all(|(j, v)| *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol);
+            }
+            if !finite {
                 return None;
             }
-            let fits = steps
-                .iter()
-                .all(|uk| uk.iter().enumerate().all(|(j, v)| *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol));
+            if !(fits || (clip && which == last)) {
+                continue;
+            }
+            let mut steps: Vec<Vec<f64>> = (0..n)
+                .map(|s| {
+                    input(s, &mut u);
+                    u.clone()
+                })
+                .collect();
             if fits {
                 return Some(steps);
             }

@@ -57,11 +57,7 @@ impl<G: Geometry> Lead<G> {
             };
             // Connect the other tree to the new point, step by step, until it is reached or blocked.
             let target = trees[a][new].0;
-            loop {
-                let Some(k) = extend::<G>(&mut trees[b], target, step, &mut |p, q| segment_free(p, q, &mut checks))
-                else {
-                    break;
-                };
+            while let Some(k) = extend::<G>(&mut trees[b], target, step, &mut |p, q| segment_free(p, q, &mut checks)) {
                 if G::distance2(trees[b][k].0, target) <= 1e-18 {
                     let mut path = chain::<G>(&trees[a], new);
                     let mut other = chain::<G>(&trees[b], k);
