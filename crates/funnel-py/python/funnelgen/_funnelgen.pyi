@@ -226,7 +226,8 @@ def synthesize(
 ) -> SynthesisResult: ...
 
 class Scene:
-    """A planning scene: workspace, obstacles (boxes, polygons, discs, optional time windows), start, goal, waypoints."""
+    """A planning scene in the plane or in space: workspace (4 or 6 numbers), obstacles (boxes, polygons, discs in the
+    plane; boxes, spheres, cylinders, convex hulls in space; optional time windows), start, goal, waypoints."""
 
     @staticmethod
     def load(path: PathLike) -> Scene: ...
@@ -238,9 +239,14 @@ class Scene:
     def to_dict(self) -> dict[str, Any]: ...
     def save(self, path: PathLike) -> None: ...
     @property
-    def workspace(self) -> FloatArray: ...
+    def workspace(self) -> FloatArray:
+        """``(4,)`` in the plane, ``(6,)`` in space."""
     @property
-    def coords(self) -> Optional[tuple[str, str]]: ...
+    def dimension(self) -> int:
+        """2 (the plane) or 3 (space)."""
+    @property
+    def coords(self) -> Optional[tuple[str, str]]:
+        """The scene's state coordinates, or ``None`` (always ``None`` in space)."""
     @property
     def start(self) -> FloatArray: ...
     @property
@@ -269,7 +275,7 @@ class CheckReport:
     runs: list[FloatArray]
 
 class Plan:
-    """A plan (the ``funnelgen.plan/1`` file): reference, generators per segment, scene, stats."""
+    """A plan (the ``funnelgen.plan/1`` file) in the plane or in space: reference, generators per segment, scene, stats."""
 
     @staticmethod
     def load(path: PathLike) -> Plan: ...
@@ -279,6 +285,9 @@ class Plan:
     def save(self, path: PathLike) -> None: ...
     @property
     def system(self) -> str: ...
+    @property
+    def dimension(self) -> int:
+        """2 (a plan in the plane) or 3 (in space)."""
     @property
     def scene(self) -> Scene: ...
     @property
@@ -291,7 +300,8 @@ class Plan:
     def times(self) -> FloatArray: ...
     @property
     def positions(self) -> FloatArray:
-        """The reference position at every sample, ``(N, 2)``: the system's position states."""
+        """The reference position at every sample, ``(N, 2)`` in the plane, ``(N, 3)`` in space: the system's position
+        states."""
     @property
     def states(self) -> FloatArray: ...
     @property
@@ -304,8 +314,10 @@ class Plan:
     def stats(self) -> dict[str, Any]: ...
     @property
     def tree(self) -> list[FloatArray]: ...
-    def sections(self) -> tuple[FloatArray, FloatArray, FloatArray]: ...
-    def check(self, trials: int = 200, seed: int = 1, keep_runs: int = 40) -> CheckReport: ...
+    def sections(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(times (K,), centres (K, d), shapes (K, d, d))``, ``d`` = 2 in the plane, 3 in space."""
+    def check(self, trials: int = 200, seed: int = 1, keep_runs: int = 40) -> CheckReport:
+        """The re-check; of a plan in space not available in this build (``InvalidPlan``)."""
     def to_svg(self, path: PathLike, runs: Optional[CheckReport] = None) -> None: ...
     def svg(self, runs: Optional[CheckReport] = None) -> str: ...
     def to_mcap(self, path: PathLike, runs: Optional[CheckReport] = None) -> None: ...

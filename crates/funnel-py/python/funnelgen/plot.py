@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 import numpy as np
 import numpy.typing as npt
 
-from ._funnelgen import CheckReport, FunnelGenerator, Plan, Scene, SynthesisResult
+from ._funnelgen import CheckReport, FunnelError, FunnelGenerator, Plan, Scene, SynthesisResult
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -127,8 +127,23 @@ def _shape_patch(shape: Mapping[str, Any], **kwargs: Any) -> Patch:
     raise ValueError(f"unknown scene shape with keys {sorted(shape)}: expected box, polygon or disc")
 
 
+def _plot_scene_in_space(scene: Scene, ax: Optional[Axes], start: bool) -> Axes:
+    """:func:`plot_scene` of a scene in space: not in this build (the place to wire a drawing
+    of the top and side views)."""
+    raise FunnelError("plot_scene of a scene in space is not available in this build")
+
+
+def _plot_plan_in_space(plan: Plan, ax: Optional[Axes], runs: Any, tree: bool, every: int, sections: bool, legend: bool) -> Axes:
+    """:func:`plot_plan` of a plan in space: not in this build (the place to wire a drawing of
+    the top and side views)."""
+    raise FunnelError("plot_plan of a plan in space is not available in this build")
+
+
 def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -> Axes:
     """Draws a planning scene: the workspace's border, the obstacles, the goal and the start.
+
+    A scene in space (``scene.dimension == 3``) raises :class:`FunnelError`: its drawing is not
+    available in this build.
 
     Obstacles with a ``time_window`` (present only then) are drawn hatched and lighter, with
     their window written next to them; the scene's waypoints (if any) as open circles
@@ -142,6 +157,8 @@ def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -
     Returns:
         The axes drawn on.
     """
+    if scene.dimension == 3:
+        return _plot_scene_in_space(scene, ax, start)
     ax = _axes(ax)
     from matplotlib.patches import Rectangle
 
@@ -243,6 +260,9 @@ def plot_plan(
 ) -> Axes:
     """Draws a plan: its scene, the planner's tree, the funnel along it, the reference, runs.
 
+    A plan in space (``plan.dimension == 3``) raises :class:`FunnelError`: its drawing is not
+    available in this build.
+
     Args:
         plan: The plan.
         ax: The axes to draw on; a new figure's when ``None``.
@@ -260,6 +280,8 @@ def plot_plan(
         cross-section an ``Ellipse`` patch (``gid="funnel"``), the reference one line
         (``gid="reference"``), each run one line (``gid="run"``).
     """
+    if plan.dimension == 3:
+        return _plot_plan_in_space(plan, ax, runs, tree, every, sections, legend)
     ax = plot_scene(plan.scene, ax)
     if tree:
         edges = plan.tree

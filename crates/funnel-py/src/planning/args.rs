@@ -6,12 +6,12 @@ use crate::args::{boolean, float, size, type_name, uint};
 use crate::error::fail;
 use crate::generator::FunnelGenerator;
 use funnel_core::FunnelGenerator as CoreGenerator;
-use funnel_rrt::SceneOptions;
+use funnel_rrt::{AnyScene, SceneOptions};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-/// The scene argument of `plan` and `plan_many`.
-pub(super) fn scene(obj: &Bound<'_, PyAny>) -> PyResult<funnel_rrt::Scene> {
+/// The scene argument of `plan`, `plan_many` and `Planner`: a scene of either dimension.
+pub(super) fn scene(obj: &Bound<'_, PyAny>) -> PyResult<AnyScene> {
     if obj.is_none() {
         return Err(fail("scene is None; it needs a funnelgen.Scene (Scene.load, Scene.from_json, Scene.from_dict)"));
     }
@@ -20,6 +20,18 @@ pub(super) fn scene(obj: &Bound<'_, PyAny>) -> PyResult<funnel_rrt::Scene> {
         Err(_) => Err(fail(format!(
             "scene must be a funnelgen.Scene (Scene.load, Scene.from_json, Scene.from_dict), got {}",
             type_name(obj)
+        ))),
+    }
+}
+
+/// The scene argument of a planner that plans in the plane only (`function`: `optimize`,
+/// `plan_waypoints`): a 3D scene is refused naming the planner that takes it.
+pub(super) fn planar_scene(function: &str, obj: &Bound<'_, PyAny>) -> PyResult<funnel_rrt::Scene> {
+    match scene(obj)? {
+        AnyScene::Planar(s) => Ok(s),
+        AnyScene::Spatial(_) => Err(fail(format!(
+            "{function} plans in the plane; this scene is in space (its workspace has 6 numbers): \
+             plan it with funnelgen.plan, the funnel-tree RRT in space"
         ))),
     }
 }

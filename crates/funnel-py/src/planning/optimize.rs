@@ -136,7 +136,7 @@ pub(crate) fn optimize(
     dt: Option<&Bound<'_, PyAny>>,
     steps: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<TrajoptResult> {
-    let scene = args::scene(scene)?;
+    let scene = args::planar_scene("optimize", scene)?;
     let generators = args::generators(generators)?;
     let n = generators.len();
     let sequence = match sequence.filter(|s| !s.is_none()) {
@@ -176,6 +176,6 @@ pub(crate) fn optimize(
         })
         .map_err(err)?;
     let plan =
-        out.best.as_ref().and_then(|b| b.plan.clone()).map(|p| Py::new(py, Plan::new(p, Vec::new()))).transpose()?;
+        out.best.as_ref().and_then(|b| b.plan.clone()).map(|p| Py::new(py, Plan::planar(p, Vec::new()))).transpose()?;
     Ok(TrajoptResult { plan, out })
 }

@@ -4,11 +4,13 @@
 //! without the GIL, stopped by Ctrl-C; and `funnelgen.PlanOutcome`.
 
 use super::args::{self, Settings};
-use super::plan::Plan;
+use super::plan::{Plan, Tree};
+use super::scene::Scene;
 use crate::error::{err, planning_error, NoPlanFound};
 use crate::interrupt::interruptible;
 use funnel_core::{CancelFlag, FunnelGenerator};
-use funnel_rrt::{PlanStats, PlanningError, Scene, SceneOptions, SceneOutcome, ScenePlanner};
+use funnel_rrt::plan::AnyPlan;
+use funnel_rrt::{AnyScene, PlanStats, PlanningError, SceneOptions, SceneOutcome, ScenePlanner};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,8 +23,9 @@ const PLANNER_NAMED: [&str; 8] =
 /// The keyword arguments of `plan_many` besides the RRT's options.
 const PLAN_MANY_NAMED: [&str; 6] = ["time_limit", "shortcut", "allow_uncertified", "dt", "steps", "sequence"];
 
-/// The checked problem (built without the GIL: the cross-sections take a moment).
-fn problem(scene: Scene, generators: Vec<FunnelGenerator>, s: &Settings) -> Result<ScenePlanner, PlanningError> {
+/// The checked problem, in the plane or in space (built without the GIL: the cross-sections
+/// take a moment).
+fn problem(scene: AnyScene, generators: Vec<FunnelGenerator>, s: &Settings) -> Result<ScenePlanner, PlanningError> {
     ScenePlanner::new(scene, generators, &s.scene)
 }
 
@@ -33,19 +36,39 @@ fn with_cancel(s: &Settings, cancel: &CancelFlag) -> SceneOptions {
     o
 }
 
+/// What one planning run gave, in either dimension: the plan, the stats, the tree (the RRT's,
+/// if recorded; in space its top view), why there is no plan.
+struct Outcome {
+    plan: Option<AnyPlan>,
+    stats: PlanStats,
+    tree: Tree,
+    failure: Option<String>,
+}
+
 /// A planner's outcome as the RRT's: the plan, the stats, why there is none (the stats of
 /// another planner are its plan's).
-fn as_plan_outcome(o: SceneOutcome) -> funnel_rrt::PlanOutcome {
+fn as_plan_outcome(o: SceneOutcome) -> Outcome {
     let failure = o.failure();
     match o {
-        SceneOutcome::Rrt { outcome, .. } => outcome,
+        SceneOutcome::Rrt { outcome, .. } => Outcome {
+            plan: outcome.plan.map(AnyPlan::Planar),
+            stats: outcome.stats,
+            tree: outcome.tree,
+            failure: outcome.failure,
+        },
+        SceneOutcome::Rrt3 { outcome, .. } => Outcome {
+            plan: outcome.plan.map(AnyPlan::Spatial),
+            stats: outcome.stats,
+            tree: outcome.tree,
+            failure: outcome.failure,
+        },
         other => {
             let plan = other.plan().cloned();
             let stats = plan
                 .as_ref()
                 .map(|p| p.stats.clone())
                 .unwrap_or_else(|| PlanStats { planner: other.kind().as_str().into(), ..PlanStats::default() });
-            funnel_rrt::PlanOutcome { plan, stats, tree: Vec::new(), failure }
+            Outcome { plan: plan.map(AnyPlan::Planar), stats, tree: Vec::new(), failure }
         }
     }
 }
@@ -64,9 +87,10 @@ fn no_plan_message(stats: &PlanStats, failure: Option<&str>) -> String {
 }
 
 /// Plans in `scene` (as `funnel plan`, docs/GUIDE.md §5) with the planner the scene calls for:
-/// the funnel-tree RRT for a scene in the position plane, waypoint chaining for one with
-/// `waypoints`, trajectory optimisation for one with `coords` (the plan's `stats["planner"]`
-/// says which). Uses one `FunnelGenerator` or a sequence of them (of one system; the planners
+/// the funnel-tree RRT for a scene in the position plane or in space (a workspace of 6
+/// numbers: the funnel's cross-sections are ellipsoids), waypoint chaining for a planar one
+/// with `waypoints`, trajectory optimisation for one with `coords` (the plan's
+/// `stats["planner"]` says which). Uses one `FunnelGenerator` or a sequence of them (of one system; the planners
 /// switch between them where the switching test allows). Returns the `Plan`; raises
 /// `NoPlanFound` (a `FunnelError`) with the reason, the seed and the samples drawn when none
 /// is found within `time_limit` seconds or `max_iterations` samples.
@@ -111,7 +135,7 @@ pub(crate) fn plan(
 }
 
 /// The plan of an outcome, or `NoPlanFound` with the reason, the seed and the search's counts.
-fn plan_or_raise(outcome: funnel_rrt::PlanOutcome) -> PyResult<Plan> {
+fn plan_or_raise(outcome: Outcome) -> PyResult<Plan> {
     match outcome.plan {
         Some(p) => Ok(Plan::new(p, outcome.tree)),
         None => Err(NoPlanFound::new_err(no_plan_message(&outcome.stats, outcome.failure.as_deref()))),
@@ -125,7 +149,7 @@ fn plan_seeds(
     opts: &SceneOptions,
     seeds: &[u64],
     cancel: &CancelFlag,
-) -> Result<Vec<funnel_rrt::PlanOutcome>, PlanningError> {
+) -> Result<Vec<Outcome>, PlanningError> {
     let mut out = Vec::with_capacity(seeds.len());
     for &seed in seeds {
         if cancel.is_cancelled() {
@@ -141,7 +165,7 @@ fn plan_seeds(
 }
 
 /// The searches' outcomes as Python `PlanOutcome`s.
-fn to_outcomes(py: Python<'_>, outcomes: Vec<funnel_rrt::PlanOutcome>) -> PyResult<Vec<PlanOutcome>> {
+fn to_outcomes(py: Python<'_>, outcomes: Vec<Outcome>) -> PyResult<Vec<PlanOutcome>> {
     outcomes
         .into_iter()
         .map(|o| {
@@ -237,7 +261,7 @@ impl PlanOutcome {
             Some(p) => format!(
                 "PlanOutcome(success=True, seed={}, duration={:.3}, planning_ms={:.2})",
                 self.stats.seed,
-                p.get().data.duration,
+                p.get().duration_s(),
                 self.stats.planning_ms
             ),
             None => format!(
@@ -282,7 +306,8 @@ impl Planner {
         let generators = args::generators(generators)?;
         let settings = args::settings("Planner", &PLANNER_NAMED, options)?;
         let certified = generators.iter().all(|g| g.certificate.is_certified());
-        let (system, n, obstacles) = (generators[0].system.name.clone(), generators.len(), scene.obstacles.len());
+        let (system, n, obstacles) =
+            (generators[0].system.name.clone(), generators.len(), Scene::obstacle_count(&scene));
         let problem = py.allow_threads(|| problem(scene, generators, &settings)).map_err(planning_error)?;
         Ok(Self { problem, settings, certified, system, generators: n, obstacles })
     }

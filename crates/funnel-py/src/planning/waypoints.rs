@@ -138,7 +138,7 @@ pub(crate) fn plan_waypoints(
     max_expansions: Option<&Bound<'_, PyAny>>,
     allow_uncertified: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<WaypointResult> {
-    let scene = args::scene(scene)?;
+    let scene = args::planar_scene("plan_waypoints", scene)?;
     let generators = args::generators(generators)?;
     let d = WaypointOptions::default();
     let opts = WaypointOptions {
@@ -153,7 +153,7 @@ pub(crate) fn plan_waypoints(
     let out = py.allow_threads(|| plan_through(&scene, &generators, &opts)).map_err(planning_error)?;
     let seconds = out.plan.stats.planning_ms * 1e-3;
     Ok(WaypointResult {
-        plan: Py::new(py, Plan::new(out.plan, Vec::new()))?,
+        plan: Py::new(py, Plan::planar(out.plan, Vec::new()))?,
         legs: out.legs,
         entry_level: out.entry_level,
         certified: out.certified,
