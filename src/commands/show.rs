@@ -2,7 +2,10 @@
 //! certificate and the funnel's extent — and, with `--svg`, a picture of its cross-sections
 //! over the region (`crate::funnel_picture`). Given a scene file, its dimension, obstacles,
 //! start and goal; a 3D scene's picture with `--svg` (a top and a side view) and `--mcap`
-//! (Foxglove's `SceneUpdate` primitives, `funnel_rrt::export::spatial`).
+//! (Foxglove's `SceneUpdate` primitives, `funnel_rrt::export::spatial`). Given a plan file of
+//! either dimension, its system, segments and duration, and its pictures: a plan in the plane
+//! through the planar exporters (`funnel_rrt::export::PlanView`, as `funnel plan` draws it, without
+//! the planner's tree), a plan in space through `funnel_rrt::export::SpatialView::of_plan`.
 
 use crate::funnel_picture::{cross_sections, write_funnel_svg};
 use anyhow::{Context, Result};
@@ -13,14 +16,14 @@ use std::path::PathBuf;
 /// Arguments of `funnel show`.
 #[derive(Args)]
 pub(crate) struct ShowArgs {
-    /// The generator file (funnelgen.generator/1), or a scene file (a JSON object with a
-    /// `workspace`).
+    /// The generator file (funnelgen.generator/1), a scene file (a JSON object with a
+    /// `workspace`) or a plan file (funnelgen.plan/1, 2D or 3D).
     pub generator: PathBuf,
-    /// Draw the funnel's cross-sections over the region (a generator), or a 3D scene's top and
-    /// side views, into this SVG file.
+    /// Draw the funnel's cross-sections over the region (a generator), a 3D scene's top and
+    /// side views, or a plan's picture, into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
-    /// A 3D scene only: write it as an MCAP file with Foxglove's SceneUpdate (open it in
+    /// A 3D scene or a plan: write it as an MCAP file with Foxglove's SceneUpdate (open it in
     /// Foxglove's 3D panel).
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
@@ -55,11 +58,13 @@ fn interval_text(lo: f64, hi: f64) -> String {
 pub(crate) fn run(a: &ShowArgs) -> Result<()> {
     let outputs: Vec<&std::path::Path> = a.svg.iter().chain(&a.mcap).map(PathBuf::as_path).collect();
     crate::args::check_outputs(&outputs, &[a.generator.as_path()])?;
-    if let Some(text) = scene_text(&a.generator) {
-        return show_scene(a, &text);
+    match file_kind(&a.generator) {
+        Some(Kind::Scene(text)) => return show_scene(a, &text),
+        Some(Kind::Plan) => return show_plan(a),
+        None => {}
     }
     if a.mcap.is_some() {
-        anyhow::bail!("--mcap draws a 3D scene; `{}` is a generator file", a.generator.display());
+        anyhow::bail!("--mcap draws a 3D scene or a plan; `{}` is a generator file", a.generator.display());
     }
     let g = FunnelGenerator::load(&a.generator)?;
     let system = g.system().context("the generator's system")?;
@@ -197,12 +202,74 @@ pub(crate) fn run(a: &ShowArgs) -> Result<()> {
     Ok(())
 }
 
-/// The file's text if it is a scene (a JSON object with a `workspace`), else `None` (the
-/// generator reader then says what is wrong with it).
-fn scene_text(path: &std::path::Path) -> Option<String> {
+/// What a file that is not a generator holds.
+enum Kind {
+    /// A scene (a JSON object with a `workspace`), with its text.
+    Scene(String),
+    /// A plan (a `format` that names a plan format, of this version or another: the plan
+    /// reader then says which it reads).
+    Plan,
+}
+
+/// What the file holds if it is a scene or a plan, else `None` (the generator reader then says
+/// what is wrong with it).
+fn file_kind(path: &std::path::Path) -> Option<Kind> {
     let text = std::fs::read_to_string(path).ok()?;
     let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    value.get("workspace").is_some().then_some(text)
+    if value.get("workspace").is_some() {
+        return Some(Kind::Scene(text));
+    }
+    let format = value.get("format").and_then(|f| f.as_str())?;
+    format.starts_with("funnelgen.plan").then_some(Kind::Plan)
+}
+
+/// `funnel show PLAN`: what the plan holds, and its pictures (see the module doc).
+fn show_plan(a: &ShowArgs) -> Result<()> {
+    use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, write_spatial_mcap, write_spatial_svg};
+    use funnel_rrt::export::{PlanView, SpatialView};
+    use funnel_rrt::plan::AnyPlan;
+    let path = a.generator.display();
+    let plan = AnyPlan::load(&a.generator)?;
+    let (system, segments, duration, samples) = match &plan {
+        AnyPlan::Planar(p) => (&p.system, p.segments.len(), p.duration, p.samples().count()),
+        AnyPlan::Spatial(p) => (&p.system, p.segments.len(), p.duration, p.samples().count()),
+    };
+    outln!("plan {path}: {}D, system `{system}`", plan.dimension());
+    outln!("  segments          {segments} ({samples} reference samples)");
+    outln!("  duration          {duration} s");
+    match &plan {
+        AnyPlan::Planar(p) => {
+            if a.svg.is_some() || a.mcap.is_some() {
+                let view = PlanView::of(p)?;
+                if let Some(svg) = &a.svg {
+                    write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+                    outln!("wrote {}", svg.display());
+                }
+                if let Some(m) = &a.mcap {
+                    write_mcap(&view, m)?;
+                    outln!("wrote {}", m.display());
+                }
+            }
+        }
+        AnyPlan::Spatial(p) => {
+            if a.svg.is_some() || a.mcap.is_some() {
+                let view = SpatialView::of_plan(p)?;
+                if let Some(svg) = &a.svg {
+                    write_spatial_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+                    outln!("wrote {} (top and side views)", svg.display());
+                }
+                if let Some(m) = &a.mcap {
+                    write_spatial_mcap(&view, m)?;
+                    outln!(
+                        "wrote {} (foxglove.SceneUpdate; the vehicle on {})",
+                        m.display(),
+                        funnel_rrt::export::mcap::TOPIC_VEHICLE
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `funnel show SCENE`: what the scene holds, and a 3D scene's pictures.

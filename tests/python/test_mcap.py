@@ -209,3 +209,55 @@ def test_a_3d_forest_decodes_with_its_entity_kinds(tmp_path):
         assert s.size.x == s.size.y == s.size.z > 0
     (ws,) = kinds["workspace"]
     assert len(ws.lines[0].points) == 24
+
+
+def test_a_3d_plan_decodes_with_the_vehicle_and_the_funnel(tmp_path):
+    """`funnel show PLAN --mcap` of the committed quadrotor plan through its forest
+    (tests/fixtures/robots/quadrotor_forest3d_plan.json, written by a Rust test: see
+    tests/fixtures/README.md): the forest's obstacles as primitives, the reference as one line,
+    the funnel as a tube of spheres at 0 and one cross-section per sample, and the vehicle at
+    every sample, its times increasing."""
+    exe = funnel_binary()
+    if exe is None:
+        pytest.fail("no `funnel` binary: set FUNNEL_BIN or build one (cargo build --profile ci)")
+    plan_path = ROOT / "tests" / "fixtures" / "robots" / "quadrotor_forest3d_plan.json"
+    plan = json.loads(plan_path.read_text())
+    segments = plan["segments"]
+    # Every sample once: a joint between two segments counts as the later one's first.
+    samples = sum(len(s["states"]) for s in segments) - (len(segments) - 1)
+    out = tmp_path / "plan.mcap"
+    subprocess.run([str(exe), "show", str(plan_path), "--mcap", str(out)], check=True, capture_output=True)
+    decoded = {}
+    with open(out, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, message, msg in reader.iter_decoded_messages():
+            assert type(msg).DESCRIPTOR.full_name == "foxglove.SceneUpdate"
+            decoded.setdefault(channel.topic, []).append((message.log_time, msg))
+    assert set(decoded) == {"/scene/obstacles", "/plan/reference", "/plan/funnel", "/plan/vehicle"}
+
+    (t, obstacles), = decoded["/scene/obstacles"]
+    kinds = {}
+    for e in obstacles.entities:
+        assert e.frame_id == FRAME
+        kinds.setdefault(metadata(e).get("kind"), []).append(e)
+    assert len(kinds["cylinder"]) == sum("cylinder" in o for o in plan["scene"]["obstacles"]) >= 100
+
+    (t, reference), = decoded["/plan/reference"]
+    (line,) = reference.entities
+    assert t == 0 and metadata(line)["kind"] == "reference" and len(line.lines[0].points) == samples
+
+    funnel = decoded["/plan/funnel"]
+    t, tube = funnel[0]
+    (tube,) = tube.entities
+    assert t == 0 and tube.id == "funnel/tube" and 2 <= len(tube.spheres) == int(metadata(tube)["sections"])
+    sections = [msg.entities[0] for _, msg in funnel[1:]]
+    assert len(sections) == samples
+    assert all(e.id == "funnel" and len(e.spheres) == 1 and e.spheres[0].size.x > 0 for e in sections)
+
+    vehicle = decoded["/plan/vehicle"]
+    assert len(vehicle) == samples
+    times = [t for t, _ in vehicle]
+    assert times == sorted(times) and len(set(times)) == samples
+    for _, msg in vehicle:
+        (e,) = msg.entities
+        assert e.id == "vehicle" and metadata(e)["kind"] == "vehicle" and len(e.cubes) == 1

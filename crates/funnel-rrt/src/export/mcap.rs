@@ -8,6 +8,7 @@
 //! | [`TOPIC_OBSTACLES`] | `foxglove.SceneUpdate` | one at 0 with the workspace outline, the goal, the scene's waypoints and every permanent obstacle; for each time-windowed obstacle one adding it at the window's start and one deleting it at its end |
 //! | [`TOPIC_REFERENCE`] | `foxglove.SceneUpdate` | one at 0: the reference path as a line strip |
 //! | [`TOPIC_FUNNEL`] | `foxglove.SceneUpdate` | one per cross-section at its time: entity `funnel` (replaced each time) with the ellipse as a flat sphere and a small sphere at the reference position |
+//! | [`TOPIC_VEHICLE`] | `foxglove.SceneUpdate` | plans in space only ([`super::spatial`]): one per reference sample, entity `vehicle` |
 //! | [`TOPIC_RUNS`] | `foxglove.SceneUpdate` | only if there are runs: one at 0 with every run as a line strip |
 //! | [`TOPIC_STATS`] | `funnelgen.PlanStats` (JSON schema), encoding `json` | one at 0 with the plan's numbers |
 //!
@@ -43,6 +44,8 @@ pub const TOPIC_OBSTACLES: &str = "/scene/obstacles";
 pub const TOPIC_REFERENCE: &str = "/plan/reference";
 /// The funnel cross-section over time.
 pub const TOPIC_FUNNEL: &str = "/plan/funnel";
+/// The vehicle moving along the reference (plans in space, [`super::spatial`]).
+pub const TOPIC_VEHICLE: &str = "/plan/vehicle";
 /// The closed-loop runs.
 pub const TOPIC_RUNS: &str = "/plan/runs";
 /// The plan's numbers as JSON.
@@ -93,6 +96,7 @@ pub(super) enum SceneTopic {
     Reference,
     Funnel,
     Runs,
+    Vehicle,
 }
 
 /// The recording as bytes.
@@ -117,6 +121,7 @@ pub(super) fn record(events: &[(u64, Payload)]) -> Result<Vec<u8>, foxglove::Fox
     let reference: Channel<SceneUpdate> = ctx.channel_builder(TOPIC_REFERENCE).build();
     let funnel: Channel<SceneUpdate> = ctx.channel_builder(TOPIC_FUNNEL).build();
     let runs: Channel<SceneUpdate> = ctx.channel_builder(TOPIC_RUNS).build();
+    let vehicle: Channel<SceneUpdate> = ctx.channel_builder(TOPIC_VEHICLE).build();
     let stats = ctx
         .channel_builder(TOPIC_STATS)
         .message_encoding("json")
@@ -130,6 +135,7 @@ pub(super) fn record(events: &[(u64, Payload)]) -> Result<Vec<u8>, foxglove::Fox
                     SceneTopic::Reference => &reference,
                     SceneTopic::Funnel => &funnel,
                     SceneTopic::Runs => &runs,
+                    SceneTopic::Vehicle => &vehicle,
                 };
                 ch.log_with_time(msg, *t);
             }

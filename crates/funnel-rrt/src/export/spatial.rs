@@ -1,5 +1,9 @@
 //! Pictures and logs of a view in space: a 3D scene, and along it, when there is one, a
 //! reference path and the funnel's ellipsoidal cross-sections ([`SpatialView`]).
+//! [`SpatialView::of_scene`] is the scene alone; [`SpatialView::of_plan`] a plan in space —
+//! the reference position and the funnel's cross-section at every reference sample, as
+//! [`super::PlanView::of`] in the plane (no thinning: one ellipsoid per sample), and the
+//! heading of each sample for a system that has one.
 //!
 //! * MCAP ([`write_spatial_mcap`]) with Foxglove's `foxglove.SceneUpdate` on the topics of the
 //!   plane's exporter ([`super::mcap`]): [`super::mcap::TOPIC_OBSTACLES`] carries the workspace
@@ -9,7 +13,17 @@
 //!   `goal`, `workspace`; windowed obstacles added at their window's start and deleted at its
 //!   end); [`super::mcap::TOPIC_REFERENCE`] the reference as a 3D line strip;
 //!   [`super::mcap::TOPIC_FUNNEL`] one ellipsoid per cross-section at its time (entity `funnel`,
-//!   a sphere primitive scaled to the semi-axes and turned to the principal axes).
+//!   a sphere primitive scaled to the semi-axes and turned to the principal axes, each
+//!   replacing the one before) and, at 0 and kept for the whole log, the tube: the
+//!   cross-sections at once as faint spheres, spaced along the path by a semi-axis so that
+//!   they stay translucent (entity `funnel/tube`, `sections` in its metadata), so the whole
+//!   funnel is in view while the current cross-section moves through it; [`super::mcap::TOPIC_VEHICLE`]
+//!   the vehicle moving with time, one update per reference sample at its time (entity
+//!   `vehicle`, replaced each time): a box at the reference position, 1.2 % of the
+//!   workspace's longest side wide, twice as long as wide and turned by the yaw about `z`
+//!   when the view has a heading ([`SpatialView::yaw`]), a flat square box, axis-aligned,
+//!   when not. A view without a reference (a scene alone) writes neither the tube nor the
+//!   vehicle, so a scene's file is as before.
 //! * SVG ([`spatial_svg`]): a top view (`x` across, `y` up) beside a side view (`x` across,
 //!   `z` up). A shape's view is its projection: a cylinder is a disc from above and a rectangle
 //!   from the side, a sphere a disc in both, a hull the 2D hull of its projected points; an
@@ -26,7 +40,9 @@ use super::mcap::{
 };
 use super::write_atomic;
 use crate::collision::Ellipsoid;
+use crate::plan::{PlanError, SpatialPlan};
 use crate::scene::{Shape3, SpatialScene};
+use crate::section3::{position_space, SpatialSection};
 use foxglove::messages::{
     line_primitive, CubePrimitive, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity,
     SceneUpdate, SpherePrimitive, TriangleListPrimitive, Vector3,
@@ -44,12 +60,77 @@ pub struct SpatialView<'a> {
     pub reference: Vec<(f64, [f64; 3])>,
     /// The funnel's position cross-section at reference samples; may be empty.
     pub sections: Vec<(f64, Ellipsoid)>,
+    /// The vehicle's yaw at each reference sample, parallel to `reference`: the angle of its
+    /// direction of travel `t(h)` ([`funnel_core::HeadingConvention::axes`] at the heading `h`)
+    /// from the world `x` axis, counter-clockwise, `atan2(t_y, t_x)`. Empty when the system has
+    /// no heading: the vehicle is then drawn axis-aligned.
+    pub yaw: Vec<f64>,
 }
 
 impl<'a> SpatialView<'a> {
     /// The scene alone.
     pub fn of_scene(scene: &'a SpatialScene) -> Self {
-        Self { scene, reference: Vec::new(), sections: Vec::new() }
+        Self { scene, reference: Vec::new(), sections: Vec::new(), yaw: Vec::new() }
+    }
+
+    /// The picture of a plan in space, as [`super::PlanView::of`] draws one in the plane: the
+    /// reference position `(x_r, y_r, z_r)` (the system's three position states,
+    /// [`crate::section3::position_space`]) at every sample of [`SpatialPlan::samples`], and
+    /// the funnel's cross-section there, [`SpatialSection::at`] of the segment's generator at
+    /// clock `clock0 + dt·j` for the segment's `j`-th state (each generator's section built
+    /// once). A sample whose state gives no ellipsoid (a non-finite number, a state too short)
+    /// has no cross-section, as in the plane; a reference position with a non-finite number is
+    /// kept and dropped by the drawings. With a heading state in the system's frame, `yaw`
+    /// holds the heading of every sample (see the field).
+    ///
+    /// An error names what is missing: the plan's system (generators that cannot be built or
+    /// disagree), three position states, a generator's cross-section, a segment or a segment's
+    /// states, a segment's generator.
+    pub fn of_plan(plan: &'a SpatialPlan) -> Result<Self, PlanError> {
+        let system = plan.system()?;
+        let space = position_space(&system).map_err(PlanError::Unsupported)?;
+        let sections = plan
+            .generators
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                SpatialSection::new(g, &system)
+                    .map_err(|e| PlanError::Evaluation(format!("generator {i}'s 3D cross-section: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        // `samples` counts on every segment having a state and naming a generator; a plan
+        // built in memory need not (a read plan is validated), so say which one does not.
+        if plan.segments.is_empty() {
+            return Err(PlanError::Inconsistent { segment: None, problem: "the plan has no segment".into() });
+        }
+        for (k, s) in plan.segments.iter().enumerate() {
+            if s.states.is_empty() {
+                return Err(PlanError::Inconsistent { segment: Some(k), problem: format!("segment {k} has no state") });
+            }
+            if s.generator >= sections.len() {
+                return Err(PlanError::Inconsistent {
+                    segment: Some(k),
+                    problem: format!("segment {k} names generator {}, the plan has {}", s.generator, sections.len()),
+                });
+            }
+        }
+        let heading = system.frame().and_then(|f| f.heading);
+        let p = space.position;
+        let mut view = SpatialView::of_scene(&plan.scene);
+        for (t, k, j) in plan.samples() {
+            let s = &plan.segments[k];
+            let x = &s.states[j];
+            let at = |i: usize| x.get(i).copied().unwrap_or(f64::NAN);
+            view.reference.push((t, [at(p[0]), at(p[1]), at(p[2])]));
+            if let Some(e) = sections[s.generator].at(s.clock0 + s.dt * j as f64, x) {
+                view.sections.push((t, e));
+            }
+            if let Some(h) = heading {
+                let (tv, _) = h.convention.axes(at(h.state));
+                view.yaw.push(tv[1].atan2(tv[0]));
+            }
+        }
+        Ok(view)
     }
 }
 
@@ -104,6 +185,56 @@ fn events(view: &SpatialView) -> Vec<(u64, Payload)> {
         }
         ev.push((0, Payload::Scene(SceneTopic::Reference, SceneUpdate { deletions: vec![], entities: vec![e] })));
     }
+    // The tube: the cross-sections at once, faint, from the start, so the whole funnel is in
+    // view while the current cross-section (entity `funnel`, below) moves through it.
+    let drawable: Vec<&Ellipsoid> = view
+        .sections
+        .iter()
+        .filter(|(t, _)| t.is_finite())
+        .map(|(_, e)| e)
+        .filter(|e| ellipsoid_primitive(e).is_some())
+        .collect();
+    let tube: Vec<SpherePrimitive> = tube_sections(&drawable)
+        .into_iter()
+        .filter_map(|e| ellipsoid_primitive(e))
+        .map(|s| SpherePrimitive { color: Some(TUBE), ..s })
+        .collect();
+    if !tube.is_empty() {
+        let mut e = entity("funnel/tube", 0, "funnel tube");
+        e.metadata.push(kv("sections", &tube.len().to_string()));
+        e.spheres = tube;
+        ev.push((0, Payload::Scene(SceneTopic::Funnel, SceneUpdate { deletions: vec![], entities: vec![e] })));
+    }
+    // The vehicle: one update per reference sample, the same id each time so each replaces
+    // the one before; turned to the heading when there is one.
+    let size = vehicle_size(scene.workspace);
+    for (k, &(t, p)) in view.reference.iter().enumerate() {
+        if !(t.is_finite() && finite3(p)) {
+            continue;
+        }
+        let yaw = view.yaw.get(k).copied();
+        if yaw.is_some_and(|y| !y.is_finite()) {
+            continue;
+        }
+        let ns = nanos(t);
+        let mut e = entity("vehicle", ns, "vehicle");
+        e.metadata.push(kv("t", &format!("{t}")));
+        // With a heading: a box twice as long as wide, along the direction of travel. Without:
+        // a flat square box, axis-aligned (the system says nothing of its attitude).
+        let (dims, yaw) = match yaw {
+            Some(y) => {
+                e.metadata.push(kv("yaw", &format!("{y}")));
+                ([2.0 * size, size, 0.5 * size], y)
+            }
+            None => ([size, size, 0.5 * size], 0.0),
+        };
+        e.cubes.push(CubePrimitive {
+            pose: Some(pose(p[0], p[1], p[2], yaw)),
+            size: Some(Vector3 { x: dims[0], y: dims[1], z: dims[2] }),
+            color: Some(VEHICLE),
+        });
+        ev.push((ns, Payload::Scene(SceneTopic::Vehicle, SceneUpdate { deletions: vec![], entities: vec![e] })));
+    }
     for (t, ell) in &view.sections {
         if !t.is_finite() {
             continue;
@@ -118,6 +249,46 @@ fn events(view: &SpatialView) -> Vec<(u64, Payload)> {
     }
     ev.sort_by_key(|(t, _)| *t);
     ev
+}
+
+/// The cross-sections the tube draws: the first, the last, and between them each whose centre
+/// is at least the smallest semi-axis `a₂` of the last one kept away from that one's centre,
+/// `|c_k − c_kept| ≥ a₂(kept)`.
+///
+/// Why: samples are much closer than a cross-section is wide (the quadrotor's plans are sampled
+/// at 60 Hz and fly at up to 2 m/s, so at most about 3 cm between samples, against a funnel of
+/// ±0.3 m per axis), so drawing every one stacks tens of translucent spheres at each point and
+/// the tube turns opaque, hiding the vehicle; spaced by a semi-axis, a point lies in a few.
+/// The per-time cross-section (entity `funnel`) is still logged at every sample.
+fn tube_sections<'e>(sections: &[&'e Ellipsoid]) -> Vec<&'e Ellipsoid> {
+    let mut kept: Vec<&Ellipsoid> = Vec::new();
+    for (k, e) in sections.iter().enumerate() {
+        let far = kept.last().is_none_or(|last| {
+            let (c, d) = (e.center(), last.center());
+            let gap = ((c[0] - d[0]).powi(2) + (c[1] - d[1]).powi(2) + (c[2] - d[2]).powi(2)).sqrt();
+            gap >= last.semi_axes()[2]
+        });
+        if far || k + 1 == sections.len() {
+            kept.push(e);
+        }
+    }
+    kept
+}
+
+/// The tube's colour: the funnel's, fainter, so the current cross-section stands out in it.
+const TUBE: foxglove::messages::Color = foxglove::messages::Color { a: 0.12, ..FUNNEL };
+/// The vehicle's colour.
+const VEHICLE: foxglove::messages::Color = foxglove::messages::Color { r: 0.83, g: 0.18, b: 0.18, a: 1.0 };
+
+/// The vehicle's width: 1.2 % of the workspace's longest side (as the plane's reference
+/// marker), so a scene of any scale shows it alike; 1 for a workspace with no finite extent.
+fn vehicle_size(w: [f64; 6]) -> f64 {
+    let span = (w[3] - w[0]).abs().max((w[4] - w[1]).abs()).max((w[5] - w[2]).abs());
+    if span.is_finite() && span > 0.0 {
+        0.012 * span
+    } else {
+        1.0
+    }
 }
 
 /// A line through 3D points, 2 px wide on screen.
@@ -320,15 +491,15 @@ const VIEW_PX: f64 = 720.0;
 
 /// The view as an SVG: the top view (`x`, `y`) beside the side view (`x`, `z`), to one scale.
 pub fn spatial_svg(view: &SpatialView) -> String {
-    let w = view.scene.workspace;
-    let span = |i: usize| {
-        let d = w[i + 3] - w[i];
-        if d.is_finite() && d > 0.0 {
-            d
-        } else {
-            1.0
+    // An axis of the workspace that is not a finite, non-empty interval is drawn as [0, 1], so
+    // every coordinate below is finite.
+    let mut w = view.scene.workspace;
+    for i in 0..3 {
+        if !(w[i].is_finite() && w[i + 3].is_finite() && w[i] < w[i + 3] && (w[i + 3] - w[i]).is_finite()) {
+            (w[i], w[i + 3]) = (0.0, 1.0);
         }
-    };
+    }
+    let span = |i: usize| w[i + 3] - w[i];
     let scale = VIEW_PX / span(0).max(span(1)).max(span(2));
     let pad = 20.0;
     let (top_w, top_h) = (span(0) * scale, span(1) * scale);
@@ -516,6 +687,7 @@ mod tests {
             scene: &scene,
             reference: vec![(0.0, [2.0, 0.0, 2.0]), (0.5, [3.0, 0.0, 2.0]), (1.0, [4.0, 0.5, 2.5])],
             sections: vec![(0.5, sec)],
+            yaw: vec![],
         };
         let bytes = record(&events(&view)).unwrap();
         let obstacles = updates(&bytes, super::super::mcap::TOPIC_OBSTACLES);
@@ -576,6 +748,7 @@ mod tests {
             scene: &scene,
             reference: vec![(0.0, [2.0, 0.0, 2.0]), (1.0, [f64::NAN, 0.0, 2.0]), (2.0, [4.0, 0.0, 2.0])],
             sections: vec![(0.5, sec)],
+            yaw: vec![],
         };
         let svg = spatial_svg(&view);
         assert!(svg.contains("top view (x, y)") && svg.contains("side view (x, z)"));
