@@ -196,7 +196,7 @@ fn events(view: &SpatialView) -> Vec<(u64, Payload)> {
         .collect();
     let tube: Vec<SpherePrimitive> = tube_sections(&drawable)
         .into_iter()
-        .filter_map(|e| ellipsoid_primitive(e))
+        .filter_map(ellipsoid_primitive)
         .map(|s| SpherePrimitive { color: Some(TUBE), ..s })
         .collect();
     if !tube.is_empty() {
