@@ -6,7 +6,9 @@
 //! ellipsoid), the validity checker, the goal and a position, and gives the few operations
 //! whose formula depends on the dimension: sampling the workspace, the position of a reference
 //! state, the speed that bounds the swept margin (`|ṗ_r|` in the plane, `hypot(|ṗ_r|, |ż_r|)`
-//! in space), the sub-step test between samples. Everything else — propagation, admissibility,
+//! in space), the sub-step test between samples, and for the plan checker ([`crate::check`])
+//! the system's position states, whether a true position is free (in the workspace box, in no
+//! obstacle present at the time) and whether the goal contains it. Everything else — propagation, admissibility,
 //! steering, switching — is the reference model's and the generators', and does not know the
 //! dimension.
 
@@ -15,9 +17,9 @@ use crate::goal::GoalRegion;
 use crate::goal3::SpatialGoal;
 use crate::model::{Motion, ReferenceModel, Target};
 use crate::plan::PlanScene;
-use crate::scene::{Scene, SpatialScene};
+use crate::scene::{Scene, Shape, Shape3, SpatialScene};
 use crate::section::{FunnelSection, SectionError};
-use crate::section3::SpatialSection;
+use crate::section3::{position_space, SpatialSection};
 use crate::validity::{substep_validity, Validity, ValidityChecker};
 use crate::validity3::{substep_validity3, SpatialValidity};
 use funnel_core::{FunnelEvaluator, FunnelGenerator, System};
@@ -84,6 +86,8 @@ pub trait Geometry: Copy + std::fmt::Debug + Send + Sync + 'static {
     type Goal: std::fmt::Debug + Send + Sync;
     /// A workspace position.
     type Point: Copy + std::fmt::Debug + AsRef<[f64]>;
+    /// The state indices of a position: `[x, y]` or `[x, y, z]`.
+    type States: Copy + std::fmt::Debug + Send + Sync + AsRef<[usize]>;
 
     /// `"2D"` or `"3D"`, for messages.
     const NAME: &'static str;
@@ -134,6 +138,18 @@ pub trait Geometry: Copy + std::fmt::Debug + Send + Sync + 'static {
     fn speed(m: &Motion) -> f64;
     /// True if some obstacle of `scene` has a time window.
     fn timed(scene: &Self::Scene) -> bool;
+    /// The states of `system` that are the position: the plane of its frame
+    /// ([`System::position_plane`]; the first two states without one) or the frame's three
+    /// position states ([`crate::section3::position_space`]); why not, if it has none.
+    fn position_states(system: &System) -> Result<Self::States, String>;
+    /// The position `(x_i)_{i ∈ states}` of a state `x` (of the system or of its reference,
+    /// which share the position's indices); `None` if `x` is too short.
+    fn point_at(x: &[f64], states: Self::States) -> Option<Self::Point>;
+    /// True if the point `p` lies in the (closed) workspace box and in no obstacle present at
+    /// time `t`: where the true system may be.
+    fn position_free(scene: &Self::Scene, p: Self::Point, t: f64) -> bool;
+    /// True if the point `p` lies in the (closed) goal region.
+    fn in_goal(scene: &Self::Scene, p: Self::Point) -> bool;
     /// Why the funnel-tree RRT cannot plan `scene`, if it cannot (obstacles in state
     /// coordinates, waypoints: another planner's scenes).
     fn rrt_refusal(scene: &Self::Scene) -> Option<String>;
@@ -169,6 +185,7 @@ impl Geometry for Planar {
     type Validity = ValidityChecker;
     type Goal = GoalRegion;
     type Point = [f64; 2];
+    type States = [usize; 2];
     const NAME: &'static str = "2D";
     const DIMENSION: usize = 2;
 
@@ -237,6 +254,19 @@ impl Geometry for Planar {
     fn timed(scene: &Scene) -> bool {
         scene.obstacles.iter().any(|o| o.time_window.is_some())
     }
+    fn position_states(system: &System) -> Result<[usize; 2], String> {
+        Ok(system.position_plane())
+    }
+    fn point_at(x: &[f64], [i, j]: [usize; 2]) -> Option<[f64; 2]> {
+        Some([*x.get(i)?, *x.get(j)?])
+    }
+    fn position_free(scene: &Scene, p: [f64; 2], t: f64) -> bool {
+        Shape::Box(scene.workspace).contains(p)
+            && !scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
+    }
+    fn in_goal(scene: &Scene, p: [f64; 2]) -> bool {
+        scene.goal.contains(p)
+    }
     fn rrt_refusal(scene: &Scene) -> Option<String> {
         if let Some(c) = &scene.coords {
             return Some(format!(
@@ -258,6 +288,7 @@ impl Geometry for Spatial {
     type Validity = SpatialValidity;
     type Goal = SpatialGoal;
     type Point = [f64; 3];
+    type States = [usize; 3];
     const NAME: &'static str = "3D";
     const DIMENSION: usize = 3;
 
@@ -325,6 +356,19 @@ impl Geometry for Spatial {
     }
     fn timed(scene: &SpatialScene) -> bool {
         scene.obstacles.iter().any(|o| o.time_window.is_some())
+    }
+    fn position_states(system: &System) -> Result<[usize; 3], String> {
+        position_space(system).map(|s| s.position)
+    }
+    fn point_at(x: &[f64], [i, j, k]: [usize; 3]) -> Option<[f64; 3]> {
+        Some([*x.get(i)?, *x.get(j)?, *x.get(k)?])
+    }
+    fn position_free(scene: &SpatialScene, p: [f64; 3], t: f64) -> bool {
+        Shape3::Box(scene.workspace).contains(p)
+            && !scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
+    }
+    fn in_goal(scene: &SpatialScene, p: [f64; 3]) -> bool {
+        scene.goal.contains(p)
     }
     fn rrt_refusal(scene: &SpatialScene) -> Option<String> {
         (!scene.waypoints.is_empty()).then(|| {

@@ -16,7 +16,9 @@
 //!   [`SceneOptions`]; [`Problem`] and [`plan()`] are the RRT itself, [`search_sequences`] and
 //!   [`search_switch_times`] trajectory optimisation;
 //! * a [`Plan`] comes out ([`Segment`], [`PlanStats`], the file format [`PLAN_FORMAT`];
-//!   [`PlanError`]); [`check_plan`] re-checks it ([`CheckOptions`], [`CheckReport`]);
+//!   [`PlanError`]; a plan in space is a [`SpatialPlan`], [`AnyPlan`] reads either);
+//!   [`check_plan`] re-checks it ([`CheckOptions`], [`CheckReport`]), [`check_spatial_plan`] a
+//!   plan in space, [`check_any_plan`] either;
 //! * [`ReferenceModel`] is how a planner sees a system, [`for_generators`] picks the model of
 //!   a system (the car, linear, general: [`model`]).
 //!
@@ -51,10 +53,10 @@ pub mod switching;
 pub mod validity;
 pub mod validity3;
 
-pub use check::{check_plan, CheckOptions, CheckReport};
+pub use check::{check_any_plan, check_plan, check_spatial_plan, CheckOptions, CheckReport};
 pub use collision::{Ellipse, Ellipsoid};
 pub use model::{for_generators, ModelError, ReferenceModel};
-pub use plan::{Plan, PlanError, PlanStats, Segment, PLAN_FORMAT};
+pub use plan::{AnyPlan, Plan, PlanError, PlanStats, Segment, SpatialPlan, PLAN_FORMAT};
 pub use planner::trajopt::{
     search_sequences, search_switch_times, Schedule, SearchOutcome, SwitchRule, TrajoptOptions, TrajoptOutcome,
     TrajoptProblem, TrajoptStatus,

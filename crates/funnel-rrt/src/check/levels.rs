@@ -1,5 +1,5 @@
-//! The level rule along a plan file, for both checkers ([`super::plane`],
-//! [`super::coords`]): the stretches of its segments, the true start's level, the problems
+//! The level rule along a plan file of either dimension, for both checkers
+//! ([`super::workspace`], [`super::coords`]): the stretches of its segments, the true start's level, the problems
 //! at the joints, the largest start level `ℓ₀` the rule accepts (where the closed-loop runs
 //! start) and the level bound at any plan time (what a run is held to).
 
@@ -12,8 +12,8 @@ const START_LEVEL_STEPS: usize = 40;
 
 /// The level rule's view of `plan`: one stretch per segment, with each generator's
 /// between-samples margins `chords[g]` (one per reference state).
-pub(crate) fn stretches<'a>(
-    plan: &'a Plan,
+pub(crate) fn stretches<'a, S>(
+    plan: &'a Plan<S>,
     evaluators: &'a [FunnelEvaluator],
     chords: &'a [Vec<f64>],
 ) -> Vec<LevelStretch<'a>> {
@@ -32,7 +32,11 @@ pub(crate) fn stretches<'a>(
 }
 
 /// The true start's level `V̂/β` in the first funnel (above 1: outside it).
-pub(crate) fn start_level(plan: &Plan, system: &System, evaluators: &[FunnelEvaluator]) -> Result<f64, PlanError> {
+pub(crate) fn start_level<S>(
+    plan: &Plan<S>,
+    system: &System,
+    evaluators: &[FunnelEvaluator],
+) -> Result<f64, PlanError> {
     let first = &plan.segments[0];
     let ev = &evaluators[first.generator];
     let mut e0 = vec![0.0; system.n_states()];
@@ -95,7 +99,7 @@ pub(crate) fn largest_level(mut ok: f64, mut bad: f64, steps: usize, holds: impl
 /// The level bound at plan time `t` in segment `seg`: the larger of the bounds at the samples
 /// around it (the bound holds at samples; between them the level can be at most the larger,
 /// since the bound of the later sample covers the whole step).
-pub(crate) fn bound_at(plan: &Plan, levels: &LevelReport, seg: usize, t: f64) -> f64 {
+pub(crate) fn bound_at<S>(plan: &Plan<S>, levels: &LevelReport, seg: usize, t: f64) -> f64 {
     let s = &plan.segments[seg];
     let l = &levels.levels[seg];
     let x = ((t - s.t0) / s.dt).max(0.0);

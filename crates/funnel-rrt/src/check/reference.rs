@@ -50,7 +50,7 @@ pub(crate) fn reference_mismatch(report: &mut CheckReport, k: usize, j: usize, y
 
 /// The jumps of the stored reference at the joints between segments (each within the plan
 /// file's own `1e-9`), summed: part of the reference's drift.
-pub(crate) fn joint_drift(plan: &crate::plan::Plan) -> f64 {
+pub(crate) fn joint_drift<S>(plan: &crate::plan::Plan<S>) -> f64 {
     plan.segments
         .windows(2)
         .map(|w| {

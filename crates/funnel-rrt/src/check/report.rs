@@ -25,7 +25,7 @@ pub const MAX_TOTAL_STEPS: f64 = 2e9;
 /// the Python package pass it, so that `check-plan` re-proves every generator a plan uses.
 pub type ProofCheck = fn(&funnel_core::FunnelGenerator) -> Result<(), String>;
 
-/// Options of [`check_plan`](crate::check_plan).
+/// Options of [`check_plan`](crate::check_plan) and [`check_spatial_plan`](crate::check_spatial_plan).
 #[derive(Clone, Debug)]
 pub struct CheckOptions {
     /// Closed-loop runs of the true system (0: none).
@@ -52,7 +52,8 @@ impl Default for CheckOptions {
     }
 }
 
-/// What [`check_plan`](crate::check_plan) found.
+/// What [`check_plan`](crate::check_plan) or [`check_spatial_plan`](crate::check_spatial_plan)
+/// found.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CheckReport {
     /// Largest difference between a stored and a re-integrated reference state.
@@ -83,7 +84,8 @@ pub struct CheckReport {
     /// rule accepts), for a scene in state coordinates always and otherwise when it is below 1;
     /// `None`: the runs start on and inside the whole first funnel.
     pub start_level: Option<f64>,
-    /// Positions of the kept runs, `(plan time, [x, y])`.
+    /// Positions of the kept runs, `(plan time, [x, y])` (in space the horizontal position: the
+    /// picture's top view).
     pub runs: Vec<Vec<(f64, [f64; 2])>>,
     /// Wall-clock time, seconds.
     pub seconds: f64,
@@ -97,7 +99,7 @@ impl CheckReport {
 }
 
 /// The limits on the closed-loop runs' work, checked before any run.
-pub(super) fn check_limits(plan: &Plan, opts: &CheckOptions) -> Result<(), PlanError> {
+pub(super) fn check_limits<S>(plan: &Plan<S>, opts: &CheckOptions) -> Result<(), PlanError> {
     if opts.trials > 0 {
         // The simulated time is the sum of the steps, whatever the `duration` field says.
         let simulated: f64 = plan.segments.iter().map(|s| s.dt * s.steps() as f64).sum();

@@ -1,5 +1,6 @@
-//! The closed-loop runs of both plan checkers ([`super::plane`], [`super::coords`]): the
-//! true system along a plan, each segment's `K̂` at its clock, from the start of each trial.
+//! The closed-loop runs of both plan checkers ([`super::workspace`], [`super::coords`]): the
+//! true system along a plan of either dimension, each segment's `K̂` at its clock, from the
+//! start of each trial.
 
 use super::report::CheckOptions;
 use crate::plan::{Plan, PlanError};
@@ -11,17 +12,17 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// A plan ready for closed-loop runs: its held reference inputs, the segments' start times.
-pub(crate) struct Runs<'a> {
-    plan: &'a Plan,
+pub(crate) struct Runs<'a, S> {
+    plan: &'a Plan<S>,
     system: &'a System,
     evaluators: &'a [FunnelEvaluator],
     reference: ReferenceInputs,
     starts: Vec<f64>,
 }
 
-impl<'a> Runs<'a> {
+impl<'a, S> Runs<'a, S> {
     pub(crate) fn new(
-        plan: &'a Plan,
+        plan: &'a Plan<S>,
         system: &'a System,
         evaluators: &'a [FunnelEvaluator],
     ) -> Result<Self, PlanError> {

@@ -1,25 +1,25 @@
-//! The check of a plan in the position plane: the reference re-integrated and admissible at
-//! sub-steps, the funnel against the scene between samples, the joints, the goal, then the
-//! closed-loop runs of the true system (see [`super`]).
+//! The check of a plan in its workspace, in the plane or in space (one implementation over
+//! [`Geometry`]): the reference re-integrated and admissible at sub-steps, the funnel against
+//! the scene between samples, the joints, the goal, then the closed-loop runs of the true
+//! system (see [`super`]).
 
 use super::levels as check_levels;
 use super::reference::{admissible, reference_mismatch, region_point};
 use super::report::{check_limits, CheckOptions, CheckReport};
 use super::trials::run_trials;
-use crate::goal::GoalRegion;
+use crate::geometry::{CrossSection, Geometry, Planar};
 use crate::model::ReferenceModel;
 use crate::plan::{Plan, PlanError};
-use crate::scene::Shape;
 use crate::section::FunnelSection;
 use crate::switching::LevelReport;
-use crate::validity::{substep_validity, Validity, ValidityChecker};
+use crate::validity::Validity;
 use funnel_core::simulate::{rk4_step, ReferenceOde, Workspace};
 use funnel_core::{FunnelEvaluator, System};
 
 /// Everything derived once from the plan's generators.
-struct Derived {
+struct Derived<G: Geometry> {
     system: System,
-    sections: Vec<FunnelSection>,
+    sections: Vec<G::Section>,
     evaluators: Vec<FunnelEvaluator>,
     /// Per generator, the reference's between-samples margins at its segments' step.
     chords: Vec<Vec<f64>>,
@@ -27,18 +27,25 @@ struct Derived {
     /// `None` when the system's reference cannot be planned with, and the rates at both ends
     /// of each sub-step bound the motion instead).
     model: Option<Box<dyn ReferenceModel>>,
-    /// The position states of the plane.
-    plane: [usize; 2],
+    /// The position states: the plane's two, or space's three.
+    position: G::States,
     /// The heading state, if the system has one.
     heading: Option<usize>,
-    validity: ValidityChecker,
-    goal: GoalRegion,
+    validity: G::Validity,
+    goal: G::Goal,
 }
 
-/// Re-checks a plan in the position plane (see the module doc) and simulates the true system
-/// along it; `start` is when the check began.
-pub(super) fn check(plan: &Plan, opts: &CheckOptions, start: std::time::Instant) -> Result<CheckReport, PlanError> {
-    let (system, sections) = system_and_sections(plan)?;
+/// Re-checks a plan in its workspace (see the module doc) and simulates the true system along
+/// it; `system` is the plan's ([`Plan::system`]), `start` when the check began.
+pub(super) fn check<G: Geometry>(
+    plan: &Plan<G::Scene>,
+    system: System,
+    opts: &CheckOptions,
+    start: std::time::Instant,
+) -> Result<CheckReport, PlanError> {
+    let sections = sections::<G>(plan, &system)?;
+    let position =
+        G::position_states(&system).map_err(|why| PlanError::Unsupported(format!("a plan in {}: {why}", G::NAME)))?;
     let model = crate::model::for_generators(&system, &plan.generators).ok();
     let chords = (0..plan.generators.len())
         .map(|gi| {
@@ -49,15 +56,14 @@ pub(super) fn check(plan: &Plan, opts: &CheckOptions, start: std::time::Instant)
             }
         })
         .collect();
-    let plane = system.position_plane();
-    let d = Derived {
+    let d = Derived::<G> {
         evaluators: sections.iter().map(|s| s.evaluator().clone()).collect(),
         chords,
         model,
-        plane,
+        position,
         heading: system.frame().and_then(|f| f.heading).map(|h| h.state),
-        validity: ValidityChecker::new(&plan.scene),
-        goal: GoalRegion::new(plan.scene.goal.clone()),
+        validity: G::validity(&plan.scene),
+        goal: G::goal(&plan.scene),
         system,
         sections,
     };
@@ -88,11 +94,16 @@ pub(super) fn check(plan: &Plan, opts: &CheckOptions, start: std::time::Instant)
     Ok(report)
 }
 
+/// Each generator's cross-section for `system` (the plan's, all generators' the same).
+fn sections<G: Geometry>(plan: &Plan<G::Scene>, system: &System) -> Result<Vec<G::Section>, PlanError> {
+    plan.generators.iter().map(|g| G::section(g, system).map_err(|e| PlanError::Evaluation(e.to_string()))).collect()
+}
+
 /// The system of the plan's generators (all the same system, checked) and each generator's
-/// cross-section.
+/// cross-section in the plane, for the pictures.
 pub(super) fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSection>), PlanError> {
-    // The pictures and this checker read the position plane; a scene in state coordinates is
-    // checked by `super::coords` and is refused here rather than read as positions.
+    // The pictures read the position plane; a scene in state coordinates is drawn by
+    // `super::coords` and is refused here rather than read as positions.
     if let Some(c) = &plan.scene.coords {
         return Err(PlanError::Unsupported(format!(
             "the scene's obstacles live in the coordinates ({}, {}); the plan pictures read the position plane only, \
@@ -101,16 +112,12 @@ pub(super) fn system_and_sections(plan: &Plan) -> Result<(System, Vec<FunnelSect
         )));
     }
     let system = plan.system()?;
-    let sections = plan
-        .generators
-        .iter()
-        .map(|g| FunnelSection::new(g, &system).map_err(|e| PlanError::Evaluation(e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
+    let sections = sections::<Planar>(plan, &system)?;
     Ok((system, sections))
 }
 
 /// Reference consistency, admissibility and the funnel against the scene, at sub-steps.
-fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
+fn check_reference<G: Geometry>(plan: &Plan<G::Scene>, d: &Derived<G>, report: &mut CheckReport) {
     const SUB: usize = 16;
     const SCENE_SUB: usize = 4;
     let n = d.system.n_states();
@@ -139,21 +146,21 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                 }
                 if s % (SUB / SCENE_SUB) == 0 && s < SUB {
                     // The funnel over this quarter step: the cross-section at its start, grown
-                    // by the motion over the quarter (bounded by the car model where known,
-                    // else by the rates at both ends).
+                    // by the motion over the quarter (bounded by the reference model where
+                    // known — its speed in the workspace's dimension, `G::speed` — else by the
+                    // rates at both ends).
                     let hq = seg.dt / SCENE_SUB as f64;
                     let mut yq = y.clone();
                     rk4_step(&mut held, 0.0, &mut yq, hq, &mut ws);
                     let (speed, turn) = match &d.model {
                         Some(m) => {
                             let b = m.motion_bound(seg.generator, &y, u, hq);
-                            (b.speed, b.turn)
+                            (G::speed(&b), b.turn)
                         }
                         None => {
                             d.system.f_ref(&y, u, &mut f0);
                             d.system.f_ref(&yq, u, &mut f1);
-                            let [i, j] = d.plane;
-                            let sp = f0[i].hypot(f0[j]).max(f1[i].hypot(f1[j]));
+                            let sp = position_rate(&f0, d.position).max(position_rate(&f1, d.position));
                             let tr = d.heading.map_or(0.0, |h| f0[h].abs().max(f1[h].abs()));
                             (sp, tr)
                         }
@@ -161,7 +168,7 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
                     let t = t0 + h * s as f64;
                     report.scene_samples += 2;
                     let ends = [(clock, y.as_slice()), (clock + hq, yq.as_slice())];
-                    let v = substep_validity(section, &d.validity, t, hq, ends, speed, turn, &mut checks);
+                    let v = G::substep(section, &d.validity, t, hq, ends, speed, turn, &mut checks);
                     if v != Validity::Free {
                         let what = match v {
                             Validity::Obstacle(i) => format!("meets obstacle {i}"),
@@ -184,9 +191,17 @@ fn check_reference(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     }
 }
 
+/// `|ṗ|`, the norm of the rates `f` of the position states `states` (in the plane
+/// `hypot(ẋ, ẏ)`, in space `hypot(hypot(ẋ, ẏ), ż)`: all three position states' rates, so that
+/// a climb is bounded too).
+fn position_rate(f: &[f64], states: impl AsRef<[usize]>) -> f64 {
+    // A state the rates do not reach (never, for a validated system) bounds nothing: ∞.
+    states.as_ref().iter().fold(0.0, |r, &i| r.hypot(f.get(i).copied().unwrap_or(f64::INFINITY)))
+}
+
 /// Admissibility at joints and the goal (switching and the start are the level rule's,
 /// [`check_levels::check_joints`]).
-fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
+fn check_endpoints<G: Geometry>(plan: &Plan<G::Scene>, d: &Derived<G>, report: &mut CheckReport) {
     let mut pt = Vec::new();
     for (k, w) in plan.segments.windows(2).enumerate() {
         let (a, b) = (&w[0], &w[1]);
@@ -206,15 +221,9 @@ fn check_endpoints(plan: &Plan, d: &Derived, report: &mut CheckReport) {
     let last = plan.segments.last().expect("validated: non-empty");
     let xr = last.states.last().expect("validated");
     let clock = last.clock0 + last.dt * last.steps() as f64;
-    if !d.sections[last.generator].at(clock, xr).is_some_and(|e| d.goal.reached(&e)) {
+    if !d.sections[last.generator].at(clock, xr).is_some_and(|e| G::reached(&d.goal, &e)) {
         report.problems.push("the final funnel is not inside the goal region".into());
     }
-}
-
-/// True if the true position `p` is off every obstacle present at `t` and inside the workspace.
-fn position_free(plan: &Plan, p: [f64; 2], t: f64) -> bool {
-    Shape::Box(plan.scene.workspace).contains(p)
-        && !plan.scene.obstacles.iter().any(|o| o.active_at(t) && o.shape.contains(p))
 }
 
 struct RunOutcome {
@@ -222,12 +231,13 @@ struct RunOutcome {
     collided: bool,
     missed_goal: bool,
     max_level: f64,
+    /// The kept run's horizontal positions.
     positions: Option<Vec<(f64, [f64; 2])>>,
 }
 
-fn simulate(
-    plan: &Plan,
-    d: &Derived,
+fn simulate<G: Geometry>(
+    plan: &Plan<G::Scene>,
+    d: &Derived<G>,
     levels: &LevelReport,
     l0: f64,
     opts: &CheckOptions,
@@ -258,16 +268,18 @@ fn simulate(
             let bound = check_levels::bound_at(plan, levels, seg, t).max(1e-12);
             out.max_level = out.max_level.max(level / bound);
             out.escaped |= level > bound + 1e-6;
-            let [i, j] = d.plane;
-            out.collided |= !position_free(plan, [x[i], x[j]], t);
-            if let Some(p) = out.positions.as_mut() {
+            // The true position (a run's state has the system's n states, so it is never short;
+            // if it were, the run would count as a collision rather than pass).
+            let p = G::point_at(x, d.position);
+            out.collided |= !p.is_some_and(|p| G::position_free(&plan.scene, p, t));
+            if let (Some(kept), Some(p)) = (out.positions.as_mut(), p) {
                 if k % 10 == 0 || k + 1 == traj.len() {
-                    p.push((t, [x[i], x[j]]));
+                    kept.push((t, G::plane_of(p)));
                 }
             }
         }
         let last = traj.state(traj.len() - 1);
-        out.missed_goal = !plan.scene.goal.contains([last[d.plane[0]], last[d.plane[1]]]);
+        out.missed_goal = !G::point_at(last, d.position).is_some_and(|p| G::in_goal(&plan.scene, p));
         Ok(out)
     };
     let all = run_trials(opts, run)?;
