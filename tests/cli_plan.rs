@@ -1,6 +1,6 @@
 //! `funnel plan` and `funnel check-plan` end to end: a plan is written and passes the check,
 //! `--runs --json` reports every seed, no plan exits 5 with the summary, a tampered plan exits
-//! 4, bad input exits 1 with the reason and writes nothing.
+//! 4, bad input exits 1 with the reason and writes nothing; a plan in space is checked the same.
 
 mod common;
 use common::funnel;
@@ -124,4 +124,42 @@ fn bad_input_is_refused_with_the_reason() {
     let (code, _, err) = funnel(&["check-plan", s(&other)]);
     assert_eq!(code, 1);
     assert!(err.contains("funnelgen.plan/9"), "{err}");
+}
+
+#[test]
+fn a_plan_in_space_is_checked_with_the_same_report_and_exit_codes() {
+    use funnel_rrt::scene::{AnyScene, Obstacle3, Shape3};
+    use funnel_rrt::{plan, PlannerOptions, Problem, ProblemOptions};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("examples/scenes/robots/quadrotor_forest3d.json")).unwrap();
+    let AnyScene::Spatial(scene) = AnyScene::from_json(&text).unwrap() else { panic!("a 3D scene") };
+    let g = funnel_core::FunnelGenerator::load(&root.join("tests/fixtures/robots/quadrotor.json")).unwrap();
+    let problem = Problem::new(scene, vec![g], ProblemOptions::default()).unwrap();
+    let mut p = plan(&problem, &PlannerOptions { seed: 10, ..Default::default() }).unwrap().plan.unwrap();
+    let file = tmp("quadrotor3d.json");
+    p.save(&file).unwrap();
+    let (code, out, err) = funnel(&["check-plan", s(&file), "--trials", "20"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("funnel escapes    0") && out.contains("collisions        0") && out.contains("PASS"),
+        "{out}"
+    );
+    let (code, out, err) = funnel(&["check-plan", s(&file), "--trials", "4", "--json"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("\"passed\": true"), "{out}");
+    // The pictures are the plane's: refused before any run, naming why.
+    let svg = tmp("quadrotor3d.svg");
+    let (code, _, err) = funnel(&["check-plan", s(&file), "--svg", s(&svg)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("in space") && !svg.exists(), "{err}");
+    // A sphere on the reference: the check fails, exit 4, the obstacle named.
+    let s0 = &p.segments[p.segments.len() / 2];
+    let x = &s0.states[s0.states.len() / 2];
+    let centre = [x[0], x[1], x[2]];
+    p.scene.obstacles.push(Obstacle3 { shape: Shape3::Sphere { center: centre, radius: 0.3 }, time_window: None });
+    p.save(&file).unwrap();
+    let (code, out, _) = funnel(&["check-plan", s(&file), "--trials", "2"]);
+    assert_eq!(code, 4, "{out}");
+    let named = format!("meets obstacle {}", p.scene.obstacles.len() - 1);
+    assert!(out.contains(&named) && out.contains("FAIL"), "{out}");
 }

@@ -1,11 +1,12 @@
-//! `funnel check-plan`: re-checks a plan file on its own and simulates the true system along it.
+//! `funnel check-plan`: re-checks a plan file on its own and simulates the true system along it,
+//! in the plane or in space (the plan's scene says which), with the same report.
 //!
 //! Exit codes: 0 everything holds; 4 a check failed or a closed-loop run failed; 1 bad input.
 
 use anyhow::{Context, Result};
 use clap::Args;
 use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
-use funnel_rrt::{check_plan, CheckOptions, CheckReport, Plan};
+use funnel_rrt::{check_any_plan, AnyPlan, CheckOptions, CheckReport};
 use std::path::PathBuf;
 
 /// Arguments of `funnel check-plan`.
@@ -19,10 +20,10 @@ pub(crate) struct CheckPlanArgs {
     /// Seed of the runs.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Write an SVG of the plan with closed-loop runs.
+    /// Write an SVG of the plan with closed-loop runs (plans in the plane).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
-    /// Write an MCAP log of the plan with closed-loop runs.
+    /// Write an MCAP log of the plan with closed-loop runs (plans in the plane).
     #[arg(long, value_name = "FILE")]
     pub mcap: Option<PathBuf>,
     /// Print the result as JSON.
@@ -86,9 +87,17 @@ pub(crate) fn proof_check(g: &funnel_core::FunnelGenerator) -> std::result::Resu
 pub(crate) fn run(a: &CheckPlanArgs) -> Result<bool> {
     let outputs: Vec<&std::path::Path> = [&a.svg, &a.mcap].into_iter().flatten().map(|p| p.as_path()).collect();
     crate::args::check_outputs(&outputs, &[a.plan.as_path()])?;
-    let p = Plan::load(&a.plan)?;
+    let p = AnyPlan::load(&a.plan)?;
     let keep = if a.svg.is_some() || a.mcap.is_some() { 40 } else { 0 };
-    let r = check_plan(
+    // The pictures with runs are the plane's (a report keeps a run's horizontal position only);
+    // refused before the check rather than after minutes of runs.
+    if keep > 0 && p.planar().is_none() {
+        anyhow::bail!(
+            "{}: --svg and --mcap draw plans in the plane; this plan is in space, which check-plan does not draw: check it without them",
+            a.plan.display()
+        );
+    }
+    let r = check_any_plan(
         &p,
         &CheckOptions {
             trials: a.trials,
@@ -103,8 +112,8 @@ pub(crate) fn run(a: &CheckPlanArgs) -> Result<bool> {
     } else {
         print_check(&r);
     }
-    if keep > 0 {
-        let mut view = PlanView::of(&p)?;
+    if let (true, Some(p)) = (keep > 0, p.planar()) {
+        let mut view = PlanView::of(p)?;
         view.runs = r.runs.clone();
         if let Some(svg) = &a.svg {
             write_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
