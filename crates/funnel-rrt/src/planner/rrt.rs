@@ -19,7 +19,7 @@
 //! heading's, for a vehicle) — for the car a cheap proxy for the curvature-bounded path length
 //! (`w` is `heading_weight` turning radii; 0 for a model that does not turn, which is nearest in
 //! position alone). In space targets are drawn in the workspace's box and carry a height the
-//! reference model steers to ([`Target::height`]); the tree is the same. The search stops at the first node whose
+//! reference model steers to ([`crate::model::Target::height`]); the tree is the same. The search stops at the first node whose
 //! funnel lies in the goal, then [`super::shortcut`] straightens the path. The same problem,
 //! options and seed give the same plan.
 
