@@ -8,9 +8,10 @@
 //!    re-checks the plan with closed-loop runs of the true vehicle, and writes the plan, its SVG
 //!    and its MCAP.
 //! 4. A flying robot: synthesises the quadrotor's generator from its spec
-//!    (examples/robots/quadrotor.toml, 6 states, problem data only), checks it, and draws its
-//!    3D forest (examples/scenes/robots/quadrotor_forest3d.json) as MCAP and SVG. The planners
-//!    are planar today, so the demo plans no path through it.
+//!    (examples/robots/quadrotor.toml, 6 states, problem data only), checks it, plans it through
+//!    its 3D forest (examples/scenes/robots/quadrotor_forest3d.json: poles, a wall with one
+//!    window, floating spheres) with the funnel-tree RRT in space, re-checks the plan with
+//!    closed-loop runs, and writes the plan, its SVG (top and side views) and its MCAP.
 
 use super::check_plan::print_check;
 use super::synth::{print_summary, synthesize_with_progress};
@@ -22,7 +23,7 @@ use funnel_rrt::export::{
     mcap::write_mcap, svg::write_svg, write_spatial_mcap, write_spatial_svg, PlanView, SpatialView,
 };
 use funnel_rrt::scene::AnyScene;
-use funnel_rrt::{check_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
+use funnel_rrt::{check_plan, check_spatial_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
 use funnel_synth::SynthesisSpec;
 use std::path::{Path, PathBuf};
 
@@ -93,6 +94,7 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
         "reach_avoid.svg",
         "reach_avoid.mcap",
         "quadrotor.json",
+        "quadrotor_forest3d.plan.json",
         "quadrotor_forest3d.svg",
         "quadrotor_forest3d.mcap",
     ] {
@@ -153,19 +155,47 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     outln!("\nfunnelgen demo 4/4: a flying robot — a quadrotor as a 3D double integrator with drag and gusts");
     outln!("  6 states, 3 inputs, problem data only (examples/robots/quadrotor.toml): an LMI design, split per axis\n");
     let quad = System::from_toml_str(QUADROTOR)?;
-    synthesise_system(&quad, &dir.join("quadrotor.json"), a.trials)?;
+    let qg = synthesise_system(&quad, &dir.join("quadrotor.json"), a.trials)?;
     let AnyScene::Spatial(forest) = AnyScene::from_json(FOREST3D)? else {
         bail!("the embedded forest is not a 3D scene");
     };
-    let view = SpatialView::of_scene(&forest);
-    let (svg, mcap) = (dir.join("quadrotor_forest3d.svg"), dir.join("quadrotor_forest3d.mcap"));
-    write_spatial_svg(&view, &svg)?;
-    write_spatial_mcap(&view, &mcap)?;
     outln!(
-        "\nits 3D forest: {} obstacles (poles, a wall with a window, floating spheres); the planners plan in the plane today",
+        "\nits 3D forest: {} obstacles (poles, a wall with one 2 m window, floating spheres), from (2, 0, 2) to the goal box past the wall",
         forest.obstacles.len()
     );
+    let problem = Problem::new(forest, vec![qg], ProblemOptions::default())?;
+    let o = plan(&problem, &PlannerOptions::default())?;
+    let Some(p) = o.plan else {
+        bail!("no plan through the 3D forest was found: {}", o.failure.unwrap_or_default());
+    };
+    outln!(
+        "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
+        o.stats.planning_ms,
+        o.stats.nodes,
+        o.stats.collision_checks,
+        p.duration,
+        o.stats.duration_before_shortcut
+    );
+    let r = check_spatial_plan(
+        &p,
+        &CheckOptions {
+            trials: a.plan_trials,
+            proof_check: Some(super::check_plan::proof_check),
+            ..CheckOptions::default()
+        },
+    )?;
+    print_check(&r);
+    if !r.passed() {
+        bail!("the flying plan failed its check; nothing written");
+    }
+    let plan_path = dir.join("quadrotor_forest3d.plan.json");
+    let (svg, mcap) = (dir.join("quadrotor_forest3d.svg"), dir.join("quadrotor_forest3d.mcap"));
+    p.save(&plan_path)?;
+    let view = SpatialView::of_plan(&p)?;
+    write_spatial_svg(&view, &svg)?;
+    write_spatial_mcap(&view, &mcap)?;
+    outln!("\nwrote {} (funnelgen.plan/1 in 3D; re-check it with `funnel check-plan`)", plan_path.display());
     outln!("wrote {} (top and side views)", svg.display());
-    outln!("wrote {} (open it in Foxglove's 3D panel)", mcap.display());
+    outln!("wrote {} (open it in Foxglove's 3D panel: the forest, the funnel, the quadrotor moving)", mcap.display());
     Ok(())
 }

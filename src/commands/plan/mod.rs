@@ -1,7 +1,8 @@
 //! `funnel plan`: a scene and generators in, a plan out, through the library's one planning
 //! entry point (`funnel_rrt::ScenePlanner`), which chooses the planner from the scene — the
-//! funnel-tree RRT for a scene in the position plane, waypoint chaining for a scene with
-//! `waypoints`, trajectory optimisation for a scene with `coords`. One report per planner.
+//! funnel-tree RRT for a scene in the position plane or in space (a workspace of six numbers),
+//! waypoint chaining for a scene with `waypoints`, trajectory optimisation for a scene with
+//! `coords`. One report per planner.
 //!
 //! Exit codes: 0 a plan was found (every run, with `--runs`) and is certified; 5 no plan within
 //! the limits (the summary is printed all the same); 4 a plan that is not certified, or
@@ -19,7 +20,7 @@ pub(crate) use output::{quantile, PlanFiles};
 use anyhow::{Context, Result};
 use funnel_core::FunnelGenerator;
 use funnel_rrt::planner::waypoints::WaypointOptions;
-use funnel_rrt::{PlannerKind, Scene, SceneOptions, ScenePlanner, TrajoptOptions};
+use funnel_rrt::{AnyScene, PlannerKind, SceneOptions, ScenePlanner, TrajoptOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -49,8 +50,8 @@ pub(crate) fn run(a: &PlanArgs) -> Result<ExitCode> {
         [&a.output, &a.svg, &a.mcap].into_iter().flatten().map(PathBuf::as_path).collect();
     crate::args::check_outputs(&outputs, &inputs)?;
     let text = std::fs::read_to_string(&a.scene).with_context(|| format!("reading {}", a.scene.display()))?;
-    let scene = Scene::from_json(&text).with_context(|| a.scene.display().to_string())?;
-    let kind = PlannerKind::for_scene(&scene);
+    let scene = AnyScene::from_json(&text).with_context(|| a.scene.display().to_string())?;
+    let kind = PlannerKind::for_any(&scene);
     match kind {
         PlannerKind::Rrt => {}
         PlannerKind::Waypoints => waypoints::refuse_rrt_flags(a)?,
@@ -63,6 +64,12 @@ pub(crate) fn run(a: &PlanArgs) -> Result<ExitCode> {
         PlannerKind::Waypoints => "the waypoint problem",
         PlannerKind::Trajopt => "the trajectory-optimisation problem",
     })?;
+    if let Some(problem) = planner.spatial_problem() {
+        return match a.runs {
+            Some(n) => rrt::run_many(a, problem, n),
+            None => rrt::run_one(a, problem),
+        };
+    }
     match (planner.rrt_problem(), planner.trajopt_problem()) {
         (Some(problem), _) => match a.runs {
             Some(n) => rrt::run_many(a, problem, n),

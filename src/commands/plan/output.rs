@@ -3,7 +3,9 @@
 
 use super::args::PlanArgs;
 use anyhow::{Context, Result};
-use funnel_rrt::export::{mcap::write_mcap, svg::write_svg, PlanView};
+use funnel_rrt::export::{
+    mcap::write_mcap, svg::write_svg, write_spatial_mcap, write_spatial_svg, PlanView, SpatialView,
+};
 use std::path::{Path, PathBuf};
 
 /// Exit code when no plan was found within the limits.
@@ -26,6 +28,34 @@ pub(crate) fn write_outputs(
     for written in files.write(p, tree, runs)? {
         if !a.json {
             outln!("wrote {}", written.display());
+        }
+    }
+    Ok(())
+}
+
+/// Writes what `a` asks for of a plan in space — the plan file, the SVG (a top and a side
+/// view) and the MCAP (Foxglove `SceneUpdate`s: the scene, the reference, the funnel, the
+/// vehicle) — and says so unless `--json`.
+pub(crate) fn write_spatial_outputs(a: &PlanArgs, p: &funnel_rrt::SpatialPlan) -> Result<()> {
+    let mut written = Vec::new();
+    if let Some(out) = &a.output {
+        p.save(out)?;
+        written.push(out.clone());
+    }
+    if a.svg.is_some() || a.mcap.is_some() {
+        let view = SpatialView::of_plan(p)?;
+        if let Some(svg) = &a.svg {
+            write_spatial_svg(&view, svg).with_context(|| format!("writing {}", svg.display()))?;
+            written.push(svg.clone());
+        }
+        if let Some(m) = &a.mcap {
+            write_spatial_mcap(&view, m)?;
+            written.push(m.clone());
+        }
+    }
+    if !a.json {
+        for w in written {
+            outln!("wrote {}", w.display());
         }
     }
     Ok(())

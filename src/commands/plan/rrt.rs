@@ -1,12 +1,55 @@
-//! `funnel plan` on a scene in the position plane: the funnel-tree RRT, once or for the seeds
-//! `1..=N` (`--runs`), each plan optionally checked with closed-loop runs.
+//! `funnel plan` on a scene in the position plane or in space: the funnel-tree RRT, once or for
+//! the seeds `1..=N` (`--runs`), each plan optionally checked with closed-loop runs. One report
+//! for both dimensions ([`Planned`] is what differs: the check and the pictures).
 
 use super::args::PlanArgs;
-use super::output::{quantile, write_outputs, EXIT_NOT_CERTIFIED, EXIT_NO_PLAN};
+use super::output::{quantile, write_outputs, write_spatial_outputs, EXIT_NOT_CERTIFIED, EXIT_NO_PLAN};
 use crate::commands::check_plan::print_check;
 use anyhow::{bail, Result};
-use funnel_rrt::{check_plan, plan, CheckOptions, PlanOutcome, PlannerOptions, Problem};
+use funnel_rrt::geometry::{Geometry, Planar, Spatial};
+use funnel_rrt::plan::{Plan, PlanError};
+use funnel_rrt::{
+    check_plan, check_spatial_plan, plan, CheckOptions, CheckReport, PlanOutcome, PlannerOptions, Problem,
+};
 use std::process::ExitCode;
+
+/// The check and the pictures of a plan of one dimension.
+pub(crate) trait Planned: Geometry {
+    /// `funnel check-plan`'s check of the plan.
+    fn check(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError>;
+    /// Writes the plan file and the pictures `a` asks for.
+    fn write(
+        a: &PlanArgs,
+        p: &Plan<Self::Scene>,
+        tree: Vec<Vec<[f64; 2]>>,
+        runs: Vec<Vec<(f64, [f64; 2])>>,
+    ) -> Result<()>;
+}
+
+impl Planned for Planar {
+    fn check(p: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+        check_plan(p, opts)
+    }
+    fn write(a: &PlanArgs, p: &Plan, tree: Vec<Vec<[f64; 2]>>, runs: Vec<Vec<(f64, [f64; 2])>>) -> Result<()> {
+        write_outputs(a, p, tree, runs)
+    }
+}
+
+impl Planned for Spatial {
+    fn check(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+        check_spatial_plan(p, opts)
+    }
+    fn write(
+        a: &PlanArgs,
+        p: &Plan<Self::Scene>,
+        _tree: Vec<Vec<[f64; 2]>>,
+        _runs: Vec<Vec<(f64, [f64; 2])>>,
+    ) -> Result<()> {
+        // The pictures in space show the reference, the funnel and the vehicle; the tree and
+        // the runs are the plane's pictures.
+        write_spatial_outputs(a, p)
+    }
+}
 
 pub(crate) fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOptions {
     PlannerOptions {
@@ -19,7 +62,7 @@ pub(crate) fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOpti
     }
 }
 
-fn summary_json(o: &PlanOutcome) -> serde_json::Value {
+fn summary_json<S>(o: &PlanOutcome<S>) -> serde_json::Value {
     serde_json::json!({
         "success": o.plan.is_some(),
         "seed": o.stats.seed,
@@ -34,7 +77,7 @@ fn summary_json(o: &PlanOutcome) -> serde_json::Value {
     })
 }
 
-pub(crate) fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
+pub(crate) fn run_one<G: Planned>(a: &PlanArgs, problem: &Problem<G>) -> Result<ExitCode> {
     let want_picture = a.svg.is_some() || a.mcap.is_some();
     let o = plan(problem, &options(a, a.seed, want_picture))?;
     let mut json = summary_json(&o);
@@ -67,7 +110,7 @@ pub(crate) fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
     let mut passed = true;
     let mut runs = Vec::new();
     if a.check_trials > 0 {
-        let r = check_plan(
+        let r = G::check(
             p,
             &CheckOptions { trials: a.check_trials, seed: a.seed, keep_runs: 40, ..CheckOptions::default() },
         )?;
@@ -79,7 +122,7 @@ pub(crate) fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
         json["check"] = crate::commands::check_plan::report_json(&r);
         runs = r.runs;
     }
-    write_outputs(a, p, o.tree.clone(), runs)?;
+    G::write(a, p, o.tree.clone(), runs)?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&json)?);
     }
@@ -89,7 +132,7 @@ pub(crate) fn run_one(a: &PlanArgs, problem: &Problem) -> Result<ExitCode> {
 /// The most seeds one `funnel plan --runs` plans (each a whole RRT search).
 const MAX_RUNS: u64 = 100_000;
 
-pub(crate) fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCode> {
+pub(crate) fn run_many<G: Planned>(a: &PlanArgs, problem: &Problem<G>, n: u64) -> Result<ExitCode> {
     if n == 0 {
         bail!("--runs needs at least one run");
     }
@@ -107,7 +150,7 @@ pub(crate) fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCo
             "collision_checks": o.stats.collision_checks,
         });
         if let (Some(p), true) = (&o.plan, a.check_trials > 0) {
-            let r = check_plan(
+            let r = G::check(
                 p,
                 &CheckOptions {
                     trials: a.check_trials,
@@ -133,7 +176,7 @@ pub(crate) fn run_many(a: &PlanArgs, problem: &Problem, n: u64) -> Result<ExitCo
         }
         rows.push((o, row));
     }
-    let ok: Vec<&PlanOutcome> = rows.iter().map(|(o, _)| o).filter(|o| o.plan.is_some()).collect();
+    let ok: Vec<&PlanOutcome<G::Scene>> = rows.iter().map(|(o, _)| o).filter(|o| o.plan.is_some()).collect();
     let mut ms: Vec<f64> = ok.iter().map(|o| o.stats.planning_ms).collect();
     ms.sort_by(f64::total_cmp);
     let mut dur: Vec<f64> = ok.iter().filter_map(|o| o.plan.as_ref().map(|p| p.duration)).collect();

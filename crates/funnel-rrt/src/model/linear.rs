@@ -199,14 +199,16 @@ pub struct LinearReference {
 }
 
 /// What least-energy steering needs of a step `h` that does not depend on the states: the
-/// blocks `B_k = Φᵏ Γ` (row-major `n × m` each) and the Gramians `W_{k+1} = Σ_{j≤k} B_j B_jᵀ`
-/// (row-major `n × n` each), `k = 0 … len − 1`. Steering from many states with one step (the
-/// RRT's) builds them once instead of once per edge.
+/// blocks `B_k = Φᵏ Γ` (row-major `n × m` each), the Gramians `W_{k+1} = Σ_{j≤k} B_j B_jᵀ` and
+/// the powers `Φ^{k+1}` (row-major `n × n` each), `k = 0 … len − 1`. Steering from many states
+/// with one step (the RRT's, the shortcutter's) builds them once instead of once per edge, and
+/// a horizon costs its own inputs only.
 #[derive(Debug)]
 struct SteerTables {
     len: usize,
     blocks: Vec<f64>,
     grams: Vec<f64>,
+    powers: Vec<f64>,
 }
 
 impl SteerTables {
@@ -221,7 +223,14 @@ impl SteerTables {
             }
         }
         let mut gram = vec![0.0; nx * nx];
+        let mut powers = vec![0.0; len * nx * nx];
+        let mut power: Vec<f64> = (0..nx * nx).map(|r| phi[(r / nx, r % nx)]).collect();
         for k in 0..len {
+            if k > 0 {
+                power =
+                    (0..nx * nx).map(|r| (0..nx).map(|l| phi[(r / nx, l)] * power[l * nx + r % nx]).sum()).collect();
+            }
+            powers[k * nx * nx..(k + 1) * nx * nx].copy_from_slice(&power);
             if k > 0 {
                 let (done, rest) = blocks.split_at_mut(k * nx * m);
                 let prev = &done[(k - 1) * nx * m..];
@@ -239,7 +248,7 @@ impl SteerTables {
             }
             grams[k * nx * nx..(k + 1) * nx * nx].copy_from_slice(&gram);
         }
-        Self { len, blocks, grams }
+        Self { len, blocks, grams, powers }
     }
 }
 
@@ -338,26 +347,24 @@ impl LinearReference {
         }
         let d = self.disc(h);
         let tables = self.tables(&d, n_max);
-        let phi = &d.phi;
-        let (blocks, grams) = (&tables.blocks, &tables.grams);
-        // Φᴺ x0, advanced one step at a time.
-        let mut free = x0.to_vec();
-        let mut next = vec![0.0; nx];
+        let (blocks, grams, powers) = (&tables.blocks, &tables.grams, &tables.powers);
         let mut u = vec![0.0; m];
         let b = &self.boxes[g];
         let tol = 1e-9;
         let last = horizons.len() - 1;
-        for k in 0..n_max {
-            for i in 0..nx {
-                next[i] = (0..nx).map(|l| phi[(i, l)] * free[l]).sum();
-            }
-            std::mem::swap(&mut free, &mut next);
+        let mut sorted: Vec<usize> = horizons.to_vec();
+        sorted.sort_unstable();
+        sorted.dedup();
+        for n in sorted {
+            let k = n - 1;
             let gram = &grams[k * nx * nx..(k + 1) * nx * nx];
-            let n = k + 1;
             let Some(which) = horizons.iter().position(|&hz| hz == n) else { continue };
             if n * m < nx {
                 continue;
             }
+            // Φᴺ x0.
+            let power = &powers[k * nx * nx..(k + 1) * nx * nx];
+            let free: Vec<f64> = (0..nx).map(|i| (0..nx).map(|l| power[i * nx + l] * x0[l]).sum()).collect();
             let r = DVector::from_iterator(nx, x1.iter().zip(&free).map(|(a, b)| a - b));
             let Some(chol) = DMatrix::from_row_slice(nx, nx, gram).cholesky() else { continue };
             let y = chol.solve(&r);
@@ -368,13 +375,19 @@ impl LinearReference {
                     *o = (0..nx).map(|i| bk[i * m + j] * y[i]).sum();
                 }
             };
-            // Scan the inputs first without keeping them: most horizons do not fit, and the
-            // kept inputs are the edge's only allocation.
+            if !y.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            // Scan the inputs first without keeping them, to the first that leaves the input
+            // box: most horizons do not fit, and the kept inputs are the edge's only allocation.
             let (mut finite, mut fits) = (true, true);
             for s in 0..n {
                 input(s, &mut u);
                 finite &= u.iter().all(|v| v.is_finite());
                 fits &= u.iter().enumerate().all(|(j, v)| *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol);
+                if !fits && !(clip && which == last) {
+                    break;
+                }
             }
             if !finite {
                 return None;

@@ -77,7 +77,12 @@ pub(crate) fn shortcut<G: Geometry>(
     while i + 2 < path.len() {
         for j in (i + 2..path.len()).rev() {
             if let Some(joined) = try_join(problem, &path, i, j, rules, timed, checks) {
-                path = joined;
+                // Nodes i + 1 ..= j become the one joined edge; the rest starts earlier.
+                let shift = joined.time - path[j].time;
+                path.splice(i + 1..=j, [joined]);
+                for n in &mut path[i + 2..] {
+                    n.time += shift;
+                }
                 break;
             }
         }
@@ -86,8 +91,9 @@ pub(crate) fn shortcut<G: Geometry>(
     path
 }
 
-/// The path with nodes `i + 1 .. j` replaced by a direct edge from `i` to `j`, if it is valid,
-/// faster, and leaves every later edge valid.
+/// The direct edge from node `i` to node `j` that replaces nodes `i + 1 ..= j`, if it is valid,
+/// faster, and leaves every later edge valid (walked again at its earlier times where
+/// obstacles have time windows).
 fn try_join<G: Geometry>(
     problem: &Problem<G>,
     path: &[Node],
@@ -96,7 +102,7 @@ fn try_join<G: Geometry>(
     rules: &[SampleRule<G>],
     timed: bool,
     checks: &mut u64,
-) -> Option<Vec<Node>> {
+) -> Option<Node> {
     let (a, b) = (&path[i], &path[j]);
     // One generator over the stretch, the one already in force after node i: then no
     // switching condition changes.
@@ -132,35 +138,24 @@ fn try_join<G: Geometry>(
         }
     }
     let kept = super::truncate(&phases, w.valid_steps);
-    let mut out: Vec<Node> = path[..=i].to_vec();
-    out.push(Node { state: w.end, time: w.end_time, parent: None, generator: g, phases: kept });
-    if !last {
-        let shift = w.end_time - b.time;
+    let joined = Node { state: w.end, time: w.end_time, parent: None, generator: g, phases: kept };
+    if !last && timed {
+        let shift = joined.time - b.time;
+        let mut prev = (&joined.state, joined.time, joined.generator);
         for n in &path[j + 1..] {
-            let prev = out.last().expect("non-empty");
-            let node = Node {
-                state: n.state.clone(),
-                time: n.time + shift,
-                parent: None,
+            let spec = WalkSpec {
                 generator: n.generator,
-                phases: n.phases.clone(),
+                rule: &rules[n.generator],
+                start: (prev.0, prev.1),
+                phases: &n.phases,
+                check_start: prev.2 != n.generator,
+                stop_at_goal: false,
             };
-            if timed {
-                let spec = WalkSpec {
-                    generator: node.generator,
-                    rule: &rules[node.generator],
-                    start: (&prev.state, prev.time),
-                    phases: &node.phases,
-                    check_start: prev.generator != node.generator,
-                    stop_at_goal: false,
-                };
-                let w = walk(problem, &spec, checks);
-                if w.blocked.is_some() {
-                    return None;
-                }
+            if walk(problem, &spec, checks).blocked.is_some() {
+                return None;
             }
-            out.push(node);
+            prev = (&n.state, n.time + shift, n.generator);
         }
     }
-    Some(out)
+    Some(joined)
 }
