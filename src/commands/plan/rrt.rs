@@ -16,7 +16,7 @@ use std::process::ExitCode;
 /// The check and the pictures of a plan of one dimension.
 pub(crate) trait Planned: Geometry {
     /// `funnel check-plan`'s check of the plan.
-    fn check(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError>;
+    fn check_plan(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError>;
     /// Writes the plan file and the pictures `a` asks for.
     fn write(
         a: &PlanArgs,
@@ -27,7 +27,7 @@ pub(crate) trait Planned: Geometry {
 }
 
 impl Planned for Planar {
-    fn check(p: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+    fn check_plan(p: &Plan, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
         check_plan(p, opts)
     }
     fn write(a: &PlanArgs, p: &Plan, tree: Vec<Vec<[f64; 2]>>, runs: Vec<Vec<(f64, [f64; 2])>>) -> Result<()> {
@@ -36,7 +36,7 @@ impl Planned for Planar {
 }
 
 impl Planned for Spatial {
-    fn check(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
+    fn check_plan(p: &Plan<Self::Scene>, opts: &CheckOptions) -> Result<CheckReport, PlanError> {
         check_spatial_plan(p, opts)
     }
     fn write(
@@ -110,7 +110,7 @@ pub(crate) fn run_one<G: Planned>(a: &PlanArgs, problem: &Problem<G>) -> Result<
     let mut passed = true;
     let mut runs = Vec::new();
     if a.check_trials > 0 {
-        let r = G::check(
+        let r = G::check_plan(
             p,
             &CheckOptions { trials: a.check_trials, seed: a.seed, keep_runs: 40, ..CheckOptions::default() },
         )?;
@@ -150,7 +150,7 @@ pub(crate) fn run_many<G: Planned>(a: &PlanArgs, problem: &Problem<G>, n: u64) -
             "collision_checks": o.stats.collision_checks,
         });
         if let (Some(p), true) = (&o.plan, a.check_trials > 0) {
-            let r = G::check(
+            let r = G::check_plan(
                 p,
                 &CheckOptions {
                     trials: a.check_trials,
