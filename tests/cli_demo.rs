@@ -33,7 +33,8 @@ fn demo_writes_a_certified_verified_generator_and_a_checked_plan() {
         assert!(std::fs::metadata(tmp(f)).unwrap().len() > 1000, "{f}");
     }
     assert!(stdout.matches("PASS").count() >= 2, "{stdout}");
-    // The flying robot: the quadrotor certified and verified, its 3D forest drawn.
+    // The flying robot: the quadrotor certified and verified, planned through its 3D forest,
+    // the plan checked (a PASS of its own) and drawn.
     let q = funnel_core::FunnelGenerator::load(&tmp("quadrotor.json")).unwrap();
     assert!(q.certificate.is_certified() && q.state_vars.len() == 6, "{:?}", q.certificate);
     let mc = q.certificate.monte_carlo.as_ref().unwrap();
@@ -41,7 +42,13 @@ fn demo_writes_a_certified_verified_generator_and_a_checked_plan() {
     for f in ["quadrotor_forest3d.svg", "quadrotor_forest3d.mcap"] {
         assert!(std::fs::metadata(tmp(f)).unwrap().len() > 10_000, "{f}");
     }
-    assert!(stdout.contains("demo 4/4") && stdout.matches("PASS").count() >= 3, "{stdout}");
+    let flying = match funnel_rrt::AnyPlan::load(&tmp("quadrotor_forest3d.plan.json")).unwrap() {
+        funnel_rrt::AnyPlan::Spatial(p) => p,
+        funnel_rrt::AnyPlan::Planar(_) => panic!("the flying plan is planar"),
+    };
+    assert_eq!(flying.system, q.system.name);
+    let after_step4 = &stdout[stdout.find("demo 4/4").expect("step 4 runs")..];
+    assert!(after_step4.contains("plan found") && after_step4.matches("PASS").count() >= 2, "{stdout}");
 }
 
 #[test]

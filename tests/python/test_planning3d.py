@@ -182,18 +182,22 @@ def test_a_plan_in_space_round_trips_through_json_file_and_pickle(plan3, tmp_pat
     assert loaded.segments and loaded.stats == plan3.stats
 
 
-def test_the_check_and_pictures_of_a_plan_in_space_say_they_are_not_available(plan3, tmp_path):
-    # Held to the error until the re-check and the pictures in space are wired.
-    for call in (
-        lambda: plan3.check(trials=1),
-        lambda: plan3.svg(),
-        lambda: plan3.to_svg(tmp_path / "p.svg"),
-        lambda: plan3.to_mcap(tmp_path / "p.mcap"),
-    ):
-        with pytest.raises(fg.FunnelError, match="of a plan in space is not available in this build") as e:
-            call()
-        assert isinstance(e.value, fg.InvalidPlan) and e.value.kind == "unsupported"
-    assert not (tmp_path / "p.svg").exists() and not (tmp_path / "p.mcap").exists()
+def test_a_plan_in_space_is_rechecked_and_drawn(plan3, tmp_path):
+    # The re-check from the file alone: the generators, the reference, the funnel's ellipsoids
+    # against the 3D scene, the goal, then closed-loop runs of the true quadrotor.
+    r = plan3.check(trials=20)
+    assert r.passed and r.trials == 20
+    assert r.funnel_escapes == 0 and r.collisions == 0 and r.goal_misses == 0
+    # The pictures: a top and a side view; Foxglove SceneUpdates with the vehicle moving.
+    svg = plan3.svg()
+    assert svg.startswith("<svg") and "nan" not in svg.lower()
+    plan3.to_svg(tmp_path / "p.svg")
+    assert (tmp_path / "p.svg").read_text() == svg
+    plan3.to_mcap(tmp_path / "p.mcap")
+    mcap_reader = pytest.importorskip("mcap.reader")
+    with open(tmp_path / "p.mcap", "rb") as f:
+        topics = {ch.topic for _, ch, _ in mcap_reader.make_reader(f).iter_messages()}
+    assert {"/plan/vehicle", "/plan/funnel", "/plan/reference"} <= topics, topics
 
 
 def test_the_planners_of_the_plane_refuse_a_scene_in_space(quad):
@@ -204,10 +208,10 @@ def test_the_planners_of_the_plane_refuse_a_scene_in_space(quad):
         fg.plan_waypoints(s, quad)
 
 
-def test_plotting_a_plan_in_space_says_it_is_not_available(plan3):
+def test_plotting_a_plan_in_space_points_to_its_pictures(plan3):
     plot = pytest.importorskip("funnelgen.plot")
     pytest.importorskip("matplotlib")
-    with pytest.raises(fg.FunnelError, match="plot_plan of a plan in space is not available in this build"):
+    with pytest.raises(fg.FunnelError, match="plot_plan draws the plane.*Plan.to_svg"):
         plot.plot_plan(plan3)
-    with pytest.raises(fg.FunnelError, match="plot_scene of a scene in space is not available in this build"):
+    with pytest.raises(fg.FunnelError, match="plot_scene draws the plane.*funnel show"):
         plot.plot_scene(plan3.scene)

@@ -45,6 +45,14 @@ pub(crate) struct PlanArgs {
     /// generator's top speed).
     #[arg(long, value_name = "V")]
     pub cruise_speed: Option<f64>,
+    /// The RRT's distance between checked samples at the top speed, metres (default 0.05): the
+    /// swept margin between samples is half of it.
+    #[arg(long, value_name = "M")]
+    pub sample_spacing: Option<f64>,
+    /// The RRT's probability of a target near its geometric lead (default: 0 in the plane, 0.5
+    /// in space).
+    #[arg(long, value_name = "P")]
+    pub lead_bias: Option<f64>,
     /// Trajectory optimisation (scenes with `coords`): the generator sequence, as indices into
     /// the -g list (e.g. 0,1,0); default: search every sequence of up to three stretches.
     #[arg(long, value_delimiter = ',', value_name = "I,J,…")]

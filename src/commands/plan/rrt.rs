@@ -58,6 +58,8 @@ pub(crate) fn options(a: &PlanArgs, seed: u64, record_tree: bool) -> PlannerOpti
         shortcut: !a.no_shortcut,
         record_tree,
         cruise_speed: a.cruise_speed,
+        sample_spacing: a.sample_spacing.unwrap_or(PlannerOptions::default().sample_spacing),
+        lead_bias: a.lead_bias,
         ..PlannerOptions::default()
     }
 }

@@ -128,22 +128,26 @@ def _shape_patch(shape: Mapping[str, Any], **kwargs: Any) -> Patch:
 
 
 def _plot_scene_in_space(scene: Scene, ax: Optional[Axes], start: bool) -> Axes:
-    """:func:`plot_scene` of a scene in space: not in this build (the place to wire a drawing
-    of the top and side views)."""
-    raise FunnelError("plot_scene of a scene in space is not available in this build")
+    """:func:`plot_scene` of a scene in space: refused, pointing to the pictures that draw one."""
+    raise FunnelError(
+        "plot_scene draws the plane; a scene in space is drawn as a top and a side view by "
+        "`funnel show SCENE --svg OUT` (and as Foxglove primitives with --mcap)"
+    )
 
 
 def _plot_plan_in_space(plan: Plan, ax: Optional[Axes], runs: Any, tree: bool, every: int, sections: bool, legend: bool) -> Axes:
-    """:func:`plot_plan` of a plan in space: not in this build (the place to wire a drawing of
-    the top and side views)."""
-    raise FunnelError("plot_plan of a plan in space is not available in this build")
+    """:func:`plot_plan` of a plan in space: refused, pointing to the pictures that draw one."""
+    raise FunnelError(
+        "plot_plan draws the plane; draw a plan in space with Plan.to_svg (a top and a side view) "
+        "or Plan.to_mcap (Foxglove's 3D panel)"
+    )
 
 
 def plot_scene(scene: Scene, ax: Optional[Axes] = None, *, start: bool = True) -> Axes:
     """Draws a planning scene: the workspace's border, the obstacles, the goal and the start.
 
-    A scene in space (``scene.dimension == 3``) raises :class:`FunnelError`: its drawing is not
-    available in this build.
+    A scene in space (``scene.dimension == 3``) raises :class:`FunnelError` pointing to
+    ``funnel show SCENE --svg`` (a top and a side view) and ``--mcap``.
 
     Obstacles with a ``time_window`` (present only then) are drawn hatched and lighter, with
     their window written next to them; the scene's waypoints (if any) as open circles
@@ -260,8 +264,8 @@ def plot_plan(
 ) -> Axes:
     """Draws a plan: its scene, the planner's tree, the funnel along it, the reference, runs.
 
-    A plan in space (``plan.dimension == 3``) raises :class:`FunnelError`: its drawing is not
-    available in this build.
+    A plan in space (``plan.dimension == 3``) raises :class:`FunnelError` pointing to
+    ``Plan.to_svg`` (a top and a side view) and ``Plan.to_mcap``.
 
     Args:
         plan: The plan.

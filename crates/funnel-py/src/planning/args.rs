@@ -78,7 +78,7 @@ pub(super) fn seeds(obj: &Bound<'_, PyAny>) -> PyResult<Vec<u64>> {
 }
 
 /// The planner's options that `**options` may set, by their names in `PlannerOptions`.
-pub(super) const PLANNER_OPTIONS: [&str; 7] = [
+pub(super) const PLANNER_OPTIONS: [&str; 8] = [
     "max_iterations",
     "goal_bias",
     "max_edge_length",
@@ -86,6 +86,7 @@ pub(super) const PLANNER_OPTIONS: [&str; 7] = [
     "heading_weight",
     "cruise_speed",
     "switch_bias",
+    "lead_bias",
 ];
 
 /// What the keyword arguments of `plan`, `Planner` or `plan_many` set: the options of the
@@ -143,6 +144,7 @@ pub(super) fn settings(function: &str, named: &[&str], kwargs: Option<&Bound<'_,
             "heading_weight" => p.heading_weight = float(&what, &v)?,
             "cruise_speed" => p.cruise_speed = Some(float(&what, &v)?),
             "switch_bias" => p.switch_bias = float(&what, &v)?,
+            "lead_bias" => p.lead_bias = Some(float(&what, &v)?),
             _ => return Err(fail(format!("{function}: option `{key}` is not read here"))),
         }
     }

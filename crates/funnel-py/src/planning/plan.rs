@@ -62,30 +62,22 @@ fn samples<S: PlanScene>(p: &funnel_rrt::plan::Plan<S>) -> Vec<(f64, usize, usiz
     }
 }
 
-/// A feature a plan in space does not have in this build (an `InvalidPlan` of kind
-/// `unsupported` once raised).
-fn not_in_this_build(what: &str) -> PlanError {
-    PlanError::Unsupported(format!("{what} of a plan in space is not available in this build"))
+/// `Plan.check` of a plan in space, run without the GIL as the plane's.
+fn check_in_space(plan: &SpatialPlan, opts: &CheckOptions) -> Result<funnel_rrt::CheckReport, PlanError> {
+    funnel_rrt::check_spatial_plan(plan, opts)
 }
 
-/// `Plan.check` of a plan in space, run without the GIL as the plane's. To wire: the body
-/// becomes `funnel_rrt::check::check_spatial_plan(plan, opts)`.
-fn check_in_space(_plan: &SpatialPlan, _opts: &CheckOptions) -> Result<funnel_rrt::CheckReport, PlanError> {
-    Err(not_in_this_build("the re-check (Plan.check)"))
+/// `Plan.svg` and `Plan.to_svg` of a plan in space: the SVG text of a top and a side view
+/// (`to_svg` writes it atomically).
+fn svg_in_space(plan: &SpatialPlan) -> PyResult<String> {
+    Ok(funnel_rrt::export::spatial_svg(&funnel_rrt::export::SpatialView::of_plan(plan).map_err(plan_error)?))
 }
 
-/// `Plan.svg` and `Plan.to_svg` of a plan in space: the SVG text (`to_svg` writes it
-/// atomically). To wire: the body becomes
-/// `Ok(funnel_rrt::export::spatial_svg(&funnel_rrt::export::SpatialView::of_plan(plan).map_err(plan_error)?))`
-/// (with `of_plan`'s error mapped as it is typed).
-fn svg_in_space(_plan: &SpatialPlan) -> PyResult<String> {
-    Err(plan_error(not_in_this_build("the SVG picture (Plan.svg, Plan.to_svg)")))
-}
-
-/// `Plan.to_mcap` of a plan in space. To wire: the body becomes
-/// `funnel_rrt::export::write_spatial_mcap(&funnel_rrt::export::SpatialView::of_plan(plan).map_err(plan_error)?, path).map_err(err)`.
-fn mcap_in_space(_plan: &SpatialPlan, _path: &Path) -> PyResult<()> {
-    Err(plan_error(not_in_this_build("the MCAP log (Plan.to_mcap)")))
+/// `Plan.to_mcap` of a plan in space: the scene, the reference, the funnel and the vehicle as
+/// Foxglove `SceneUpdate`s, written atomically.
+fn mcap_in_space(plan: &SpatialPlan, path: &Path) -> PyResult<()> {
+    funnel_rrt::export::write_spatial_mcap(&funnel_rrt::export::SpatialView::of_plan(plan).map_err(plan_error)?, path)
+        .map_err(err)
 }
 
 /// The funnel's cross-section in space at every reference sample, `(plan time, ellipsoid)`, in

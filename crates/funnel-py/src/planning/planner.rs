@@ -101,7 +101,7 @@ fn no_plan_message(stats: &PlanStats, failure: Option<&str>) -> String {
 /// `record_tree` (keep the tree in `Plan.tree`, drawn by `to_svg`), and the planner's options
 /// `max_iterations` (200000), `goal_bias` (0.1), `max_edge_length` (2.5 m of path),
 /// `sample_spacing` (0.05 m), `heading_weight` (4 turning radii), `cruise_speed` (None: the
-/// region's top speed) and `switch_bias` (0.3); for the other planners `dt` (the step, seconds),
+/// region's top speed), `switch_bias` (0.3) and `lead_bias` (None: 0 in the plane, 0.5 in space); for the other planners `dt` (the step, seconds),
 /// and for trajectory optimisation `steps` and `sequence` (generator indices, e.g. `[0, 1, 0]`;
 /// default: every sequence of up to three stretches). `None` leaves an option at its default; an
 /// unknown name, a value of the wrong type or out of range, a malformed scene and a problem
