@@ -380,19 +380,20 @@ impl LinearReference {
             }
             // Scan the inputs first without keeping them, to the first that leaves the input
             // box: most horizons do not fit, and the kept inputs are the edge's only allocation.
+            let clipped = clip && which == last;
             let (mut finite, mut fits) = (true, true);
             for s in 0..n {
                 input(s, &mut u);
                 finite &= u.iter().all(|v| v.is_finite());
                 fits &= u.iter().enumerate().all(|(j, v)| *v >= b.input_lo[j] + tol && *v <= b.input_hi[j] - tol);
-                if !fits && !(clip && which == last) {
+                if !(fits || clipped) {
                     break;
                 }
             }
             if !finite {
                 return None;
             }
-            if !(fits || (clip && which == last)) {
+            if !(fits || clipped) {
                 continue;
             }
             let mut steps: Vec<Vec<f64>> = (0..n)
@@ -404,7 +405,7 @@ impl LinearReference {
             if fits {
                 return Some(steps);
             }
-            if clip && which == last {
+            if clipped {
                 for uk in &mut steps {
                     for (j, v) in uk.iter_mut().enumerate() {
                         *v = v.clamp(b.input_lo[j] + tol, b.input_hi[j] - tol);

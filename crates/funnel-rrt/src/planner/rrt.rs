@@ -58,7 +58,8 @@ pub struct PlannerOptions {
     pub cruise_speed: Option<f64>,
     /// Probability of trying a change of generator at a node (when several are given).
     pub switch_bias: f64,
-    /// Probability of a target near the geometric lead ([`super::lead`]), when one is found;
+    /// Probability of a target near the geometric lead (`planner/lead.rs`: a free polyline
+    /// from the start to the goal for a ball of the smallest funnel), when one is found;
     /// `None`: the dimension's default, [`DEFAULT_LEAD_BIAS`].
     pub lead_bias: Option<f64>,
     /// Straighten the found path.
