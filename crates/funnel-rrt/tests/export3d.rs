@@ -112,9 +112,10 @@ fn a_quadrotor_plan_is_drawn_at_every_sample_and_logged_with_its_vehicle() {
     assert_eq!(updates(&bytes, TOPIC_REFERENCE)[0].1.entities[0].lines[0].points.len(), samples.len());
     assert!(updates(&bytes, TOPIC_OBSTACLES)[0].1.entities.len() > p.scene.obstacles.len());
 
-    // The SVG: both views, an ellipse per section in each, the path in each.
+    // The SVG: both views, the tube's sections in each (as many as the MCAP's tube), the path
+    // in each.
     let svg = spatial_svg(&view);
-    assert_eq!(svg.matches("<ellipse").count(), 2 * view.sections.len());
+    assert_eq!(svg.matches("<ellipse").count(), 2 * tube.spheres.len());
     assert_eq!(svg.matches("<polyline").count(), 2);
     assert!(!svg.contains("NaN"));
     let _ = std::fs::remove_dir_all(&dir);

@@ -29,7 +29,8 @@
 //!   from the side, a sphere a disc in both, a hull the 2D hull of its projected points; an
 //!   ellipsoid `{(y − c)ᵀΣ⁻¹(y − c) ≤ 1}` projects onto coordinates `(i, j)` as the ellipse with
 //!   centre `(c_i, c_j)` and shape the `2 × 2` block `Σ_{ij}` (the support function of a
-//!   projection is the restriction of the support function, `h(u) = √(uᵀΣu)`).
+//!   projection is the restriction of the support function, `h(u) = √(uᵀΣu)`). The funnel is
+//!   drawn by the tube's cross-sections (spaced along the path by a semi-axis, as in the MCAP).
 //!
 //! As the plane's exporters: non-finite numbers drop the element they belong to and never
 //! panic; files are written atomically.
@@ -553,7 +554,10 @@ pub fn spatial_svg(view: &SpatialView) -> String {
                 }
             }
         }
-        for (_, e) in &view.sections {
+        // The tube's sections (spaced by a semi-axis): every sample's would overlap into one
+        // opaque band, and weigh a megabyte for a long plan.
+        let drawn: Vec<&Ellipsoid> = view.sections.iter().map(|(_, e)| e).collect();
+        for e in tube_sections(&drawn) {
             let c = e.center();
             let sh = e.shape();
             let Some(el) = crate::collision::Ellipse::new([c[i], c[j]], [[sh[i][i], sh[i][j]], [sh[j][i], sh[j][j]]])

@@ -25,7 +25,7 @@ pub(crate) struct Lead<G: Geometry> {
 }
 
 /// Attempts of the RRT-Connect search (each one extension of one tree and a connection of the
-/// other): a few milliseconds at most.
+/// other): a bound on the lead's share of a search.
 const ATTEMPTS: usize = 3000;
 
 impl<G: Geometry> Lead<G> {
