@@ -223,15 +223,22 @@ fn a_key_named_twice_is_refused_naming_the_key() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("the key `start` appears twice"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
-    // A 3D scene given to the planar planners is named as one, with what reads it.
-    let (code, _, err) = funnel(&[
-        "plan",
-        "examples/scenes/robots/quadrotor_forest3d.json",
-        "-g",
-        "tests/fixtures/robots/quadrotor.json",
-    ]);
+    // A 3D scene with its start twice, and a planar car's generator for a 3D scene: each
+    // refused naming the problem.
+    let forest = std::fs::read_to_string("examples/scenes/robots/quadrotor_forest3d.json").unwrap();
+    let twice = forest.replacen("\"start\":", "\"start\": [0, 0, 0, 0, 0, 0], \"start\":", 1);
+    assert_ne!(twice, forest);
+    let dir = folder("duplicate-keys-3d");
+    let path = dir.join("forest.json");
+    std::fs::write(&path, &twice).unwrap();
+    let (code, _, err) = funnel(&["plan", s(&path), "-g", "tests/fixtures/robots/quadrotor.json"]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("this is a 3D scene (its workspace has 6 numbers)"), "{err}");
+    assert!(err.contains("the key `start` appears twice"), "{err}");
+    let (code, _, err) =
+        funnel(&["plan", "examples/scenes/robots/quadrotor_forest3d.json", "-g", "tests/fixtures/bicycle.json"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("has 6 entries") && err.contains("bicycle"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
