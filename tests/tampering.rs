@@ -256,7 +256,8 @@ fn funnel_check_passes_every_shipped_generator_and_refuses_a_tampered_one() {
         .unwrap()
         .chain(std::fs::read_dir("tests/fixtures/robots").unwrap())
         .map(|e| e.unwrap().path().display().to_string())
-        .filter(|p| p.ends_with(".json") && !p.contains("double_integrator_lqr"))
+        // Generators only: the plan fixtures (`*_plan.json`) are plans.
+        .filter(|p| p.ends_with(".json") && !p.contains("double_integrator_lqr") && !p.ends_with("_plan.json"))
         .collect();
     files.sort();
     let mut args = vec!["check", "--json"];
