@@ -23,7 +23,9 @@ use funnel_rrt::export::{
     mcap::write_mcap, svg::write_svg, write_spatial_mcap, write_spatial_svg, PlanView, SpatialView,
 };
 use funnel_rrt::scene::AnyScene;
-use funnel_rrt::{check_plan, check_spatial_plan, plan, CheckOptions, PlannerOptions, Problem, ProblemOptions, Scene};
+use funnel_rrt::{
+    check_plan, check_spatial_plan, plan, CheckOptions, PlanStats, PlannerOptions, Problem, ProblemOptions, Scene,
+};
 use funnel_synth::SynthesisSpec;
 use std::path::{Path, PathBuf};
 
@@ -82,6 +84,18 @@ fn vehicle(path: &Path, trials: u64) -> Result<FunnelGenerator> {
     synthesise("bicycle", path, trials)
 }
 
+/// The line that says a plan was found: the search's counts and the plan's duration.
+fn print_found(stats: &PlanStats, duration: f64) {
+    outln!(
+        "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
+        stats.planning_ms,
+        stats.nodes,
+        stats.collision_checks,
+        duration,
+        stats.duration_before_shortcut
+    );
+}
+
 /// Runs the demo.
 pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     let dir =
@@ -118,14 +132,7 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     let Some(p) = o.plan else {
         bail!("no plan was found: {}", o.failure.unwrap_or_default());
     };
-    outln!(
-        "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
-        o.stats.planning_ms,
-        o.stats.nodes,
-        o.stats.collision_checks,
-        p.duration,
-        o.stats.duration_before_shortcut
-    );
+    print_found(&o.stats, p.duration);
     let r = check_plan(
         &p,
         &CheckOptions {
@@ -168,14 +175,7 @@ pub(crate) fn run(a: &DemoArgs) -> Result<()> {
     let Some(p) = o.plan else {
         bail!("no plan through the 3D forest was found: {}", o.failure.unwrap_or_default());
     };
-    outln!(
-        "  plan found in {:.2} ms: {} nodes, {} collision checks; duration {:.2} s (the RRT's path: {:.2} s)\n",
-        o.stats.planning_ms,
-        o.stats.nodes,
-        o.stats.collision_checks,
-        p.duration,
-        o.stats.duration_before_shortcut
-    );
+    print_found(&o.stats, p.duration);
     let r = check_spatial_plan(
         &p,
         &CheckOptions {
